@@ -1,0 +1,1 @@
+# Benchmarks: not tests. Each prints a table; run them on a Release build.

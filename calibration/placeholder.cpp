@@ -1,0 +1,1 @@
+namespace rftdem::calibration { int placeholder() { return 0; } }

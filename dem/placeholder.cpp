@@ -1,0 +1,1 @@
+namespace rftdem::dem { int placeholder() { return 0; } }

@@ -1,0 +1,8 @@
+# field/: random fields on point sets. Knows nothing of DEM.
+# Anasazi/Trilinos headers are confined to one translation unit (kl_anasazi.cpp).
+add_library(field
+  placeholder.cpp
+)
+target_include_directories(field PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(field SYSTEM PRIVATE ${Trilinos_INCLUDE_DIRS} ${Trilinos_TPL_INCLUDE_DIRS})
+target_link_libraries(field PUBLIC Eigen3::Eigen PRIVATE ${Trilinos_LIBRARIES} MPI::MPI_CXX)

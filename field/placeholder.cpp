@@ -1,0 +1,1 @@
+namespace rftdem::field { int placeholder() { return 0; } }

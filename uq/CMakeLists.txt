@@ -1,0 +1,8 @@
+# uq/: studies, Monte Carlo, statistics, results store. The only place field and dem meet.
+# HDF5 headers are confined to results_store.cpp.
+add_library(uq
+  study.cpp
+)
+target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(uq PUBLIC dem field fmt::fmt PRIVATE tomlplusplus::tomlplusplus ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES} MPI::MPI_CXX)

@@ -1,0 +1,1 @@
+namespace rftdem::uq { int placeholder() { return 0; } }
