@@ -2,6 +2,8 @@
 # HDF5 headers are confined to results_store.cpp.
 add_library(uq
   study.cpp
+  weibull.cpp
+  size_effect.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
