@@ -1,2 +1,97 @@
+// rftdem: the command. Exit codes: 0 success, 1 a run failed, 2 bad usage or bad input.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
 #include <cstdio>
-int main() { std::puts("rftdem"); return 0; }
+#include <exception>
+#include <string>
+
+#include "app/commands.hpp"
+#include "rftdem_version.hpp"
+#include "uq/study.hpp"
+
+namespace {
+
+std::string version_text() {
+    return fmt::format("rftdem {} (git {})", RFTDEM_VERSION, RFTDEM_GIT_REVISION);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    using rftdem::app::Options;
+    CLI::App app{"rftdem: random-field DEM crushing studies with uncertainty quantification",
+                 "rftdem"};
+    app.set_version_flag("--version", version_text());
+    app.require_subcommand(1, 1);
+    app.fallthrough();
+
+    Options opt;
+    opt.version = version_text();
+    bool quiet = false, verbose = false;
+    app.add_flag("-q,--quiet", quiet, "print only errors and the final summary");
+    app.add_flag("-v,--verbose", verbose, "print details of every step");
+
+    auto* run = app.add_subcommand("run", "run a study: Monte Carlo crushing over its sweep grid");
+    run->add_option("study", opt.study_path, "study file (TOML)")->required();
+    run->add_option("-j,--threads", opt.threads, "worker threads (overrides monte_carlo.threads)");
+    run->add_option("-o,--output", opt.output, "results file (overrides study.output)");
+
+    auto* calibrate = app.add_subcommand(
+        "calibrate", "calibrate mean bond parameters to a target sigma_c and m (NLopt)");
+    calibrate->add_option("study", opt.study_path, "calibration study file (TOML)")->required();
+    calibrate->add_option("-o,--output", opt.output, "calibrated study file to write");
+
+    auto* field = app.add_subcommand("field", "draw random fields on the study's ball centres");
+    field->add_option("study", opt.study_path, "study file (TOML)")->required();
+    field->add_option("-o,--output", opt.output, "HDF5 file for the fields");
+
+    auto* report = app.add_subcommand("report", "print the tables of a results file");
+    report->add_option("results", opt.study_path, "results file (HDF5)")->required();
+
+    auto* check = app.add_subcommand("check", "validate a study file and print it in full");
+    check->add_option("study", opt.study_path, "study file (TOML)")->required();
+
+    auto* schema = app.add_subcommand("schema", "print the study-file schema (Markdown)");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
+    } catch (const CLI::ParseError& e) {
+        std::fprintf(stderr, "rftdem: %s\n\n", e.what());
+        const CLI::App* failing = &app;
+        for (const auto* sub : app.get_subcommands()) failing = sub;
+        std::fprintf(stderr, "%s", failing->help().c_str());
+        return 2;
+    }
+
+    opt.level = quiet ? rftdem::uq::Console::Level::quiet
+                      : (verbose ? rftdem::uq::Console::Level::verbose
+                                 : rftdem::uq::Console::Level::normal);
+    try {
+        if (run->parsed()) return rftdem::app::run_command(opt);
+        if (calibrate->parsed()) return rftdem::app::calibrate_command(opt);
+        if (field->parsed()) return rftdem::app::field_command(opt);
+        if (report->parsed()) return rftdem::app::report_command(opt);
+        if (check->parsed()) return rftdem::app::check_command(opt);
+        if (schema->parsed()) {
+            std::fputs(rftdem::uq::schema_markdown().c_str(), stdout);
+            return 0;
+        }
+    } catch (const rftdem::uq::StudyError& e) {
+        std::fprintf(stderr, "rftdem: error: %s\n", e.what());
+        return 2;
+    } catch (const rftdem::app::UsageError& e) {
+        std::fprintf(stderr, "rftdem: error: %s\n", e.what());
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "rftdem: error: %s\n", e.what());
+        return 1;
+    }
+    return 2;
+}

@@ -1,7 +1,17 @@
 # field/: random fields on point sets. Knows nothing of DEM.
 # Anasazi/Trilinos headers are confined to one translation unit (kl_anasazi.cpp).
 add_library(field
-  placeholder.cpp
+  random.cpp
+  points.cpp
+  cell_grid.cpp
+  kernel.cpp
+  kernel_registry.cpp
+  gaussian.cpp
+  exponential.cpp
+  triangular.cpp
+  lognormal.cpp
+  sampler.cpp
+  cholesky.cpp
 )
 target_include_directories(field PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(field SYSTEM PRIVATE ${Trilinos_INCLUDE_DIRS} ${Trilinos_TPL_INCLUDE_DIRS})

@@ -4,6 +4,7 @@ add_library(uq
   study.cpp
   weibull.cpp
   size_effect.cpp
+  console.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

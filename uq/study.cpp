@@ -1,1 +1,864 @@
-namespace rftdem::uq { int placeholder() { return 0; } }
+// Study-file parsing and validation. toml++ is confined to this translation unit.
+#include "uq/study.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#define TOML_EXCEPTIONS 1
+#include <toml++/toml.h>
+
+namespace rftdem::uq {
+namespace {
+
+using Value = std::variant<double, std::int64_t, bool, std::string, std::vector<double>,
+                           std::vector<std::string>>;
+
+enum class Kind { real, integer, boolean, text, real_list, text_list, real_or_triple };
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+struct Range {
+    double min = -inf, max = inf;
+    bool min_open = false, max_open = false;
+    bool contains(double v) const {
+        if (!std::isfinite(v)) return false;
+        if (min_open ? !(v > min) : !(v >= min)) return false;
+        if (max_open ? !(v < max) : !(v <= max)) return false;
+        return true;
+    }
+    std::string describe() const {
+        std::string lo = std::isfinite(min) ? fmt::format("{}{}", min_open ? "(" : "[", min) : "(-inf";
+        std::string hi = std::isfinite(max) ? fmt::format("{}{}", max, max_open ? ")" : "]") : "inf)";
+        return lo + ", " + hi;
+    }
+};
+
+struct Entry {
+    std::string key;  // section.name
+    Kind kind;
+    std::string unit;
+    std::string meaning;
+    Range range;
+    std::vector<std::string> choices;  // allowed strings (empty: any)
+    std::function<Value(const Study&)> get;
+    std::function<void(Study&, const Value&)> set;
+    std::size_t min_items = 0;  // lists
+};
+
+// Field accessors for the schema table.
+template <class T>
+using Member = std::function<T&(Study&)>;
+
+Entry real(std::string key, std::function<double&(Study&)> ref, std::string unit,
+           std::string meaning, Range range) {
+    Entry e{std::move(key), Kind::real, std::move(unit), std::move(meaning), range, {}, {}, {}};
+    e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
+    e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<double>(v); };
+    return e;
+}
+template <class Int>
+Entry integer(std::string key, std::function<Int&(Study&)> ref, std::string unit,
+              std::string meaning, Range range) {
+    Entry e{std::move(key), Kind::integer, std::move(unit), std::move(meaning), range, {}, {}, {}};
+    e.get = [ref](const Study& s) {
+        return Value{static_cast<std::int64_t>(ref(const_cast<Study&>(s)))};
+    };
+    e.set = [ref](Study& s, const Value& v) { ref(s) = static_cast<Int>(std::get<std::int64_t>(v)); };
+    return e;
+}
+Entry boolean(std::string key, std::function<bool&(Study&)> ref, std::string meaning) {
+    Entry e{std::move(key), Kind::boolean, "-", std::move(meaning), {}, {}, {}, {}};
+    e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
+    e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<bool>(v); };
+    return e;
+}
+Entry text(std::string key, std::function<std::string&(Study&)> ref, std::string meaning,
+           std::vector<std::string> choices = {}) {
+    Entry e{std::move(key), Kind::text, "-", std::move(meaning), {}, std::move(choices), {}, {}};
+    e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
+    e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<std::string>(v); };
+    return e;
+}
+Entry real_list(std::string key, std::function<std::vector<double>&(Study&)> ref,
+                std::string unit, std::string meaning, Range range, std::size_t min_items) {
+    Entry e{std::move(key), Kind::real_list, std::move(unit), std::move(meaning), range, {}, {}, {}};
+    e.min_items = min_items;
+    e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
+    e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<std::vector<double>>(v); };
+    return e;
+}
+Entry text_list(std::string key, std::function<std::vector<std::string>&(Study&)> ref,
+                std::string meaning, std::vector<std::string> choices, std::size_t min_items) {
+    Entry e{std::move(key), Kind::text_list, "-", std::move(meaning), {}, std::move(choices), {}, {}};
+    e.min_items = min_items;
+    e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
+    e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<std::vector<std::string>>(v); };
+    return e;
+}
+
+constexpr Range positive{0, inf, true, false};
+constexpr Range non_negative{0, inf, false, false};
+constexpr Range fraction_open{0, 1, true, true};
+constexpr Range unit_interval{0, 1, false, false};
+
+const std::vector<std::string> kPropertyNames{"modulus", "tensile_strength", "cohesion",
+                                              "friction_angle"};
+
+const std::vector<Entry>& schema() {
+    static const std::vector<Entry> entries = [] {
+        std::vector<Entry> s;
+        // [study]
+        s.push_back(text("study.name", [](Study& x) -> std::string& { return x.study.name; },
+                         "label for tables and plots (default: the file's stem)"));
+        s.push_back(text("study.output", [](Study& x) -> std::string& { return x.study.output; },
+                         "HDF5 results file, relative to the study file (default: <stem>.h5)"));
+        s.push_back(integer<std::uint64_t>(
+            "study.seed", [](Study& x) -> std::uint64_t& { return x.study.seed; }, "-",
+            "study seed; realization i draws from the stream (seed, i)", {0, 9.0e15}));
+        // [specimen]
+        s.push_back(real("specimen.side_mm", [](Study& x) -> double& { return x.specimen.side_mm; },
+                         "mm", "side of the mother cube", positive));
+        s.push_back(integer<std::int64_t>(
+            "specimen.ball_count", [](Study& x) -> std::int64_t& { return x.specimen.ball_count; },
+            "-", "balls in the mother cube", {8, 5.0e6}));
+        s.push_back(real("specimen.radius_min_mm",
+                         [](Study& x) -> double& { return x.specimen.radius_min_mm; }, "mm",
+                         "smallest ball radius", positive));
+        s.push_back(real("specimen.radius_max_mm",
+                         [](Study& x) -> double& { return x.specimen.radius_max_mm; }, "mm",
+                         "largest ball radius (radii uniform in [min, max])", positive));
+        s.push_back(integer<std::uint64_t>(
+            "specimen.packing_seed",
+            [](Study& x) -> std::uint64_t& { return x.specimen.packing_seed; }, "-",
+            "seed of the mother-cube packing", {0, 9.0e15}));
+        s.push_back(real("specimen.bond_gap_ratio",
+                         [](Study& x) -> double& { return x.specimen.bond_gap_ratio; }, "-",
+                         "bond pairs whose gap is below this fraction of R_A + R_B",
+                         {0, 0.5, false, false}));
+        s.push_back(real_list("specimen.diameters_mm",
+                              [](Study& x) -> std::vector<double>& { return x.specimen.diameters_mm; },
+                              "mm", "particle diameters carved from the cube (a sweep axis)",
+                              positive, 1));
+        s.push_back(text("specimen.cache_dir",
+                         [](Study& x) -> std::string& { return x.specimen.cache_dir; },
+                         "packing cache folder (default: $XDG_CACHE_HOME/rftdem or ~/.cache/rftdem)"));
+        // [contact]
+        s.push_back(real("contact.modulus_pa", [](Study& x) -> double& { return x.contact.modulus_pa; },
+                         "Pa", "ball effective modulus E", positive));
+        s.push_back(real("contact.stiffness_ratio",
+                         [](Study& x) -> double& { return x.contact.stiffness_ratio; }, "-",
+                         "ball normal/shear stiffness ratio k_r", positive));
+        s.push_back(real("contact.friction_coefficient",
+                         [](Study& x) -> double& { return x.contact.friction_coefficient; }, "-",
+                         "ball friction coefficient mu", non_negative));
+        s.push_back(real("contact.density_kg_m3",
+                         [](Study& x) -> double& { return x.contact.density_kg_m3; }, "kg/m^3",
+                         "ball density", positive));
+        // [bond]
+        s.push_back(real("bond.modulus_pa", [](Study& x) -> double& { return x.bond.modulus_pa; },
+                         "Pa", "mean bond effective modulus E_bar", positive));
+        s.push_back(real("bond.tensile_strength_pa",
+                         [](Study& x) -> double& { return x.bond.tensile_strength_pa; }, "Pa",
+                         "mean bond tensile strength sigma_c", positive));
+        s.push_back(real("bond.cohesion_pa", [](Study& x) -> double& { return x.bond.cohesion_pa; },
+                         "Pa", "mean bond cohesion c", positive));
+        s.push_back(real("bond.friction_angle_deg",
+                         [](Study& x) -> double& { return x.bond.friction_angle_deg; }, "deg",
+                         "mean bond friction angle phi", {0, 90, false, true}));
+        s.push_back(real("bond.stiffness_ratio",
+                         [](Study& x) -> double& { return x.bond.stiffness_ratio; }, "-",
+                         "bond normal/shear stiffness ratio", positive));
+        s.push_back(real("bond.radius_multiplier",
+                         [](Study& x) -> double& { return x.bond.radius_multiplier; }, "-",
+                         "bond radius = multiplier * min(R_A, R_B)", {0, 1, true, false}));
+        s.push_back(real("bond.moment_contribution",
+                         [](Study& x) -> double& { return x.bond.moment_contribution; }, "-",
+                         "moment contribution factor beta_bar in the bond stresses", unit_interval));
+        // [motion]
+        s.push_back(real("motion.local_damping",
+                         [](Study& x) -> double& { return x.motion.local_damping; }, "-",
+                         "local non-viscous damping coefficient", {0, 1, false, true}));
+        s.push_back(real("motion.time_step_safety",
+                         [](Study& x) -> double& { return x.motion.time_step_safety; }, "-",
+                         "time step = safety * critical estimate", {0, 1, true, false}));
+        // [loading]
+        s.push_back(real("loading.plate_velocity_m_per_s",
+                         [](Study& x) -> double& { return x.loading.plate_velocity_m_per_s; },
+                         "m/s", "top plate velocity (quasi-static check: halve it)", {0, 100, true, false}));
+        s.push_back(real("loading.failure_drop_fraction",
+                         [](Study& x) -> double& { return x.loading.failure_drop_fraction; }, "-",
+                         "failure when the force falls below this fraction of its running maximum",
+                         fraction_open));
+        s.push_back(real("loading.max_displacement_ratio",
+                         [](Study& x) -> double& { return x.loading.max_displacement_ratio; }, "-",
+                         "stop when the plate has moved this fraction of d", {0, 1, true, true}));
+        s.push_back(integer<std::int64_t>(
+            "loading.max_steps", [](Study& x) -> std::int64_t& { return x.loading.max_steps; }, "-",
+            "step limit per crush", {1, 1.0e12}));
+        s.push_back(integer<std::int64_t>(
+            "loading.curve_samples",
+            [](Study& x) -> std::int64_t& { return x.loading.curve_samples; }, "-",
+            "points kept of the force-displacement curve", {2, 1.0e6}));
+        // [field]
+        s.push_back(real("field.cov", [](Study& x) -> double& { return x.field.cov; }, "-",
+                         "coefficient of variation of the bond properties (0: homogeneous)",
+                         {0, 10, false, false}));
+        {
+            Entry e{"field.sof_m", Kind::real_or_triple, "m",
+                    "scale of fluctuation: one value (isotropic) or [x, y, z]", positive, {}, {}, {}};
+            e.get = [](const Study& x) {
+                return Value{std::vector<double>(x.field.sof_m.begin(), x.field.sof_m.end())};
+            };
+            e.set = [](Study& x, const Value& v) {
+                if (auto d = std::get_if<double>(&v)) {
+                    x.field.sof_m = {*d, *d, *d};
+                } else {
+                    const auto& l = std::get<std::vector<double>>(v);
+                    x.field.sof_m = {l.at(0), l.at(1), l.at(2)};
+                }
+            };
+            s.push_back(std::move(e));
+        }
+        s.push_back(text("field.kernel", [](Study& x) -> std::string& { return x.field.kernel; },
+                         "correlation kernel", {"gaussian", "exponential", "triangular"}));
+        s.push_back(text("field.method", [](Study& x) -> std::string& { return x.field.method; },
+                         "field method", {"auto", "cholesky", "kl"}));
+        s.push_back(real("field.variance_error",
+                         [](Study& x) -> double& { return x.field.variance_error; }, "-",
+                         "target mean variance error of the field", {0, 1, true, true}));
+        s.push_back(real("field.pointwise_variance_error",
+                         [](Study& x) -> double& { return x.field.pointwise_variance_error; }, "-",
+                         "target worst-point variance error of the field", {0, 1, true, true}));
+        s.push_back(text_list("field.properties",
+                              [](Study& x) -> std::vector<std::string>& { return x.field.properties; },
+                              "random bond properties", kPropertyNames, 1));
+        s.push_back(boolean("field.independent",
+                            [](Study& x) -> bool& { return x.field.independent; },
+                            "independent field per property (default: one shared field)"));
+        s.push_back(text("field.bond_averaging",
+                         [](Study& x) -> std::string& { return x.field.bond_averaging; },
+                         "bond coefficient from its two balls", {"arithmetic", "harmonic", "minimum"}));
+        s.push_back(real("field.friction_angle_max_deg",
+                         [](Study& x) -> double& { return x.field.friction_angle_max_deg; }, "deg",
+                         "upper bound of the random bond friction angle", {0, 90, true, true}));
+        // [monte_carlo]
+        s.push_back(integer<std::int64_t>(
+            "monte_carlo.realizations",
+            [](Study& x) -> std::int64_t& { return x.monte_carlo.realizations; }, "-",
+            "realizations per sweep point and size", {1, 1.0e7}));
+        s.push_back(boolean("monte_carlo.independent_streams",
+                            [](Study& x) -> bool& { return x.monte_carlo.independent_streams; },
+                            "fresh random streams per sweep point (default: paired)"));
+        s.push_back(integer<std::int64_t>(
+            "monte_carlo.threads", [](Study& x) -> std::int64_t& { return x.monte_carlo.threads; },
+            "-", "worker threads (0: all cores)", {0, 1024}));
+        s.push_back(integer<std::int64_t>(
+            "monte_carlo.bootstrap_resamples",
+            [](Study& x) -> std::int64_t& { return x.monte_carlo.bootstrap_resamples; }, "-",
+            "bootstrap resamples for confidence intervals", {10, 1.0e7}));
+        s.push_back(real("monte_carlo.confidence",
+                         [](Study& x) -> double& { return x.monte_carlo.confidence; }, "-",
+                         "confidence level of the intervals", fraction_open));
+        // [output]
+        s.push_back(boolean("output.curves", [](Study& x) -> bool& { return x.output.curves; },
+                            "store force-displacement curves"));
+        s.push_back(boolean("output.breaks", [](Study& x) -> bool& { return x.output.breaks; },
+                            "store every bond break (step, position, mode)"));
+        s.push_back(boolean("output.vtk", [](Study& x) -> bool& { return x.output.vtk; },
+                            "write VTK files of particle and bonds for realization 0"));
+        s.push_back(text("output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },
+                         "VTK folder (default: <output stem>-vtk)"));
+        // [calibration]
+        s.push_back(real("calibration.target_strength_mpa",
+                         [](Study& x) -> double& { return x.calibration.target_strength_mpa; }, "MPa",
+                         "target characteristic strength sigma_c", positive));
+        s.push_back(real("calibration.target_weibull_modulus",
+                         [](Study& x) -> double& { return x.calibration.target_weibull_modulus; }, "-",
+                         "target Weibull modulus m", positive));
+        s.push_back(text_list("calibration.parameters",
+                              [](Study& x) -> std::vector<std::string>& { return x.calibration.parameters; },
+                              "numeric keys the optimiser adjusts", {}, 1));
+        s.push_back(real_list("calibration.lower",
+                              [](Study& x) -> std::vector<double>& { return x.calibration.lower; }, "as key",
+                              "lower bounds, one per parameter", {-inf, inf}, 1));
+        s.push_back(real_list("calibration.upper",
+                              [](Study& x) -> std::vector<double>& { return x.calibration.upper; }, "as key",
+                              "upper bounds, one per parameter", {-inf, inf}, 1));
+        s.push_back(text("calibration.algorithm",
+                         [](Study& x) -> std::string& { return x.calibration.algorithm; },
+                         "NLopt derivative-free algorithm", {"LN_BOBYQA", "LN_COBYLA", "LN_NELDERMEAD", "LN_SBPLX"}));
+        s.push_back(integer<std::int64_t>(
+            "calibration.max_evaluations",
+            [](Study& x) -> std::int64_t& { return x.calibration.max_evaluations; }, "-",
+            "objective evaluations (each a Monte Carlo run)", {1, 1.0e5}));
+        s.push_back(real("calibration.tolerance",
+                         [](Study& x) -> double& { return x.calibration.tolerance; }, "-",
+                         "relative tolerance on sigma_c and m", fraction_open));
+        s.push_back(integer<std::int64_t>(
+            "calibration.validation_realizations",
+            [](Study& x) -> std::int64_t& { return x.calibration.validation_realizations; }, "-",
+            "realizations of the validation run on fresh seeds", {1, 1.0e7}));
+        return s;
+    }();
+    return entries;
+}
+
+const Entry* find_entry(const std::string& key) {
+    for (const auto& e : schema())
+        if (e.key == key) return &e;
+    return nullptr;
+}
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+        cur[0] = i;
+        for (std::size_t j = 1; j <= b.size(); ++j) {
+            std::size_t sub = prev[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+            cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+        }
+        std::swap(prev, cur);
+    }
+    return prev[b.size()];
+}
+
+std::string did_you_mean(const std::string& wrong, const std::vector<std::string>& candidates) {
+    std::string best;
+    std::size_t best_d = std::numeric_limits<std::size_t>::max();
+    for (const auto& c : candidates) {
+        std::size_t d = 2 * edit_distance(wrong, c);
+        // a prefix ("field.sof" for "field.sof_m") is the likelier intent on a tie
+        if (c.rfind(wrong, 0) == 0 || wrong.rfind(c, 0) == 0) d -= 1;
+        if (d < best_d) best_d = d, best = c;
+    }
+    best_d = (best_d + 1) / 2;
+    std::size_t limit = std::max<std::size_t>(2, wrong.size() / 3);
+    if (best_d <= limit) return fmt::format(" (did you mean '{}'?)", best);
+    return "";
+}
+
+std::vector<std::string> section_names() {
+    std::vector<std::string> out;
+    for (const auto& e : schema()) {
+        std::string sec = e.key.substr(0, e.key.find('.'));
+        if (std::find(out.begin(), out.end(), sec) == out.end()) out.push_back(sec);
+    }
+    out.push_back("sweep");
+    return out;
+}
+
+// Shortest text that reads back as the same double, always a TOML float
+// (exponent form for large and small magnitudes: 7e+08, 5e-05).
+std::string format_real(double v) {
+    const double mag = std::fabs(v);
+    if (std::isfinite(v) && v != 0 && (mag >= 1e6 || mag < 1e-3)) {
+        for (int digits = 0; digits <= 17; ++digits) {
+            std::string s = fmt::format("{:.{}e}", v, digits);
+            if (std::stod(s) == v) return s;
+        }
+    }
+    std::string s = fmt::format("{}", v);
+    if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+    return s;
+}
+
+std::string quote(const std::string& s) {
+    std::string out = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') out += '\\';
+        if (c == '\n') { out += "\\n"; continue; }
+        out += c;
+    }
+    return out + "\"";
+}
+
+std::string format_value(const Value& v) {
+    struct {
+        std::string operator()(double d) const { return format_real(d); }
+        std::string operator()(std::int64_t i) const { return fmt::format("{}", i); }
+        std::string operator()(bool b) const { return b ? "true" : "false"; }
+        std::string operator()(const std::string& s) const { return quote(s); }
+        std::string operator()(const std::vector<double>& l) const {
+            std::string out = "[";
+            for (std::size_t i = 0; i < l.size(); ++i) out += (i ? ", " : "") + format_real(l[i]);
+            return out + "]";
+        }
+        std::string operator()(const std::vector<std::string>& l) const {
+            std::string out = "[";
+            for (std::size_t i = 0; i < l.size(); ++i) out += (i ? ", " : "") + quote(l[i]);
+            return out + "]";
+        }
+    } visitor;
+    return std::visit(visitor, v);
+}
+
+// Error context: the file name and the line of a node, if known.
+struct Context {
+    std::string file;
+    std::string where(const toml::source_region& src) const {
+        if (src.begin.line > 0) return fmt::format("{}:{}", file, src.begin.line);
+        return file;
+    }
+};
+
+[[noreturn]] void fail(const std::string& where, const std::string& key, const std::string& value,
+                       const std::string& why) {
+    if (value.empty()) throw StudyError(fmt::format("{}: key '{}': {}", where, key, why));
+    throw StudyError(fmt::format("{}: key '{}' = {}: {}", where, key, value, why));
+}
+
+std::string node_text(const toml::node& n) {
+    std::ostringstream os;
+    if (auto s = n.as_string()) return quote(s->get());
+    if (auto f = n.as_floating_point()) return format_real(f->get());
+    if (auto a = n.as_array()) {
+        std::string out = "[";
+        for (std::size_t i = 0; i < a->size(); ++i) out += (i ? ", " : "") + node_text(*a->get(i));
+        out += "]";
+        return out.size() > 60 ? out.substr(0, 57) + "..." : out;
+    }
+    n.visit([&](auto&& v) { os << v; });
+    std::string out = os.str();
+    if (out.size() > 60) out = out.substr(0, 57) + "...";
+    return out;
+}
+
+const char* kind_name(Kind k) {
+    switch (k) {
+        case Kind::real: return "a number";
+        case Kind::integer: return "an integer";
+        case Kind::boolean: return "true or false";
+        case Kind::text: return "a string";
+        case Kind::real_list: return "a list of numbers";
+        case Kind::text_list: return "a list of strings";
+        case Kind::real_or_triple: return "a number or a list of 3 numbers";
+    }
+    return "?";
+}
+
+std::optional<double> as_number(const toml::node& n) {
+    if (auto f = n.as_floating_point()) return f->get();
+    if (auto i = n.as_integer()) return static_cast<double>(i->get());
+    return std::nullopt;
+}
+
+void check_range(const Entry& e, double v, const std::string& where, const std::string& shown) {
+    if (!e.range.contains(v))
+        fail(where, e.key, shown,
+             fmt::format("out of range: must be in {}{}", e.range.describe(),
+                         e.unit != "-" ? " " + e.unit : ""));
+}
+
+void check_choice(const Entry& e, const std::string& s, const std::string& where) {
+    if (e.choices.empty()) return;
+    if (std::find(e.choices.begin(), e.choices.end(), s) != e.choices.end()) return;
+    std::string list;
+    for (const auto& c : e.choices) list += (list.empty() ? "" : ", ") + c;
+    fail(where, e.key, quote(s), fmt::format("unknown value; one of: {}{}", list,
+                                             did_you_mean(s, e.choices)));
+}
+
+Value convert(const Entry& e, const toml::node& n, const std::string& where) {
+    const std::string shown = node_text(n);
+    auto wrong_type = [&]() -> Value {
+        fail(where, e.key, shown, fmt::format("wrong type: expected {}", kind_name(e.kind)));
+    };
+    switch (e.kind) {
+        case Kind::real: {
+            auto v = as_number(n);
+            if (!v) return wrong_type();
+            check_range(e, *v, where, shown);
+            return *v;
+        }
+        case Kind::integer: {
+            auto i = n.as_integer();
+            if (!i) return wrong_type();
+            check_range(e, static_cast<double>(i->get()), where, shown);
+            return i->get();
+        }
+        case Kind::boolean: {
+            auto b = n.as_boolean();
+            if (!b) return wrong_type();
+            return b->get();
+        }
+        case Kind::text: {
+            auto s = n.as_string();
+            if (!s) return wrong_type();
+            check_choice(e, s->get(), where);
+            return s->get();
+        }
+        case Kind::real_list:
+        case Kind::real_or_triple: {
+            if (e.kind == Kind::real_or_triple) {
+                if (auto v = as_number(n)) {
+                    check_range(e, *v, where, shown);
+                    return *v;
+                }
+            }
+            auto a = n.as_array();
+            if (!a) return wrong_type();
+            std::vector<double> out;
+            for (const auto& item : *a) {
+                auto v = as_number(item);
+                if (!v) return wrong_type();
+                check_range(e, *v, where, shown);
+                out.push_back(*v);
+            }
+            if (e.kind == Kind::real_or_triple && out.size() != 3)
+                fail(where, e.key, shown, "expected one number or a list of exactly 3 ([x, y, z])");
+            if (out.size() < e.min_items)
+                fail(where, e.key, shown, fmt::format("needs at least {} value(s)", e.min_items));
+            return out;
+        }
+        case Kind::text_list: {
+            auto a = n.as_array();
+            if (!a) return wrong_type();
+            std::vector<std::string> out;
+            for (const auto& item : *a) {
+                auto s = item.as_string();
+                if (!s) return wrong_type();
+                check_choice(e, s->get(), where);
+                if (std::find(out.begin(), out.end(), s->get()) != out.end())
+                    fail(where, e.key, shown, fmt::format("'{}' is listed twice", s->get()));
+                out.push_back(s->get());
+            }
+            if (out.size() < e.min_items)
+                fail(where, e.key, shown, fmt::format("needs at least {} value(s)", e.min_items));
+            return out;
+        }
+    }
+    return wrong_type();
+}
+
+bool is_numeric_scalar(const Entry& e) {
+    return e.kind == Kind::real || e.kind == Kind::integer || e.kind == Kind::real_or_triple;
+}
+
+std::vector<std::string> numeric_keys() {
+    std::vector<std::string> out;
+    for (const auto& e : schema())
+        if (is_numeric_scalar(e)) out.push_back(e.key);
+    return out;
+}
+
+// Applies one numeric value to a key with the schema's checks; `where` locates errors.
+void set_numeric_at(Study& study, const std::string& key, double value, const std::string& where) {
+    const Entry* e = find_entry(key);
+    if (!e || !is_numeric_scalar(*e))
+        fail(where, key, format_real(value),
+             "not a numeric study key" + did_you_mean(key, numeric_keys()));
+    const std::string shown = format_real(value);
+    check_range(*e, value, where, shown);
+    if (e->kind == Kind::integer) {
+        if (value != std::floor(value)) fail(where, key, shown, "must be an integer");
+        e->set(study, static_cast<std::int64_t>(value));
+    } else {
+        e->set(study, value);
+    }
+}
+
+// Checks between keys. `line_of` gives the line of a key in the file (0: default).
+void validate_cross(const Study& s, const std::function<std::string(const std::string&)>& where) {
+    const auto& sp = s.specimen;
+    if (sp.radius_min_mm > sp.radius_max_mm)
+        fail(where("specimen.radius_min_mm"), "specimen.radius_min_mm", format_real(sp.radius_min_mm),
+             fmt::format("larger than specimen.radius_max_mm = {}", format_real(sp.radius_max_mm)));
+    for (double d : sp.diameters_mm) {
+        if (d > sp.side_mm)
+            fail(where("specimen.diameters_mm"), "specimen.diameters_mm", format_real(d),
+                 fmt::format("a particle of this diameter does not fit in the mother cube "
+                             "(specimen.side_mm = {})",
+                             format_real(sp.side_mm)));
+        if (d < 2 * sp.radius_max_mm)
+            fail(where("specimen.diameters_mm"), "specimen.diameters_mm", format_real(d),
+                 fmt::format("smaller than one ball (2 * specimen.radius_max_mm = {})",
+                             format_real(2 * sp.radius_max_mm)));
+    }
+    // Mean ball volume for radii uniform in [a, b]: (4/3) pi (b^4 - a^4) / (4 (b - a)).
+    const double a = sp.radius_min_mm, b = sp.radius_max_mm;
+    const double mean_r3 = (b > a) ? (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a)) : a * a * a;
+    const double solid = sp.ball_count * (4.0 / 3.0) * M_PI * mean_r3 / std::pow(sp.side_mm, 3);
+    if (solid > 0.70)
+        fail(where("specimen.ball_count"), "specimen.ball_count", fmt::format("{}", sp.ball_count),
+             fmt::format("{} balls of these radii would fill {:.2f} of the cube; a random packing "
+                         "cannot exceed about 0.64-0.70",
+                         sp.ball_count, solid));
+    if (s.field.pointwise_variance_error < s.field.variance_error)
+        fail(where("field.pointwise_variance_error"), "field.pointwise_variance_error",
+             format_real(s.field.pointwise_variance_error),
+             fmt::format("smaller than field.variance_error = {} (the worst point cannot beat the "
+                         "mean)",
+                         format_real(s.field.variance_error)));
+    const auto& c = s.calibration;
+    if (c.lower.size() != c.parameters.size() || c.upper.size() != c.parameters.size())
+        fail(where("calibration.parameters"), "calibration.parameters", "",
+             fmt::format("{} parameters but {} lower and {} upper bounds", c.parameters.size(),
+                         c.lower.size(), c.upper.size()));
+    for (std::size_t i = 0; i < c.parameters.size(); ++i) {
+        const Entry* e = find_entry(c.parameters[i]);
+        if (!e || !is_numeric_scalar(*e) || c.parameters[i].rfind("calibration.", 0) == 0)
+            fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
+                 "not a numeric study key" + did_you_mean(c.parameters[i], numeric_keys()));
+        if (!(c.lower[i] < c.upper[i]))
+            fail(where("calibration.lower"), "calibration.lower", format_real(c.lower[i]),
+                 fmt::format("not below calibration.upper = {} for '{}'", format_real(c.upper[i]),
+                             c.parameters[i]));
+        Study probe = s;
+        set_numeric_at(probe, c.parameters[i], c.lower[i], where("calibration.lower"));
+        set_numeric_at(probe, c.parameters[i], c.upper[i], where("calibration.upper"));
+    }
+}
+
+}  // namespace
+
+std::filesystem::path Study::output_path() const {
+    std::filesystem::path out = study.output;
+    if (out.is_relative()) out = source.parent_path() / out;
+    return out;
+}
+
+std::string SweepPoint::label() const {
+    if (assignments.empty()) return "base";
+    std::string out;
+    for (const auto& [k, v] : assignments) out += (out.empty() ? "" : ", ") + k + "=" + format_real(v);
+    return out;
+}
+
+Study parse_study(const std::string& text_in, const std::filesystem::path& path) {
+    Context ctx{path.string()};
+    toml::table root;
+    try {
+        root = toml::parse(text_in, path.string());
+    } catch (const toml::parse_error& err) {
+        throw StudyError(fmt::format("{}:{}: TOML syntax error: {}", path.string(),
+                                     err.source().begin.line, err.description()));
+    }
+
+    Study study;
+    study.source = path;
+    std::map<std::string, std::string> located;  // key -> "file:line"
+    auto where = [&](const std::string& key) {
+        auto it = located.find(key);
+        return it != located.end() ? it->second : ctx.file + " (default value)";
+    };
+
+    const auto sections = section_names();
+    for (const auto& [sec_key, sec_node] : root) {
+        const std::string sec{sec_key.str()};
+        const std::string at = ctx.where(sec_node.source());
+        if (sec == "sweep") continue;
+        auto table = sec_node.as_table();
+        if (!table) {
+            if (std::find(sections.begin(), sections.end(), sec) == sections.end()) {
+                // maybe a key written without its section, e.g. cov = 0.3
+                std::vector<std::string> bare;
+                for (const auto& e : schema()) bare.push_back(e.key.substr(e.key.find('.') + 1));
+                std::string hint;
+                for (const auto& e : schema())
+                    if (e.key.substr(e.key.find('.') + 1) == sec) {
+                        hint = fmt::format(" (did you mean '{}' under [{}]?)", sec,
+                                           e.key.substr(0, e.key.find('.')));
+                        break;
+                    }
+                fail(at, sec, node_text(sec_node),
+                     "unknown top-level key" + (hint.empty() ? did_you_mean(sec, sections) : hint));
+            }
+            fail(at, sec, node_text(sec_node), fmt::format("expected a table [{}]", sec));
+        }
+        if (std::find(sections.begin(), sections.end(), sec) == sections.end())
+            fail(at, sec, "", "unknown section" + did_you_mean(sec, sections));
+        for (const auto& [key_name, node] : *table) {
+            const std::string key = sec + "." + std::string(key_name.str());
+            const std::string here = ctx.where(node.source());
+            const Entry* e = find_entry(key);
+            if (!e) {
+                std::vector<std::string> in_section;
+                for (const auto& en : schema())
+                    if (en.key.rfind(sec + ".", 0) == 0) in_section.push_back(en.key);
+                std::string hint = did_you_mean(key, in_section);
+                if (hint.empty()) hint = did_you_mean(key, schema_keys());
+                fail(here, key, node_text(node), "unknown key" + hint);
+            }
+            e->set(study, convert(*e, node, here));
+            located[key] = here;
+        }
+    }
+
+    // [[sweep]]: each an axis of the grid.
+    if (auto sweep_node = root.get("sweep")) {
+        auto arr = sweep_node->as_array();
+        if (!arr || !arr->is_array_of_tables())
+            fail(ctx.where(sweep_node->source()), "sweep", "",
+                 "expected [[sweep]] tables, each with key = \"section.name\" and values = [...]");
+        std::set<std::string> seen;
+        for (const auto& item : *arr) {
+            const auto& t = *item.as_table();
+            const std::string here = ctx.where(t.source());
+            Sweep sweep;
+            for (const auto& [k, n] : t) {
+                const std::string name{k.str()};
+                const std::string at = ctx.where(n.source());
+                if (name == "key") {
+                    auto s = n.as_string();
+                    if (!s) fail(at, "sweep.key", node_text(n), "wrong type: expected a string");
+                    sweep.key = s->get();
+                } else if (name == "values") {
+                    auto a = n.as_array();
+                    if (!a) fail(at, "sweep.values", node_text(n), "wrong type: expected a list of numbers");
+                    for (const auto& v : *a) {
+                        auto d = as_number(v);
+                        if (!d) fail(at, "sweep.values", node_text(n), "wrong type: expected a list of numbers");
+                        sweep.values.push_back(*d);
+                    }
+                } else {
+                    fail(at, "sweep." + name, node_text(n),
+                         "unknown key" + did_you_mean(name, {"key", "values"}));
+                }
+            }
+            if (sweep.key.empty()) fail(here, "sweep.key", "", "missing: which key does this sweep vary?");
+            if (sweep.values.empty()) fail(here, "sweep.values", "", "missing or empty list of values");
+            if (sweep.key == "specimen.diameters_mm")
+                fail(here, "sweep.key", quote(sweep.key),
+                     "particle sizes are already an axis: list them in specimen.diameters_mm");
+            if (!seen.insert(sweep.key).second)
+                fail(here, "sweep.key", quote(sweep.key), "swept twice");
+            for (double v : sweep.values) {
+                Study probe = study;
+                set_numeric_at(probe, sweep.key, v, here);
+                located.try_emplace(sweep.key, here);
+                validate_cross(probe, where);
+            }
+            study.sweeps.push_back(std::move(sweep));
+        }
+    }
+
+    const std::string stem = path.stem().string().empty() ? "study" : path.stem().string();
+    if (study.study.name.empty()) study.study.name = stem;
+    if (study.study.output.empty()) study.study.output = stem + ".h5";
+    validate_cross(study, where);
+    return study;
+}
+
+Study load_study(const std::filesystem::path& path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec))
+        throw StudyError(fmt::format("{}: study file not found", path.string()));
+    if (std::filesystem::is_directory(path, ec))
+        throw StudyError(fmt::format("{}: is a folder, not a study file", path.string()));
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw StudyError(fmt::format("{}: cannot be read", path.string()));
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return parse_study(ss.str(), path);
+}
+
+std::string to_toml(const Study& s) {
+    std::string out = "# rftdem study, every key written out (defaults filled in)\n";
+    std::string section;
+    for (const auto& e : schema()) {
+        std::string sec = e.key.substr(0, e.key.find('.'));
+        if (sec != section) {
+            out += fmt::format("\n[{}]\n", sec);
+            section = sec;
+        }
+        Value v = e.get(s);
+        if (e.kind == Kind::real_or_triple) {
+            const auto& l = std::get<std::vector<double>>(v);
+            if (l[0] == l[1] && l[1] == l[2]) v = l[0];
+        }
+        out += fmt::format("{} = {}\n", e.key.substr(e.key.find('.') + 1), format_value(v));
+    }
+    for (const auto& sw : s.sweeps)
+        out += fmt::format("\n[[sweep]]\nkey = {}\nvalues = {}\n", quote(sw.key), format_value(sw.values));
+    return out;
+}
+
+std::vector<SweepPoint> sweep_points(const Study& study) {
+    std::vector<SweepPoint> points;
+    std::vector<std::size_t> index(study.sweeps.size(), 0);
+    while (true) {
+        SweepPoint p;
+        p.index = static_cast<int>(points.size());
+        p.study = study;
+        for (std::size_t a = 0; a < study.sweeps.size(); ++a) {
+            const auto& sw = study.sweeps[a];
+            p.assignments.emplace_back(sw.key, sw.values[index[a]]);
+            set_numeric(p.study, sw.key, sw.values[index[a]]);
+        }
+        points.push_back(std::move(p));
+        // odometer over the axes, last axis fastest
+        std::size_t a = study.sweeps.size();
+        while (a > 0) {
+            --a;
+            if (++index[a] < study.sweeps[a].values.size()) break;
+            index[a] = 0;
+            if (a == 0) return points;
+        }
+        if (study.sweeps.empty()) return points;
+    }
+}
+
+void set_numeric(Study& study, const std::string& key, double value) {
+    set_numeric_at(study, key, value, study.source.empty() ? "study" : study.source.string());
+}
+
+double get_numeric(const Study& study, const std::string& key) {
+    const Entry* e = find_entry(key);
+    if (!e || !is_numeric_scalar(*e)) throw StudyError(fmt::format("'{}' is not a numeric study key", key));
+    Value v = e->get(study);
+    if (auto d = std::get_if<double>(&v)) return *d;
+    if (auto i = std::get_if<std::int64_t>(&v)) return static_cast<double>(*i);
+    return std::get<std::vector<double>>(v).at(0);
+}
+
+std::vector<std::string> schema_keys() {
+    std::vector<std::string> out;
+    for (const auto& e : schema()) out.push_back(e.key);
+    return out;
+}
+
+std::string schema_markdown() {
+    Study defaults;
+    defaults.study.name = "<stem>";
+    defaults.study.output = "<stem>.h5";
+    std::string out = "| key | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n";
+    for (const auto& e : schema()) {
+        std::string type;
+        switch (e.kind) {
+            case Kind::real: type = "float"; break;
+            case Kind::integer: type = "integer"; break;
+            case Kind::boolean: type = "bool"; break;
+            case Kind::text: type = "string"; break;
+            case Kind::real_list: type = "float list"; break;
+            case Kind::text_list: type = "string list"; break;
+            case Kind::real_or_triple: type = "float or [x,y,z]"; break;
+        }
+        std::string range;
+        if (!e.choices.empty()) {
+            for (const auto& c : e.choices) range += (range.empty() ? "" : ", ") + c;
+        } else if (e.kind != Kind::boolean && e.kind != Kind::text && e.kind != Kind::text_list &&
+                   (std::isfinite(e.range.min) || std::isfinite(e.range.max))) {
+            range = e.range.describe();
+        }
+        Value v = e.get(defaults);
+        if (e.kind == Kind::real_or_triple) v = std::get<std::vector<double>>(v)[0];
+        std::string dflt = format_value(v);
+        if (auto s = std::get_if<std::string>(&v); s && s->empty()) dflt = "(see meaning)";
+        out += fmt::format("| `{}` | {} | {} | `{}` | {} | {} |\n", e.key, type, e.unit, dflt,
+                           range.empty() ? "-" : range, e.meaning);
+    }
+    out += "| `[[sweep]] key` | string | - | - | a numeric key above | one axis of the sweep grid |\n";
+    out += "| `[[sweep]] values` | float list | as key | - | the key's range | its values |\n";
+    return out;
+}
+
+}  // namespace rftdem::uq

@@ -1,1 +1,27 @@
-# tests for app/
+# The study-file parser and the command's user-facing behaviour.
+rftdem_catch_test(test_study LABELS "fast;app" SOURCES test_study.cpp LINK uq)
+
+# The command itself: exit codes and messages for bad usage and bad study files.
+set(RFTDEM_BIN $<TARGET_FILE:rftdem>)
+set(BAD ${CMAKE_CURRENT_SOURCE_DIR}/bad_studies)
+add_test(NAME cli:version COMMAND rftdem --version)
+set_tests_properties(cli:version PROPERTIES LABELS "fast;app" PASS_REGULAR_EXPRESSION "rftdem [0-9]+\\.[0-9]+\\.[0-9]+ \\(git ")
+add_test(NAME cli:help COMMAND rftdem --help)
+set_tests_properties(cli:help PROPERTIES LABELS "fast;app" PASS_REGULAR_EXPRESSION "run.*calibrate.*field.*report")
+# Exit code 2 for usage errors and for every bad study file, with the file named.
+foreach(case unknown_key wrong_type out_of_range radii_swapped particle_too_big zero_realizations syntax)
+  add_test(NAME cli:bad_${case} COMMAND ${CMAKE_COMMAND} -DBIN=${RFTDEM_BIN}
+           "-DARGS=check;${BAD}/${case}.toml" -DEXPECT_CODE=2 "-DEXPECT_TEXT=${case}.toml:"
+           -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(cli:bad_${case} PROPERTIES LABELS "fast;app")
+endforeach()
+add_test(NAME cli:missing_file COMMAND ${CMAKE_COMMAND} -DBIN=${RFTDEM_BIN}
+         "-DARGS=run;${BAD}/does_not_exist.toml" -DEXPECT_CODE=2 "-DEXPECT_TEXT=not found"
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME cli:unknown_subcommand COMMAND ${CMAKE_COMMAND} -DBIN=${RFTDEM_BIN}
+         "-DARGS=crush" -DEXPECT_CODE=2 "-DEXPECT_TEXT=Usage"
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+add_test(NAME cli:unknown_option COMMAND ${CMAKE_COMMAND} -DBIN=${RFTDEM_BIN}
+         "-DARGS=run;--frobnicate;x.toml" -DEXPECT_CODE=2 "-DEXPECT_TEXT=frobnicate"
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+set_tests_properties(cli:missing_file cli:unknown_subcommand cli:unknown_option PROPERTIES LABELS "fast;app")

@@ -1,0 +1,32 @@
+// The subcommands of `rftdem`, one function each (app/commands.cpp and friends).
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "uq/console.hpp"
+
+namespace rftdem::app {
+
+// Bad usage that CLI11 cannot see (an input file of the wrong kind, say): exit code 2.
+class UsageError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+struct Options {
+    std::string study_path;     // the positional file argument
+    std::string output;         // -o, empty: the study's own
+    std::int64_t threads = -1;  // -j, -1: the study's own
+    std::string version;
+    uq::Console::Level level = uq::Console::Level::normal;
+};
+
+int run_command(const Options&);
+int calibrate_command(const Options&);
+int field_command(const Options&);
+int report_command(const Options&);
+int check_command(const Options&);
+
+}  // namespace rftdem::app

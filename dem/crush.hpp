@@ -1,0 +1,63 @@
+#pragma once
+// MODEL.md 5: the single-particle crushing test between two rigid plates.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dem/instability.hpp"
+#include "dem/material.hpp"
+#include "dem/specimen.hpp"
+
+namespace rftdem::dem {
+
+struct CrushSettings {
+  // Quasi-static default: halving it changes sigma by < 2 % (tests/dem slow test,
+  // bench/dem measurement).
+  double plate_velocity_m_per_s = 0.1;
+  double failure_drop_fraction = 0.5;  // failure: force below this fraction of its running maximum
+  // The drop criterion is armed once the plate has moved this fraction of d, so the
+  // first touch of single balls (forces of a few mN) cannot count as failure.
+  double failure_arm_displacement_ratio = 0.002;
+  double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
+  double time_step_safety = 0.5;        // dt = safety * min sqrt(m/K) (MODEL.md 3)
+  double fixed_time_step_s = 0;         // > 0 overrides the stiffness-based time step
+  int curve_samples = 200;              // the recorded curve has at most this many points
+  std::int64_t max_steps = 20'000'000;
+  // Optional VTK output (legacy .vtk, one file per moment) into vtk_directory:
+  // at each listed plate displacement / d, and at the peak and at the stop if asked.
+  std::string vtk_directory;
+  std::vector<double> vtk_displacement_ratios;
+  bool vtk_at_stop = false;
+  bool profile = false;  // time the phases of the step (CrushResult::profile_*)
+};
+
+struct BondBreak {
+  std::int64_t step;
+  double time_s;
+  double x, y, z;
+  bool tension;
+};
+
+struct CrushResult {
+  double peak_force_n = 0;
+  double crushing_strength_mpa = 0;  // F_p [N] / d [mm]^2
+  double displacement_at_peak_m = 0;
+  int bonds_total = 0, bonds_broken_tension = 0, bonds_broken_shear = 0;
+  std::int64_t steps = 0;
+  double time_step_s = 0;  // the smallest time step used
+  double wall_seconds = 0;
+  bool failed_by_drop = false;
+  std::string stop_reason;  // "force drop", "displacement limit", "step limit"
+  std::vector<double> curve_displacement_m, curve_force_n;
+  std::vector<BondBreak> breaks;
+  int ball_count = 0;
+  // Phase times (s) when CrushSettings::profile is set.
+  double profile_bonds_s = 0, profile_contacts_s = 0, profile_walls_s = 0, profile_search_s = 0,
+         profile_integration_s = 0;
+};
+
+// Throws InstabilityError if the run goes unstable, std::invalid_argument on bad input
+// (property arrays of the wrong length, values out of range).
+CrushResult crush(const Specimen&, const Material&, const BondProperties&, const CrushSettings& = {});
+
+}  // namespace rftdem::dem

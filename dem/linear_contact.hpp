@@ -1,0 +1,58 @@
+#pragma once
+// MODEL.md 2, linear contact: every touching pair without tension capacity
+// (unbonded pairs, the compressive part of a bonded pair) and every ball-wall pair.
+//   k_n = A E / L,  A = pi min(R_A,R_B)^2,  L = R_A + R_B   (ball-wall: A = pi R^2, L = R)
+//   k_s = k_n / k_r,  F_n = k_n U_n (U_n >= 0),  dF_s = -k_s dU_s,  |F_s| <= mu F_n.
+// A contact law is a set of static functions (no virtual call in the step loop): it
+// builds its parameters, updates its force and reports its stiffness for the time step.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "dem/vec3.hpp"
+
+namespace rftdem::dem {
+
+struct LinearContact {
+  struct Params {
+    double normal_stiffness_n_per_m = 0;
+    double shear_stiffness_n_per_m = 0;
+    double friction_coefficient = 0;
+  };
+  struct Stiffness {
+    double normal_n_per_m, shear_n_per_m;
+  };
+
+  static Params ball_ball(double modulus_pa, double stiffness_ratio, double friction, double ra, double rb) {
+    const double r = std::min(ra, rb);
+    const double kn = std::numbers::pi * r * r * modulus_pa / (ra + rb);
+    return {kn, kn / stiffness_ratio, friction};
+  }
+  static Params ball_wall(double modulus_pa, double stiffness_ratio, double friction, double r) {
+    const double kn = std::numbers::pi * r * r * modulus_pa / r;
+    return {kn, kn / stiffness_ratio, friction};
+  }
+  static Stiffness stiffness(const Params& p) { return {p.normal_stiffness_n_per_m, p.shear_stiffness_n_per_m}; }
+
+  // overlap_m > 0; shear_force (already carried into the current contact plane) is
+  // incremented by the shear displacement increment and capped by Coulomb.
+  // Returns the compressive normal force magnitude. `sliding` reports the cap.
+  static double update(const Params& p, double overlap_m, const Vec3& shear_increment_m, Vec3& shear_force,
+                       bool& sliding) {
+    const double fn = p.normal_stiffness_n_per_m * overlap_m;
+    shear_force -= shear_increment_m * p.shear_stiffness_n_per_m;
+    const double limit = p.friction_coefficient * fn;
+    const double fs2 = norm2(shear_force);
+    sliding = fs2 > limit * limit;
+    if (sliding) shear_force *= limit / std::sqrt(fs2);
+    return fn;
+  }
+
+  // Elastic energy stored in the contact (J); the slip part is dissipated.
+  static double strain_energy(const Params& p, double overlap_m, const Vec3& shear_force) {
+    return 0.5 * p.normal_stiffness_n_per_m * overlap_m * overlap_m +
+           0.5 * norm2(shear_force) / p.shear_stiffness_n_per_m;
+  }
+};
+
+}  // namespace rftdem::dem

@@ -1,0 +1,107 @@
+#pragma once
+// MODEL.md 2, parallel bond (PFC conventions), in parallel with the linear contact.
+//   R = lambda min(R_A,R_B), A = pi R^2, I = pi R^4/4, J = pi R^4/2, L = R_A + R_B
+//   k_n = E / L (Pa/m), k_s = k_n / k_r
+//   dF_n = k_n A dU_n, dF_s = -k_s A dU_s, dM_t = -k_s J dtheta_t, dM_b = -k_n I dtheta_b
+//   sigma = F_n/A + beta |M_b| R / I (tension positive), tau = |F_s|/A + beta |M_t| R / J
+//   break in tension if sigma > sigma_c, else in shear if tau > c - sigma tan(phi).
+// F_n is kept in total form k_n A (d - d0): since dU_n = (v_B - v_A).n dt exactly (the
+// spin terms have no normal component), this is the sum of the increments without
+// round-off drift. F_s and M_b are carried with the contact plane every step
+// (carry_tangential), so a rigid motion creates no bond force.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "dem/vec3.hpp"
+
+namespace rftdem::dem {
+
+struct ParallelBond {
+  struct Params {
+    double normal_stiffness_n_per_m;    // k_n A
+    double shear_stiffness_n_per_m;     // k_s A
+    double bending_stiffness_nm_per_rad;  // k_n I
+    double twist_stiffness_nm_per_rad;    // k_s J
+    double rest_distance_m;             // centre distance when the bond formed
+    double radius_m, area_m2, inertia_m4, polar_m4;
+    double tensile_strength_pa, cohesion_pa, tan_friction, moment_factor;
+  };
+  struct State {
+    double normal_force_n = 0;  // tension positive
+    Vec3 shear_force;           // on ball B
+    double twist_moment_nm = 0;  // on ball B, along the normal
+    Vec3 bending_moment;        // on ball B
+    Vec3 normal;                // unit A -> B of the last update
+  };
+  struct Stiffness {
+    double translational_n_per_m, rotational_nm_per_rad;
+  };
+  enum class Failure { none, tension, shear };
+
+  static Params make(double ra, double rb, double rest_distance_m, double modulus_pa, double stiffness_ratio,
+                     double radius_multiplier, double moment_factor, double tensile_strength_pa, double cohesion_pa,
+                     double friction_angle_rad) {
+    Params p{};
+    const double r = radius_multiplier * std::min(ra, rb);
+    p.radius_m = r;
+    p.area_m2 = std::numbers::pi * r * r;
+    p.inertia_m4 = std::numbers::pi * r * r * r * r / 4.0;
+    p.polar_m4 = 2.0 * p.inertia_m4;
+    const double kn = modulus_pa / (ra + rb);  // MODEL.md 2: k_n = E/L, per unit area
+    const double ks = kn / stiffness_ratio;
+    p.normal_stiffness_n_per_m = kn * p.area_m2;
+    p.shear_stiffness_n_per_m = ks * p.area_m2;
+    p.bending_stiffness_nm_per_rad = kn * p.inertia_m4;
+    p.twist_stiffness_nm_per_rad = ks * p.polar_m4;
+    p.rest_distance_m = rest_distance_m;
+    p.tensile_strength_pa = tensile_strength_pa;
+    p.cohesion_pa = cohesion_pa;
+    p.tan_friction = std::tan(friction_angle_rad);
+    p.moment_factor = moment_factor;
+    return p;
+  }
+
+  static Stiffness stiffness(const Params& p) {
+    return {p.normal_stiffness_n_per_m + p.shear_stiffness_n_per_m,
+            p.bending_stiffness_nm_per_rad + p.twist_stiffness_nm_per_rad};
+  }
+
+  // n: current unit normal A->B, distance_m: |x_B - x_A|, shear_increment_m: tangential
+  // relative displacement of B at the contact point this step, rotation_increment:
+  // (omega_B - omega_A) dt, twist_rad: mean spin about n times dt.
+  static void update(const Params& p, State& s, const Vec3& n, double distance_m, const Vec3& shear_increment_m,
+                     const Vec3& rotation_increment, double twist_rad) {
+    s.shear_force = carry_tangential(s.shear_force, s.normal, n, twist_rad);
+    s.bending_moment = carry_tangential(s.bending_moment, s.normal, n, twist_rad);
+    s.normal = n;
+    s.normal_force_n = p.normal_stiffness_n_per_m * (distance_m - p.rest_distance_m);
+    s.shear_force -= shear_increment_m * p.shear_stiffness_n_per_m;
+    const double twist_increment = dot(rotation_increment, n);
+    s.twist_moment_nm -= p.twist_stiffness_nm_per_rad * twist_increment;
+    s.bending_moment -= (rotation_increment - n * twist_increment) * p.bending_stiffness_nm_per_rad;
+  }
+
+  static double normal_stress(const Params& p, const State& s) {
+    return s.normal_force_n / p.area_m2 + p.moment_factor * norm(s.bending_moment) * p.radius_m / p.inertia_m4;
+  }
+  static double shear_stress(const Params& p, const State& s) {
+    return norm(s.shear_force) / p.area_m2 + p.moment_factor * std::abs(s.twist_moment_nm) * p.radius_m / p.polar_m4;
+  }
+  static Failure failure(const Params& p, const State& s) {
+    const double sigma = normal_stress(p, s);
+    if (sigma > p.tensile_strength_pa) return Failure::tension;
+    // MODEL.md 2: tau_c = c - sigma tan(phi), compression (sigma < 0) raises it
+    if (shear_stress(p, s) > p.cohesion_pa - sigma * p.tan_friction) return Failure::shear;
+    return Failure::none;
+  }
+
+  static double strain_energy(const Params& p, const State& s) {
+    return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +
+           0.5 * norm2(s.shear_force) / p.shear_stiffness_n_per_m +
+           0.5 * s.twist_moment_nm * s.twist_moment_nm / p.twist_stiffness_nm_per_rad +
+           0.5 * norm2(s.bending_moment) / p.bending_stiffness_nm_per_rad;
+  }
+};
+
+}  // namespace rftdem::dem

@@ -1,0 +1,414 @@
+#include "dem/scene.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include "dem/instability.hpp"
+
+namespace rftdem::dem {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// MODEL.md 3: local non-viscous damping, each component reduced by beta |F_i| sign(v_i).
+inline double damped(double f, double v, double beta) {
+  return f - beta * std::abs(f) * (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0));
+}
+}  // namespace
+
+Scene::Scene(const ContactSettings& settings) : settings_(settings) {
+  if (!(settings.ball_modulus_pa > 0) || !(settings.ball_stiffness_ratio > 0) || settings.friction_coefficient < 0 ||
+      settings.local_damping < 0 || settings.local_damping >= 1)
+    throw std::invalid_argument("ContactSettings: modulus and stiffness ratio must be > 0, friction >= 0, damping in [0,1)");
+}
+
+int Scene::add_ball(const Vec3& p, double radius_m, double density_kg_m3) {
+  if (!(radius_m > 0) || !(density_kg_m3 > 0)) throw std::invalid_argument("add_ball: radius and density must be > 0");
+  position.push_back(p);
+  velocity.push_back({});
+  spin.push_back({});
+  force.push_back({});
+  torque.push_back({});
+  external_force.push_back({});
+  radius.push_back(radius_m);
+  const double m = density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * radius_m * radius_m * radius_m;
+  mass.push_back(m);
+  inertia.push_back(0.4 * m * radius_m * radius_m);
+  flags.push_back(0);
+  prepared_ = false;
+  return static_cast<int>(position.size()) - 1;
+}
+
+int Scene::add_bond(int a, int b, const BondSpec& s) {
+  const int n = static_cast<int>(position.size());
+  if (a < 0 || b < 0 || a >= n || b >= n || a == b) throw std::invalid_argument("add_bond: bad ball index");
+  if (!(s.modulus_pa > 0) || !(s.stiffness_ratio > 0) || !(s.radius_multiplier > 0) || s.moment_factor < 0 ||
+      s.tensile_strength_pa < 0 || s.cohesion_pa < 0 || !(s.friction_angle_rad >= 0 && s.friction_angle_rad < 0.5 * std::numbers::pi))
+    throw std::invalid_argument("add_bond: bond property out of range (bond " + std::to_string(bond_a_.size()) + ")");
+  const Vec3 d = position[b] - position[a];
+  const double dist = norm(d);
+  bond_a_.push_back(a);
+  bond_b_.push_back(b);
+  bond_params_.push_back(ParallelBond::make(radius[a], radius[b], dist, s.modulus_pa, s.stiffness_ratio,
+                                            s.radius_multiplier, s.moment_factor, s.tensile_strength_pa,
+                                            s.cohesion_pa, s.friction_angle_rad));
+  ParallelBond::State st;
+  st.normal = d * (1.0 / dist);
+  bond_state_.push_back(st);
+  bond_alive_.push_back(1);
+  prepared_ = false;
+  return static_cast<int>(bond_a_.size()) - 1;
+}
+
+int Scene::add_wall(const Vec3& point, const Vec3& normal, const Vec3& vel) {
+  Wall w;
+  w.point = point;
+  w.normal = normal * (1.0 / norm(normal));
+  w.velocity = vel;
+  walls.push_back(w);
+  prepared_ = false;
+  return static_cast<int>(walls.size()) - 1;
+}
+
+std::size_t Scene::intact_bond_count() const {
+  return static_cast<std::size_t>(std::count(bond_alive_.begin(), bond_alive_.end(), std::uint8_t{1}));
+}
+
+void Scene::prepare() {
+  const std::size_t n = position.size();
+  if (n == 0) throw std::invalid_argument("Scene: no balls");
+  min_radius_ = *std::min_element(radius.begin(), radius.end());
+  if (skin_m <= 0) skin_m = 0.1 * min_radius_;
+  acceleration_.assign(n, {});
+  angular_acceleration_.assign(n, {});
+  wall_params_.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    wall_params_[i] = LinearContact::ball_wall(settings_.ball_modulus_pa, settings_.ball_stiffness_ratio,
+                                               settings_.friction_coefficient, radius[i]);
+  wall_shear_.assign(walls.size(), std::vector<Vec3>(n));
+  wall_sliding_.assign(walls.size(), std::vector<std::uint8_t>(n, 0));
+  wall_candidates_.assign(walls.size(), {});
+  live_bonds_.clear();
+  for (std::size_t k = 0; k < bond_alive_.size(); ++k)
+    if (bond_alive_[k]) live_bonds_.push_back(static_cast<int>(k));
+  prepared_ = true;
+  rebuild_neighbours();
+  // Forces at the initial state (no increment), so the first half kick is consistent.
+  compute_forces(0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    acceleration_[i] = force[i] * (1.0 / mass[i]);
+    angular_acceleration_[i] = torque[i] * (1.0 / inertia[i]);
+  }
+}
+
+void Scene::rebuild_neighbours() {
+  const auto t0 = Clock::now();
+  const std::size_t n = position.size();
+  const double rmax = *std::max_element(radius.begin(), radius.end());
+  const double cell = 2.0 * rmax + skin_m;
+  Vec3 lo = position[0], hi = position[0];
+  for (const Vec3& p : position) {
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+  }
+  auto cells_along = [&](double span) { return std::max(1, std::min(1024, static_cast<int>(span / cell) + 1)); };
+  const int nx = cells_along(hi.x - lo.x), ny = cells_along(hi.y - lo.y), nz = cells_along(hi.z - lo.z);
+  auto cell_of = [&](double v, double l, int m) { return std::min(m - 1, std::max(0, static_cast<int>((v - l) / cell))); };
+  cell_head_.assign(static_cast<std::size_t>(nx) * ny * nz, -1);
+  cell_next_.assign(n, -1);
+  // Insert in reverse so each cell lists its balls in increasing index order.
+  for (int i = static_cast<int>(n) - 1; i >= 0; --i) {
+    const Vec3& p = position[i];
+    const std::size_t c = (static_cast<std::size_t>(cell_of(p.z, lo.z, nz)) * ny + cell_of(p.y, lo.y, ny)) * nx +
+                          cell_of(p.x, lo.x, nx);
+    cell_next_[i] = cell_head_[c];
+    cell_head_[c] = i;
+  }
+  contacts_scratch_.clear();
+  std::vector<int> partners;
+  partners.reserve(64);
+  for (int i = 0; i < static_cast<int>(n); ++i) {
+    const Vec3& p = position[i];
+    const int cx = cell_of(p.x, lo.x, nx), cy = cell_of(p.y, lo.y, ny), cz = cell_of(p.z, lo.z, nz);
+    partners.clear();
+    for (int z = std::max(0, cz - 1); z <= std::min(nz - 1, cz + 1); ++z)
+      for (int y = std::max(0, cy - 1); y <= std::min(ny - 1, cy + 1); ++y)
+        for (int x = std::max(0, cx - 1); x <= std::min(nx - 1, cx + 1); ++x)
+          for (int j = cell_head_[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = cell_next_[j]) {
+            if (j <= i) continue;
+            const double reach = radius[i] + radius[j] + skin_m;
+            if (norm2(position[j] - p) < reach * reach) partners.push_back(j);
+          }
+    std::sort(partners.begin(), partners.end());
+    for (int j : partners) {
+      PairContact c{};
+      c.a = i;
+      c.b = j;
+      c.params = LinearContact::ball_ball(settings_.ball_modulus_pa, settings_.ball_stiffness_ratio,
+                                          settings_.friction_coefficient, radius[i], radius[j]);
+      c.touching = false;
+      contacts_scratch_.push_back(c);
+    }
+  }
+  // Carry the shear state of pairs that stay in the list (both lists sorted by (a,b)).
+  std::size_t k = 0;
+  for (PairContact& c : contacts_scratch_) {
+    while (k < contacts_.size() && (contacts_[k].a < c.a || (contacts_[k].a == c.a && contacts_[k].b < c.b))) ++k;
+    if (k < contacts_.size() && contacts_[k].a == c.a && contacts_[k].b == c.b) {
+      c.shear_force = contacts_[k].shear_force;
+      c.normal = contacts_[k].normal;
+      c.touching = contacts_[k].touching;
+      c.sliding = contacts_[k].sliding;
+    }
+  }
+  std::swap(contacts_, contacts_scratch_);
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    auto& cand = wall_candidates_[w];
+    cand.clear();
+    for (int i = 0; i < static_cast<int>(n); ++i) {
+      const double h = dot(position[i] - walls[w].point, walls[w].normal);
+      if (h < radius[i] + skin_m) cand.push_back(i);
+      else wall_shear_[w][i] = {};
+    }
+  }
+  reference_position_ = position;
+  wall_reference_point_.resize(walls.size());
+  for (std::size_t w = 0; w < walls.size(); ++w) wall_reference_point_[w] = walls[w].point;
+  // Drop broken bonds from the list the step loop walks.
+  std::erase_if(live_bonds_, [&](int b) { return bond_alive_[b] == 0; });
+  ++rebuilds_;
+  if (profiling_) profile_.search += seconds_since(t0);
+  refresh_time_step();
+}
+
+double Scene::critical_time_step() const {
+  const std::size_t n = position.size();
+  std::vector<double> kt(n, 0.0), kr(n, 0.0);
+  for (int k : live_bonds_) {
+    const auto& p = bond_params_[k];
+    const auto s = ParallelBond::stiffness(p);
+    for (int i : {bond_a_[k], bond_b_[k]}) {
+      kt[i] += s.translational_n_per_m;
+      // the shear spring at the contact point (arm ~ R) also resists rotation
+      kr[i] += s.rotational_nm_per_rad + p.shear_stiffness_n_per_m * radius[i] * radius[i];
+    }
+  }
+  for (const PairContact& c : contacts_) {
+    const auto s = LinearContact::stiffness(c.params);
+    for (int i : {c.a, c.b}) {
+      kt[i] += s.normal_n_per_m + s.shear_n_per_m;
+      kr[i] += s.shear_n_per_m * radius[i] * radius[i];
+    }
+  }
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    for (int i : wall_candidates_[w]) {
+      const auto s = LinearContact::stiffness(wall_params_[i]);
+      kt[i] += s.normal_n_per_m + s.shear_n_per_m;
+      kr[i] += s.shear_n_per_m * radius[i] * radius[i];
+    }
+  double dt = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (kt[i] > 0) dt = std::min(dt, std::sqrt(mass[i] / kt[i]));
+    if (kr[i] > 0) dt = std::min(dt, std::sqrt(inertia[i] / kr[i]));
+  }
+  if (!std::isfinite(dt)) {  // nothing touches: use a lone ball on a wall as the scale
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto s = LinearContact::stiffness(wall_params_[i]);
+      dt = std::min(dt, std::sqrt(mass[i] / (s.normal_n_per_m + s.shear_n_per_m)));
+    }
+  }
+  return dt;
+}
+
+void Scene::refresh_time_step() { dt_ = fixed_dt_ > 0 ? fixed_dt_ : safety_ * critical_time_step(); }
+
+void Scene::compute_forces(double dt) {
+  const std::size_t n = position.size();
+  auto t0 = Clock::now();
+  for (std::size_t i = 0; i < n; ++i) {
+    force[i] = external_force[i];
+    torque[i] = {};
+  }
+  // Parallel bonds (MODEL.md 2).
+  bool bond_broke = false;
+  for (int k : live_bonds_) {
+    const int a = bond_a_[k], b = bond_b_[k];
+    const ParallelBond::Params& p = bond_params_[k];
+    ParallelBond::State& s = bond_state_[k];
+    const Vec3 d = position[b] - position[a];
+    const double dist = std::sqrt(norm2(d));
+    const Vec3 nrm = d * (1.0 / dist);
+    const double half_gap = 0.5 * (dist - radius[a] - radius[b]);
+    const Vec3 arm_a = nrm * (radius[a] + half_gap), arm_b = nrm * (-(radius[b] + half_gap));
+    const Vec3 vrel = velocity[b] + cross(spin[b], arm_b) - velocity[a] - cross(spin[a], arm_a);
+    const Vec3 vs = vrel - nrm * dot(vrel, nrm);
+    ParallelBond::update(p, s, nrm, dist, vs * dt, (spin[b] - spin[a]) * dt, 0.5 * dot(spin[a] + spin[b], nrm) * dt);
+    const auto failure = ParallelBond::failure(p, s);
+    if (failure != ParallelBond::Failure::none) {
+      // MODEL.md 2: removed at once, the pair continues as a linear contact
+      bond_alive_[k] = 0;
+      bond_broke = true;
+      breaks.push_back({step_, time_, position[a] + arm_a, failure == ParallelBond::Failure::tension, k});
+      continue;
+    }
+    const Vec3 fb = s.shear_force - nrm * s.normal_force_n;
+    const Vec3 mb = s.bending_moment + nrm * s.twist_moment_nm;
+    force[b] += fb;
+    force[a] -= fb;
+    torque[b] += mb + cross(arm_b, s.shear_force);
+    torque[a] -= mb + cross(arm_a, s.shear_force);
+  }
+  if (bond_broke) std::erase_if(live_bonds_, [&](int b) { return bond_alive_[b] == 0; });
+  if (profiling_) {
+    const auto t1 = Clock::now();
+    profile_.bonds += std::chrono::duration<double>(t1 - t0).count();
+    t0 = t1;
+  }
+  // Linear contacts between balls (compression only).
+  for (PairContact& c : contacts_) {
+    const int a = c.a, b = c.b;
+    const Vec3 d = position[b] - position[a];
+    const double d2 = norm2(d), sum = radius[a] + radius[b];
+    if (d2 >= sum * sum) {
+      c.touching = false;
+      continue;
+    }
+    const double dist = std::sqrt(d2);
+    const Vec3 nrm = d * (1.0 / dist);
+    const double overlap = sum - dist;
+    const Vec3 arm_a = nrm * (radius[a] - 0.5 * overlap), arm_b = nrm * (-(radius[b] - 0.5 * overlap));
+    const Vec3 vrel = velocity[b] + cross(spin[b], arm_b) - velocity[a] - cross(spin[a], arm_a);
+    const Vec3 vs = vrel - nrm * dot(vrel, nrm);
+    if (c.touching) c.shear_force = carry_tangential(c.shear_force, c.normal, nrm, 0.5 * dot(spin[a] + spin[b], nrm) * dt);
+    else c.shear_force = {};
+    c.touching = true;
+    c.normal = nrm;
+    bool sliding;
+    const double fn = LinearContact::update(c.params, overlap, vs * dt, c.shear_force, sliding);
+    c.sliding = sliding;
+    const Vec3 fb = nrm * fn + c.shear_force;
+    force[b] += fb;
+    force[a] -= fb;
+    torque[b] += cross(arm_b, c.shear_force);
+    torque[a] -= cross(arm_a, c.shear_force);
+  }
+  if (profiling_) {
+    const auto t1 = Clock::now();
+    profile_.contacts += std::chrono::duration<double>(t1 - t0).count();
+    t0 = t1;
+  }
+  // Ball-wall contacts (L = R, A = pi R^2).
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    Wall& wall = walls[w];
+    wall.force_on_wall = {};
+    const Vec3 nw = wall.normal;
+    for (int i : wall_candidates_[w]) {
+      const double overlap = radius[i] - dot(position[i] - wall.point, nw);
+      Vec3& fs = wall_shear_[w][i];
+      if (overlap <= 0) {
+        fs = {};
+        continue;
+      }
+      const Vec3 arm = nw * (-(radius[i] - 0.5 * overlap));
+      const Vec3 vrel = velocity[i] + cross(spin[i], arm) - wall.velocity;
+      const Vec3 vs = vrel - nw * dot(vrel, nw);
+      bool sliding;
+      const double fn = LinearContact::update(wall_params_[i], overlap, vs * dt, fs, sliding);
+      wall_sliding_[w][i] = sliding;
+      const Vec3 f = nw * fn + fs;
+      force[i] += f;
+      torque[i] += cross(arm, fs);
+      wall.force_on_wall -= f;
+    }
+  }
+  if (profiling_) profile_.walls += seconds_since(t0);
+}
+
+void Scene::step() {
+  if (!prepared_) prepare();
+  auto t0 = Clock::now();
+  const std::size_t n = position.size();
+  const double dt = dt_, half = 0.5 * dt;
+  double max_move2 = 0, max_step2 = 0;
+  // Velocity Verlet: half kick with a(t), drift.
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(flags[i] & kFixTranslation)) velocity[i] += acceleration_[i] * half;
+    if (!(flags[i] & kFixRotation)) spin[i] += angular_acceleration_[i] * half;
+    const Vec3 dx = velocity[i] * dt;
+    position[i] += dx;
+    max_step2 = std::max(max_step2, norm2(dx));
+    max_move2 = std::max(max_move2, norm2(position[i] - reference_position_[i]));
+  }
+  double wall_move2 = 0;
+  for (std::size_t w = 0; w < walls.size(); ++w) {
+    walls[w].point += walls[w].velocity * dt;
+    wall_move2 = std::max(wall_move2, norm2(walls[w].point - wall_reference_point_[w]));
+  }
+  // MODEL.md 3: an unstable run stops loudly. A stable quasi-static run moves a ball
+  // a tiny fraction of its radius per step; NaN fails the comparison too.
+  const double step_limit = 0.05 * min_radius_;
+  if (!(max_step2 <= step_limit * step_limit))
+    throw InstabilityError(step_, std::isfinite(max_step2)
+                                      ? "a ball moved more than 5% of the smallest radius in one step (time step " +
+                                            std::to_string(dt) + " s too large?)"
+                                      : "NaN or infinite ball position/velocity");
+  time_ += dt;
+  ++step_;
+  if (profiling_) profile_.integration += seconds_since(t0);
+  const double half_skin2 = 0.25 * skin_m * skin_m;
+  if (max_move2 > half_skin2 || wall_move2 > half_skin2) rebuild_neighbours();
+  compute_forces(dt);
+  t0 = Clock::now();
+  // Damped forces at t+dt with the sign of v(t+dt/2); second half kick.
+  const double beta = settings_.local_damping;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 f = force[i], v = velocity[i], m = torque[i], w = spin[i];
+    const double im = 1.0 / mass[i], ii = 1.0 / inertia[i];
+    acceleration_[i] = Vec3{damped(f.x, v.x, beta), damped(f.y, v.y, beta), damped(f.z, v.z, beta)} * im;
+    angular_acceleration_[i] = Vec3{damped(m.x, w.x, beta), damped(m.y, w.y, beta), damped(m.z, w.z, beta)} * ii;
+    if (!(flags[i] & kFixTranslation)) velocity[i] += acceleration_[i] * half;
+    if (!(flags[i] & kFixRotation)) spin[i] += angular_acceleration_[i] * half;
+  }
+  if (profiling_) profile_.integration += seconds_since(t0);
+}
+
+double Scene::kinetic_energy() const {
+  double e = 0;
+  for (std::size_t i = 0; i < position.size(); ++i)
+    e += 0.5 * mass[i] * norm2(velocity[i]) + 0.5 * inertia[i] * norm2(spin[i]);
+  return e;
+}
+
+double Scene::strain_energy() const {
+  double e = 0;
+  for (int k : live_bonds_)
+    if (bond_alive_[k]) e += ParallelBond::strain_energy(bond_params_[k], bond_state_[k]);
+  for (const PairContact& c : contacts_) {
+    const double sum = radius[c.a] + radius[c.b];
+    const double dist = norm(position[c.b] - position[c.a]);
+    if (dist < sum) e += LinearContact::strain_energy(c.params, sum - dist, c.shear_force);
+  }
+  for (std::size_t w = 0; w < walls.size(); ++w)
+    for (int i : wall_candidates_[w]) {
+      const double overlap = radius[i] - dot(position[i] - walls[w].point, walls[w].normal);
+      if (overlap > 0) e += LinearContact::strain_energy(wall_params_[i], overlap, wall_shear_[w][i]);
+    }
+  return e;
+}
+
+const Vec3* Scene::contact_shear_force(int a, int b) const {
+  if (a > b) std::swap(a, b);
+  for (const PairContact& c : contacts_)
+    if (c.a == a && c.b == b) return &c.shear_force;
+  return nullptr;
+}
+
+bool Scene::wall_contact_sliding(int wall, int ball) const { return wall_sliding_[wall][ball] != 0; }
+
+}  // namespace rftdem::dem

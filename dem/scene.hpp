@@ -1,0 +1,134 @@
+#pragma once
+// The DEM engine: spheres, parallel bonds, linear contacts and rigid plane walls,
+// advanced by velocity Verlet with local non-viscous damping (MODEL.md 2-3).
+// Per-ball data is one flat array per quantity; the step loop has no virtual call
+// and does not allocate (except when the neighbour list is rebuilt).
+#include <cstdint>
+#include <vector>
+
+#include "dem/linear_contact.hpp"
+#include "dem/parallel_bond.hpp"
+#include "dem/vec3.hpp"
+
+namespace rftdem::dem {
+
+struct ContactSettings {
+  double ball_modulus_pa = 2e9;
+  double ball_stiffness_ratio = 1;
+  double friction_coefficient = 0.577;
+  double local_damping = 0.5;  // MODEL.md 3: beta
+};
+
+// What a bond needs beyond its two balls (one entry of the per-bond arrays).
+struct BondSpec {
+  double modulus_pa = 7e8, stiffness_ratio = 1, radius_multiplier = 1, moment_factor = 1;
+  double tensile_strength_pa = 4.5e7, cohesion_pa = 4.5e7, friction_angle_rad = 0.5235987755982988;
+};
+
+enum BallFlag : std::uint8_t { kFixTranslation = 1, kFixRotation = 2 };
+
+struct Wall {
+  Vec3 point, normal, velocity;  // normal points towards the balls
+  Vec3 force_on_wall;            // sum of the ball contact forces on it, this step
+};
+
+struct BondEvent {
+  std::int64_t step;
+  double time_s;
+  Vec3 position;
+  bool tension;
+  int bond;  // index in the order the bonds were added
+};
+
+class Scene {
+ public:
+  explicit Scene(const ContactSettings& settings = {});
+
+  int add_ball(const Vec3& position, double radius_m, double density_kg_m3);
+  // The rest distance is the current centre distance.
+  int add_bond(int a, int b, const BondSpec& spec);
+  int add_wall(const Vec3& point, const Vec3& normal, const Vec3& velocity = {});
+
+  // Time step: fixed (if > 0) or safety * critical_time_step(), refreshed whenever
+  // the neighbour list is rebuilt.
+  void set_time_step_safety(double s) { safety_ = s; }
+  void set_fixed_time_step(double dt_s) { fixed_dt_ = dt_s; }
+  // min over balls of sqrt(m/K_t) and sqrt(I/K_r), K summed over intact bonds, every
+  // pair and wall close enough to touch before the next neighbour rebuild (MODEL.md 3).
+  double critical_time_step() const;
+  double time_step() const { return dt_; }
+
+  // Builds the neighbour list, time step and initial forces (step() calls it if needed).
+  void initialize() { if (!prepared_) prepare(); }
+  void step();
+  void run(std::int64_t steps) { for (std::int64_t i = 0; i < steps; ++i) step(); }
+
+  double kinetic_energy() const;
+  double strain_energy() const;  // bonds + linear contacts (elastic part)
+
+  std::size_t ball_count() const { return position.size(); }
+  std::size_t bond_count() const { return bond_params_.size(); }
+  std::size_t intact_bond_count() const;
+  bool bond_intact(int k) const { return bond_alive_[k] != 0; }
+  const ParallelBond::State& bond_state(int k) const { return bond_state_[k]; }
+  const ParallelBond::Params& bond_params(int k) const { return bond_params_[k]; }
+  int bond_ball_a(int k) const { return bond_a_[k]; }
+  int bond_ball_b(int k) const { return bond_b_[k]; }
+  // Linear contact between a and b (shear force on b) if it is in the neighbour list.
+  const Vec3* contact_shear_force(int a, int b) const;
+  bool wall_contact_sliding(int wall, int ball) const;
+  const Vec3& wall_shear_force(int wall, int ball) const { return wall_shear_[wall][ball]; }
+
+  std::int64_t steps_done() const { return step_; }
+  double time_s() const { return time_; }
+  std::int64_t neighbour_rebuilds() const { return rebuilds_; }
+  // Times spent in each phase when profiling is on (seconds).
+  struct Profile { double bonds = 0, contacts = 0, walls = 0, search = 0, integration = 0; };
+  void set_profiling(bool on) { profiling_ = on; }
+  const Profile& profile() const { return profile_; }
+
+  // Per-ball arrays, public for the crush test, VTK output and the tests.
+  std::vector<Vec3> position, velocity, spin, force, torque, external_force;
+  std::vector<double> radius, mass, inertia;
+  std::vector<std::uint8_t> flags;
+  std::vector<Wall> walls;
+  std::vector<BondEvent> breaks;
+  double skin_m = -1;  // Verlet skin; default 0.1 * min radius
+
+ private:
+  struct PairContact {
+    int a, b;
+    LinearContact::Params params;
+    Vec3 shear_force, normal;
+    bool touching;
+    bool sliding;
+  };
+  void prepare();  // see initialize()
+  void rebuild_neighbours();
+  void refresh_time_step();
+  void compute_forces(double increment_dt_s);
+
+  ContactSettings settings_;
+  double safety_ = 0.5, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
+  std::int64_t step_ = 0, rebuilds_ = 0;
+  bool prepared_ = false, profiling_ = false;
+  Profile profile_;
+
+  std::vector<double> density_;
+  std::vector<Vec3> acceleration_, angular_acceleration_, reference_position_;
+  std::vector<Vec3> wall_reference_point_;
+  // bonds: parameters and state stored contiguously, one entry per bond
+  std::vector<int> bond_a_, bond_b_;
+  std::vector<ParallelBond::Params> bond_params_;
+  std::vector<ParallelBond::State> bond_state_;
+  std::vector<std::uint8_t> bond_alive_;
+  std::vector<int> live_bonds_;  // indices of intact bonds
+  std::vector<PairContact> contacts_, contacts_scratch_;
+  std::vector<LinearContact::Params> wall_params_;  // per ball
+  std::vector<std::vector<int>> wall_candidates_;
+  std::vector<std::vector<Vec3>> wall_shear_;
+  std::vector<std::vector<std::uint8_t>> wall_sliding_;
+  std::vector<int> cell_head_, cell_next_;
+};
+
+}  // namespace rftdem::dem

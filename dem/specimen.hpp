@@ -1,0 +1,23 @@
+#pragma once
+// MODEL.md 1.2-1.3: bonding and carving a particle out of the mother cube.
+#include <vector>
+
+#include "dem/packing.hpp"
+
+namespace rftdem::dem {
+
+struct Specimen {
+  double diameter_m = 0;
+  std::vector<int> mother_index;  // index of each ball in the packing
+  std::vector<double> x, y, z, radius;  // centred on the particle centre
+  std::vector<int> bond_a, bond_b;  // local ball indices, a < b
+  std::size_t ball_count() const { return x.size(); }
+  std::size_t bond_count() const { return bond_a.size(); }
+};
+
+// Balls whose centres lie within d/2 of the cube centre; every pair of them with
+// gap < bond_gap_ratio * (R_A + R_B) (or overlapping) is bonded. Throws
+// std::invalid_argument if d exceeds the cube or the ratio is negative.
+Specimen carve(const Packing&, double diameter_m, double bond_gap_ratio = 0.05);
+
+}  // namespace rftdem::dem

@@ -1,0 +1,45 @@
+#pragma once
+// Small 3-vector used by the DEM kernels. Per-ball data is stored as one
+// contiguous array per quantity (std::vector<Vec3> positions, velocities, ...),
+// LAMMPS-style, so every kernel is a plain loop over flat memory.
+#include <cmath>
+
+namespace rftdem::dem {
+
+struct Vec3 {
+  double x = 0, y = 0, z = 0;
+  Vec3& operator+=(const Vec3& o) { x += o.x; y += o.y; z += o.z; return *this; }
+  Vec3& operator-=(const Vec3& o) { x -= o.x; y -= o.y; z -= o.z; return *this; }
+  Vec3& operator*=(double s) { x *= s; y *= s; z *= s; return *this; }
+};
+
+inline Vec3 operator+(Vec3 a, const Vec3& b) { return a += b; }
+inline Vec3 operator-(Vec3 a, const Vec3& b) { return a -= b; }
+inline Vec3 operator-(const Vec3& a) { return {-a.x, -a.y, -a.z}; }
+inline Vec3 operator*(Vec3 a, double s) { return a *= s; }
+inline Vec3 operator*(double s, Vec3 a) { return a *= s; }
+inline double dot(const Vec3& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline double norm2(const Vec3& a) { return dot(a, a); }
+inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
+
+// Carries a tangential vector (shear force, bending moment) from the contact plane
+// with normal n_old into the plane with normal n_new, as PFC's objective incremental
+// update does: the minimal rotation n_old -> n_new (Rodrigues in the trig-free form
+// R v = c v + w x v + w (w.v)/(1+c), w = n_old x n_new, c = n_old.n_new, exact),
+// followed by the spin of the pair about n_new by twist_rad (Cayley form: an exact
+// rotation by 2 atan(twist/2), equal to twist to O(twist^3)). Both are orthogonal, so
+// the magnitude is preserved; a rigid rotation of the pair rotates v with it.
+inline Vec3 carry_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
+  const double c = dot(n_old, n_new);
+  const Vec3 w = cross(n_old, n_new);
+  Vec3 r = v * c + cross(w, v) + w * (dot(w, v) / (1.0 + c));
+  const double h = 0.5 * twist_rad;
+  const double inv = 1.0 / (1.0 + h * h);
+  r = (r * (1.0 - h * h) + cross(n_new, r) * (2.0 * h)) * inv;
+  return r - n_new * dot(r, n_new);  // drop the rounding residue along the normal
+}
+
+}  // namespace rftdem::dem

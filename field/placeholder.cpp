@@ -1,1 +1,0 @@
-namespace rftdem::field { int placeholder() { return 0; } }

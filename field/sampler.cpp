@@ -1,0 +1,188 @@
+// make_sampler: the method registry (one line per method), `auto`, and the shared
+// error measurement every method reports.
+#include "field/random.hpp"
+#include "field/sampler_method.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+namespace rftdem::field {
+namespace detail {
+
+double seconds_since(const std::chrono::steady_clock::time_point& start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void SamplerMethod::draw(std::uint64_t seed, std::uint64_t realization, std::uint64_t property,
+                         std::span<double> out) const {
+  if (out.size() != n_)
+    throw std::invalid_argument("draw: output has " + std::to_string(out.size()) + " values for " +
+                                std::to_string(n_) + " points");
+  RandomStream stream(seed, realization, property);
+  std::vector<double> latent(latent_size());
+  stream.fill_normal(latent);
+  apply(latent, out);
+}
+
+std::vector<std::size_t> probe_points(const PointSet& points, std::size_t count, std::uint64_t seed) {
+  const std::size_t n = points.size();
+  if (count >= n) {
+    std::vector<std::size_t> all(n);
+    std::iota(all.begin(), all.end(), std::size_t{0});
+    return all;
+  }
+  std::vector<char> chosen(n, 0);
+  std::vector<std::size_t> picked;
+  const BoundingBox box = bounding_box(points);
+  for (int corner = 0; corner < 8 && picked.size() < count; ++corner) {
+    const double cx = (corner & 1) ? box.hi[0] : box.lo[0];
+    const double cy = (corner & 2) ? box.hi[1] : box.lo[1];
+    const double cz = (corner & 4) ? box.hi[2] : box.lo[2];
+    std::size_t best = 0;
+    double best_d2 = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      const double dx = points.x[i] - cx, dy = points.y[i] - cy, dz = points.z[i] - cz;
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 < best_d2) best_d2 = d2, best = i;
+    }
+    if (!chosen[best]) chosen[best] = 1, picked.push_back(best);
+  }
+  RandomStream stream(seed, 0x70726f6265ull); // "probe"
+  while (picked.size() < count) {
+    const std::size_t i = static_cast<std::size_t>(stream.next_u64() % n);
+    if (!chosen[i]) chosen[i] = 1, picked.push_back(i);
+  }
+  std::sort(picked.begin(), picked.end());
+  return picked;
+}
+
+void measure_errors(SamplerMethod& method, const PointSet& points, const Kernel& kernel,
+                    const SamplerSettings& settings, std::size_t columns) {
+  const auto start = std::chrono::steady_clock::now();
+  SamplerReport& r = method.mutable_report();
+  const std::size_t n = points.size();
+  const std::vector<std::size_t> probes = probe_points(points, std::max<std::size_t>(columns, 1), settings.error_seed);
+  const Eigen::MatrixXd cov = method.covariance_columns(probes);
+  double max_corr = 0;
+  for (std::size_t c = 0; c < probes.size(); ++c) {
+    const std::size_t j = probes[c];
+    for (std::size_t i = 0; i < n; ++i) {
+      const double exact = i == j ? 1.0
+                                  : kernel.correlation(points.x[i] - points.x[j], points.y[i] - points.y[j],
+                                                       points.z[i] - points.z[j]);
+      if (i != j) max_corr = std::max(max_corr, std::abs(cov(i, c) - exact));
+    }
+  }
+  std::vector<double> var(n);
+  double sum = 0, worst = 0;
+  if (method.variances(var)) {
+    for (double v : var) sum += std::abs(1.0 - v), worst = std::max(worst, std::abs(1.0 - v));
+    r.mean_variance_error = sum / static_cast<double>(n);
+    r.variance_points = n;
+  } else {
+    for (std::size_t c = 0; c < probes.size(); ++c) {
+      const double e = std::abs(1.0 - cov(probes[c], c));
+      sum += e, worst = std::max(worst, e);
+    }
+    r.mean_variance_error = sum / static_cast<double>(probes.size());
+    r.variance_points = probes.size();
+  }
+  r.max_pointwise_variance_error = worst;
+  r.max_correlation_error = max_corr;
+  r.correlation_entries = probes.size() * (n - 1);
+  r.error_seconds = seconds_since(start);
+}
+
+namespace {
+struct MethodEntry {
+  const char* name;
+  MethodFactory factory;
+};
+const MethodEntry kMethods[] = {
+    {"cholesky", make_cholesky},
+};
+} // namespace
+} // namespace detail
+
+std::string SamplerReport::summary() const {
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "%s n=%zu modes=%d neighbours=%d jitter=%.1e var_err mean=%.2e max=%.2e (over %zu points) "
+                "corr_err max=%.2e setup=%.3fs errors=%.3fs memory=%.1fMiB",
+                method.c_str(), n, modes, neighbours, jitter, mean_variance_error, max_pointwise_variance_error,
+                variance_points, max_correlation_error, setup_seconds, error_seconds,
+                static_cast<double>(memory_bytes) / (1024.0 * 1024.0));
+  return std::string(buf) + " [" + reason + "]";
+}
+
+std::vector<std::string> sampler_names() {
+  std::vector<std::string> names{"auto"};
+  for (const auto& m : detail::kMethods) names.emplace_back(m.name);
+  return names;
+}
+
+std::vector<double> correlation_matrix(const PointSet& p, const Kernel& kernel) {
+  const std::size_t n = p.size();
+  std::vector<double> c(n * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j)
+      c[i * n + j] = i == j ? 1.0 : kernel.correlation(p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]);
+  return c;
+}
+
+namespace {
+void validate(const PointSet& points, const SamplerSettings& s) {
+  if (points.size() == 0) throw std::invalid_argument("make_sampler: empty point set");
+  if (points.y.size() != points.size() || points.z.size() != points.size())
+    throw std::invalid_argument("make_sampler: x, y, z of the point set differ in length");
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!std::isfinite(points.x[i]) || !std::isfinite(points.y[i]) || !std::isfinite(points.z[i]))
+      throw std::invalid_argument("make_sampler: point " + std::to_string(i) + " has a non-finite coordinate");
+  if (!(s.variance_error > 0 && s.variance_error < 1))
+    throw std::invalid_argument("make_sampler: variance_error = " + std::to_string(s.variance_error) +
+                                " must lie in (0, 1)");
+  if (!(s.pointwise_variance_error > 0 && s.pointwise_variance_error < 1))
+    throw std::invalid_argument("make_sampler: pointwise_variance_error = " +
+                                std::to_string(s.pointwise_variance_error) + " must lie in (0, 1)");
+  if (!s.cache_dir.empty())
+    throw std::invalid_argument("make_sampler: cache_dir '" + s.cache_dir.string() +
+                                "' given, but the disk cache is not implemented yet; leave it empty");
+  if (s.kl_modes < 0) throw std::invalid_argument("make_sampler: kl_modes must be >= 0");
+  if (s.vecchia_neighbours < 0) throw std::invalid_argument("make_sampler: vecchia_neighbours must be >= 0");
+}
+
+std::unique_ptr<detail::SamplerMethod> build(const std::string& name, const PointSet& points, const Kernel& kernel,
+                                             const SamplerSettings& settings) {
+  for (const auto& m : detail::kMethods)
+    if (name == m.name) {
+      auto method = m.factory(points, kernel, settings);
+      method->mutable_report().n = points.size();
+      if (settings.measure_errors) detail::measure_errors(*method, points, kernel, settings, settings.error_columns);
+      return method;
+    }
+  std::string known;
+  for (const auto& n : sampler_names()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown field method '" + name + "' (known: " + known + ")");
+}
+
+std::unique_ptr<detail::SamplerMethod> choose_auto(const PointSet& points, const Kernel& kernel,
+                                                   const SamplerSettings& settings) {
+  auto method = build("cholesky", points, kernel, settings);
+  method->mutable_report().reason = "auto: only cholesky available; " + method->report().reason;
+  return method;
+}
+} // namespace
+
+std::unique_ptr<GaussianSampler> make_sampler(const PointSet& points, const KernelSpec& spec,
+                                              const SamplerSettings& settings) {
+  validate(points, settings);
+  const auto kernel = make_kernel(spec);
+  if (settings.method == "auto") return choose_auto(points, *kernel, settings);
+  return build(settings.method, points, *kernel, settings);
+}
+
+} // namespace rftdem::field

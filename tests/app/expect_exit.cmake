@@ -1,0 +1,13 @@
+# Runs BIN with ARGS and checks its exit code and that stdout+stderr contain EXPECT_TEXT.
+execute_process(COMMAND ${BIN} ${ARGS} RESULT_VARIABLE code OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT code EQUAL EXPECT_CODE)
+  message(FATAL_ERROR "exit code ${code}, expected ${EXPECT_CODE}\nstdout: ${out}\nstderr: ${err}")
+endif()
+string(FIND "${out}${err}" "${EXPECT_TEXT}" pos)
+if(pos EQUAL -1)
+  message(FATAL_ERROR "output lacks '${EXPECT_TEXT}'\nstdout: ${out}\nstderr: ${err}")
+endif()
+string(FIND "${err}" "terminate called" crash)
+if(NOT crash EQUAL -1)
+  message(FATAL_ERROR "crashed: ${err}")
+endif()

@@ -1,0 +1,171 @@
+// Study files: defaults, round trip, sweeps, and one test per class of input error.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "uq/study.hpp"
+
+using rftdem::uq::parse_study;
+using rftdem::uq::Study;
+using rftdem::uq::StudyError;
+
+namespace {
+
+// Parses `text` and returns the error message; fails the test if it parses.
+std::string error_of(const std::string& text) {
+    try {
+        parse_study(text, "bad.toml");
+    } catch (const StudyError& e) {
+        return e.what();
+    }
+    FAIL("expected a StudyError for:\n" << text);
+    return "";
+}
+
+}  // namespace
+
+TEST_CASE("an empty study file gives the parameters of MODEL.md section 6", "[study]") {
+    const Study s = parse_study("", "defaults.toml");
+    // MODEL.md 6, exactly: these are inputs, not computed values, so equality is exact.
+    CHECK(s.bond.modulus_pa == 7.0e8);
+    CHECK(s.bond.tensile_strength_pa == 4.5e7);
+    CHECK(s.bond.cohesion_pa == 4.5e7);
+    CHECK(s.bond.friction_angle_deg == 30.0);
+    CHECK(s.bond.stiffness_ratio == 1.0);
+    CHECK(s.contact.modulus_pa == 2.0e9);
+    CHECK(s.contact.stiffness_ratio == 1.0);
+    CHECK(s.contact.friction_coefficient == 0.577);
+    CHECK(s.contact.density_kg_m3 == 2650.0);
+    CHECK(s.motion.local_damping == 0.5);
+    CHECK(s.field.cov == 0.3);
+    CHECK(s.field.sof_m[0] == 0.001);
+    CHECK(s.field.sof_m[2] == 0.001);
+    // MODEL.md 1: the mother cube.
+    CHECK(s.specimen.ball_count == 28844);
+    CHECK(s.specimen.side_mm == 2.0);
+    CHECK(s.specimen.radius_min_mm == 0.03);
+    CHECK(s.specimen.radius_max_mm == 0.04);
+    CHECK(s.study.name == "defaults");
+    CHECK(s.study.output == "defaults.h5");
+}
+
+TEST_CASE("a study written out in full parses back to the same text", "[study]") {
+    const std::string text = R"(
+[study]
+seed = 42
+[field]
+cov = 0.123456789
+sof_m = [1e-3, 2e-3, 5e-5]
+kernel = "exponential"
+properties = ["modulus", "cohesion"]
+[specimen]
+diameters_mm = [1.0, 1.2, 1.5, 1.8]
+[[sweep]]
+key = "field.cov"
+values = [0.001, 0.3, 1.0]
+[[sweep]]
+key = "loading.plate_velocity_m_per_s"
+values = [0.05, 0.025]
+)";
+    const Study a = parse_study(text, "a.toml");
+    const std::string full = rftdem::uq::to_toml(a);
+    const Study b = parse_study(full, "a.toml");
+    CHECK(rftdem::uq::to_toml(b) == full);
+    // Doubles are written with enough digits to read back bit-identical.
+    CHECK(b.field.cov == 0.123456789);
+    CHECK(b.field.sof_m[2] == 5e-5);
+    CHECK(b.field.kernel == "exponential");
+    CHECK(b.sweeps.size() == 2);
+    CHECK(b.study.seed == 42);
+}
+
+TEST_CASE("sweeps form a grid, last axis fastest", "[study]") {
+    const Study s = parse_study(R"(
+[[sweep]]
+key = "field.cov"
+values = [0.1, 0.3]
+[[sweep]]
+key = "field.sof_m"
+values = [1e-4, 1e-3, 5e-3]
+)",
+                                "grid.toml");
+    const auto points = rftdem::uq::sweep_points(s);
+    REQUIRE(points.size() == 6);
+    CHECK(points[0].study.field.cov == 0.1);
+    CHECK(points[0].study.field.sof_m[1] == 1e-4);
+    CHECK(points[2].study.field.sof_m[0] == 5e-3);
+    CHECK(points[3].study.field.cov == 0.3);
+    CHECK(points[5].label() == "field.cov=0.3, field.sof_m=0.005");
+    // No sweep: one base point.
+    CHECK(rftdem::uq::sweep_points(parse_study("", "x.toml")).size() == 1);
+}
+
+TEST_CASE("unknown keys are named with the line and a suggestion", "[study][errors]") {
+    auto msg = error_of("[field]\ncov = 0.3\ncovv = 0.2\n");
+    CHECK_THAT(msg, Catch::Contains("bad.toml:3"));
+    CHECK_THAT(msg, Catch::Contains("field.covv"));
+    CHECK_THAT(msg, Catch::Contains("did you mean 'field.cov'"));
+
+    msg = error_of("[feild]\ncov = 0.3\n");
+    CHECK_THAT(msg, Catch::Contains("did you mean 'field'"));
+
+    msg = error_of("cov = 0.3\n");
+    CHECK_THAT(msg, Catch::Contains("[field]"));
+
+    msg = error_of("[[sweep]]\nkey = \"field.covariance\"\nvalues = [1]\n");
+    CHECK_THAT(msg, Catch::Contains("not a numeric study key"));
+}
+
+TEST_CASE("wrong types are refused", "[study][errors]") {
+    CHECK_THAT(error_of("[field]\ncov = \"high\"\n"), Catch::Contains("expected a number"));
+    CHECK_THAT(error_of("[monte_carlo]\nrealizations = 30.5\n"), Catch::Contains("expected an integer"));
+    CHECK_THAT(error_of("[field]\nindependent = 1\n"), Catch::Contains("expected true or false"));
+    CHECK_THAT(error_of("[specimen]\ndiameters_mm = 1.18\n"), Catch::Contains("expected a list"));
+    CHECK_THAT(error_of("[field]\nsof_m = [1e-3, 1e-3]\n"), Catch::Contains("exactly 3"));
+    CHECK_THAT(error_of("field = 3\n"), Catch::Contains("expected a table"));
+}
+
+TEST_CASE("values out of range are refused", "[study][errors]") {
+    auto msg = error_of("[field]\nsof_m = -1e-3\n");
+    CHECK_THAT(msg, Catch::Contains("field.sof_m") && Catch::Contains("-0.001") &&
+                        Catch::Contains("out of range"));
+    CHECK_THAT(error_of("[field]\ncov = -0.1\n"), Catch::Contains("out of range"));
+    CHECK_THAT(error_of("[monte_carlo]\nrealizations = 0\n"), Catch::Contains("out of range"));
+    CHECK_THAT(error_of("[bond]\nfriction_angle_deg = 90\n"), Catch::Contains("out of range"));
+    CHECK_THAT(error_of("[field]\nkernel = \"gausian\"\n"), Catch::Contains("did you mean 'gaussian'"));
+    CHECK_THAT(error_of("[field]\nproperties = [\"modulus\", \"modulus\"]\n"),
+               Catch::Contains("listed twice"));
+    // A sweep value is checked like the key itself.
+    CHECK_THAT(error_of("[[sweep]]\nkey = \"field.cov\"\nvalues = [0.3, -1]\n"),
+               Catch::Contains("out of range"));
+}
+
+TEST_CASE("inconsistent combinations are refused", "[study][errors]") {
+    CHECK_THAT(error_of("[specimen]\nradius_min_mm = 0.05\n"),
+               Catch::Contains("larger than specimen.radius_max_mm"));
+    CHECK_THAT(error_of("[specimen]\ndiameters_mm = [1.0, 2.5]\n"),
+               Catch::Contains("does not fit in the mother cube") && Catch::Contains("2.5"));
+    // 28,844 balls of the default radii fill 0.66 of a 2 mm cube; in a 1.5 mm cube they
+    // would need 0.66 * (2/1.5)^3 = 1.57, which no packing can reach.
+    CHECK_THAT(error_of("[specimen]\nside_mm = 1.5\ndiameters_mm = [1.0]\n"),
+               Catch::Contains("specimen.ball_count"));
+    CHECK_THAT(error_of("[calibration]\nparameters = [\"bond.modulus_pa\"]\nlower = [1e9]\nupper = [1e8]\n"),
+               Catch::Contains("not below calibration.upper"));
+    CHECK_THAT(error_of("[calibration]\nparameters = [\"bond.modulus_pa\"]\n"),
+               Catch::Contains("lower and"));
+    CHECK_THAT(error_of("[[sweep]]\nkey = \"field.cov\"\nvalues = []\n"), Catch::Contains("empty"));
+}
+
+TEST_CASE("syntax errors and missing files are reported, not crashed on", "[study][errors]") {
+    CHECK_THAT(error_of("[field\ncov = 0.3\n"), Catch::Contains("bad.toml:1") &&
+                                                      Catch::Contains("TOML syntax error"));
+    try {
+        rftdem::uq::load_study("/nonexistent/study.toml");
+        FAIL("expected an error");
+    } catch (const StudyError& e) {
+        CHECK_THAT(e.what(), Catch::Contains("/nonexistent/study.toml") && Catch::Contains("not found"));
+    }
+}

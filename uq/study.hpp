@@ -1,0 +1,174 @@
+// Study files: the TOML description of an RFT-DEM study (MODEL.md sections 1-7).
+//
+// One schema (study_schema()) drives parsing, validation, the README's key table
+// (`rftdem schema`) and writing a study back out in full (to_toml()), so the three never
+// disagree. Defaults are MODEL.md section 6, so a study file names only what differs.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace rftdem::uq {
+
+// Thrown for every bad study file. what() is one line: "file:line: key 'a.b' = value: why".
+class StudyError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+struct StudySection {
+    std::string name;            // study.name: a label for tables and plots
+    std::string output;          // results file, relative to the study file's folder
+    std::uint64_t seed = 1;      // study seed: realization i uses the stream (seed, i)
+};
+
+// MODEL.md 1: the mother cube and the particles carved from it.
+struct SpecimenSection {
+    double side_mm = 2.0;
+    std::int64_t ball_count = 28844;
+    double radius_min_mm = 0.03;
+    double radius_max_mm = 0.04;
+    std::uint64_t packing_seed = 1;
+    double bond_gap_ratio = 0.05;          // bond if gap < ratio * (R_A + R_B)
+    std::vector<double> diameters_mm{1.18};
+    std::string cache_dir;                 // empty: $XDG_CACHE_HOME/rftdem or ~/.cache/rftdem
+};
+
+// MODEL.md 2 and 6: linear contact between balls and with the plates.
+struct ContactSection {
+    double modulus_pa = 2.0e9;
+    double stiffness_ratio = 1.0;
+    double friction_coefficient = 0.577;
+    double density_kg_m3 = 2650.0;
+};
+
+// MODEL.md 2 and 6: parallel bonds (mean values; the random field multiplies them).
+struct BondSection {
+    double modulus_pa = 7.0e8;
+    double tensile_strength_pa = 4.5e7;
+    double cohesion_pa = 4.5e7;
+    double friction_angle_deg = 30.0;
+    double stiffness_ratio = 1.0;
+    double radius_multiplier = 1.0;
+    double moment_contribution = 1.0;
+};
+
+// MODEL.md 3.
+struct MotionSection {
+    double local_damping = 0.5;
+    double time_step_safety = 0.5;
+};
+
+// MODEL.md 5: the crushing test.
+struct LoadingSection {
+    double plate_velocity_m_per_s = 0.05;
+    double failure_drop_fraction = 0.5;   // failure when F < fraction * running max
+    double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
+    std::int64_t max_steps = 20'000'000;
+    std::int64_t curve_samples = 200;
+};
+
+// MODEL.md 4: the random field.
+struct FieldSection {
+    double cov = 0.3;
+    std::array<double, 3> sof_m{1e-3, 1e-3, 1e-3};
+    std::string kernel = "gaussian";
+    std::string method = "auto";
+    double variance_error = 0.01;
+    double pointwise_variance_error = 0.05;
+    std::vector<std::string> properties{"modulus", "tensile_strength", "cohesion",
+                                        "friction_angle"};
+    bool independent = false;               // one field per property instead of one shared
+    std::string bond_averaging = "arithmetic";
+    double friction_angle_max_deg = 80.0;
+};
+
+struct MonteCarloSection {
+    std::int64_t realizations = 30;
+    bool independent_streams = false;      // per sweep point, instead of paired comparisons
+    std::int64_t threads = 0;              // 0: all cores
+    std::int64_t bootstrap_resamples = 1000;
+    double confidence = 0.95;
+};
+
+struct OutputSection {
+    bool curves = true;
+    bool breaks = false;
+    bool vtk = false;
+    std::string vtk_dir;                   // empty: <output stem>-vtk beside the results
+};
+
+// Calibration (MODEL.md 7.1): NLopt adjusts the listed mean parameters.
+struct CalibrationSection {
+    double target_strength_mpa = 46.37;
+    double target_weibull_modulus = 2.45;
+    std::vector<std::string> parameters{"bond.tensile_strength_pa", "bond.cohesion_pa"};
+    std::vector<double> lower{1e7, 1e7};
+    std::vector<double> upper{2e8, 2e8};
+    std::string algorithm = "LN_BOBYQA";
+    std::int64_t max_evaluations = 30;
+    double tolerance = 0.02;               // relative, on sigma_c and m
+    std::int64_t validation_realizations = 30;
+};
+
+// One axis of the sweep grid. Several [[sweep]] tables form a full grid.
+struct Sweep {
+    std::string key;                       // a numeric key path, e.g. "field.cov"
+    std::vector<double> values;
+};
+
+struct Study {
+    std::filesystem::path source;          // the file it was read from ("" if built in code)
+    StudySection study;
+    SpecimenSection specimen;
+    ContactSection contact;
+    BondSection bond;
+    MotionSection motion;
+    LoadingSection loading;
+    FieldSection field;
+    MonteCarloSection monte_carlo;
+    OutputSection output;
+    CalibrationSection calibration;
+    std::vector<Sweep> sweeps;
+
+    // The results file: study.output resolved against the study file's folder.
+    std::filesystem::path output_path() const;
+};
+
+// One point of the sweep grid: the study with the sweep values applied.
+struct SweepPoint {
+    int index = 0;
+    std::vector<std::pair<std::string, double>> assignments;  // (key, value) per sweep axis
+    Study study;
+    std::string label() const;  // "field.cov=0.3, field.sof_m=0.001" or "base"
+};
+
+// Reads, parses and validates a study file. Throws StudyError.
+Study load_study(const std::filesystem::path& path);
+// Same, from text (path is used for messages and relative paths only).
+Study parse_study(const std::string& text, const std::filesystem::path& path);
+
+// The study written back out in full, every default filled in, in schema order.
+// Parsing it gives the same study; equal studies give identical text.
+std::string to_toml(const Study& study);
+
+// The sweep grid (one point, "base", when there are no sweeps).
+std::vector<SweepPoint> sweep_points(const Study& study);
+
+// Sets one numeric key (as used by sweeps and calibration); validates the range.
+// Throws StudyError naming the key and value.
+void set_numeric(Study& study, const std::string& key, double value);
+double get_numeric(const Study& study, const std::string& key);
+
+// The schema as a Markdown table (key, type, unit, default, range, meaning).
+std::string schema_markdown();
+// Every key path the schema knows, for "did you mean" and for tests.
+std::vector<std::string> schema_keys();
+
+}  // namespace rftdem::uq
