@@ -80,7 +80,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
   const bool vtk = !cs.vtk_directory.empty();
   if (vtk) std::filesystem::create_directories(cs.vtk_directory);
   auto write_vtk = [&](const std::string& tag) {
-    write_vtk_balls(scene, std::filesystem::path(cs.vtk_directory) / ("balls_" + tag + ".vtk"));
+    write_vtk_balls(scene, std::filesystem::path(cs.vtk_directory) / ("balls_" + tag + ".vtk"), sp.coefficient);
     write_vtk_bonds(scene, std::filesystem::path(cs.vtk_directory) / ("bonds_" + tag + ".vtk"));
   };
 

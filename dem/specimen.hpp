@@ -11,6 +11,7 @@ struct Specimen {
   std::vector<int> mother_index;  // index of each ball in the packing
   std::vector<double> x, y, z, radius;  // centred on the particle centre
   std::vector<int> bond_a, bond_b;  // local ball indices, a < b
+  std::vector<double> coefficient;  // optional per-ball scalar for VTK output (empty = none)
   std::size_t ball_count() const { return x.size(); }
   std::size_t bond_count() const { return bond_a.size(); }
 };

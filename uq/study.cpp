@@ -363,7 +363,7 @@ std::string format_real(double v) {
     if (std::isfinite(v) && v != 0 && (mag >= 1e6 || mag < 1e-3)) {
         for (int digits = 0; digits <= 17; ++digits) {
             std::string s = fmt::format("{:.{}e}", v, digits);
-            if (std::stod(s) == v) return s;
+            if (std::strtod(s.c_str(), nullptr) == v) return s;
         }
     }
     std::string s = fmt::format("{}", v);
@@ -772,7 +772,7 @@ std::string to_toml(const Study& s) {
         }
         Value v = e.get(s);
         if (e.kind == Kind::real_or_triple) {
-            const auto& l = std::get<std::vector<double>>(v);
+            const std::vector<double> l = std::get<std::vector<double>>(v);  // copy: v is reassigned
             if (l[0] == l[1] && l[1] == l[2]) v = l[0];
         }
         out += fmt::format("{} = {}\n", e.key.substr(e.key.find('.') + 1), format_value(v));
@@ -850,7 +850,10 @@ std::string schema_markdown() {
             range = e.range.describe();
         }
         Value v = e.get(defaults);
-        if (e.kind == Kind::real_or_triple) v = std::get<std::vector<double>>(v)[0];
+        if (e.kind == Kind::real_or_triple) {
+            const double first = std::get<std::vector<double>>(v)[0];  // copy before reassigning v
+            v = first;
+        }
         std::string dflt = format_value(v);
         if (auto s = std::get_if<std::string>(&v); s && s->empty()) dflt = "(see meaning)";
         out += fmt::format("| `{}` | {} | {} | `{}` | {} | {} |\n", e.key, type, e.unit, dflt,

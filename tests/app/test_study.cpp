@@ -80,6 +80,10 @@ values = [0.05, 0.025]
     CHECK(b.field.kernel == "exponential");
     CHECK(b.sweeps.size() == 2);
     CHECK(b.study.seed == 42);
+    // An isotropic SOF is written as one number and reads back exactly.
+    const Study d = parse_study(rftdem::uq::to_toml(parse_study("", "d.toml")), "d.toml");
+    CHECK(d.field.sof_m == std::array<double, 3>{1e-3, 1e-3, 1e-3});
+    CHECK(rftdem::uq::to_toml(d) == rftdem::uq::to_toml(parse_study("", "d.toml")));
 }
 
 TEST_CASE("sweeps form a grid, last axis fastest", "[study]") {

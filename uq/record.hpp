@@ -1,0 +1,65 @@
+// What a study records: one RealizationRecord per crushed particle, one SweepPointSummary per
+// point of the sweep. Plain structs; uq/results_store.hpp stores them in HDF5.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "uq/size_effect.hpp"
+#include "uq/weibull.hpp"
+
+namespace rftdem::uq {
+
+// Statistics of the random-field coefficient over the particle's bonds (MODEL.md 7.5).
+struct FieldSummary {
+    double mean = 1, cov = 0, min = 1, max = 1;
+    double weak_fraction = 0;       // fraction of "weak" balls, coefficient <= 1
+    std::uint64_t weak_count = 0;   // their number
+    std::uint64_t bounded_friction_bonds = 0;  // bonds whose friction hit its bound
+};
+
+struct RealizationRecord {
+    int sweep_point = 0;
+    int realization = 0;
+    std::uint64_t seed = 0;  // of this realization's random stream
+    double diameter_m = 0;
+    double crushing_force_n = 0;       // F_p, peak plate force before failure (MODEL.md 5)
+    double crushing_strength_mpa = 0;  // sigma = F_p / d^2
+    double displacement_at_peak_m = 0;
+    int bonds_total = 0, bonds_broken_tension = 0, bonds_broken_shear = 0;
+    FieldSummary field;
+    double time_step_s = 0;
+    std::int64_t steps = 0;
+    double wall_seconds = 0;
+    bool failed_by_drop = true;  // false: stopped by the displacement limit
+    // Down-sampled force-displacement curve; both the same length (may be empty).
+    std::vector<double> curve_displacement_m, curve_force_n;
+};
+
+// A named number: a sweep coordinate ("field.cov" = 0.3) or a metric ("kl.variance_error").
+struct NamedValue {
+    std::string name;
+    double value = 0;
+};
+
+struct SweepPointSummary {
+    int sweep_point = 0;
+    std::string label;  // e.g. "field.cov=0.3, diameter=1.18mm"
+    double diameter_m = 0;
+    int realizations = 0;  // records the statistics were computed from
+    double mean_crushing_strength_mpa = 0, sd_crushing_strength_mpa = 0;
+    WeibullFit lsq, mle;  // characteristic strengths in MPa
+    WeibullIntervals intervals;
+    // Size effect of the sweep points that differ from this one only in diameter, when there
+    // are at least two sizes (the same fit is repeated on each of them).
+    std::optional<SizeEffectFit> size_effect;
+    // The sweep keys of this point and their values, e.g. {"field.cov", 0.3}, so a plot can put
+    // sigma_c against COV or SOF without parsing the label.
+    std::vector<NamedValue> coordinates;
+    // Numerical error estimates and other per-point numbers, e.g. {"kl.variance_error", 0.01}.
+    std::vector<NamedValue> metrics;
+};
+
+}  // namespace rftdem::uq
