@@ -12,7 +12,10 @@
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 namespace rftdem::field::detail {
@@ -20,6 +23,8 @@ namespace {
 
 constexpr double kDropTolerance = 1e-10;
 constexpr double kMaxJitter = 1e-1;
+// Dense: beyond this jitter rho is treated as indefinite and its eigenvalues are clipped.
+constexpr double kMaxDenseJitter = 1e-6;
 // Sparse when the kept entries are below this fraction of n^2.
 constexpr double kSparseDensity = 0.05;
 
@@ -39,20 +44,24 @@ public:
     const std::size_t n = points.size();
     factor_.resize(n, n);
     double jitter = 0;
-    for (;;) {
+    bool factored = false;
+    for (; jitter <= kMaxDenseJitter; jitter = next_jitter(jitter)) {
       fill(points, kernel, jitter);
       Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(factor_);
-      if (llt.info() == Eigen::Success) break;
-      jitter = next_jitter(jitter);
-      if (jitter > kMaxJitter)
-        throw std::runtime_error("cholesky: the correlation matrix of " + std::to_string(n) +
-                                 " points (kernel '" + kernel.spec().name +
-                                 "') is not positive definite even with diagonal jitter 0.1");
+      if (llt.info() == Eigen::Success) {
+        factored = true;
+        break;
+      }
     }
-    factor_.triangularView<Eigen::StrictlyUpper>().setZero();
     report_.method = "cholesky";
-    report_.reason = "dense LLT; " + jitter_reason(jitter);
-    report_.jitter = jitter;
+    if (factored) {
+      factor_.triangularView<Eigen::StrictlyUpper>().setZero();
+      lower_triangular_ = true;
+      report_.reason = "dense LLT; " + jitter_reason(jitter);
+      report_.jitter = jitter;
+    } else {
+      clip_eigenvalues(points, kernel);
+    }
     report_.memory_bytes = n * n * sizeof(double);
     report_.setup_seconds = seconds_since(start);
   }
@@ -60,12 +69,16 @@ public:
   void apply(std::span<const double> latent, std::span<double> out) const override {
     Eigen::Map<const Eigen::VectorXd> u(latent.data(), latent.size());
     Eigen::Map<Eigen::VectorXd> x(out.data(), out.size());
-    x.noalias() = factor_.triangularView<Eigen::Lower>() * u;
+    if (lower_triangular_)
+      x.noalias() = factor_.triangularView<Eigen::Lower>() * u;
+    else
+      x.noalias() = factor_ * u;
   }
   Eigen::MatrixXd covariance_columns(std::span<const std::size_t> columns) const override {
     Eigen::MatrixXd rows(size(), columns.size());
     for (std::size_t c = 0; c < columns.size(); ++c) rows.col(c) = factor_.row(columns[c]).transpose();
-    return factor_.triangularView<Eigen::Lower>() * rows;
+    if (lower_triangular_) return factor_.triangularView<Eigen::Lower>() * rows;
+    return factor_ * rows;
   }
   bool variances(std::span<double> out) const override {
     for (std::size_t i = 0; i < size(); ++i) out[i] = factor_.row(i).squaredNorm();
@@ -73,6 +86,28 @@ public:
   }
 
 private:
+  // rho is indefinite (not merely singular): the isotropic triangular kernel in 3-D is an
+  // example. Use the nearest positive semi-definite matrix in the Frobenius norm,
+  // V max(Lambda, 0) V^T, with its rows rescaled to unit variance; factor V sqrt(Lambda+).
+  void clip_eigenvalues(const PointSet& points, const Kernel& kernel) {
+    fill(points, kernel, 0.0);
+    factor_.triangularView<Eigen::StrictlyUpper>() = factor_.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eigen(factor_);
+    if (eigen.info() != Eigen::Success)
+      throw std::runtime_error("cholesky: eigendecomposition of the indefinite correlation matrix failed");
+    const Eigen::VectorXd lambda = eigen.eigenvalues();
+    const double clipped = -lambda.minCoeff();
+    const Eigen::Index negative = (lambda.array() < 0).count();
+    factor_ = eigen.eigenvectors() * lambda.cwiseMax(0.0).cwiseSqrt().asDiagonal();
+    for (Eigen::Index i = 0; i < factor_.rows(); ++i) factor_.row(i) /= factor_.row(i).norm();
+    lower_triangular_ = false;
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "dense; rho is indefinite (most negative eigenvalue %.2e, %ld negative): "
+                  "eigenvalues clipped to 0 and rows rescaled to unit variance",
+                  -clipped, static_cast<long>(negative));
+    report_.reason = buf;
+  }
   void fill(const PointSet& p, const Kernel& kernel, double jitter) {
     const std::size_t n = p.size();
     for (std::size_t j = 0; j < n; ++j) {
@@ -81,7 +116,8 @@ private:
         factor_(i, j) = kernel.correlation(p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]);
     }
   }
-  Eigen::MatrixXd factor_; // lower triangle = L
+  Eigen::MatrixXd factor_; // lower triangle = L, or a full square root after clipping
+  bool lower_triangular_ = true;
 };
 
 class SparseCholesky final : public SamplerMethod {
