@@ -4,6 +4,7 @@ add_library(uq
   study.cpp
   weibull.cpp
   size_effect.cpp
+  results_store.cpp
   console.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})

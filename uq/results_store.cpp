@@ -1,0 +1,822 @@
+// The only translation unit that sees HDF5 (DESIGN.md: heavy headers confined to one .cpp).
+#include "uq/results_store.hpp"
+
+#include <H5Cpp.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <system_error>
+#include <tuple>
+
+namespace rftdem::uq {
+namespace {
+
+constexpr int schema_version = 1;
+constexpr double not_a_number = std::numeric_limits<double>::quiet_NaN();
+
+// One lock for every HDF5 call in the process: the Debian HDF5 build is not thread-safe.
+std::mutex& hdf5_mutex() {
+    static std::mutex mutex;
+    return mutex;
+}
+
+std::runtime_error hdf5_error(const std::filesystem::path& path, const char* what,
+                              const H5::Exception& e) {
+    return std::runtime_error(path.string() + ": " + what + " (HDF5: " + e.getFuncName() + ": " +
+                              e.getDetailMsg() + ")");
+}
+
+std::runtime_error system_error(const std::string& what) {
+    return std::runtime_error(what + ": " + std::strerror(errno));
+}
+
+// ---- HDF5 types of the C++ column types ----
+template <class T>
+struct Hdf5Type;
+template <>
+struct Hdf5Type<double> {
+    static const H5::PredType& memory() { return H5::PredType::NATIVE_DOUBLE; }
+    static const H5::PredType& file() { return H5::PredType::IEEE_F64LE; }
+};
+template <>
+struct Hdf5Type<int> {
+    static_assert(sizeof(int) == 4);
+    static const H5::PredType& memory() { return H5::PredType::NATIVE_INT; }
+    static const H5::PredType& file() { return H5::PredType::STD_I32LE; }
+};
+template <>
+struct Hdf5Type<std::uint64_t> {
+    static const H5::PredType& memory() { return H5::PredType::NATIVE_UINT64; }
+    static const H5::PredType& file() { return H5::PredType::STD_U64LE; }
+};
+template <>
+struct Hdf5Type<std::int64_t> {
+    static const H5::PredType& memory() { return H5::PredType::NATIVE_INT64; }
+    static const H5::PredType& file() { return H5::PredType::STD_I64LE; }
+};
+template <>
+struct Hdf5Type<std::uint8_t> {
+    static const H5::PredType& memory() { return H5::PredType::NATIVE_UINT8; }
+    static const H5::PredType& file() { return H5::PredType::STD_U8LE; }
+};
+
+H5::StrType string_type() {
+    H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+    type.setCset(H5T_CSET_UTF8);
+    return type;
+}
+
+// Variable-length strings pass through HDF5's type-conversion buffer, 1 MiB by default and
+// zeroed on every write or read: that dominated the cost of a commit (40 ms of 45). The
+// strings here are short, so a 4 KiB buffer does (HDF5 strip-mines larger selections).
+const H5::DSetMemXferPropList& string_transfer() {
+    static const H5::DSetMemXferPropList transfer = [] {
+        H5::DSetMemXferPropList list;
+        list.setBuffer(4096, nullptr, nullptr);
+        return list;
+    }();
+    return transfer;
+}
+
+void write_string_attribute(const H5::H5Object& object, const char* name,
+                            const std::string& value) {
+    const H5::StrType type = string_type();
+    H5::Attribute attribute = object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
+    attribute.write(type, value);
+}
+
+template <class T>
+void write_scalar_attribute(const H5::H5Object& object, const std::string& name, T value) {
+    H5::Attribute attribute =
+        object.createAttribute(name, Hdf5Type<T>::file(), H5::DataSpace(H5S_SCALAR));
+    attribute.write(Hdf5Type<T>::memory(), &value);
+}
+
+template <class T>
+T read_scalar_attribute(const H5::H5Object& object, const char* name) {
+    T value{};
+    object.openAttribute(name).read(Hdf5Type<T>::memory(), &value);
+    return value;
+}
+
+void write_string_dataset(const H5::Group& group, const char* name, const std::string& value) {
+    const H5::StrType type = string_type();
+    H5::DataSet dataset = group.createDataSet(name, type, H5::DataSpace(H5S_SCALAR));
+    dataset.write(value, type, H5::DataSpace::ALL, H5::DataSpace::ALL, string_transfer());
+}
+
+std::string read_string_dataset(const H5::Group& group, const char* name) {
+    std::string value;
+    H5::DataSet dataset = group.openDataSet(name);
+    dataset.read(value, string_type(), H5::DataSpace::ALL, H5::DataSpace::ALL, string_transfer());
+    return value;
+}
+
+void write_string_column(const H5::Group& group, const char* name,
+                         const std::vector<std::string>& values, const char* description) {
+    const H5::StrType type = string_type();
+    const hsize_t dims[1] = {values.size()};
+    H5::DataSet dataset = group.createDataSet(name, type, H5::DataSpace(1, dims));
+    std::vector<const char*> pointers;
+    pointers.reserve(values.size());
+    for (const std::string& v : values) pointers.push_back(v.c_str());
+    if (!values.empty()) {
+        dataset.write(pointers.data(), type, H5::DataSpace::ALL, H5::DataSpace::ALL,
+                      string_transfer());
+    }
+    write_string_attribute(dataset, "unit", "");
+    write_string_attribute(dataset, "description", description);
+}
+
+hsize_t rank_one_length(const H5::DataSet& dataset, const std::string& name) {
+    const H5::DataSpace space = dataset.getSpace();
+    if (space.getSimpleExtentNdims() != 1) {
+        throw std::runtime_error("dataset " + name + " is not one-dimensional");
+    }
+    hsize_t length = 0;
+    space.getSimpleExtentDims(&length);
+    return length;
+}
+
+std::vector<std::string> read_string_column(const H5::Group& group, const char* name) {
+    const H5::StrType type = string_type();
+    H5::DataSet dataset = group.openDataSet(name);
+    const hsize_t length = rank_one_length(dataset, name);
+    std::vector<std::string> values(length);
+    if (length == 0) return values;
+    std::vector<char*> buffer(length, nullptr);
+    dataset.read(buffer.data(), type, H5::DataSpace::ALL, H5::DataSpace::ALL, string_transfer());
+    for (hsize_t k = 0; k < length; ++k) values[k] = buffer[k] ? buffer[k] : "";
+    H5::DataSet::vlenReclaim(buffer.data(), type, dataset.getSpace());
+    return values;
+}
+
+template <class T>
+void write_column(const H5::Group& group, const std::string& name, const std::vector<T>& values,
+                  const char* unit, const char* description) {
+    const hsize_t dims[1] = {values.size()};
+    H5::DataSet dataset = group.createDataSet(name, Hdf5Type<T>::file(), H5::DataSpace(1, dims));
+    if (!values.empty()) dataset.write(values.data(), Hdf5Type<T>::memory());
+    write_string_attribute(dataset, "unit", unit);
+    write_string_attribute(dataset, "description", description);
+}
+
+template <class T>
+std::vector<T> read_column(const H5::Group& group, const std::string& name,
+                           std::size_t expected_length) {
+    H5::DataSet dataset = group.openDataSet(name);
+    const hsize_t length = rank_one_length(dataset, name);
+    if (expected_length != std::numeric_limits<std::size_t>::max() && length != expected_length) {
+        throw std::runtime_error("dataset " + name + " has " + std::to_string(length) +
+                                 " rows, expected " + std::to_string(expected_length));
+    }
+    std::vector<T> values(length);
+    if (length > 0) dataset.read(values.data(), Hdf5Type<T>::memory());
+    return values;
+}
+
+// ---- the columns of /realizations, named once for writing and reading ----
+template <class T, class Record>
+struct Column {
+    const char* name;
+    const char* unit;
+    const char* description;
+    T& (*field)(Record&);
+};
+
+template <class T>
+using RealizationColumn = Column<T, RealizationRecord>;
+
+const std::vector<RealizationColumn<int>>& int_columns() {
+    static const std::vector<RealizationColumn<int>> columns{
+        {"sweep_point", "1", "index of the sweep point",
+         [](RealizationRecord& r) -> int& { return r.sweep_point; }},
+        {"realization", "1", "index of the realization within the study",
+         [](RealizationRecord& r) -> int& { return r.realization; }},
+        {"bonds_total", "1", "parallel bonds at the start",
+         [](RealizationRecord& r) -> int& { return r.bonds_total; }},
+        {"bonds_broken_tension", "1", "bonds broken in tension up to failure",
+         [](RealizationRecord& r) -> int& { return r.bonds_broken_tension; }},
+        {"bonds_broken_shear", "1", "bonds broken in shear up to failure",
+         [](RealizationRecord& r) -> int& { return r.bonds_broken_shear; }},
+    };
+    return columns;
+}
+
+const std::vector<RealizationColumn<std::uint64_t>>& uint64_columns() {
+    static const std::vector<RealizationColumn<std::uint64_t>> columns{
+        {"seed", "1", "seed of the realization's random stream",
+         [](RealizationRecord& r) -> std::uint64_t& { return r.seed; }},
+        {"field_weak_count", "1", "balls with random-field coefficient <= 1",
+         [](RealizationRecord& r) -> std::uint64_t& { return r.field.weak_count; }},
+        {"field_bounded_friction_bonds", "1", "bonds whose friction hit its bound",
+         [](RealizationRecord& r) -> std::uint64_t& { return r.field.bounded_friction_bonds; }},
+    };
+    return columns;
+}
+
+const std::vector<RealizationColumn<std::int64_t>>& int64_columns() {
+    static const std::vector<RealizationColumn<std::int64_t>> columns{
+        {"steps", "1", "DEM time steps run",
+         [](RealizationRecord& r) -> std::int64_t& { return r.steps; }},
+    };
+    return columns;
+}
+
+const std::vector<RealizationColumn<double>>& double_columns() {
+    static const std::vector<RealizationColumn<double>> columns{
+        {"diameter_m", "m", "particle diameter d",
+         [](RealizationRecord& r) -> double& { return r.diameter_m; }},
+        {"crushing_force_n", "N", "crushing force F_p, peak plate force before failure",
+         [](RealizationRecord& r) -> double& { return r.crushing_force_n; }},
+        {"crushing_strength_mpa", "MPa", "crushing strength sigma = F_p / d^2",
+         [](RealizationRecord& r) -> double& { return r.crushing_strength_mpa; }},
+        {"displacement_at_peak_m", "m", "plate displacement at the peak force",
+         [](RealizationRecord& r) -> double& { return r.displacement_at_peak_m; }},
+        {"field_mean", "1", "mean of the random-field coefficient over the particle",
+         [](RealizationRecord& r) -> double& { return r.field.mean; }},
+        {"field_cov", "1", "coefficient of variation of the random-field coefficient",
+         [](RealizationRecord& r) -> double& { return r.field.cov; }},
+        {"field_min", "1", "minimum of the random-field coefficient",
+         [](RealizationRecord& r) -> double& { return r.field.min; }},
+        {"field_max", "1", "maximum of the random-field coefficient",
+         [](RealizationRecord& r) -> double& { return r.field.max; }},
+        {"field_weak_fraction", "1", "fraction of balls with coefficient <= 1",
+         [](RealizationRecord& r) -> double& { return r.field.weak_fraction; }},
+        {"time_step_s", "s", "DEM time step",
+         [](RealizationRecord& r) -> double& { return r.time_step_s; }},
+        {"wall_seconds", "s", "wall-clock time of the realization",
+         [](RealizationRecord& r) -> double& { return r.wall_seconds; }},
+    };
+    return columns;
+}
+
+// Writing reads the fields through the same accessors; they do not modify the record.
+template <class T>
+void write_record_columns(const H5::Group& group, const std::vector<RealizationRecord>& records,
+                          const std::vector<RealizationColumn<T>>& columns) {
+    std::vector<T> values(records.size());
+    for (const auto& column : columns) {
+        for (std::size_t k = 0; k < records.size(); ++k) {
+            values[k] = column.field(const_cast<RealizationRecord&>(records[k]));
+        }
+        write_column(group, column.name, values, column.unit, column.description);
+    }
+}
+
+template <class T>
+void read_record_columns(const H5::Group& group, std::vector<RealizationRecord>& records,
+                         const std::vector<RealizationColumn<T>>& columns) {
+    for (const auto& column : columns) {
+        const std::vector<T> values = read_column<T>(group, column.name, records.size());
+        for (std::size_t k = 0; k < records.size(); ++k) column.field(records[k]) = values[k];
+    }
+}
+
+void write_realizations(const H5::Group& group, const std::vector<RealizationRecord>& records) {
+    write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(records.size()));
+    write_record_columns(group, records, int_columns());
+    write_record_columns(group, records, uint64_columns());
+    write_record_columns(group, records, int64_columns());
+    write_record_columns(group, records, double_columns());
+    std::vector<std::uint8_t> failed_by_drop(records.size());
+    std::vector<std::uint64_t> offsets(records.size() + 1, 0);
+    std::vector<double> displacement, force;
+    for (std::size_t k = 0; k < records.size(); ++k) {
+        failed_by_drop[k] = records[k].failed_by_drop ? 1 : 0;
+        displacement.insert(displacement.end(), records[k].curve_displacement_m.begin(),
+                            records[k].curve_displacement_m.end());
+        force.insert(force.end(), records[k].curve_force_n.begin(), records[k].curve_force_n.end());
+        offsets[k + 1] = displacement.size();
+    }
+    write_column(group, "failed_by_drop", failed_by_drop, "1",
+                 "1: failure by a force drop; 0: stopped at the displacement limit");
+    write_column(group, "curve_offsets", offsets, "1",
+                 "row k's curve is [curve_offsets[k], curve_offsets[k+1]) of the curve_ datasets");
+    write_column(group, "curve_displacement_m", displacement, "m",
+                 "plate displacement of the down-sampled curves, concatenated");
+    write_column(group, "curve_force_n", force, "N",
+                 "plate force of the down-sampled curves, concatenated");
+}
+
+std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
+    const auto count = read_scalar_attribute<std::int64_t>(group, "count");
+    if (count < 0) throw std::runtime_error("negative realization count");
+    std::vector<RealizationRecord> records(static_cast<std::size_t>(count));
+    read_record_columns(group, records, int_columns());
+    read_record_columns(group, records, uint64_columns());
+    read_record_columns(group, records, int64_columns());
+    read_record_columns(group, records, double_columns());
+    const auto failed_by_drop = read_column<std::uint8_t>(group, "failed_by_drop", records.size());
+    const auto offsets = read_column<std::uint64_t>(group, "curve_offsets", records.size() + 1);
+    const auto displacement =
+        read_column<double>(group, "curve_displacement_m", std::numeric_limits<std::size_t>::max());
+    const auto force = read_column<double>(group, "curve_force_n", displacement.size());
+    if (offsets.front() != 0 || offsets.back() != displacement.size() ||
+        !std::is_sorted(offsets.begin(), offsets.end())) {
+        throw std::runtime_error("curve_offsets do not index the curves");
+    }
+    for (std::size_t k = 0; k < records.size(); ++k) {
+        records[k].failed_by_drop = failed_by_drop[k] != 0;
+        const auto begin = static_cast<std::ptrdiff_t>(offsets[k]);
+        const auto end = static_cast<std::ptrdiff_t>(offsets[k + 1]);
+        records[k].curve_displacement_m.assign(displacement.begin() + begin,
+                                               displacement.begin() + end);
+        records[k].curve_force_n.assign(force.begin() + begin, force.begin() + end);
+    }
+    return records;
+}
+
+// ---- /summary ----
+std::string dataset_name(const std::string& name) {
+    if (name.empty()) throw std::invalid_argument("ResultsStore: empty coordinate or metric name");
+    std::string cleaned = name;
+    std::replace(cleaned.begin(), cleaned.end(), '/', '_');
+    if (cleaned == "." || cleaned == "..") cleaned = "_";
+    return cleaned;
+}
+
+// Columns of named values: union of the names over all rows, NaN where a row lacks one.
+void write_named_columns(const H5::Group& group, const std::vector<std::vector<NamedValue>>& rows,
+                         const char* description) {
+    std::map<std::string, std::vector<double>> columns;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        for (const NamedValue& nv : rows[k]) {
+            auto [it, inserted] = columns.try_emplace(
+                dataset_name(nv.name), std::vector<double>(rows.size(), not_a_number));
+            it->second[k] = nv.value;
+        }
+    }
+    for (const auto& [name, values] : columns) {
+        write_column(group, name, values, "", description);
+    }
+}
+
+std::vector<std::vector<NamedValue>> read_named_columns(const H5::Group& group, std::size_t rows) {
+    std::vector<std::vector<NamedValue>> result(rows);
+    const hsize_t objects = group.getNumObjs();
+    for (hsize_t i = 0; i < objects; ++i) {
+        const std::string name = group.getObjnameByIdx(i);
+        const std::vector<double> values = read_column<double>(group, name, rows);
+        for (std::size_t k = 0; k < rows; ++k) {
+            if (!std::isnan(values[k])) result[k].push_back({name, values[k]});
+        }
+    }
+    return result;
+}
+
+template <class T>
+using SummaryColumn = Column<T, SweepPointSummary>;
+
+const std::vector<SummaryColumn<int>>& summary_int_columns() {
+    static const std::vector<SummaryColumn<int>> columns{
+        {"sweep_point", "1", "index of the sweep point",
+         [](SweepPointSummary& s) -> int& { return s.sweep_point; }},
+        {"realizations", "1", "realizations the statistics were computed from",
+         [](SweepPointSummary& s) -> int& { return s.realizations; }},
+        {"bootstrap_resamples", "1", "bootstrap resamples requested",
+         [](SweepPointSummary& s) -> int& { return s.intervals.resamples; }},
+        {"bootstrap_resamples_used", "1", "bootstrap resamples with a Weibull fit",
+         [](SweepPointSummary& s) -> int& { return s.intervals.resamples_used; }},
+    };
+    return columns;
+}
+
+const std::vector<SummaryColumn<double>>& summary_double_columns() {
+    static const std::vector<SummaryColumn<double>> columns{
+        {"diameter_m", "m", "particle diameter d",
+         [](SweepPointSummary& s) -> double& { return s.diameter_m; }},
+        {"mean_crushing_strength_mpa", "MPa", "mean crushing strength",
+         [](SweepPointSummary& s) -> double& { return s.mean_crushing_strength_mpa; }},
+        {"sd_crushing_strength_mpa", "MPa", "standard deviation of the crushing strength",
+         [](SweepPointSummary& s) -> double& { return s.sd_crushing_strength_mpa; }},
+        {"lsq_weibull_modulus", "1", "Weibull modulus m, least squares (MODEL.md 5)",
+         [](SweepPointSummary& s) -> double& { return s.lsq.weibull_modulus; }},
+        {"lsq_characteristic_strength_mpa", "MPa", "characteristic strength sigma_c, least squares",
+         [](SweepPointSummary& s) -> double& { return s.lsq.characteristic_strength; }},
+        {"lsq_r_squared", "1", "R^2 of the least-squares Weibull plot",
+         [](SweepPointSummary& s) -> double& { return s.lsq.r_squared; }},
+        {"mle_weibull_modulus", "1", "Weibull modulus m, maximum likelihood",
+         [](SweepPointSummary& s) -> double& { return s.mle.weibull_modulus; }},
+        {"mle_characteristic_strength_mpa", "MPa", "characteristic strength, maximum likelihood",
+         [](SweepPointSummary& s) -> double& { return s.mle.characteristic_strength; }},
+        {"bootstrap_confidence", "1", "confidence level of the bootstrap intervals",
+         [](SweepPointSummary& s) -> double& { return s.intervals.confidence; }},
+        {"lsq_weibull_modulus_lower", "1", "bootstrap interval of the LSQ m, lower end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.lsq_weibull_modulus.lower; }},
+        {"lsq_weibull_modulus_upper", "1", "bootstrap interval of the LSQ m, upper end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.lsq_weibull_modulus.upper; }},
+        {"lsq_characteristic_strength_mpa_lower", "MPa", "bootstrap interval of the LSQ sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.lsq_characteristic_strength.lower;
+         }},
+        {"lsq_characteristic_strength_mpa_upper", "MPa", "bootstrap interval of the LSQ sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.lsq_characteristic_strength.upper;
+         }},
+        {"mle_weibull_modulus_lower", "1", "bootstrap interval of the MLE m, lower end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.mle_weibull_modulus.lower; }},
+        {"mle_weibull_modulus_upper", "1", "bootstrap interval of the MLE m, upper end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.mle_weibull_modulus.upper; }},
+        {"mle_characteristic_strength_mpa_lower", "MPa", "bootstrap interval of the MLE sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.mle_characteristic_strength.lower;
+         }},
+        {"mle_characteristic_strength_mpa_upper", "MPa", "bootstrap interval of the MLE sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.mle_characteristic_strength.upper;
+         }},
+    };
+    return columns;
+}
+
+// Size-effect columns: the fit may be absent (size_effect_sizes = 0, the rest NaN).
+struct SizeEffectColumn {
+    const char* name;
+    const char* unit;
+    const char* description;
+    double& (*field)(SizeEffectFit&);
+};
+
+const std::vector<SizeEffectColumn>& size_effect_columns() {
+    static const std::vector<SizeEffectColumn> columns{
+        {"size_effect_slope", "1", "slope b of ln sigma_c = a + b ln d",
+         [](SizeEffectFit& f) -> double& { return f.slope; }},
+        {"size_effect_intercept", "1", "intercept a of ln sigma_c = a + b ln d",
+         [](SizeEffectFit& f) -> double& { return f.intercept; }},
+        {"size_effect_slope_standard_error", "1", "standard error of b (NaN for 2 sizes)",
+         [](SizeEffectFit& f) -> double& { return f.slope_standard_error; }},
+        {"size_effect_slope_lower", "1", "t interval of b, lower end (NaN for 2 sizes)",
+         [](SizeEffectFit& f) -> double& { return f.slope_interval.lower; }},
+        {"size_effect_slope_upper", "1", "t interval of b, upper end (NaN for 2 sizes)",
+         [](SizeEffectFit& f) -> double& { return f.slope_interval.upper; }},
+        {"size_effect_confidence", "1", "confidence level of the t interval of b",
+         [](SizeEffectFit& f) -> double& { return f.confidence; }},
+        {"size_effect_r_squared", "1", "R^2 of the size-effect fit",
+         [](SizeEffectFit& f) -> double& { return f.r_squared; }},
+    };
+    return columns;
+}
+
+void write_summary(const H5::Group& group, const std::vector<SweepPointSummary>& summaries,
+                   const std::vector<NamedValue>& study_metrics) {
+    auto& rows = const_cast<std::vector<SweepPointSummary>&>(summaries);  // read only
+    write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(rows.size()));
+    for (const NamedValue& metric : study_metrics) {
+        write_scalar_attribute<double>(group, dataset_name(metric.name), metric.value);
+    }
+    std::vector<std::string> labels;
+    for (const auto& s : rows) labels.push_back(s.label);
+    write_string_column(group, "label", labels, "label of the sweep point");
+    for (const auto& column : summary_int_columns()) {
+        std::vector<int> values;
+        for (auto& s : rows) values.push_back(column.field(s));
+        write_column(group, column.name, values, column.unit, column.description);
+    }
+    for (const auto& column : summary_double_columns()) {
+        std::vector<double> values;
+        for (auto& s : rows) values.push_back(column.field(s));
+        write_column(group, column.name, values, column.unit, column.description);
+    }
+    std::vector<int> sizes, dof;
+    for (const auto& s : rows) {
+        sizes.push_back(s.size_effect ? s.size_effect->sizes : 0);
+        dof.push_back(s.size_effect ? s.size_effect->degrees_of_freedom : 0);
+    }
+    write_column(group, "size_effect_sizes", sizes, "1", "particle sizes in the fit (0: none)");
+    write_column(group, "size_effect_degrees_of_freedom", dof, "1", "sizes - 2");
+    for (const auto& column : size_effect_columns()) {
+        std::vector<double> values;
+        for (auto& s : rows)
+            values.push_back(s.size_effect ? column.field(*s.size_effect) : not_a_number);
+        write_column(group, column.name, values, column.unit, column.description);
+    }
+    std::vector<std::vector<NamedValue>> coordinates, metrics;
+    for (const auto& s : rows) {
+        coordinates.push_back(s.coordinates);
+        metrics.push_back(s.metrics);
+    }
+    write_named_columns(group.createGroup("coordinates"), coordinates, "sweep coordinate");
+    write_named_columns(group.createGroup("metrics"), metrics, "per-sweep-point metric");
+}
+
+std::vector<SweepPointSummary> read_summary(const H5::Group& group,
+                                            std::vector<NamedValue>& study_metrics) {
+    const auto count = read_scalar_attribute<std::int64_t>(group, "count");
+    if (count < 0) throw std::runtime_error("negative summary count");
+    const auto n = static_cast<std::size_t>(count);
+    std::vector<SweepPointSummary> rows(n);
+    const std::vector<std::string> labels = read_string_column(group, "label");
+    if (labels.size() != n) throw std::runtime_error("summary label has the wrong length");
+    for (std::size_t k = 0; k < n; ++k) rows[k].label = labels[k];
+    for (const auto& column : summary_int_columns()) {
+        const auto values = read_column<int>(group, column.name, n);
+        for (std::size_t k = 0; k < n; ++k) column.field(rows[k]) = values[k];
+    }
+    for (const auto& column : summary_double_columns()) {
+        const auto values = read_column<double>(group, column.name, n);
+        for (std::size_t k = 0; k < n; ++k) column.field(rows[k]) = values[k];
+    }
+    const auto sizes = read_column<int>(group, "size_effect_sizes", n);
+    const auto dof = read_column<int>(group, "size_effect_degrees_of_freedom", n);
+    for (std::size_t k = 0; k < n; ++k) {
+        rows[k].lsq.sample_size = rows[k].mle.sample_size = rows[k].realizations;
+        rows[k].mle.r_squared = not_a_number;
+        if (sizes[k] > 0) {
+            rows[k].size_effect = SizeEffectFit{};
+            rows[k].size_effect->sizes = sizes[k];
+            rows[k].size_effect->degrees_of_freedom = dof[k];
+        }
+    }
+    for (const auto& column : size_effect_columns()) {
+        const auto values = read_column<double>(group, column.name, n);
+        for (std::size_t k = 0; k < n; ++k) {
+            if (rows[k].size_effect) column.field(*rows[k].size_effect) = values[k];
+        }
+    }
+    const auto coordinates = read_named_columns(group.openGroup("coordinates"), n);
+    const auto metrics = read_named_columns(group.openGroup("metrics"), n);
+    for (std::size_t k = 0; k < n; ++k) {
+        rows[k].coordinates = coordinates[k];
+        rows[k].metrics = metrics[k];
+    }
+    const int attributes = group.getNumAttrs();
+    for (int i = 0; i < attributes; ++i) {
+        H5::Attribute attribute = group.openAttribute(static_cast<unsigned>(i));
+        const std::string name = attribute.getName();
+        if (name == "count") continue;
+        double value = 0;
+        attribute.read(H5::PredType::NATIVE_DOUBLE, &value);
+        study_metrics.push_back({name, value});
+    }
+    return rows;
+}
+
+// ---- whole files ----
+void write_file(const std::filesystem::path& path, const ResultsFile& contents) {
+    H5::FileAccPropList access;
+    access.setFcloseDegree(H5F_CLOSE_STRONG);
+    H5::H5File file(path.string(), H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
+    write_scalar_attribute<int>(file, "schema_version", schema_version);
+    write_string_dataset(file, "study_text", contents.study_text);
+    write_string_dataset(file, "rftdem_version", contents.rftdem_version);
+    write_string_column(file, "rftdem_versions", contents.rftdem_versions,
+                        "rftdem versions that wrote into this file, in order of first use");
+    write_realizations(file.createGroup("realizations"), contents.records);
+    if (!contents.summaries.empty() || !contents.study_metrics.empty()) {
+        write_summary(file.createGroup("summary"), contents.summaries, contents.study_metrics);
+    }
+    file.close();
+}
+
+ResultsFile read_file(const std::filesystem::path& path) {
+    H5::FileAccPropList access;
+    access.setFcloseDegree(H5F_CLOSE_STRONG);
+    H5::H5File file(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
+    if (!file.attrExists("schema_version") || !file.nameExists("study_text") ||
+        !file.nameExists("realizations")) {
+        throw std::runtime_error("not an rftdem results file");
+    }
+    const int version = read_scalar_attribute<int>(file, "schema_version");
+    if (version > schema_version) {
+        throw std::runtime_error("written with results schema " + std::to_string(version) +
+                                 ", newer than this rftdem's " + std::to_string(schema_version));
+    }
+    ResultsFile contents;
+    contents.study_text = read_string_dataset(file, "study_text");
+    contents.rftdem_version = read_string_dataset(file, "rftdem_version");
+    contents.rftdem_versions = read_string_column(file, "rftdem_versions");
+    contents.records = read_realizations(file.openGroup("realizations"));
+    if (file.nameExists("summary")) {
+        contents.summaries = read_summary(file.openGroup("summary"), contents.study_metrics);
+    }
+    file.close();
+    return contents;
+}
+
+ResultsFile read_file_or_throw(const std::filesystem::path& path) {
+    try {
+        return read_file(path);
+    } catch (const H5::Exception& e) {
+        throw hdf5_error(path,
+                         "is not a readable rftdem results file; use another output path "
+                         "or delete it",
+                         e);
+    } catch (const std::runtime_error& e) {
+        throw std::runtime_error(path.string() + " is not a readable rftdem results file (" +
+                                 e.what() + "); use another output path or delete it");
+    }
+}
+
+void fsync_path(const std::filesystem::path& path, int flags) {
+    const int fd = ::open(path.c_str(), flags | O_CLOEXEC);
+    if (fd < 0) throw system_error("cannot open " + path.string() + " to sync it");
+    const int rc = ::fsync(fd);
+    ::close(fd);
+    if (rc != 0) throw system_error("cannot sync " + path.string());
+}
+
+bool record_key_less(const RealizationRecord& a, const RealizationRecord& b) {
+    return std::tie(a.sweep_point, a.realization) < std::tie(b.sweep_point, b.realization);
+}
+
+}  // namespace
+
+struct ResultsStore::Impl {
+    std::filesystem::path path;
+    int lock_fd = -1;
+    ResultsFile contents;
+    mutable std::mutex mutex;
+
+    ~Impl() {
+        if (lock_fd >= 0) ::close(lock_fd);  // releases the flock
+    }
+
+    std::filesystem::path temporary_path() const { return path.string() + ".tmp"; }
+
+    // The crash-safe commit: write <path>.tmp, fsync, rename over <path>, fsync the folder.
+    // Caller holds hdf5_mutex().
+    void commit() const {
+        const std::filesystem::path temporary = temporary_path();
+        try {
+            write_file(temporary, contents);
+        } catch (const H5::Exception& e) {
+            std::error_code ignored;
+            std::filesystem::remove(temporary, ignored);
+            throw hdf5_error(temporary, "cannot write the results file", e);
+        }
+        fsync_path(temporary, O_RDONLY);
+        if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+            throw system_error("cannot rename " + temporary.string() + " to " + path.string());
+        }
+        std::filesystem::path folder = path.parent_path();
+        if (folder.empty()) folder = ".";
+        fsync_path(folder, O_RDONLY | O_DIRECTORY);
+    }
+
+    std::vector<RealizationRecord>::const_iterator find(int sweep_point, int realization) const {
+        RealizationRecord key;
+        key.sweep_point = sweep_point;
+        key.realization = realization;
+        return std::lower_bound(contents.records.begin(), contents.records.end(), key,
+                                record_key_less);
+    }
+};
+
+ResultsStore::ResultsStore(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ResultsStore::ResultsStore(ResultsStore&&) noexcept = default;
+ResultsStore& ResultsStore::operator=(ResultsStore&&) noexcept = default;
+ResultsStore::~ResultsStore() = default;
+
+ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::string& study_text,
+                                const std::string& rftdem_version) {
+    std::lock_guard hdf5_lock(hdf5_mutex());
+    H5::Exception::dontPrint();
+    auto impl = std::make_unique<Impl>();
+    impl->path = path;
+    if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+
+    const std::filesystem::path lock_path = path.string() + ".lock";
+    impl->lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (impl->lock_fd < 0) throw system_error("cannot create the lock file " + lock_path.string());
+    if (::flock(impl->lock_fd, LOCK_EX | LOCK_NB) != 0) {
+        throw std::runtime_error(path.string() +
+                                 " is being written by another rftdem process (it holds " +
+                                 lock_path.string() + "); wait for it or use another output path");
+    }
+
+    if (std::filesystem::exists(path)) {
+        ResultsFile existing = read_file_or_throw(path);
+        if (existing.study_text != study_text) {
+            throw std::runtime_error(path.string() +
+                                     " holds results of a different study; use another output "
+                                     "path or delete it");
+        }
+        impl->contents = std::move(existing);
+        std::error_code ignored;  // a stale <path>.tmp of a killed run; we hold the lock
+        std::filesystem::remove(impl->temporary_path(), ignored);
+        auto& versions = impl->contents.rftdem_versions;
+        if (std::find(versions.begin(), versions.end(), rftdem_version) == versions.end()) {
+            versions.push_back(rftdem_version);
+            impl->commit();
+        }
+    } else {
+        impl->contents.study_text = study_text;
+        impl->contents.rftdem_version = rftdem_version;
+        impl->contents.rftdem_versions = {rftdem_version};
+        impl->commit();
+    }
+    return ResultsStore(std::move(impl));
+}
+
+ResultsFile ResultsStore::read(const std::filesystem::path& path) {
+    std::lock_guard hdf5_lock(hdf5_mutex());
+    H5::Exception::dontPrint();
+    if (!std::filesystem::exists(path)) {
+        throw std::runtime_error(path.string() + ": no such results file");
+    }
+    return read_file_or_throw(path);
+}
+
+bool ResultsStore::has(int sweep_point, int realization) const {
+    std::lock_guard lock(impl_->mutex);
+    const auto it = impl_->find(sweep_point, realization);
+    return it != impl_->contents.records.end() && it->sweep_point == sweep_point &&
+           it->realization == realization;
+}
+
+std::size_t ResultsStore::size() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->contents.records.size();
+}
+
+void ResultsStore::append(const RealizationRecord& record) {
+    if (record.curve_displacement_m.size() != record.curve_force_n.size()) {
+        throw std::invalid_argument(
+            "ResultsStore::append: curve of " + std::to_string(record.curve_displacement_m.size()) +
+            " displacements but " + std::to_string(record.curve_force_n.size()) + " forces");
+    }
+    std::lock_guard hdf5_lock(hdf5_mutex());
+    std::lock_guard lock(impl_->mutex);
+    auto& records = impl_->contents.records;
+    const auto it = impl_->find(record.sweep_point, record.realization);
+    if (it != records.end() && it->sweep_point == record.sweep_point &&
+        it->realization == record.realization) {
+        throw std::invalid_argument("ResultsStore::append: sweep point " +
+                                    std::to_string(record.sweep_point) + ", realization " +
+                                    std::to_string(record.realization) + " is already stored");
+    }
+    const auto position = records.insert(it, record);
+    auto saved_summaries = std::move(impl_->contents.summaries);
+    auto saved_metrics = std::move(impl_->contents.study_metrics);
+    impl_->contents.summaries.clear();
+    impl_->contents.study_metrics.clear();
+    try {
+        impl_->commit();
+    } catch (...) {
+        records.erase(position);
+        impl_->contents.summaries = std::move(saved_summaries);
+        impl_->contents.study_metrics = std::move(saved_metrics);
+        throw;
+    }
+}
+
+std::vector<RealizationRecord> ResultsStore::records() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->contents.records;
+}
+
+void ResultsStore::write_summaries(const std::vector<SweepPointSummary>& summaries,
+                                   const std::vector<NamedValue>& study_metrics) {
+    for (const auto& s : summaries) {
+        for (const auto& nv : s.coordinates) dataset_name(nv.name);  // throws on an empty name
+        for (const auto& nv : s.metrics) dataset_name(nv.name);
+    }
+    for (const auto& nv : study_metrics) {
+        if (dataset_name(nv.name) == "count") {
+            throw std::invalid_argument("ResultsStore: \"count\" is reserved in /summary");
+        }
+    }
+    std::lock_guard hdf5_lock(hdf5_mutex());
+    std::lock_guard lock(impl_->mutex);
+    auto saved_summaries = std::move(impl_->contents.summaries);
+    auto saved_metrics = std::move(impl_->contents.study_metrics);
+    impl_->contents.summaries = summaries;
+    impl_->contents.study_metrics = study_metrics;
+    try {
+        impl_->commit();
+    } catch (...) {
+        impl_->contents.summaries = std::move(saved_summaries);
+        impl_->contents.study_metrics = std::move(saved_metrics);
+        throw;
+    }
+}
+
+std::vector<SweepPointSummary> ResultsStore::summaries() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->contents.summaries;
+}
+
+std::string ResultsStore::study_text() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->contents.study_text;
+}
+
+std::string ResultsStore::rftdem_version() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->contents.rftdem_version;
+}
+
+const std::filesystem::path& ResultsStore::path() const { return impl_->path; }
+
+}  // namespace rftdem::uq

@@ -1,0 +1,143 @@
+// The results store: one HDF5 file per study (issue 5), crash-safe and resumable.
+//
+// Crash safety. The store keeps every record in memory. After each append it writes the whole
+// file to "<path>.tmp", fsyncs it, rename()s it over <path> (atomic on POSIX) and fsyncs the
+// directory. So <path> is at every instant either the previous complete file or the new
+// complete file: a SIGKILL (or power loss) at any moment leaves a readable file holding every
+// realization whose append() returned. A stale "<path>.tmp" from a killed run is ignored and
+// removed by the next open. An advisory lock (flock on "<path>.lock", released by the kernel
+// when the process dies) refuses a second process writing the same store at the same time,
+// which would otherwise lose records. Files are small (hundreds of realizations with
+// ~200-point curves: a few MB), so rewriting them per realization costs milliseconds.
+//
+// HDF5 schema (schema_version 1). Units in each dataset's "unit" attribute ("1" for
+// dimensionless), a sentence in its "description" attribute. Strings are variable-length
+// UTF-8.
+//
+//   /                       attribute schema_version (int32) = 1
+//   /study_text             scalar string: the full study text, defaults filled in
+//   /rftdem_version         scalar string: the rftdem version that created the file
+//   /rftdem_versions        1-D strings: every version that opened the file for writing, in
+//                           order of first use (more than one entry = a run resumed by another
+//                           build)
+//   /realizations/          one row per finished realization, sorted by (sweep_point,
+//                           realization); attribute count (int64) = number of rows
+//     sweep_point, realization                       int32
+//     seed                                           uint64  random stream of the realization
+//     diameter_m                                     float64 m
+//     crushing_force_n                               float64 N    F_p, peak force
+//     crushing_strength_mpa                          float64 MPa  sigma = F_p / d^2
+//     displacement_at_peak_m                         float64 m
+//     bonds_total, bonds_broken_tension,
+//     bonds_broken_shear                             int32
+//     field_mean, field_cov, field_min, field_max,
+//     field_weak_fraction                            float64 1    random-field coefficient
+//     field_weak_count, field_bounded_friction_bonds uint64
+//     time_step_s                                    float64 s
+//     steps                                          int64
+//     wall_seconds                                   float64 s
+//     failed_by_drop                                 uint8   1 = force drop, 0 = displ. limit
+//     curve_offsets                                  uint64, count + 1 entries: row k's curve
+//                                                    is [curve_offsets[k], curve_offsets[k+1])
+//     curve_displacement_m                           float64 m, all curves concatenated
+//     curve_force_n                                  float64 N, all curves concatenated
+//   /summary/               present once write_summaries() was called and no realization was
+//                           appended since; one row per sweep point; attribute count (int64);
+//                           study-level metrics as float64 attributes named after them
+//     sweep_point, realizations                      int32
+//     label                                          string  e.g. "field.cov=0.3, diameter=1.18mm"
+//     diameter_m                                     float64 m
+//     mean_crushing_strength_mpa,
+//     sd_crushing_strength_mpa                       float64 MPa
+//     lsq_weibull_modulus, lsq_r_squared             float64 1
+//     lsq_characteristic_strength_mpa                float64 MPa
+//     mle_weibull_modulus                            float64 1
+//     mle_characteristic_strength_mpa                float64 MPa
+//     bootstrap_confidence                           float64 1 (e.g. 0.95)
+//     bootstrap_resamples, bootstrap_resamples_used  int32
+//     {lsq,mle}_weibull_modulus_{lower,upper}        float64 1    percentile bootstrap
+//     {lsq,mle}_characteristic_strength_mpa_{lower,upper}  float64 MPa
+//     size_effect_sizes                              int32  0 = no size-effect fit for the row
+//     size_effect_degrees_of_freedom                 int32  sizes - 2
+//     size_effect_slope, size_effect_intercept,
+//     size_effect_slope_standard_error,
+//     size_effect_slope_{lower,upper},
+//     size_effect_confidence, size_effect_r_squared  float64 (NaN where sizes = 0; the slope b
+//                                                    of ln sigma_c = a + b ln d, interval NaN
+//                                                    for 2 sizes)
+//     coordinates/<name>                             float64, one per row, NaN where the row
+//                                                    lacks the coordinate (e.g. field.cov)
+//     metrics/<name>                                 float64, likewise (e.g. error estimates)
+//
+// In h5py: f["realizations/crushing_strength_mpa"][:], f["study_text"].asstr()[()].
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "uq/record.hpp"
+
+namespace rftdem::uq {
+
+// Everything a results file holds, as read by ResultsStore::read.
+struct ResultsFile {
+    std::string study_text;
+    std::string rftdem_version;                // that created the file
+    std::vector<std::string> rftdem_versions;  // every version that wrote into it
+    std::vector<RealizationRecord> records;    // sorted by (sweep_point, realization)
+    std::vector<SweepPointSummary> summaries;  // empty if none were written since the last append
+    std::vector<NamedValue> study_metrics;
+};
+
+// Not copyable; movable. All member functions may be called from several threads (they are
+// serialised internally; the HDF5 library is not thread-safe).
+class ResultsStore {
+  public:
+    // Creates <path> (and its parent folders), or, if it exists, reads it and resumes. Throws
+    // std::runtime_error, leaving any existing file untouched, if the file holds a different
+    // study_text ("<path> holds results of a different study; use another output path or
+    // delete it"), is not a readable rftdem results file, or is open for writing by another
+    // process.
+    static ResultsStore open(const std::filesystem::path& path, const std::string& study_text,
+                             const std::string& rftdem_version);
+
+    // Reads a results file without opening it for writing (no lock, no study check).
+    // Throws std::runtime_error if it is missing or unreadable.
+    static ResultsFile read(const std::filesystem::path& path);
+
+    ResultsStore(ResultsStore&&) noexcept;
+    ResultsStore& operator=(ResultsStore&&) noexcept;
+    ~ResultsStore();
+
+    bool has(int sweep_point, int realization) const;
+    std::size_t size() const;  // number of records
+
+    // Adds a finished realization and makes it durable (on disk, fsynced) before returning.
+    // Throws std::invalid_argument for a (sweep_point, realization) already stored or curves of
+    // different lengths, std::runtime_error if the file cannot be written (then the record is
+    // not added, and the file on disk is unchanged). Discards the summaries: they described the
+    // records before this one.
+    void append(const RealizationRecord& record);
+
+    // Sorted by (sweep_point, realization).
+    std::vector<RealizationRecord> records() const;
+
+    // Replaces the per-sweep-point summaries (and study-level metrics, stored as attributes of
+    // /summary) and makes them durable. Names may not be empty; '/' in a name becomes '_'.
+    void write_summaries(const std::vector<SweepPointSummary>& summaries,
+                         const std::vector<NamedValue>& study_metrics = {});
+    std::vector<SweepPointSummary> summaries() const;
+
+    std::string study_text() const;
+    std::string rftdem_version() const;  // that created the file
+    const std::filesystem::path& path() const;
+
+  private:
+    struct Impl;
+    explicit ResultsStore(std::unique_ptr<Impl> impl);
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rftdem::uq
