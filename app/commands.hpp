@@ -6,6 +6,7 @@
 #include <string>
 
 #include "uq/console.hpp"
+#include "uq/transport.hpp"
 
 namespace rftdem::app {
 
@@ -20,7 +21,10 @@ struct Options {
     std::string output;         // -o, empty: the study's own
     std::int64_t threads = -1;  // -j, -1: the study's own
     std::string version;
+    int draws = 1;              // field: realizations per grid point
+    bool no_vtk = false;        // field: skip the VTK files
     uq::Console::Level level = uq::Console::Level::normal;
+    uq::Transport* transport = nullptr;  // run and calibrate: MPI under mpirun, else serial
 };
 
 int run_command(const Options&);

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <memory>
 #include <string>
 
 #include "app/commands.hpp"
@@ -44,7 +45,9 @@ int main(int argc, char** argv) {
 
     auto* field = app.add_subcommand("field", "draw random fields on the study's ball centres");
     field->add_option("study", opt.study_path, "study file (TOML)")->required();
-    field->add_option("-o,--output", opt.output, "HDF5 file for the fields");
+    field->add_option("-o,--output", opt.output, "HDF5 file for the fields (default: <study>-field.h5)");
+    field->add_option("-n,--draws", opt.draws, "realizations per sweep point")->check(CLI::Range(1, 100000));
+    field->add_flag("--no-vtk", opt.no_vtk, "do not write VTK files");
 
     auto* report = app.add_subcommand("report", "print the tables of a results file");
     report->add_option("results", opt.study_path, "results file (HDF5)")->required();
@@ -73,7 +76,14 @@ int main(int argc, char** argv) {
     opt.level = quiet ? rftdem::uq::Console::Level::quiet
                       : (verbose ? rftdem::uq::Console::Level::verbose
                                  : rftdem::uq::Console::Level::normal);
+    std::unique_ptr<rftdem::uq::Transport> transport;
     try {
+        if (run->parsed() || calibrate->parsed()) {
+            transport = rftdem::uq::make_transport(argc, argv);
+            opt.transport = transport.get();
+            // Only rank 0 talks; the others print warnings and errors only.
+            if (transport->rank() != 0) opt.level = rftdem::uq::Console::Level::quiet;
+        }
         if (run->parsed()) return rftdem::app::run_command(opt);
         if (calibrate->parsed()) return rftdem::app::calibrate_command(opt);
         if (field->parsed()) return rftdem::app::field_command(opt);

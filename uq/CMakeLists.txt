@@ -1,11 +1,15 @@
 # uq/: studies, Monte Carlo, statistics, results store. The only place field and dem meet.
-# HDF5 headers are confined to results_store.cpp.
+# HDF5 headers are confined to results_store.cpp and field_export.cpp, MPI to transport_mpi.cpp.
 add_library(uq
   study.cpp
   weibull.cpp
   size_effect.cpp
   results_store.cpp
   console.cpp
+  scene.cpp
+  runner.cpp
+  transport_mpi.cpp
+  field_export.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

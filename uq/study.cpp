@@ -270,8 +270,6 @@ const std::vector<Entry>& schema() {
         // [output]
         s.push_back(boolean("output.curves", [](Study& x) -> bool& { return x.output.curves; },
                             "store force-displacement curves"));
-        s.push_back(boolean("output.breaks", [](Study& x) -> bool& { return x.output.breaks; },
-                            "store every bond break (step, position, mode)"));
         s.push_back(boolean("output.vtk", [](Study& x) -> bool& { return x.output.vtk; },
                             "write VTK files of particle and bonds for realization 0"));
         s.push_back(text("output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },

@@ -99,7 +99,6 @@ struct MonteCarloSection {
 
 struct OutputSection {
     bool curves = true;
-    bool breaks = false;
     bool vtk = false;
     std::string vtk_dir;                   // empty: <output stem>-vtk beside the results
 };

@@ -1,0 +1,199 @@
+#include "uq/field_export.hpp"
+
+#include <H5Cpp.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+
+#include "dem/packing.hpp"
+#include "dem/specimen.hpp"
+#include "field/lognormal.hpp"
+#include "field/sampler.hpp"
+#include "uq/scene.hpp"
+
+namespace rftdem::uq {
+namespace {
+
+void write_doubles(H5::Group& group, const std::string& name, const std::vector<double>& values,
+                   std::size_t rows = 1) {
+    hsize_t dims[2] = {rows, rows ? values.size() / rows : 0};
+    H5::DataSpace space(rows > 1 ? 2 : 1, rows > 1 ? dims : &dims[1]);
+    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_DOUBLE, space);
+    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_DOUBLE);
+}
+
+void write_ints(H5::Group& group, const std::string& name, const std::vector<int>& values) {
+    hsize_t n = values.size();
+    H5::DataSpace space(1, &n);
+    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_INT, space);
+    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_INT);
+}
+
+void write_string_attribute(H5::H5Object& obj, const std::string& name, const std::string& value) {
+    H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(1, value.size()));
+    H5::Attribute a = obj.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
+    a.write(type, value.c_str());
+}
+
+void write_double_attribute(H5::H5Object& obj, const std::string& name, double value) {
+    H5::Attribute a = obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
+    a.write(H5::PredType::NATIVE_DOUBLE, &value);
+}
+
+}  // namespace
+
+void write_vtk_points(const std::filesystem::path& path, const std::vector<double>& x,
+                      const std::vector<double>& y, const std::vector<double>& z,
+                      const std::vector<double>& radius, const std::vector<double>& coefficient) {
+    std::ofstream out(path);
+    if (!out) throw std::runtime_error(fmt::format("{}: cannot be written", path.string()));
+    const std::size_t n = x.size();
+    out << "# vtk DataFile Version 3.0\nrftdem random field\nASCII\nDATASET POLYDATA\n";
+    out << "POINTS " << n << " double\n";
+    for (std::size_t i = 0; i < n; ++i) out << fmt::format("{:.9g} {:.9g} {:.9g}\n", x[i], y[i], z[i]);
+    out << "VERTICES " << n << " " << 2 * n << "\n";
+    for (std::size_t i = 0; i < n; ++i) out << "1 " << i << "\n";
+    out << "POINT_DATA " << n << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
+    for (double r : radius) out << fmt::format("{:.9g}\n", r);
+    out << "SCALARS coefficient double 1\nLOOKUP_TABLE default\n";
+    for (double c : coefficient) out << fmt::format("{:.9g}\n", c);
+    if (!out) throw std::runtime_error(fmt::format("{}: write failed", path.string()));
+}
+
+std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOptions& options) {
+    using Clock = std::chrono::steady_clock;
+    Console quiet(Console::Level::quiet);
+    Console& console = options.console ? *options.console : quiet;
+    const auto log = [&](const std::string& line) { console.detail(line); };
+    const dem::Packing packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+    console.info(fmt::format("mother cube: {} balls (solid fraction {:.3f})", packing.x.size(),
+                             packing.solid_fraction));
+    std::vector<dem::Specimen> specimens;
+    for (double d : study.specimen.diameters_mm)
+        specimens.push_back(dem::carve(packing, d * 1e-3, study.specimen.bond_gap_ratio));
+    const field::PointSet cube = cube_points(packing);
+    const std::size_t n = cube.size();
+
+    std::filesystem::path out_path = options.output;
+    if (out_path.empty())
+        out_path = study.source.parent_path() / (study.source.stem().string() + "-field.h5");
+    const std::filesystem::path tmp = out_path.string() + ".tmp";
+    std::filesystem::create_directories(out_path.parent_path().empty() ? "." : out_path.parent_path());
+
+    std::vector<FieldSizeRow> rows;
+    H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
+    {
+        H5::Group root = file.openGroup("/");
+        write_string_attribute(root, "study_text", to_toml(study));
+        H5::Group cube_group = file.createGroup("/cube");
+        write_doubles(cube_group, "x_m", packing.x);
+        write_doubles(cube_group, "y_m", packing.y);
+        write_doubles(cube_group, "z_m", packing.z);
+        write_doubles(cube_group, "radius_m", packing.radius);
+        H5::Group particles = file.createGroup("/particles");
+        for (std::size_t k = 0; k < specimens.size(); ++k) {
+            H5::Group g = particles.createGroup(fmt::format("d{}", k));
+            write_double_attribute(g, "diameter_mm", study.specimen.diameters_mm[k]);
+            write_ints(g, "mother_index", specimens[k].mother_index);
+        }
+    }
+    H5::Group grid = file.createGroup("/grid_points");
+
+    std::map<std::string, std::unique_ptr<field::GaussianSampler>> samplers;
+    for (const auto& p : sweep_points(study)) {
+        const Study& s = p.study;
+        if (!has_field(s)) {
+            console.info(fmt::format("{}: COV = 0, no field (homogeneous)", p.label()));
+            continue;
+        }
+        std::unique_ptr<field::GaussianSampler> sampler;
+        try {
+            sampler = field::make_sampler(cube, kernel_spec(s), sampler_settings(s));
+        } catch (const std::invalid_argument& e) {
+            throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}", study.source.string(),
+                                         p.label(), e.what()));
+        }
+        const auto& rep = sampler->report();
+        console.info(fmt::format("{}: {}", p.label(), rep.summary()));
+        std::vector<double> normal(n), coefficient(static_cast<std::size_t>(options.draws) * n);
+        const auto t0 = Clock::now();
+        for (int r = 0; r < options.draws; ++r) {
+            sampler->draw(s.study.seed, static_cast<std::uint64_t>(r), 0, normal);
+            field::to_coefficient(s.field.cov, normal,
+                                  std::span<double>(coefficient).subspan(static_cast<std::size_t>(r) * n, n));
+        }
+        const double per_draw = std::chrono::duration<double>(Clock::now() - t0).count() / options.draws;
+        H5::Group g = grid.createGroup(fmt::format("p{}", p.index));
+        write_string_attribute(g, "label", p.label());
+        write_string_attribute(g, "sampler", rep.summary());
+        write_double_attribute(g, "cov", s.field.cov);
+        write_double_attribute(g, "mean_variance_error", rep.mean_variance_error);
+        write_double_attribute(g, "max_pointwise_variance_error", rep.max_pointwise_variance_error);
+        write_doubles(g, "coefficient", coefficient, static_cast<std::size_t>(options.draws));
+
+        for (std::size_t k = 0; k < specimens.size(); ++k) {
+            const auto& sp = specimens[k];
+            std::vector<double> values;
+            values.reserve(sp.ball_count() * static_cast<std::size_t>(options.draws));
+            for (int r = 0; r < options.draws; ++r)
+                for (int m : sp.mother_index)
+                    values.push_back(coefficient[static_cast<std::size_t>(r) * n + static_cast<std::size_t>(m)]);
+            const auto st = field::field_statistics(values);
+            FieldSizeRow row;
+            row.grid_label = p.label();
+            row.diameter_mm = study.specimen.diameters_mm[k];
+            row.balls = sp.ball_count();
+            row.method = rep.method;
+            row.modes = rep.modes;
+            row.jitter = rep.jitter;
+            row.mean_variance_error = rep.mean_variance_error;
+            row.max_pointwise_variance_error = rep.max_pointwise_variance_error;
+            row.setup_seconds = rep.setup_seconds;
+            row.seconds_per_draw = per_draw;
+            row.mean = st.mean;
+            row.cov = st.cov;
+            row.min = st.min;
+            row.max = st.max;
+            row.weak_fraction = st.weak_fraction;
+            row.weak_count_per_draw = static_cast<double>(st.weak_count) / options.draws;
+            rows.push_back(row);
+        }
+        if (options.vtk) {
+            const auto vtk = out_path.parent_path() /
+                             fmt::format("{}-p{}.vtk", out_path.stem().string(), p.index);
+            write_vtk_points(vtk, packing.x, packing.y, packing.z, packing.radius,
+                             std::vector<double>(coefficient.begin(), coefficient.begin() + static_cast<long>(n)));
+            console.detail(fmt::format("wrote {}", vtk.string()));
+        }
+    }
+    grid.close();
+    file.close();
+    std::filesystem::rename(tmp, out_path);
+    console.info(fmt::format("fields written to {}", out_path.string()));
+    return rows;
+}
+
+std::string field_table(const std::vector<FieldSizeRow>& rows) {
+    std::size_t w = 11;
+    for (const auto& r : rows) w = std::max(w, r.grid_label.size());
+    std::string out = fmt::format(
+        "{:<{}} {:>6} {:>6} {:>10} {:>9} {:>9} {:>9} {:>8} {:>8} {:>6} {:>6} {:>6} {:>6} {:>6} {:>8}\n",
+        "grid point", w, "d mm", "n", "method", "modes|jit", "var err", "worst", "setup s", "draw s",
+        "mean", "COV", "min", "max", "weak", "weak n");
+    for (const auto& r : rows) {
+        out += fmt::format(
+            "{:<{}} {:>6.3g} {:>6} {:>10} {:>9} {:>9.2e} {:>9.2e} {:>8.3f} {:>8.4f} {:>6.3f} {:>6.3f} {:>6.3f} {:>6.3f} {:>6.3f} {:>8.1f}\n",
+            r.grid_label, w, r.diameter_mm, r.balls, r.method,
+            r.modes > 0 ? fmt::format("{}", r.modes) : fmt::format("{:.0e}", r.jitter),
+            r.mean_variance_error, r.max_pointwise_variance_error, r.setup_seconds, r.seconds_per_draw,
+            r.mean, r.cov, r.min, r.max, r.weak_fraction, r.weak_count_per_draw);
+    }
+    return out;
+}
+
+}  // namespace rftdem::uq

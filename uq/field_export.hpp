@@ -1,0 +1,45 @@
+// `rftdem field`: random fields on the mother cube's ball centres, without DEM
+// (issue 4). Writes the fields to HDF5 and VTK; HDF5 is confined to field_export.cpp.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "uq/console.hpp"
+#include "uq/study.hpp"
+
+namespace rftdem::uq {
+
+struct FieldSizeRow {
+    std::string grid_label;
+    double diameter_mm = 0;
+    std::size_t balls = 0;
+    std::string method;
+    int modes = 0;
+    double jitter = 0;
+    double mean_variance_error = 0, max_pointwise_variance_error = 0;
+    double setup_seconds = 0, seconds_per_draw = 0;
+    // Statistics of the ball coefficient over all draws of this size.
+    double mean = 1, cov = 0, min = 1, max = 1, weak_fraction = 0;
+    double weak_count_per_draw = 0;
+};
+
+struct FieldRunOptions {
+    int draws = 1;                     // realizations per grid point
+    std::filesystem::path output;      // HDF5 file; empty: <study stem>-field.h5
+    bool vtk = true;                   // realization 0 of every grid point, whole cube
+    Console* console = nullptr;
+};
+
+// Draws the fields of every grid point of the study; returns one row per (grid point, size).
+std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOptions& options);
+std::string field_table(const std::vector<FieldSizeRow>& rows);
+
+// Legacy VTK POLYDATA of points with radius and coefficient scalars, for ParaView.
+void write_vtk_points(const std::filesystem::path& path, const std::vector<double>& x,
+                      const std::vector<double>& y, const std::vector<double>& z,
+                      const std::vector<double>& radius, const std::vector<double>& coefficient);
+
+}  // namespace rftdem::uq

@@ -1,0 +1,617 @@
+#include "uq/runner.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstring>
+#include <deque>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include "dem/crush.hpp"
+#include "dem/packing.hpp"
+#include "dem/specimen.hpp"
+#include "field/sampler.hpp"
+#include "uq/results_store.hpp"
+#include "uq/scene.hpp"
+#include "uq/size_effect.hpp"
+#include "uq/weibull.hpp"
+
+namespace rftdem::uq {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double seconds_since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string format_duration(double s) {
+    if (!std::isfinite(s) || s < 0) return "?";
+    if (s < 60) return fmt::format("{:.0f}s", s);
+    if (s < 3600) return fmt::format("{}m{:02d}s", static_cast<int>(s / 60), static_cast<int>(s) % 60);
+    return fmt::format("{}h{:02d}m", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
+}
+
+// ---- record codec for MPI: fixed little-endian layout of the plain fields ----
+template <class T>
+void put(std::vector<char>& out, const T& v) {
+    const char* p = reinterpret_cast<const char*>(&v);
+    out.insert(out.end(), p, p + sizeof(T));
+}
+template <class T>
+T take(const std::vector<char>& in, std::size_t& pos) {
+    if (pos + sizeof(T) > in.size()) throw std::runtime_error("truncated realization message");
+    T v;
+    std::memcpy(&v, in.data() + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+}
+void put_vector(std::vector<char>& out, const std::vector<double>& v) {
+    put<std::uint64_t>(out, v.size());
+    for (double x : v) put(out, x);
+}
+std::vector<double> take_vector(const std::vector<char>& in, std::size_t& pos) {
+    auto n = take<std::uint64_t>(in, pos);
+    std::vector<double> v(n);
+    for (auto& x : v) x = take<double>(in, pos);
+    return v;
+}
+
+std::vector<char> encode(const RealizationRecord& r) {
+    std::vector<char> out;
+    put(out, r.sweep_point);
+    put(out, r.realization);
+    put(out, r.seed);
+    put(out, r.diameter_m);
+    put(out, r.crushing_force_n);
+    put(out, r.crushing_strength_mpa);
+    put(out, r.displacement_at_peak_m);
+    put(out, r.bonds_total);
+    put(out, r.bonds_broken_tension);
+    put(out, r.bonds_broken_shear);
+    put(out, r.field.mean);
+    put(out, r.field.cov);
+    put(out, r.field.min);
+    put(out, r.field.max);
+    put(out, r.field.weak_fraction);
+    put(out, r.field.weak_count);
+    put(out, r.field.bounded_friction_bonds);
+    put(out, r.time_step_s);
+    put(out, r.steps);
+    put(out, r.wall_seconds);
+    put<std::uint8_t>(out, r.failed_by_drop ? 1 : 0);
+    put_vector(out, r.curve_displacement_m);
+    put_vector(out, r.curve_force_n);
+    return out;
+}
+
+RealizationRecord decode(const std::vector<char>& in) {
+    RealizationRecord r;
+    std::size_t pos = 0;
+    r.sweep_point = take<int>(in, pos);
+    r.realization = take<int>(in, pos);
+    r.seed = take<std::uint64_t>(in, pos);
+    r.diameter_m = take<double>(in, pos);
+    r.crushing_force_n = take<double>(in, pos);
+    r.crushing_strength_mpa = take<double>(in, pos);
+    r.displacement_at_peak_m = take<double>(in, pos);
+    r.bonds_total = take<int>(in, pos);
+    r.bonds_broken_tension = take<int>(in, pos);
+    r.bonds_broken_shear = take<int>(in, pos);
+    r.field.mean = take<double>(in, pos);
+    r.field.cov = take<double>(in, pos);
+    r.field.min = take<double>(in, pos);
+    r.field.max = take<double>(in, pos);
+    r.field.weak_fraction = take<double>(in, pos);
+    r.field.weak_count = take<std::uint64_t>(in, pos);
+    r.field.bounded_friction_bonds = take<std::uint64_t>(in, pos);
+    r.time_step_s = take<double>(in, pos);
+    r.steps = take<std::int64_t>(in, pos);
+    r.wall_seconds = take<double>(in, pos);
+    r.failed_by_drop = take<std::uint8_t>(in, pos) != 0;
+    r.curve_displacement_m = take_vector(in, pos);
+    r.curve_force_n = take_vector(in, pos);
+    return r;
+}
+
+// An error message travels as a record with sweep_point = -1 and the text in the curve.
+std::vector<char> encode_error(const std::string& message) {
+    std::vector<char> out;
+    put<int>(out, -1);
+    out.insert(out.end(), message.begin(), message.end());
+    return out;
+}
+
+// Seed of a grid point's random streams: the study seed (paired comparison, MODEL.md 1.3
+// and issue 5), or a hash of (seed, grid point) for independent streams.
+std::uint64_t stream_seed(const Study& s, int grid_point) {
+    if (!s.monte_carlo.independent_streams) return s.study.seed;
+    SplitMix64 mix(s.study.seed ^ (0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(grid_point + 1)));
+    return mix.next();
+}
+
+// A homogeneous point (COV = 0) is deterministic: every realization would be the same
+// crush, so it runs once (issue 5: leave out what a scene does not need).
+int realizations_of(const Study& s) {
+    return has_field(s) ? static_cast<int>(s.monte_carlo.realizations) : 1;
+}
+
+struct Unit {
+    int cell = 0;
+    int realization = 0;
+};
+
+std::string field_key(const Study& s) {
+    return fmt::format("{}|{}|{}|{}|{}|{}|{}", s.field.kernel, s.field.sof_m[0], s.field.sof_m[1],
+                       s.field.sof_m[2], s.field.method, s.field.variance_error,
+                       s.field.pointwise_variance_error);
+}
+
+}  // namespace
+
+std::vector<Cell> study_cells(const Study& study) {
+    std::vector<Cell> cells;
+    const auto points = sweep_points(study);
+    const auto& sizes = study.specimen.diameters_mm;
+    for (const auto& p : points) {
+        for (std::size_t k = 0; k < sizes.size(); ++k) {
+            Cell c;
+            c.grid_point = p.index;
+            c.size_index = static_cast<int>(k);
+            c.index = p.index * static_cast<int>(sizes.size()) + static_cast<int>(k);
+            c.diameter_m = sizes[k] * 1e-3;
+            c.label = (p.assignments.empty() ? std::string() : p.label() + ", ") +
+                      fmt::format("d={}mm", sizes[k]);
+            cells.push_back(c);
+        }
+    }
+    return cells;
+}
+
+std::vector<SweepPointSummary> summarize(const Study& study,
+                                         const std::vector<RealizationRecord>& records) {
+    const auto cells = study_cells(study);
+    const auto points = sweep_points(study);
+    std::vector<SweepPointSummary> out;
+    std::map<int, std::vector<double>> strengths;
+    std::map<int, std::vector<const RealizationRecord*>> by_cell;
+    for (const auto& r : records) {
+        strengths[r.sweep_point].push_back(r.crushing_strength_mpa);
+        by_cell[r.sweep_point].push_back(&r);
+    }
+    for (const auto& c : cells) {
+        SweepPointSummary s;
+        s.sweep_point = c.index;
+        s.label = c.label;
+        s.diameter_m = c.diameter_m;
+        const auto& v = strengths[c.index];
+        s.realizations = static_cast<int>(v.size());
+        for (const auto& [k, val] : points[static_cast<std::size_t>(c.grid_point)].assignments)
+            s.coordinates.push_back({k, val});
+        s.coordinates.push_back({"diameter_mm", c.diameter_m * 1e3});
+        s.lsq.characteristic_strength = kNaN;
+        s.lsq.weibull_modulus = kNaN;
+        s.mle = s.lsq;
+        if (!v.empty()) {
+            double mean = 0;
+            for (double x : v) mean += x;
+            mean /= static_cast<double>(v.size());
+            double var = 0;
+            for (double x : v) var += (x - mean) * (x - mean);
+            s.mean_crushing_strength_mpa = mean;
+            s.sd_crushing_strength_mpa = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
+            const bool spread = std::any_of(v.begin(), v.end(), [&](double x) { return x != v[0]; });
+            if (v.size() >= 2 && spread) {
+                s.lsq = fit_weibull_least_squares(v);
+                s.mle = fit_weibull_maximum_likelihood(v);
+                s.intervals = bootstrap_weibull(v, static_cast<int>(study.monte_carlo.bootstrap_resamples),
+                                                study.monte_carlo.confidence,
+                                                study.study.seed + static_cast<std::uint64_t>(c.index));
+            } else if (v.size() == 1 || !spread) {
+                // Deterministic (COV = 0) or one realization: sigma_c is the strength itself;
+                // a Weibull modulus is undefined.
+                s.lsq.characteristic_strength = mean;
+                s.mle.characteristic_strength = mean;
+            }
+            double wall = 0, steps = 0, dt = std::numeric_limits<double>::infinity();
+            int limit_stops = 0;
+            FieldSummary fs{};
+            double weak = 0, fmin = std::numeric_limits<double>::infinity(), fmax = 0;
+            for (const auto* r : by_cell[c.index]) {
+                wall += r->wall_seconds;
+                steps += static_cast<double>(r->steps);
+                dt = std::min(dt, r->time_step_s);
+                limit_stops += r->failed_by_drop ? 0 : 1;
+                weak += r->field.weak_fraction;
+                fmin = std::min(fmin, r->field.min);
+                fmax = std::max(fmax, r->field.max);
+                fs.bounded_friction_bonds += r->field.bounded_friction_bonds;
+            }
+            const double n = static_cast<double>(v.size());
+            s.metrics.push_back({"dem.mean_wall_seconds", wall / n});
+            s.metrics.push_back({"dem.mean_steps", steps / n});
+            s.metrics.push_back({"dem.min_time_step_s", dt});
+            s.metrics.push_back({"dem.displacement_limit_stops", static_cast<double>(limit_stops)});
+            s.metrics.push_back({"field.mean_weak_fraction", weak / n});
+            s.metrics.push_back({"field.min_coefficient", fmin});
+            s.metrics.push_back({"field.max_coefficient", fmax});
+            s.metrics.push_back({"field.bounded_friction_bonds", static_cast<double>(fs.bounded_friction_bonds)});
+        }
+        out.push_back(std::move(s));
+    }
+    // Size effect per grid point (MODEL.md 5): ln sigma_c = a + b ln d over its sizes.
+    const std::size_t n_sizes = study.specimen.diameters_mm.size();
+    if (n_sizes >= 2) {
+        for (std::size_t g = 0; g < points.size(); ++g) {
+            std::vector<double> d, sc;
+            for (std::size_t k = 0; k < n_sizes; ++k) {
+                const auto& s = out[g * n_sizes + k];
+                if (std::isfinite(s.lsq.characteristic_strength) && s.lsq.characteristic_strength > 0) {
+                    d.push_back(s.diameter_m * 1e3);
+                    sc.push_back(s.lsq.characteristic_strength);
+                }
+            }
+            std::set<double> distinct(d.begin(), d.end());
+            if (distinct.size() < 2) continue;
+            const auto fit = fit_size_effect(d, sc, study.monte_carlo.confidence);
+            for (std::size_t k = 0; k < n_sizes; ++k) out[g * n_sizes + k].size_effect = fit;
+        }
+    }
+    return out;
+}
+
+std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
+    auto num = [](double v, const char* f = "{:.2f}") {
+        return std::isfinite(v) ? fmt::format(fmt::runtime(f), v) : std::string("-");
+    };
+    auto ci = [&](const ConfidenceInterval& c) {
+        return std::isfinite(c.lower) ? fmt::format("[{:.2f}, {:.2f}]", c.lower, c.upper) : std::string("");
+    };
+    std::size_t w = 10;
+    for (const auto& s : summaries) w = std::max(w, s.label.size());
+    std::string out = fmt::format("{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>16}\n",
+                                  "sweep point", w, "N", "sigma mean(sd)", "sigma_c LSQ [CI] MPa",
+                                  "m LSQ [CI]", "R2", "sigma_c ML", "m ML", "size slope b");
+    for (const auto& s : summaries) {
+        std::string b = "-";
+        if (s.size_effect) {
+            b = fmt::format("{:.3f}", s.size_effect->slope);
+            if (std::isfinite(s.size_effect->slope_interval.lower))
+                b += fmt::format(" +-{:.3f}", 0.5 * s.size_effect->slope_interval.width());
+        }
+        out += fmt::format(
+            "{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>16}\n", s.label, w,
+            s.realizations,
+            fmt::format("{:.2f}({:.2f})", s.mean_crushing_strength_mpa, s.sd_crushing_strength_mpa),
+            num(s.lsq.characteristic_strength) + " " + ci(s.intervals.lsq_characteristic_strength),
+            num(s.lsq.weibull_modulus) + " " + ci(s.intervals.lsq_weibull_modulus),
+            num(s.lsq.r_squared, "{:.3f}"), num(s.mle.characteristic_strength),
+            num(s.mle.weibull_modulus), b);
+    }
+    return out;
+}
+
+std::string error_table(const std::vector<SweepPointSummary>& summaries) {
+    auto metric = [](const SweepPointSummary& s, const std::string& name) {
+        for (const auto& m : s.metrics)
+            if (m.name == name) return m.value;
+        return kNaN;
+    };
+    auto num = [](double v, const char* f) {
+        return std::isfinite(v) ? fmt::format(fmt::runtime(f), v) : std::string("-");
+    };
+    std::size_t w = 10;
+    for (const auto& s : summaries) w = std::max(w, s.label.size());
+    std::string out = fmt::format("{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n",
+                                  "sweep point", w, "field var", "worst pt", "modes", "jitter",
+                                  "sigma_c CI %", "m CI width", "steps", "s/real");
+    for (const auto& s : summaries) {
+        const auto& iv = s.intervals;
+        const double sc_rel = std::isfinite(iv.lsq_characteristic_strength.lower)
+            ? 100.0 * iv.lsq_characteristic_strength.width() / s.lsq.characteristic_strength : kNaN;
+        out += fmt::format("{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n", s.label, w,
+                           num(metric(s, "field.mean_variance_error"), "{:.2e}"),
+                           num(metric(s, "field.max_pointwise_variance_error"), "{:.2e}"),
+                           num(metric(s, "field.modes"), "{:.0f}"), num(metric(s, "field.jitter"), "{:.0e}"),
+                           num(sc_rel, "{:.1f}"), num(iv.lsq_weibull_modulus.width(), "{:.2f}"),
+                           num(metric(s, "dem.mean_steps"), "{:.0f}"),
+                           num(metric(s, "dem.mean_wall_seconds"), "{:.1f}"));
+    }
+    return out;
+}
+
+StudyOutcome run_study(const Study& study, const RunOptions& options) {
+    const auto t0 = Clock::now();
+    Console quiet_console(Console::Level::quiet);
+    Console& console = options.console ? *options.console : quiet_console;
+    struct NoTransport final : Transport {
+        int rank() const override { return 0; }
+        int size() const override { return 1; }
+        void broadcast(std::vector<char>&) override {}
+        void send_to_root(const std::vector<char>&) override {}
+        bool try_receive(std::vector<char>&) override { return false; }
+        void barrier() override {}
+        [[noreturn]] void abort(int code) override { std::exit(code); }
+    } serial;
+    Transport& net = options.transport ? *options.transport : serial;
+    const bool root = net.rank() == 0;
+
+    StudyOutcome outcome;
+    outcome.results_path = options.output.empty() ? study.output_path() : options.output;
+    const std::string study_text = to_toml(study);
+    const auto cells = study_cells(study);
+    const auto points = sweep_points(study);
+    const std::size_t n_sizes = study.specimen.diameters_mm.size();
+
+    // ---- the results store (rank 0) and the list of pending realizations ----
+    std::optional<ResultsStore> store;
+    std::vector<char> done_bytes;
+    if (root) {
+        store.emplace(ResultsStore::open(outcome.results_path, study_text, options.version));
+        for (const auto& r : store->records()) {
+            put(done_bytes, r.sweep_point);
+            put(done_bytes, r.realization);
+        }
+    }
+    net.broadcast(done_bytes);
+    std::set<std::pair<int, int>> done;
+    for (std::size_t pos = 0; pos < done_bytes.size();) {
+        int c = take<int>(done_bytes, pos);
+        int r = take<int>(done_bytes, pos);
+        done.insert({c, r});
+    }
+    outcome.realizations_resumed = static_cast<int>(done.size());
+
+    // Realization-major order: a run stopped early has every cell about equally advanced.
+    std::vector<Unit> pending;
+    int max_r = 0;
+    for (const auto& p : points) max_r = std::max(max_r, realizations_of(p.study));
+    for (int r = 0; r < max_r; ++r)
+        for (const auto& c : cells)
+            if (r < realizations_of(points[static_cast<std::size_t>(c.grid_point)].study) &&
+                !done.count({c.index, r}))
+                pending.push_back({c.index, r});
+    const int total = static_cast<int>(pending.size());
+    if (root) {
+        console.info(fmt::format("study '{}': {} sweep point(s) x {} size(s), {} realization(s) to run{}",
+                                 study.study.name, points.size(), n_sizes, total,
+                                 done.empty() ? "" : fmt::format(", {} already in {}", done.size(),
+                                                                 outcome.results_path.string())));
+    }
+
+    // ---- the scene: built once per study (issue 5), not per realization ----
+    std::optional<dem::Packing> packing;
+    std::vector<dem::Specimen> specimens;
+    std::map<std::string, std::unique_ptr<field::GaussianSampler>> samplers;
+    std::vector<const field::GaussianSampler*> sampler_of_point(points.size(), nullptr);
+    if (total > 0) {
+        const auto log = [&](const std::string& line) { if (root) console.detail(line); };
+        // Rank 0 builds (or loads) the cached packing first, so ranks never race on the cache.
+        if (root) packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+        net.barrier();
+        if (!root) packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+        if (root)
+            console.info(fmt::format("mother cube: {} balls, solid fraction {:.3f}, coordination {:.2f}",
+                                     packing->x.size(), packing->solid_fraction, packing->coordination_number));
+        for (double d : study.specimen.diameters_mm) {
+            specimens.push_back(dem::carve(*packing, d * 1e-3, study.specimen.bond_gap_ratio));
+            if (root)
+                console.info(fmt::format("particle d = {} mm: {} balls, {} bonds", d,
+                                         specimens.back().ball_count(), specimens.back().bond_count()));
+        }
+        const field::PointSet cube = cube_points(*packing);
+        for (const auto& p : points) {
+            if (!has_field(p.study)) continue;
+            const std::string key = field_key(p.study);
+            auto it = samplers.find(key);
+            if (it == samplers.end()) {
+                std::unique_ptr<field::GaussianSampler> sampler;
+                try {
+                    sampler = field::make_sampler(cube, kernel_spec(p.study), sampler_settings(p.study));
+                } catch (const std::invalid_argument& e) {
+                    throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}",
+                                                 study.source.string(), p.label(), e.what()));
+                }
+                if (root) console.info(fmt::format("field ({}): {}", p.label(), sampler->report().summary()));
+                it = samplers.emplace(key, std::move(sampler)).first;
+            }
+            sampler_of_point[static_cast<std::size_t>(p.index)] = it->second.get();
+        }
+    }
+
+    // ---- this rank's share: pending[k] for k = rank, rank + size, ... ----
+    std::vector<Unit> mine;
+    for (int k = net.rank(); k < total; k += net.size()) mine.push_back(pending[static_cast<std::size_t>(k)]);
+
+    std::int64_t threads = options.threads >= 0 ? options.threads : study.monte_carlo.threads;
+    if (threads <= 0) {
+        const int hw = std::max(1u, std::thread::hardware_concurrency());
+        threads = net.size() > 1 ? 1 : hw;
+    }
+    threads = std::max<std::int64_t>(1, std::min<std::int64_t>(threads, static_cast<std::int64_t>(mine.size())));
+
+    std::mutex queue_mutex;
+    std::condition_variable queue_cv;
+    std::deque<std::vector<char>> finished;  // encoded records (or errors) of this rank
+    std::atomic<std::size_t> next{0};
+    std::atomic<bool> stop{false};
+    std::atomic<int> workers_left{mine.empty() ? 0 : static_cast<int>(threads)};
+
+    const auto work = [&]() {
+        while (!stop.load()) {
+            const std::size_t k = next.fetch_add(1);
+            if (k >= mine.size()) break;
+            const Unit u = mine[k];
+            const Cell& cell = cells[static_cast<std::size_t>(u.cell)];
+            const auto& ps = points[static_cast<std::size_t>(cell.grid_point)].study;
+            std::vector<char> message;
+            try {
+                const auto start = Clock::now();
+                RealizationRecord rec;
+                rec.sweep_point = cell.index;
+                rec.realization = u.realization;
+                rec.seed = stream_seed(ps, cell.grid_point);
+                rec.diameter_m = cell.diameter_m;
+                const dem::Specimen& base = specimens[static_cast<std::size_t>(cell.size_index)];
+                std::vector<double> coefficient;
+                const bool vtk = ps.output.vtk && u.realization == 0;
+                const auto props = realization_properties(
+                    ps, base, sampler_of_point[static_cast<std::size_t>(cell.grid_point)], rec.seed,
+                    static_cast<std::uint64_t>(u.realization), rec.field, vtk ? &coefficient : nullptr);
+                dem::CrushSettings settings = crush_settings(ps);
+                dem::CrushResult result;
+                if (vtk) {
+                    dem::Specimen with_coefficient = base;
+                    with_coefficient.coefficient = coefficient;
+                    std::filesystem::path dir = ps.output.vtk_dir.empty()
+                        ? outcome.results_path.parent_path() / (outcome.results_path.stem().string() + "-vtk")
+                        : std::filesystem::path(ps.output.vtk_dir);
+                    dir /= fmt::format("cell{:03d}", cell.index);
+                    std::filesystem::create_directories(dir);
+                    settings.vtk_directory = dir.string();
+                    settings.vtk_displacement_ratios = {0.0};
+                    settings.vtk_at_stop = true;
+                    result = dem::crush(with_coefficient, material(ps), props, settings);
+                } else {
+                    result = dem::crush(base, material(ps), props, settings);
+                }
+                rec.crushing_force_n = result.peak_force_n;
+                rec.crushing_strength_mpa = result.crushing_strength_mpa;
+                rec.displacement_at_peak_m = result.displacement_at_peak_m;
+                rec.bonds_total = result.bonds_total;
+                rec.bonds_broken_tension = result.bonds_broken_tension;
+                rec.bonds_broken_shear = result.bonds_broken_shear;
+                rec.time_step_s = result.time_step_s;
+                rec.steps = result.steps;
+                rec.failed_by_drop = result.failed_by_drop;
+                if (ps.output.curves) {
+                    rec.curve_displacement_m = std::move(result.curve_displacement_m);
+                    rec.curve_force_n = std::move(result.curve_force_n);
+                }
+                rec.wall_seconds = seconds_since(start);
+                message = encode(rec);
+            } catch (const std::exception& e) {
+                message = encode_error(fmt::format("realization {} of '{}' failed: {}", u.realization,
+                                                   cell.label, e.what()));
+                stop.store(true);
+            }
+            {
+                std::lock_guard lock(queue_mutex);
+                finished.push_back(std::move(message));
+            }
+            queue_cv.notify_one();
+        }
+        workers_left.fetch_sub(1);
+        queue_cv.notify_one();
+    };
+
+    std::vector<std::thread> pool;
+    if (!mine.empty())
+        for (std::int64_t t = 0; t < threads; ++t) pool.emplace_back(work);
+
+    // ---- the coordinator: rank 0 stores, other ranks forward ----
+    int stored = 0;
+    std::string first_error;
+    const auto handle = [&](const std::vector<char>& message) {
+        if (message.size() >= sizeof(int)) {
+            int tag;
+            std::memcpy(&tag, message.data(), sizeof(int));
+            if (tag == -1) {
+                if (first_error.empty()) first_error.assign(message.begin() + sizeof(int), message.end());
+                ++stored;  // counted so the coordinator does not wait for it
+                return;
+            }
+        }
+        RealizationRecord rec = decode(message);
+        store->append(rec);  // durable before the next is taken (crash-safe resume)
+        ++stored;
+        const double elapsed = seconds_since(t0);
+        const double eta = stored > 0 ? elapsed / stored * (total - stored) : kNaN;
+        console.progress(fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)  ETA {}", stored, total,
+                                     cells[static_cast<std::size_t>(rec.sweep_point)].label,
+                                     rec.realization, rec.crushing_strength_mpa, rec.wall_seconds,
+                                     format_duration(eta)),
+                         stored == total);
+    };
+
+    bool aborting = false;
+    while (true) {
+        std::deque<std::vector<char>> batch;
+        {
+            std::unique_lock lock(queue_mutex);
+            queue_cv.wait_for(lock, std::chrono::milliseconds(root && net.size() > 1 ? 20 : 500),
+                              [&] { return !finished.empty() || workers_left.load() == 0; });
+            batch.swap(finished);
+        }
+        for (auto& m : batch) {
+            if (root) {
+                handle(m);
+            } else {
+                net.send_to_root(m);
+            }
+        }
+        if (root) {
+            std::vector<char> incoming;
+            while (net.try_receive(incoming)) handle(incoming);
+        }
+        if (!first_error.empty() && !aborting) {
+            aborting = true;
+            stop.store(true);
+        }
+        const bool local_done = workers_left.load() == 0 && [&] {
+            std::lock_guard lock(queue_mutex);
+            return finished.empty();
+        }();
+        if (!root && local_done) break;
+        if (root && local_done && (stored >= total || (aborting && net.size() == 1))) break;
+    }
+    for (auto& t : pool) t.join();
+    if (!first_error.empty()) {
+        if (net.size() > 1) {
+            console.warn(first_error + fmt::format("; {} finished realization(s) are kept in {}",
+                                                   store ? store->size() : 0, outcome.results_path.string()));
+            net.abort(1);
+        }
+        throw std::runtime_error(first_error + fmt::format("; {} finished realization(s) are kept in {}",
+                                                           store->size(), outcome.results_path.string()));
+    }
+    net.barrier();
+    outcome.realizations_run = total;
+
+    if (root) {
+        outcome.summaries = summarize(study, store->records());
+        // Field error estimates per grid point (the factor's, shared by its sizes).
+        for (auto& s : outcome.summaries) {
+            const auto* sampler = sampler_of_point[static_cast<std::size_t>(cells[static_cast<std::size_t>(s.sweep_point)].grid_point)];
+            if (!sampler) continue;
+            const auto& rep = sampler->report();
+            s.metrics.push_back({"field.mean_variance_error", rep.mean_variance_error});
+            s.metrics.push_back({"field.max_pointwise_variance_error", rep.max_pointwise_variance_error});
+            s.metrics.push_back({"field.max_correlation_error", rep.max_correlation_error});
+            s.metrics.push_back({"field.jitter", rep.jitter});
+            s.metrics.push_back({"field.modes", static_cast<double>(rep.modes)});
+            s.metrics.push_back({"field.setup_seconds", rep.setup_seconds});
+        }
+        outcome.wall_seconds = seconds_since(t0);
+        outcome.metrics = {{"run.wall_seconds", outcome.wall_seconds},
+                           {"run.realizations_run", static_cast<double>(outcome.realizations_run)},
+                           {"run.realizations_resumed", static_cast<double>(outcome.realizations_resumed)},
+                           {"run.ranks", static_cast<double>(net.size())},
+                           {"run.threads_per_rank", static_cast<double>(threads)},
+                           {"loading.plate_velocity_m_per_s", study.loading.plate_velocity_m_per_s}};
+        store->write_summaries(outcome.summaries, outcome.metrics);
+    }
+    outcome.wall_seconds = seconds_since(t0);
+    return outcome;
+}
+
+}  // namespace rftdem::uq

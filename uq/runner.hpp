@@ -1,0 +1,61 @@
+// Running a study (MODEL.md 7): for each point of the sweep grid and each particle size,
+// N realizations of draw-field, carve, assign, crush, record; then the statistics.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "uq/console.hpp"
+#include "uq/record.hpp"
+#include "uq/study.hpp"
+#include "uq/transport.hpp"
+
+namespace rftdem::uq {
+
+struct RunOptions {
+    std::int64_t threads = -1;           // -1: the study's monte_carlo.threads
+    std::filesystem::path output;        // empty: the study's own
+    std::string version = "unknown";     // stored in the results file
+    Console* console = nullptr;          // null: quiet
+    Transport* transport = nullptr;      // null: serial
+};
+
+// One (sweep point, size) cell of the study.
+struct Cell {
+    int index = 0;            // store's sweep_point: grid_point * sizes + size
+    int grid_point = 0;
+    int size_index = 0;
+    double diameter_m = 0;
+    std::string label;        // "field.cov=0.3, d=1.18mm"
+};
+
+struct StudyOutcome {
+    std::vector<SweepPointSummary> summaries;  // rank 0 only
+    std::vector<NamedValue> metrics;
+    std::filesystem::path results_path;
+    int realizations_run = 0;      // by this invocation (all ranks)
+    int realizations_resumed = 0;  // found finished in the results file
+    double wall_seconds = 0;
+};
+
+// Runs or resumes the study. Throws StudyError for bad input discovered late (an unknown
+// kernel, say), std::runtime_error for a failed realization (the finished ones are kept).
+StudyOutcome run_study(const Study& study, const RunOptions& options);
+
+// The cells of a study: grid points x sizes, in the store's sweep_point order.
+std::vector<Cell> study_cells(const Study& study);
+
+// Statistics of each cell from its records (Weibull LSQ and MLE with bootstrap intervals,
+// size effect across the sizes of each grid point).
+std::vector<SweepPointSummary> summarize(const Study& study,
+                                         const std::vector<RealizationRecord>& records);
+
+// The summary table printed at the end of a run and by `rftdem report`.
+std::string summary_table(const std::vector<SweepPointSummary>& summaries);
+// Error against run time per sweep point: field truncation or jitter, Monte Carlo interval
+// widths, DEM steps and seconds per realization.
+std::string error_table(const std::vector<SweepPointSummary>& summaries);
+
+}  // namespace rftdem::uq

@@ -1,0 +1,32 @@
+// Realizations across processes. MPI is confined to transport_mpi.cpp; a plain process
+// (not started by mpirun) gets the serial transport and never initialises MPI.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+namespace rftdem::uq {
+
+class Transport {
+public:
+    virtual ~Transport() = default;
+    virtual int rank() const = 0;
+    virtual int size() const = 0;
+    // Rank 0's bytes replace everyone's.
+    virtual void broadcast(std::vector<char>& bytes) = 0;
+    // Non-root ranks: one message to rank 0.
+    virtual void send_to_root(const std::vector<char>& bytes) = 0;
+    // Rank 0: a message from any rank if one is waiting (non-blocking).
+    virtual bool try_receive(std::vector<char>& bytes) = 0;
+    virtual void barrier() = 0;
+    // Stops every rank (after a fatal error on one of them).
+    [[noreturn]] virtual void abort(int code) = 0;
+};
+
+// MPI when the process was started by mpirun/mpiexec (and the world has more than one
+// rank), else serial.
+std::unique_ptr<Transport> make_transport(int& argc, char**& argv);
+// True if the environment says we run under an MPI launcher.
+bool launched_by_mpi();
+
+}  // namespace rftdem::uq

@@ -1,0 +1,83 @@
+#include <mpi.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <stdexcept>
+
+#include "uq/transport.hpp"
+
+namespace rftdem::uq {
+namespace {
+
+class SerialTransport final : public Transport {
+public:
+    int rank() const override { return 0; }
+    int size() const override { return 1; }
+    void broadcast(std::vector<char>&) override {}
+    void send_to_root(const std::vector<char>&) override {
+        throw std::logic_error("serial transport: nothing to send to");
+    }
+    bool try_receive(std::vector<char>&) override { return false; }
+    void barrier() override {}
+    [[noreturn]] void abort(int code) override { std::exit(code); }
+};
+
+constexpr int kRecordTag = 17;
+
+class MpiTransport final : public Transport {
+public:
+    MpiTransport(int& argc, char**& argv) {
+        int provided = 0;
+        // Only the main thread of each rank calls MPI (worker threads never do).
+        MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+        MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+        MPI_Comm_size(MPI_COMM_WORLD, &size_);
+    }
+    ~MpiTransport() override { MPI_Finalize(); }
+    int rank() const override { return rank_; }
+    int size() const override { return size_; }
+    void broadcast(std::vector<char>& bytes) override {
+        unsigned long long n = bytes.size();
+        MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
+        bytes.resize(n);
+        if (n) MPI_Bcast(bytes.data(), static_cast<int>(n), MPI_CHAR, 0, MPI_COMM_WORLD);
+    }
+    void send_to_root(const std::vector<char>& bytes) override {
+        MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_CHAR, 0, kRecordTag, MPI_COMM_WORLD);
+    }
+    bool try_receive(std::vector<char>& bytes) override {
+        int flag = 0;
+        MPI_Status status;
+        MPI_Iprobe(MPI_ANY_SOURCE, kRecordTag, MPI_COMM_WORLD, &flag, &status);
+        if (!flag) return false;
+        int count = 0;
+        MPI_Get_count(&status, MPI_CHAR, &count);
+        bytes.resize(static_cast<std::size_t>(count));
+        MPI_Recv(bytes.data(), count, MPI_CHAR, status.MPI_SOURCE, kRecordTag, MPI_COMM_WORLD,
+                 MPI_STATUS_IGNORE);
+        return true;
+    }
+    void barrier() override { MPI_Barrier(MPI_COMM_WORLD); }
+    [[noreturn]] void abort(int code) override {
+        MPI_Abort(MPI_COMM_WORLD, code);
+        std::exit(code);
+    }
+
+private:
+    int rank_ = 0, size_ = 1;
+};
+
+}  // namespace
+
+bool launched_by_mpi() {
+    for (const char* var : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS"})
+        if (std::getenv(var)) return true;
+    return false;
+}
+
+std::unique_ptr<Transport> make_transport(int& argc, char**& argv) {
+    if (!launched_by_mpi()) return std::make_unique<SerialTransport>();
+    return std::make_unique<MpiTransport>(argc, argv);
+}
+
+}  // namespace rftdem::uq
