@@ -1,0 +1,29 @@
+#!/usr/bin/env python3
+"""Exit 0 if two or more rftdem results files hold bit-identical realizations."""
+import sys
+import h5py
+import numpy as np
+
+COLUMNS = ["crushing_force_n", "crushing_strength_mpa", "displacement_at_peak_m", "steps",
+           "bonds_broken_tension", "bonds_broken_shear", "field_mean", "field_min", "field_max",
+           "time_step_s", "curve_force_n"]
+
+def load(path):
+    with h5py.File(path, "r") as f:
+        g = f["realizations"]
+        key = np.lexsort((g["realization"][:], g["sweep_point"][:]))
+        out = {"key": np.stack([g["sweep_point"][:][key], g["realization"][:][key]])}
+        for c in COLUMNS:
+            v = g[c][:]
+            out[c] = v if c.startswith("curve") else v[key]
+        return out
+
+ref = load(sys.argv[1])
+if ref["key"].shape[1] == 0:
+    sys.exit(f"{sys.argv[1]}: no realizations")
+for other in sys.argv[2:]:
+    o = load(other)
+    for c in ["key"] + COLUMNS:
+        if ref[c].shape != o[c].shape or not np.array_equal(ref[c], o[c]):
+            sys.exit(f"{other} differs from {sys.argv[1]} in '{c}'")
+print(f"{len(sys.argv) - 1} files identical over {ref['key'].shape[1]} realizations")

@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Kill a run (SIGKILL) after its first realization is stored, run it again: the finished
+# realizations are kept, none is repeated or lost, and the result equals an uninterrupted run.
+set -euo pipefail
+BIN="$1"; SRC="$2"; WORK="$3"
+rm -rf "$WORK"; mkdir -p "$WORK"; cp "$SRC/studies/tiny.toml" "$WORK/"
+cd "$WORK"
+"$BIN" -q run tiny.toml -j 1 -o whole.h5 > /dev/null
+"$BIN" run tiny.toml -j 1 -o killed.h5 > log1.txt 2>&1 &
+pid=$!
+# wait until the first realization is durable (the progress line says [1/4])
+for _ in $(seq 1 600); do
+  if grep -q "\[1/4\]" log1.txt 2>/dev/null; then break; fi
+  sleep 0.1
+done
+kill -9 $pid || true
+wait $pid 2>/dev/null || true
+python3 - <<'PY'
+import h5py
+with h5py.File("killed.h5", "r") as f:
+    n = f["realizations/crushing_strength_mpa"].shape[0]
+    assert 1 <= n < 4, f"killed file holds {n} realizations"
+    print(f"after SIGKILL: {n} realization(s) stored, file readable")
+PY
+"$BIN" run tiny.toml -j 1 -o killed.h5 > log2.txt
+grep -q "already in" log2.txt || { echo "second run did not resume"; cat log2.txt; exit 1; }
+python3 "$SRC/compare_results.py" whole.h5 killed.h5
+# A changed study with the same output path is refused, and the file is left as it was.
+cp killed.h5 before.h5
+sed -i 's/cov = 0.5/cov = 0.4/' tiny.toml
+if "$BIN" -q run tiny.toml -o killed.h5 2> err.txt; then echo "changed study accepted"; exit 1; fi
+grep -q "different study" err.txt || { cat err.txt; exit 1; }
+cmp killed.h5 before.h5
+echo "changed study refused, file unchanged"
