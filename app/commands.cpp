@@ -5,24 +5,14 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "calibration/calibrate.hpp"
+#include "calibration/monte_carlo.hpp"
 #include "uq/field_export.hpp"
 #include "uq/results_store.hpp"
 #include "uq/runner.hpp"
 #include "uq/study.hpp"
 
 namespace rftdem::app {
-namespace {
-
-int not_available(const char* what, const char* issue) {
-    std::fprintf(stderr,
-                 "rftdem: '%s' is not available yet (it lands with %s); the study file was "
-                 "validated and nothing was run.\n",
-                 what, issue);
-    return 1;
-}
-
-}  // namespace
-
 int check_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path);
     uq::Console console(opt.level);
@@ -57,8 +47,73 @@ int run_command(const Options& opt) {
 }
 
 int calibrate_command(const Options& opt) {
-    uq::load_study(opt.study_path);
-    return not_available("calibrate", "the calibration work");
+    const uq::Study study = uq::load_study(opt.study_path);
+    calibration::validate_calibration_study(study);
+    uq::Console console(opt.level);
+    const bool root = !opt.transport || opt.transport->rank() == 0;
+    const std::filesystem::path source = opt.study_path;
+    const std::filesystem::path stem = source.parent_path() / source.stem();
+    const std::filesystem::path out_path = opt.output.empty() ? stem.string() + "-calibrated.toml" : opt.output;
+    const std::filesystem::path work = stem.string() + "-calibration";
+
+    uq::RunOptions run;
+    run.threads = opt.threads;
+    run.version = opt.version;
+    run.transport = opt.transport;
+    uq::Console inner(uq::Console::Level::quiet);
+    run.console = opt.level == uq::Console::Level::verbose ? &console : &inner;
+    console.info(fmt::format("calibrating {} parameter(s) of '{}' to sigma_c = {} MPa, m = {} ({} realizations per "
+                             "evaluation, at most {} evaluations; runs kept in {})",
+                             study.calibration.parameters.size(), study.study.name,
+                             study.calibration.target_strength_mpa, study.calibration.target_weibull_modulus,
+                             study.monte_carlo.realizations, study.calibration.max_evaluations, work.string()));
+    const auto outcome = calibration::calibrate(study, calibration::monte_carlo_simulator(run, work), &console);
+
+    // Validation on fresh seeds (MODEL.md 7.1): a different study seed, more realizations.
+    uq::Study validation = outcome.calibrated;
+    validation.study.seed = study.study.seed + 1000003;
+    validation.monte_carlo.realizations = study.calibration.validation_realizations;
+    run.output = work / "validation.h5";
+    const auto checked = uq::run_study(validation, run);
+    if (!root) return 0;
+
+    uq::Study calibrated = outcome.calibrated;
+    calibrated.study.name = study.study.name + "-calibrated";
+    calibrated.study.output = out_path.stem().string() + ".h5";
+    const std::string text = "# written by rftdem calibrate from " + opt.study_path + "\n" + uq::to_toml(calibrated);
+    {
+        const auto tmp = out_path.string() + ".tmp";
+        std::FILE* f = std::fopen(tmp.c_str(), "w");
+        if (!f) throw std::runtime_error(fmt::format("{}: cannot be written", tmp));
+        std::fputs(text.c_str(), f);
+        std::fclose(f);
+        std::filesystem::rename(tmp, out_path);
+    }
+    std::fputs("\n", stdout);
+    std::fprintf(stdout, "%-4s  %-60s  %10s  %8s  %10s\n", "eval", "parameters", "sigma_c", "m", "objective");
+    for (std::size_t k = 0; k < outcome.history.size(); ++k) {
+        const auto& e = outcome.history[k];
+        std::string p;
+        for (std::size_t i = 0; i < e.parameters.size(); ++i)
+            p += fmt::format("{}{}={:.4g}", i ? " " : "", study.calibration.parameters[i], e.parameters[i]);
+        std::fprintf(stdout, "%-4zu  %-60s  %10.3f  %8.3f  %10.3e\n", k, p.c_str(),
+                     e.statistics.characteristic_strength_mpa, e.statistics.weibull_modulus, e.objective);
+    }
+    std::fprintf(stdout, "\nstopped: %s; %s\n", outcome.stop_reason.c_str(),
+                 outcome.converged ? "both targets met within calibration.tolerance"
+                                   : "targets NOT met within calibration.tolerance");
+    if (!checked.summaries.empty()) {
+        const auto& v = checked.summaries.front();
+        std::fprintf(stdout,
+                     "validation on fresh seeds (%d realizations): sigma_c = %.2f MPa [%.2f, %.2f] (target %.2f), "
+                     "m = %.2f [%.2f, %.2f] (target %.2f)\n",
+                     v.realizations, v.lsq.characteristic_strength, v.intervals.lsq_characteristic_strength.lower,
+                     v.intervals.lsq_characteristic_strength.upper, study.calibration.target_strength_mpa,
+                     v.lsq.weibull_modulus, v.intervals.lsq_weibull_modulus.lower,
+                     v.intervals.lsq_weibull_modulus.upper, study.calibration.target_weibull_modulus);
+    }
+    std::fprintf(stdout, "calibrated study written to %s\n", out_path.string().c_str());
+    return outcome.converged ? 0 : 1;
 }
 
 int field_command(const Options& opt) {

@@ -1,6 +1,7 @@
-# calibration/: NLopt around uq.
+# calibration/: NLopt around uq (MODEL.md 7.1).
 add_library(calibration
-  placeholder.cpp
+  calibrate.cpp
+  monte_carlo.cpp
 )
 target_include_directories(calibration PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(calibration PUBLIC uq PRIVATE NLopt::nlopt)
+target_link_libraries(calibration PUBLIC uq PRIVATE NLopt::nlopt fmt::fmt)

@@ -1,0 +1,17 @@
+// The real simulator for calibration: a Monte Carlo run of the study through uq.
+#pragma once
+
+#include <filesystem>
+
+#include "calibration/calibrate.hpp"
+#include "uq/runner.hpp"
+
+namespace rftdem::calibration {
+
+// Each evaluation runs uq::run_study into work_dir/eval-<hash of its study text>.h5, so an
+// interrupted calibration re-run with the same inputs resumes every finished evaluation
+// (the optimiser's path is deterministic given the same objective values). Under MPI every
+// rank gets the statistics, so all ranks follow the same optimiser path.
+Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesystem::path& work_dir);
+
+}  // namespace rftdem::calibration

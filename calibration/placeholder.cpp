@@ -1,1 +1,0 @@
-namespace rftdem::calibration { int placeholder() { return 0; } }

@@ -1,0 +1,1 @@
+rftdem_catch_test(test_calibration LABELS "fast;calibration" SOURCES test_calibrate.cpp LINK calibration)
