@@ -37,3 +37,10 @@ set_tests_properties(run:resume_after_kill PROPERTIES LABELS "fast" TIMEOUT 900)
 add_test(NAME readme:schema COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:rftdem>
          -DREADME=${PROJECT_SOURCE_DIR}/README.md -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_schema.cmake)
 set_tests_properties(readme:schema PROPERTIES LABELS "fast")
+# Every study definition shipped in studies/ is valid as written.
+file(GLOB shipped_studies ${PROJECT_SOURCE_DIR}/studies/*.toml)
+foreach(study ${shipped_studies})
+  get_filename_component(name ${study} NAME_WE)
+  add_test(NAME studies:${name} COMMAND rftdem -q check ${study})
+  set_tests_properties(studies:${name} PROPERTIES LABELS "fast")
+endforeach()

@@ -1,0 +1,419 @@
+#!/usr/bin/env python3
+"""Plot an rftdem results file (HDF5; schema in uq/results_store.hpp).
+
+    plot_results.py results.h5 --out DIR
+
+writes PNGs into DIR:
+  survival.png       survival probability P_s against crushing strength, with the fitted
+                     Weibull laws (least squares and maximum likelihood)
+  weibull_plot.png   ln(ln(1/P_s)) against ln(sigma) with the least-squares line (MODEL.md 5)
+  size_effect.png    sigma_c against d on log-log axes with the fitted slope b (several sizes)
+  trend_<key>.png    sigma_c and m against each other swept key, e.g. field.cov, field.sof_m
+  curves.png         force-displacement curves
+  coefficients.png   histograms of the random-field coefficient statistics per realization
+
+Sweep points that differ only in diameter share one panel (one colour per size). Works on a
+file whose run was interrupted (no /summary yet): the least-squares fits are then computed
+here and the intervals are left out. Needs only Debian's python3-matplotlib, python3-h5py and
+python3-numpy.
+"""
+
+import argparse
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import h5py  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker as ticker  # noqa: E402
+import numpy as np  # noqa: E402
+
+DIAMETER_KEYS = ("diameter_mm", "diameter_m", "specimen.diameter_mm", "diameter")
+PRETTY = {"field.cov": "COV", "field.sof_m": "SOF [m]", "diameter_mm": "d [mm]"}
+MAX_CURVES_PER_POINT = 10
+
+
+def pretty(key):
+    return PRETTY.get(key, key)
+
+
+def text(value):
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+# ---------------------------------------------------------------- reading
+
+class SweepPoint:
+    """One sweep point: its strengths, curves and (when the file has them) its summary."""
+
+    def __init__(self, index):
+        self.index = index
+        self.label = f"sweep point {index}"
+        self.diameter_mm = math.nan
+        self.strengths = np.empty(0)
+        self.curves = []  # (displacement_m, force_n) pairs
+        self.coordinates = {}
+        self.summary = {}  # column name -> value, from /summary
+
+    def get(self, name):
+        value = self.summary.get(name, math.nan)
+        return float(value) if np.isscalar(value) else math.nan
+
+
+def read_results(path):
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        sys.exit(f"{path}: cannot open as HDF5 ({e})")
+    with f:
+        if "realizations" not in f or "study_text" not in f:
+            sys.exit(f"{path}: not an rftdem results file (no /realizations or /study_text)")
+        rows = f["realizations"]
+        columns = {name: rows[name][()] for name in rows if isinstance(rows[name], h5py.Dataset)}
+        version = text(f["rftdem_version"][()]) if "rftdem_version" in f else "?"
+        points = {}
+        sweep = columns["sweep_point"]
+        offsets = columns["curve_offsets"]
+        for k, index in enumerate(sweep):
+            point = points.setdefault(int(index), SweepPoint(int(index)))
+            point.diameter_mm = float(columns["diameter_m"][k]) * 1e3
+            begin, end = int(offsets[k]), int(offsets[k + 1])
+            if end > begin and len(point.curves) < MAX_CURVES_PER_POINT:
+                point.curves.append((columns["curve_displacement_m"][begin:end],
+                                     columns["curve_force_n"][begin:end]))
+        for index, point in points.items():
+            point.strengths = np.sort(columns["crushing_strength_mpa"][sweep == index])
+        has_summary = "summary" in f
+        if has_summary:
+            summary = f["summary"]
+            labels = summary["label"].asstr()[()]
+            names = [n for n in summary if isinstance(summary[n], h5py.Dataset) and n != "label"]
+            values = {n: summary[n][()] for n in names}
+            coordinates = {n: summary["coordinates"][n][()] for n in summary.get("coordinates", {})}
+            for row, index in enumerate(values["sweep_point"]):
+                point = points.setdefault(int(index), SweepPoint(int(index)))
+                point.label = labels[row]
+                point.summary = {n: v[row] for n, v in values.items()}
+                point.coordinates = {n: float(v[row]) for n, v in coordinates.items()
+                                     if not math.isnan(v[row])}
+                point.diameter_mm = float(values["diameter_m"][row]) * 1e3
+    for point in points.values():
+        if not point.coordinates:
+            # Without /summary the sweep coordinates are unknown: one panel per sweep point.
+            point.coordinates = {"sweep point": point.index, "diameter_mm": point.diameter_mm}
+            point.label = f"sweep point {point.index}, d = {point.diameter_mm:g} mm"
+        if not has_summary:
+            fit = least_squares(point.strengths)
+            if fit:
+                point.summary = {"lsq_weibull_modulus": fit[0],
+                                 "lsq_characteristic_strength_mpa": fit[1],
+                                 "lsq_r_squared": fit[2]}
+    return [points[k] for k in sorted(points)], has_summary, version, columns
+
+
+def least_squares(strengths):
+    """MODEL.md 5 least squares, for files without /summary: (m, sigma_c, R^2) or None."""
+    s = np.sort(np.asarray(strengths, dtype=float))
+    if len(s) < 2 or s[0] <= 0 or s[0] == s[-1]:
+        return None
+    survival = 1 - np.arange(1, len(s) + 1) / (len(s) + 1)
+    x, y = np.log(s), np.log(np.log(1 / survival))
+    m, intercept = np.polyfit(x, y, 1)
+    return m, math.exp(-intercept / m), np.corrcoef(x, y)[0, 1] ** 2
+
+
+# ---------------------------------------------------------------- layout helpers
+
+def diameter_key(point):
+    for key in DIAMETER_KEYS:
+        if key in point.coordinates:
+            return key
+    return None
+
+
+def group_key(point):
+    """The sweep coordinates other than the diameter: points sharing them share a panel."""
+    skip = diameter_key(point)
+    return tuple(sorted((k, v) for k, v in point.coordinates.items() if k != skip))
+
+
+def group_title(key):
+    return ", ".join(f"{pretty(k)} = {v:g}" for k, v in key) or "all realizations"
+
+
+def groups_of(points):
+    groups = {}
+    for point in points:
+        groups.setdefault(group_key(point), []).append(point)
+    for members in groups.values():
+        members.sort(key=lambda p: p.diameter_mm)
+    return groups
+
+
+def size_colours(points):
+    sizes = sorted({p.diameter_mm for p in points})
+    cmap = plt.get_cmap("viridis")
+    return {d: cmap(0.85 * i / max(1, len(sizes) - 1)) for i, d in enumerate(sizes)}
+
+
+def panel_grid(count, width=4.2, height=3.3):
+    columns = min(3, count)
+    rows = math.ceil(count / columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(width * columns, height * rows),
+                             squeeze=False)
+    for ax in axes.flat[count:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat[:count])
+
+
+def survival_positions(n):
+    return 1 - np.arange(1, n + 1) / (n + 1)  # P_s,i = 1 - i/(N+1), MODEL.md 5
+
+
+def save(fig, out, name, written):
+    path = os.path.join(out, name)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+
+# ---------------------------------------------------------------- the plots
+
+def plot_survival(points, out, written):
+    groups = groups_of(points)
+    colours = size_colours(points)
+    fig, axes = panel_grid(len(groups))
+    for ax, (key, members) in zip(axes, groups.items()):
+        for p in members:
+            if len(p.strengths) == 0:
+                continue
+            c = colours[p.diameter_mm]
+            ax.plot(p.strengths, survival_positions(len(p.strengths)), "o", ms=3, color=c,
+                    label=f"d = {p.diameter_mm:g} mm (N = {len(p.strengths)})")
+            grid = np.linspace(0, 1.15 * p.strengths[-1], 200)
+            for prefix, style in (("lsq", "-"), ("mle", ":")):
+                m = p.get(f"{prefix}_weibull_modulus")
+                sc = p.get(f"{prefix}_characteristic_strength_mpa")
+                if math.isfinite(m) and math.isfinite(sc) and m > 0 and sc > 0:
+                    ax.plot(grid, np.exp(-(grid / sc) ** m), style, color=c, lw=1)
+        ax.axhline(math.exp(-1), color="grey", lw=0.5, ls="--")
+        ax.set_xlabel("crushing strength σ [MPa]")
+        ax.set_ylabel("survival probability $P_s$")
+        ax.set_ylim(0, 1)
+        ax.set_title(group_title(key), fontsize=9)
+        ax.legend(fontsize=7, title="— LSQ fit, ··· MLE fit", title_fontsize=7)
+    save(fig, out, "survival.png", written)
+
+
+def plot_weibull(points, out, written):
+    groups = groups_of(points)
+    colours = size_colours(points)
+    fig, axes = panel_grid(len(groups))
+    for ax, (key, members) in zip(axes, groups.items()):
+        for p in members:
+            s = p.strengths
+            if len(s) < 2 or s[0] <= 0:
+                continue
+            c = colours[p.diameter_mm]
+            x, y = np.log(s), np.log(np.log(1 / survival_positions(len(s))))
+            m = p.get("lsq_weibull_modulus")
+            sc = p.get("lsq_characteristic_strength_mpa")
+            r2 = p.get("lsq_r_squared")
+            label = f"d = {p.diameter_mm:g} mm"
+            if math.isfinite(m) and math.isfinite(sc):
+                label += f": m = {m:.2f}, σc = {sc:.1f} MPa, R² = {r2:.3f}"
+                line_x = np.array([x[0], x[-1]])
+                ax.plot(line_x, m * (line_x - math.log(sc)), "-", color=c, lw=1)
+            ax.plot(x, y, "o", ms=3, color=c, label=label)
+        ax.set_xlabel("ln σ  (σ in MPa)")
+        ax.set_ylabel("ln(ln(1/$P_s$))")
+        ax.set_title(group_title(key), fontsize=9)
+        ax.legend(fontsize=7)
+    save(fig, out, "weibull_plot.png", written)
+
+
+def interval(p, name):
+    lower, upper = p.get(f"{name}_lower"), p.get(f"{name}_upper")
+    return (lower, upper) if math.isfinite(lower) and math.isfinite(upper) else None
+
+
+def error_bars(values, intervals):
+    """matplotlib yerr from (lower, upper) pairs; zero where an interval is missing."""
+    below = [v - iv[0] if iv else 0 for v, iv in zip(values, intervals)]
+    above = [iv[1] - v if iv else 0 for v, iv in zip(values, intervals)]
+    return np.array([below, above])
+
+
+def plot_size_effect(points, out, written):
+    groups = groups_of(points)
+    if all(len({p.diameter_mm for p in members}) < 2 for members in groups.values()):
+        return
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    series_index = 0
+    for key, members in groups.items():
+        members = [p for p in members if math.isfinite(p.get("lsq_characteristic_strength_mpa"))]
+        if len({p.diameter_mm for p in members}) < 2:
+            continue
+        d = np.array([p.diameter_mm for p in members])
+        sc = np.array([p.get("lsq_characteristic_strength_mpa") for p in members])
+        yerr = error_bars(sc, [interval(p, "lsq_characteristic_strength_mpa") for p in members])
+        b = members[0].get("size_effect_slope")
+        if not math.isfinite(b):
+            b = np.polyfit(np.log(d), np.log(sc), 1)[0]
+        label = group_title(key) + f": b = {b:.3f}"
+        b_interval = interval(members[0], "size_effect_slope")
+        if b_interval:
+            label += f" [{b_interval[0]:.3f}, {b_interval[1]:.3f}]"
+        # Small sideways offsets keep the series apart at a shared diameter.
+        dodge = 1 + 0.006 * (series_index - 0.5 * (len(groups) - 1))
+        series_index += 1
+        line = ax.errorbar(d * dodge, sc, yerr=yerr, fmt="o", ms=4, capsize=3, label=label)
+        # A least-squares line passes through the means of ln d and ln sigma_c, so slope b
+        # through that point is the fitted line whatever unit of d it was fitted in.
+        grid = np.geomspace(d.min() * 0.95, d.max() * 1.05, 50)
+        mean_x, mean_y = np.log(d).mean(), np.log(sc).mean()
+        ax.plot(grid, np.exp(mean_y + b * (np.log(grid) - mean_x)), "-",
+                color=line[0].get_color(), lw=1)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    sizes = sorted({p.diameter_mm for p in points})
+    ax.set_xticks(sizes)
+    ax.set_xticks([], minor=True)
+    ax.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+    ax.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+    ax.yaxis.set_minor_formatter(ticker.FormatStrFormatter("%g"))
+    ax.set_xlabel("particle diameter d [mm]")
+    ax.set_ylabel("characteristic strength σc [MPa] (LSQ, bootstrap interval)")
+    ax.set_title("size effect: ln σc = a + b ln d", fontsize=10)
+    ax.legend(fontsize=7)
+    ax.grid(True, which="both", lw=0.3)
+    save(fig, out, "size_effect.png", written)
+
+
+def plot_trends(points, out, written):
+    keys = sorted({k for p in points for k in p.coordinates
+                   if k != diameter_key(p) and k != "sweep point"})
+    for key in keys:
+        values = {p.coordinates[key] for p in points if key in p.coordinates}
+        if len(values) < 2:
+            continue
+        # One series per diameter and per combination of the other swept keys.
+        series = {}
+        for p in points:
+            if key not in p.coordinates:
+                continue
+            rest = tuple(sorted((k, v) for k, v in p.coordinates.items()
+                                if k != key and k != diameter_key(p)))
+            series.setdefault((p.diameter_mm, rest), []).append(p)
+        fig, (ax_sc, ax_m) = plt.subplots(1, 2, figsize=(13, 4.4))
+        colours = size_colours(points)
+        rests = sorted({rest for _, rest in series})
+        styles = ["o-", "s--", "^:", "d-.", "v-", "p--"]
+        for (d, rest), members in sorted(series.items()):
+            members.sort(key=lambda p: p.coordinates[key])
+            x = np.array([p.coordinates[key] for p in members])
+            style = styles[rests.index(rest) % len(styles)]
+            label = f"d = {d:g} mm" + (", " + group_title(rest) if rest else "")
+            for ax, name, estimate in ((ax_sc, "characteristic_strength_mpa", "σc [MPa]"),
+                                       (ax_m, "weibull_modulus", "Weibull modulus m")):
+                y = np.array([p.get(f"lsq_{name}") for p in members])
+                yerr = error_bars(y, [interval(p, f"lsq_{name}") for p in members])
+                ax.errorbar(x, y, yerr=yerr, fmt=style, ms=4, capsize=3, lw=1, label=label,
+                            color=colours[d])
+                ax.set_ylabel(estimate + " (LSQ, bootstrap interval)")
+        for ax in (ax_sc, ax_m):
+            ax.set_xlabel(pretty(key))
+            if min(values) > 0 and max(values) / min(values) >= 10:
+                ax.set_xscale("log")
+                ax.set_xticks(sorted(values))
+                ax.set_xticks([], minor=True)
+                ax.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+            ax.grid(True, which="both", lw=0.3)
+        ax_m.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+        fig.suptitle(f"σc and m against {pretty(key)}", fontsize=10)
+        save(fig, out, f"trend_{key.replace('/', '_')}.png", written)
+
+
+def plot_curves(points, out, written):
+    groups = groups_of(points)
+    colours = size_colours(points)
+    if not any(p.curves for p in points):
+        return
+    fig, axes = panel_grid(len(groups))
+    for ax, (key, members) in zip(axes, groups.items()):
+        for p in members:
+            for k, (u, force) in enumerate(p.curves):
+                ax.plot(u * 1e6, force, color=colours[p.diameter_mm], lw=0.7, alpha=0.6,
+                        label=f"d = {p.diameter_mm:g} mm" if k == 0 else None)
+        ax.set_xlabel("plate displacement [µm]")
+        ax.set_ylabel("plate force [N]")
+        ax.set_title(group_title(key) + f" (≤ {MAX_CURVES_PER_POINT} per size)", fontsize=9)
+        ax.legend(fontsize=7)
+    save(fig, out, "curves.png", written)
+
+
+def plot_coefficients(points, columns, out, written):
+    names = [("field_mean", "mean of the coefficient"), ("field_cov", "COV of the coefficient"),
+             ("field_min", "minimum coefficient"), ("field_max", "maximum coefficient"),
+             ("field_weak_fraction", "weak fraction (coefficient ≤ 1)"),
+             ("field_weak_count", "weak balls (coefficient ≤ 1)")]
+    names = [(n, t) for n, t in names if n in columns and len(columns[n]) > 0]
+    if not names:
+        return
+    groups = groups_of(points)
+    index_of = {}
+    for key, members in groups.items():
+        for p in members:
+            index_of[p.index] = key
+    sweep = columns["sweep_point"]
+    fig, axes = panel_grid(len(names), width=4.2, height=3.0)
+    for ax, (name, title) in zip(axes, names):
+        values = np.asarray(columns[name], dtype=float)
+        finite = values[np.isfinite(values)]
+        if finite.size == 0:
+            ax.set_visible(False)
+            continue
+        bins = np.histogram_bin_edges(finite, bins=30)
+        if bins[0] == bins[-1]:
+            bins = 10
+        for key in groups:
+            mask = np.array([index_of.get(int(s)) == key for s in sweep])
+            if mask.any():
+                ax.hist(values[mask], bins=bins, histtype="step", label=group_title(key))
+        ax.set_title(title, fontsize=9)
+        ax.set_ylabel("realizations")
+    if len(groups) <= 8:
+        axes[0].legend(fontsize=6)
+    fig.suptitle("random-field coefficient over each particle, per realization", fontsize=10)
+    save(fig, out, "coefficients.png", written)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("results", help="results file written by `rftdem run`")
+    parser.add_argument("--out", default=".", help="folder for the PNGs (created if missing)")
+    args = parser.parse_args()
+    points, has_summary, version, columns = read_results(args.results)
+    if not points:
+        sys.exit(f"{args.results}: holds no realizations yet")
+    os.makedirs(args.out, exist_ok=True)
+    written = []
+    plot_survival(points, args.out, written)
+    plot_weibull(points, args.out, written)
+    plot_size_effect(points, args.out, written)
+    plot_trends(points, args.out, written)
+    plot_curves(points, args.out, written)
+    plot_coefficients(points, columns, args.out, written)
+    note = "" if has_summary else " (no /summary: run unfinished; fits computed here)"
+    print(f"{args.results}: {len(columns['sweep_point'])} realizations, {len(points)} sweep "
+          f"points, rftdem {version}{note}")
+    for path in written:
+        print("wrote", path)
+
+
+if __name__ == "__main__":
+    main()
