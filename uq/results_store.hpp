@@ -62,11 +62,14 @@
 //     size_effect_slope, size_effect_intercept,
 //     size_effect_slope_standard_error,
 //     size_effect_slope_{lower,upper},
-//     size_effect_confidence, size_effect_r_squared  float64 (NaN where sizes = 0; the slope b
-//                                                    of ln sigma_c = a + b ln d, interval NaN
-//                                                    for 2 sizes)
+//     size_effect_confidence, size_effect_r_squared  float64 (NaN where sizes = 0): slope b and
+//                                                    intercept a of ln sigma_c = a + b ln d, with
+//                                                    sigma_c in MPa and d in the unit the runner
+//                                                    fitted (rftdem's runner: mm); t interval of
+//                                                    b, NaN for 2 sizes
 //     coordinates/<name>                             float64, one per row, NaN where the row
-//                                                    lacks the coordinate (e.g. field.cov)
+//                                                    lacks the coordinate (e.g. field.cov,
+//                                                    field.sof_m, diameter_mm)
 //     metrics/<name>                                 float64, likewise (e.g. error estimates)
 //
 // In h5py: f["realizations/crushing_strength_mpa"][:], f["study_text"].asstr()[()].

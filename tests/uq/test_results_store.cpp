@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -380,4 +381,102 @@ TEST_CASE("SIGKILL at any moment leaves a readable prefix and resumes", "[result
     CHECK(store.size() == previous);
     CHECK(store.has(0, static_cast<int>(previous) - 1));
     CHECK_FALSE(store.has(0, static_cast<int>(previous)));
+}
+
+// Not a test: writes a synthetic study (COV x SOF x 4 sizes, 30 Weibull realizations each,
+// summaries from the real estimators) for checking studies/plot_results.py by eye. Hidden
+// ("[.]"), so CTest does not run it:
+//   RFTDEM_SYNTHETIC_RESULTS=/tmp/synthetic.h5 test_uq "[.synthetic]"
+TEST_CASE("write a synthetic results file", "[.synthetic]") {
+    const char* target = std::getenv("RFTDEM_SYNTHETIC_RESULTS");
+    const fs::path path = target ? target : "synthetic_results.h5";
+    fs::remove(path);
+    ResultsStore store = ResultsStore::open(path, "[synthetic]\n", "synthetic");
+    const std::vector<double> covs{0.03, 0.3, 1.0}, sofs_m{1e-4, 1e-3};
+    const std::vector<double> diameters_mm{1.0, 1.2, 1.5, 1.8};
+    const int realizations = 30;
+    std::vector<SweepPointSummary> summaries;
+    SplitMix64 generator(99);
+    int sweep_point = 0;
+    for (double cov : covs) {
+        for (double sof_m : sofs_m) {
+            std::vector<double> size_d, size_sc;
+            for (double d_mm : diameters_mm) {
+                // Invented trends: m falls with COV, sigma_c falls with COV and size
+                // (b = -3/m) and rises slightly with SOF.
+                const double m = 6.0 - 3.0 * cov;
+                const double sigma_c =
+                    46.37 * std::pow(d_mm / 1.18, -3.0 / m) * (1 - 0.2 * cov) * (1 + 20 * sof_m);
+                std::vector<double> strengths;
+                for (int r = 0; r < realizations; ++r) {
+                    RealizationRecord rec;
+                    rec.sweep_point = sweep_point;
+                    rec.realization = r;
+                    rec.seed = generator.next();
+                    rec.diameter_m = d_mm * 1e-3;
+                    rec.crushing_strength_mpa =
+                        weibull_quantile(generator.uniform_open(), m, sigma_c);
+                    rec.crushing_force_n =
+                        rec.crushing_strength_mpa * 1e6 * rec.diameter_m * rec.diameter_m;
+                    rec.displacement_at_peak_m =
+                        0.02 * rec.diameter_m * std::sqrt(rec.crushing_strength_mpa / 46.37);
+                    rec.bonds_total = static_cast<int>(6000 * d_mm * d_mm * d_mm);
+                    rec.bonds_broken_tension = 40 + static_cast<int>(generator.below(40));
+                    rec.bonds_broken_shear = 10 + static_cast<int>(generator.below(20));
+                    const double spread = cov * (0.8 + 0.4 * generator.uniform_open());
+                    rec.field = {1.0 + 0.05 * (generator.uniform_open() - 0.5),
+                                 spread,
+                                 std::exp(-3 * spread),
+                                 std::exp(3 * spread),
+                                 0.5 + 0.1 * (generator.uniform_open() - 0.5),
+                                 0,
+                                 0};
+                    rec.field.weak_count =
+                        static_cast<std::uint64_t>(rec.field.weak_fraction * 2000 * d_mm);
+                    rec.time_step_s = 2e-9;
+                    rec.steps = 400000;
+                    rec.wall_seconds = 20 * d_mm;
+                    rec.failed_by_drop = true;
+                    const int points = 60;
+                    for (int k = 0; k < points; ++k) {
+                        const double u = 1.3 * k / (points - 1);  // in units of peak displacement
+                        const double shape =
+                            u <= 1 ? u * u * (1.5 - 0.5 * u) * 2 / 2 : 0.3 + 0.1 * std::cos(20 * u);
+                        rec.curve_displacement_m.push_back(u * rec.displacement_at_peak_m);
+                        rec.curve_force_n.push_back(rec.crushing_force_n * shape);
+                    }
+                    strengths.push_back(rec.crushing_strength_mpa);
+                    store.append(rec);
+                }
+                SweepPointSummary s;
+                s.sweep_point = sweep_point;
+                s.label = "field.cov=" + std::to_string(cov).substr(0, 4) +
+                          ", field.sof_m=" + std::to_string(sof_m).substr(0, 6) +
+                          ", diameter=" + std::to_string(d_mm).substr(0, 3) + "mm";
+                s.diameter_m = d_mm * 1e-3;
+                s.realizations = realizations;
+                s.lsq = fit_weibull_least_squares(strengths);
+                s.mle = fit_weibull_maximum_likelihood(strengths);
+                s.intervals = bootstrap_weibull(strengths, 500, 0.95, 7 + sweep_point);
+                double mean = 0, var = 0;
+                for (double v : strengths) mean += v / realizations;
+                for (double v : strengths) var += (v - mean) * (v - mean) / (realizations - 1);
+                s.mean_crushing_strength_mpa = mean;
+                s.sd_crushing_strength_mpa = std::sqrt(var);
+                s.coordinates = {{"field.cov", cov}, {"field.sof_m", sof_m}, {"diameter_mm", d_mm}};
+                s.metrics = {{"dem.mean_wall_seconds", 20 * d_mm}};
+                summaries.push_back(s);
+                size_d.push_back(d_mm);
+                size_sc.push_back(s.lsq.characteristic_strength);
+                ++sweep_point;
+            }
+            const SizeEffectFit fit = fit_size_effect(size_d, size_sc, 0.95);
+            for (std::size_t k = summaries.size() - diameters_mm.size(); k < summaries.size();
+                 ++k) {
+                summaries[k].size_effect = fit;
+            }
+        }
+    }
+    store.write_summaries(summaries, {{"run_seconds", 1234.5}});
+    CHECK(ResultsStore::read(path).summaries.size() == summaries.size());
 }
