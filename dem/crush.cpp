@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -80,11 +81,21 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
   const bool vtk = !cs.vtk_directory.empty();
   if (vtk) std::filesystem::create_directories(cs.vtk_directory);
   auto write_vtk = [&](const std::string& tag) {
-    write_vtk_balls(scene, std::filesystem::path(cs.vtk_directory) / ("balls_" + tag + ".vtk"), sp.coefficient);
-    write_vtk_bonds(scene, std::filesystem::path(cs.vtk_directory) / ("bonds_" + tag + ".vtk"));
+    write_vtk_balls(scene, std::filesystem::path(cs.vtk_directory) / (std::string("balls_").append(tag).append(".vtk")), sp.coefficient);
+    write_vtk_bonds(scene, std::filesystem::path(cs.vtk_directory) / (std::string("bonds_").append(tag).append(".vtk")));
   };
 
   const double max_disp = cs.max_displacement_ratio * d, arm_disp = cs.failure_arm_displacement_ratio * d;
+  auto unstable = [&](const char* what, double energy, double budget) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg, "%s %.3e J exceeds 1.5 x (initial energy + plate work) = %.3e J (time step %.3e s)", what,
+                  energy, budget, scene.time_step());
+    throw InstabilityError(scene.steps_done(), msg);
+  };
+  auto check_total = [&](double budget) {
+    const double e = scene.last_kinetic_energy() + scene.strain_energy();
+    if (!(e <= budget)) unstable("kinetic + strain energy", e, budget);
+  };
   while (true) {
     const double dt = scene.time_step();
     scene.step();
@@ -114,16 +125,15 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     }
     if (vtk)
       while (next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d)
-        write_vtk("d" + std::to_string(next_vtk++));
-    // MODEL.md 3: no silent number from an unstable run. Kinetic energy can never
-    // exceed the initial energy plus the work the plates did.
-    if (scene.steps_done() % 128 == 0) {
-      const double ke = scene.kinetic_energy();
-      if (!(ke <= 1.5 * (initial_energy + plate_work) + 1e-15))
-        throw InstabilityError(scene.steps_done(), "kinetic energy " + std::to_string(ke) +
-                                                       " J exceeds the initial energy plus the plate work " +
-                                                       std::to_string(initial_energy + plate_work) + " J");
-    }
+        write_vtk(std::to_string(next_vtk++));
+    // MODEL.md 3: no silent number from an unstable run. The plates are the only
+    // source of energy: kinetic (checked every step, it comes free with the step) and
+    // kinetic + strain energy (every 128 steps and at the stop) can never exceed the
+    // initial energy plus the plate work. An unstable mode breaks this by orders of
+    // magnitude within a few steps; a stable run stays below it by the dissipation.
+    const double budget = 1.5 * (initial_energy + plate_work) + 1e-15;
+    if (!(scene.last_kinetic_energy() <= budget)) unstable("kinetic energy", scene.last_kinetic_energy(), budget);
+    if (scene.steps_done() % 128 == 0) check_total(budget);
     if (disp > arm_disp && f < cs.failure_drop_fraction * running_max) {
       r.failed_by_drop = true;
       r.stop_reason = "force drop";
@@ -138,6 +148,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
       break;
     }
   }
+  check_total(1.5 * (initial_energy + plate_work) + 1e-15);
   if (vtk && cs.vtk_at_stop) write_vtk("stop");
   r.steps = scene.steps_done();
   r.curve_displacement_m = std::move(cd);

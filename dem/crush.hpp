@@ -19,7 +19,7 @@ struct CrushSettings {
   // first touch of single balls (forces of a few mN) cannot count as failure.
   double failure_arm_displacement_ratio = 0.002;
   double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
-  double time_step_safety = 0.5;        // dt = safety * min sqrt(m/K) (MODEL.md 3)
+  double time_step_safety = 0.8;        // dt = safety * min sqrt(m/K) (MODEL.md 3)
   double fixed_time_step_s = 0;         // > 0 overrides the stiffness-based time step
   int curve_samples = 200;              // the recorded curve has at most this many points
   std::int64_t max_steps = 20'000'000;

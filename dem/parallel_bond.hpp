@@ -26,6 +26,8 @@ struct ParallelBond {
     double rest_distance_m;             // centre distance when the bond formed
     double radius_m, area_m2, inertia_m4, polar_m4;
     double tensile_strength_pa, cohesion_pa, tan_friction, moment_factor;
+    // precomputed for the step loop: 1/A, beta R/I, beta R/J
+    double inverse_area_per_m2, bending_stress_per_nm, twist_stress_per_nm;
   };
   struct State {
     double normal_force_n = 0;  // tension positive
@@ -59,6 +61,9 @@ struct ParallelBond {
     p.cohesion_pa = cohesion_pa;
     p.tan_friction = std::tan(friction_angle_rad);
     p.moment_factor = moment_factor;
+    p.inverse_area_per_m2 = 1.0 / p.area_m2;
+    p.bending_stress_per_nm = moment_factor * r / p.inertia_m4;
+    p.twist_stress_per_nm = moment_factor * r / p.polar_m4;
     return p;
   }
 
@@ -72,8 +77,7 @@ struct ParallelBond {
   // (omega_B - omega_A) dt, twist_rad: mean spin about n times dt.
   static void update(const Params& p, State& s, const Vec3& n, double distance_m, const Vec3& shear_increment_m,
                      const Vec3& rotation_increment, double twist_rad) {
-    s.shear_force = carry_tangential(s.shear_force, s.normal, n, twist_rad);
-    s.bending_moment = carry_tangential(s.bending_moment, s.normal, n, twist_rad);
+    carry_tangential_pair(s.shear_force, s.bending_moment, s.normal, n, twist_rad);
     s.normal = n;
     s.normal_force_n = p.normal_stiffness_n_per_m * (distance_m - p.rest_distance_m);
     s.shear_force -= shear_increment_m * p.shear_stiffness_n_per_m;
@@ -83,10 +87,10 @@ struct ParallelBond {
   }
 
   static double normal_stress(const Params& p, const State& s) {
-    return s.normal_force_n / p.area_m2 + p.moment_factor * norm(s.bending_moment) * p.radius_m / p.inertia_m4;
+    return s.normal_force_n * p.inverse_area_per_m2 + p.bending_stress_per_nm * std::sqrt(norm2(s.bending_moment));
   }
   static double shear_stress(const Params& p, const State& s) {
-    return norm(s.shear_force) / p.area_m2 + p.moment_factor * std::abs(s.twist_moment_nm) * p.radius_m / p.polar_m4;
+    return std::sqrt(norm2(s.shear_force)) * p.inverse_area_per_m2 + p.twist_stress_per_nm * std::abs(s.twist_moment_nm);
   }
   static Failure failure(const Params& p, const State& s) {
     const double sigma = normal_stress(p, s);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -17,6 +18,12 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // MODEL.md 3: local non-viscous damping, each component reduced by beta |F_i| sign(v_i).
+std::string format_seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g s", s);
+  return b;
+}
+
 inline double damped(double f, double v, double beta) {
   return f - beta * std::abs(f) * (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0));
 }
@@ -188,6 +195,11 @@ void Scene::rebuild_neighbours() {
 }
 
 double Scene::critical_time_step() const {
+  // MODEL.md 3: K from the actual stiffnesses of what acts on each ball now: intact
+  // bonds (their own per-bond E), touching ball pairs and touching walls. Refreshed at
+  // every neighbour rebuild and every kTimeStepRefreshSteps steps, so new contacts are
+  // counted; the margin between safety * sqrt(m/K) and the velocity Verlet limit
+  // (>= sqrt(2) sqrt(m/K) by Gershgorin's bound) covers the contacts that form between.
   const std::size_t n = position.size();
   std::vector<double> kt(n, 0.0), kr(n, 0.0);
   for (int k : live_bonds_) {
@@ -200,6 +212,8 @@ double Scene::critical_time_step() const {
     }
   }
   for (const PairContact& c : contacts_) {
+    const double sum = radius[c.a] + radius[c.b];
+    if (norm2(position[c.b] - position[c.a]) >= sum * sum) continue;
     const auto s = LinearContact::stiffness(c.params);
     for (int i : {c.a, c.b}) {
       kt[i] += s.normal_n_per_m + s.shear_n_per_m;
@@ -208,6 +222,7 @@ double Scene::critical_time_step() const {
   }
   for (std::size_t w = 0; w < walls.size(); ++w)
     for (int i : wall_candidates_[w]) {
+      if (dot(position[i] - walls[w].point, walls[w].normal) >= radius[i]) continue;
       const auto s = LinearContact::stiffness(wall_params_[i]);
       kt[i] += s.normal_n_per_m + s.shear_n_per_m;
       kr[i] += s.shear_n_per_m * radius[i] * radius[i];
@@ -356,17 +371,19 @@ void Scene::step() {
   if (!(max_step2 <= step_limit * step_limit))
     throw InstabilityError(step_, std::isfinite(max_step2)
                                       ? "a ball moved more than 5% of the smallest radius in one step (time step " +
-                                            std::to_string(dt) + " s too large?)"
+                                            format_seconds(dt) + " too large?)"
                                       : "NaN or infinite ball position/velocity");
   time_ += dt;
   ++step_;
   if (profiling_) profile_.integration += seconds_since(t0);
   const double half_skin2 = 0.25 * skin_m * skin_m;
   if (max_move2 > half_skin2 || wall_move2 > half_skin2) rebuild_neighbours();
+  else if (step_ % kTimeStepRefreshSteps == 0) refresh_time_step();
   compute_forces(dt);
   t0 = Clock::now();
   // Damped forces at t+dt with the sign of v(t+dt/2); second half kick.
   const double beta = settings_.local_damping;
+  double twice_ke = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 f = force[i], v = velocity[i], m = torque[i], w = spin[i];
     const double im = 1.0 / mass[i], ii = 1.0 / inertia[i];
@@ -374,7 +391,9 @@ void Scene::step() {
     angular_acceleration_[i] = Vec3{damped(m.x, w.x, beta), damped(m.y, w.y, beta), damped(m.z, w.z, beta)} * ii;
     if (!(flags[i] & kFixTranslation)) velocity[i] += acceleration_[i] * half;
     if (!(flags[i] & kFixRotation)) spin[i] += angular_acceleration_[i] * half;
+    twice_ke += mass[i] * norm2(velocity[i]) + inertia[i] * norm2(spin[i]);
   }
+  kinetic_energy_ = 0.5 * twice_ke;
   if (profiling_) profile_.integration += seconds_since(t0);
 }
 

@@ -64,6 +64,8 @@ class Scene {
   void run(std::int64_t steps) { for (std::int64_t i = 0; i < steps; ++i) step(); }
 
   double kinetic_energy() const;
+  // Kinetic energy after the last step, computed by the step itself (no extra pass).
+  double last_kinetic_energy() const { return kinetic_energy_; }
   double strain_energy() const;  // bonds + linear contacts (elastic part)
 
   std::size_t ball_count() const { return position.size(); }
@@ -109,7 +111,9 @@ class Scene {
   void compute_forces(double increment_dt_s);
 
   ContactSettings settings_;
-  double safety_ = 0.5, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
+  static constexpr std::int64_t kTimeStepRefreshSteps = 256;
+  double kinetic_energy_ = 0;
+  double safety_ = 0.8, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
   std::int64_t step_ = 0, rebuilds_ = 0;
   bool prepared_ = false, profiling_ = false;
   Profile profile_;

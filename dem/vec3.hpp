@@ -42,4 +42,22 @@ inline Vec3 carry_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n_new
   return r - n_new * dot(r, n_new);  // drop the rounding residue along the normal
 }
 
+// The same rotation applied to two tangential vectors of one contact (shear force and
+// bending moment of a bond), sharing the rotation's coefficients.
+inline void carry_tangential_pair(Vec3& u, Vec3& v, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
+  const double c = dot(n_old, n_new);
+  const Vec3 w = cross(n_old, n_new);
+  const double k = 1.0 / (1.0 + c);
+  const double h = 0.5 * twist_rad;
+  const double inv = 1.0 / (1.0 + h * h);
+  const double a = (1.0 - h * h) * inv, b = 2.0 * h * inv;
+  auto carry = [&](Vec3& x) {
+    Vec3 r = x * c + cross(w, x) + w * (dot(w, x) * k);
+    r = r * a + cross(n_new, r) * b;
+    x = r - n_new * dot(r, n_new);
+  };
+  carry(u);
+  carry(v);
+}
+
 }  // namespace rftdem::dem

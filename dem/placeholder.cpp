@@ -1,1 +1,0 @@
-namespace rftdem::dem { int placeholder() { return 0; } }

@@ -1,0 +1,52 @@
+// The crushing test harness (MODEL.md 5): plate forces, displacement, strength units.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include "dem/crush.hpp"
+#include "lattice.hpp"
+
+using namespace rftdem::dem;
+
+TEST_CASE("one ball between the plates: F = (k_wall/2) displacement", "[dem][crush]") {
+  Specimen sp;
+  const double r = 3.5e-5;
+  sp.diameter_m = 2 * r;
+  sp.x = {0}; sp.y = {0}; sp.z = {0}; sp.radius = {r}; sp.mother_index = {0};
+  CrushSettings cs;
+  cs.plate_velocity_m_per_s = 0.01;
+  cs.max_displacement_ratio = 0.01;
+  const CrushResult res = crush(sp, Material{}, BondProperties::uniform(0), cs);
+  CHECK(res.stop_reason == "displacement limit");
+  CHECK_FALSE(res.failed_by_drop);
+  // the two ball-wall springs k = pi R E act in series
+  const double k = std::numbers::pi * r * 2e9 / 2;
+  REQUIRE(res.curve_force_n.size() > 10);
+  const std::size_t last = res.curve_force_n.size() - 1;
+  // Quasi-static: the inertial lag of the ball is m v / (damped stiffness) ~ 1e-3 of
+  // the final displacement (0.7 um); 1 % bounds it.
+  CHECK(res.curve_force_n[last] == Approx(k * res.curve_displacement_m[last]).epsilon(1e-2));
+  CHECK(res.peak_force_n == Approx(k * cs.max_displacement_ratio * sp.diameter_m).epsilon(1e-2));
+  // MODEL.md 5: sigma = F_p [N] / d [mm]^2
+  CHECK(res.crushing_strength_mpa == Approx(res.peak_force_n / std::pow(2 * r * 1e3, 2)).epsilon(1e-14));
+}
+
+TEST_CASE("a bonded lattice particle fails by a force drop and records its breaks", "[dem][crush]") {
+  const Specimen sp = carve(testing::cubic_lattice(7, 3.5e-5), 0.45e-3, 0.05);
+  CrushSettings cs;
+  cs.plate_velocity_m_per_s = 0.5;
+  const CrushResult res = crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
+  CHECK(res.failed_by_drop);
+  CHECK(res.stop_reason == "force drop");
+  const int broken = res.bonds_broken_tension + res.bonds_broken_shear;
+  CHECK(broken == static_cast<int>(res.breaks.size()));
+  CHECK(broken > 0);
+  // the drop criterion: the last force is below half the running maximum
+  CHECK(res.curve_force_n.size() <= static_cast<std::size_t>(cs.curve_samples));
+  CHECK(res.displacement_at_peak_m > 0);
+  CHECK(res.displacement_at_peak_m < cs.max_displacement_ratio * sp.diameter_m);
+  // break positions are bond contact points: within d/2 + R of the centre (+1 % for the motion)
+  const double reach = 0.5 * 0.45e-3 + 3.5e-5;
+  for (const BondBreak& b : res.breaks) CHECK(b.x * b.x + b.y * b.y + b.z * b.z <= 1.01 * reach * reach);
+}
