@@ -15,9 +15,10 @@ namespace rftdem::uq {
 // Statistics of the random-field coefficient over the particle's bonds (MODEL.md 7.5).
 struct FieldSummary {
     double mean = 1, cov = 0, min = 1, max = 1;
-    double weak_fraction = 0;                  // fraction of "weak" balls, coefficient <= 1
-    std::uint64_t weak_count = 0;              // their number
-    std::uint64_t bounded_friction_bonds = 0;  // bonds whose friction hit its bound
+    double weak_fraction = 0;      // fraction of "weak" balls, coefficient <= 1
+    std::uint64_t weak_count = 0;  // their number
+    // bonds whose field-scaled friction angle was capped at field.friction_angle_max_deg
+    std::uint64_t bounded_friction_bonds = 0;
 };
 
 struct RealizationRecord {

@@ -219,7 +219,8 @@ const std::vector<RealizationColumn<std::uint64_t>>& uint64_columns() {
          [](RealizationRecord& r) -> std::uint64_t& { return r.seed; }},
         {"field_weak_count", "1", "balls with random-field coefficient <= 1",
          [](RealizationRecord& r) -> std::uint64_t& { return r.field.weak_count; }},
-        {"field_bounded_friction_bonds", "1", "bonds whose friction hit its bound",
+        {"field_bounded_friction_bonds", "1",
+         "bonds whose scaled friction angle was capped at its maximum",
          [](RealizationRecord& r) -> std::uint64_t& { return r.field.bounded_friction_bonds; }},
     };
     return columns;

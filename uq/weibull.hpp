@@ -49,8 +49,8 @@ WeibullFit fit_weibull_least_squares(std::span<const double> strengths);
 //   sum(s^m ln s) / sum(s^m) - 1/m - mean(ln s) = 0
 // (monotone increasing in m, one root), then sigma_c = (sum(s^m) / N)^(1/m).
 // Same preconditions as the least-squares fit. The estimate of m is biased upwards for small N
-// (about +16 % at N = 10 and +5 % at N = 30; Thoman, Bain and Antle 1969); it is reported
-// uncorrected.
+// (about +17 % at N = 10 and +5 % at N = 30 by Monte Carlo; cf. Thoman, Bain and Antle 1969); it is
+// reported uncorrected.
 WeibullFit fit_weibull_maximum_likelihood(std::span<const double> strengths);
 
 // Percentile bootstrap: `resamples` resamples of size N drawn with replacement by a SplitMix64

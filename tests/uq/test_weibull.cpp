@@ -135,9 +135,9 @@ TEST_CASE("N = 1000 from Weibull(m = 2.5, sigma_c = 46 MPa) is recovered", "[wei
     CHECK(std::abs(lsq.characteristic_strength - true_characteristic_mpa) < 4 * 0.64);
     CHECK(lsq.r_squared > 0.97);
     // The 95 % bootstrap intervals of both estimators cover the truth, and the MLE interval
-    // for m is about 2 (1.96) (0.0617) = 0.242 wide: the bootstrap sd estimate from
-    // 400 resamples has ~4 % relative error, the bootstrap itself ~5 % at N = 1000, so within
-    // 25 %.
+    // for m is about 2 (1.96) (0.0617) = 0.242 wide: the width of a percentile interval
+    // from 400 resamples scatters by ~7 %, and the bootstrap's own sd estimate by ~5 % at
+    // N = 1000, so within 25 % (3 sd).
     const WeibullIntervals ci = bootstrap_weibull(sample, 400, 0.95, 7);
     CHECK(ci.resamples_used == 400);
     CHECK(ci.mle_weibull_modulus.contains(true_modulus));
