@@ -12,6 +12,10 @@ writes PNGs into DIR:
   curves.png         force-displacement curves
   coefficients.png   histograms of the random-field coefficient statistics per realization
 
+Given a field file of `rftdem field` instead (MODEL.md 7.5: /grid_points/p<k>/coefficient),
+it writes field_histograms.png: the coefficient of the balls of each particle size, per
+sweep point, with the weak fraction (coefficient <= 1).
+
 Sweep points that differ only in diameter share one panel (one colour per size). Works on a
 file whose run was interrupted (no /summary yet): the least-squares fits are then computed
 here and the intervals are left out. Needs only Debian's python3-matplotlib, python3-h5py and
@@ -63,12 +67,15 @@ class SweepPoint:
         return float(value) if np.isscalar(value) else math.nan
 
 
-def read_results(path):
+def open_hdf5(path):
     try:
-        f = h5py.File(path, "r")
+        return h5py.File(path, "r")
     except OSError as e:
         sys.exit(f"{path}: cannot open as HDF5 ({e})")
-    with f:
+
+
+def read_results(path):
+    with open_hdf5(path) as f:
         if "realizations" not in f or "study_text" not in f:
             sys.exit(f"{path}: not an rftdem results file (no /realizations or /study_text)")
         rows = f["realizations"]
@@ -173,6 +180,12 @@ def survival_positions(n):
     return 1 - np.arange(1, n + 1) / (n + 1)  # P_s,i = 1 - i/(N+1), MODEL.md 5
 
 
+def legend(ax, **kwargs):
+    """A legend only where something is labelled (no matplotlib warning otherwise)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kwargs)
+
+
 def save(fig, out, name, written):
     path = os.path.join(out, name)
     fig.tight_layout()
@@ -205,7 +218,7 @@ def plot_survival(points, out, written):
         ax.set_ylabel("survival probability $P_s$")
         ax.set_ylim(0, 1)
         ax.set_title(group_title(key), fontsize=9)
-        ax.legend(fontsize=7, title="— LSQ fit, ··· MLE fit", title_fontsize=7)
+        legend(ax, fontsize=7, title="— LSQ fit, ··· MLE fit", title_fontsize=7)
     save(fig, out, "survival.png", written)
 
 
@@ -232,7 +245,7 @@ def plot_weibull(points, out, written):
         ax.set_xlabel("ln σ  (σ in MPa)")
         ax.set_ylabel("ln(ln(1/$P_s$))")
         ax.set_title(group_title(key), fontsize=9)
-        ax.legend(fontsize=7)
+        legend(ax, fontsize=7)
     save(fig, out, "weibull_plot.png", written)
 
 
@@ -289,7 +302,7 @@ def plot_size_effect(points, out, written):
     ax.set_xlabel("particle diameter d [mm]")
     ax.set_ylabel("characteristic strength σc [MPa] (LSQ, bootstrap interval)")
     ax.set_title("size effect: ln σc = a + b ln d", fontsize=10)
-    ax.legend(fontsize=7)
+    legend(ax, fontsize=7)
     ax.grid(True, which="both", lw=0.3)
     save(fig, out, "size_effect.png", written)
 
@@ -333,7 +346,7 @@ def plot_trends(points, out, written):
                 ax.set_xticks([], minor=True)
                 ax.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
             ax.grid(True, which="both", lw=0.3)
-        ax_m.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+        legend(ax_m, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
         fig.suptitle(f"σc and m against {pretty(key)}", fontsize=10)
         save(fig, out, f"trend_{key.replace('/', '_')}.png", written)
 
@@ -352,7 +365,7 @@ def plot_curves(points, out, written):
         ax.set_xlabel("plate displacement [µm]")
         ax.set_ylabel("plate force [N]")
         ax.set_title(group_title(key) + f" (≤ {MAX_CURVES_PER_POINT} per size)", fontsize=9)
-        ax.legend(fontsize=7)
+        legend(ax, fontsize=7)
     save(fig, out, "curves.png", written)
 
 
@@ -387,9 +400,47 @@ def plot_coefficients(points, columns, out, written):
         ax.set_title(title, fontsize=9)
         ax.set_ylabel("realizations")
     if len(groups) <= 8:
-        axes[0].legend(fontsize=6)
+        legend(axes[0], fontsize=6)
     fig.suptitle("random-field coefficient over each particle, per realization", fontsize=10)
     save(fig, out, "coefficients.png", written)
+
+
+def plot_field_file(path, out, written):
+    """Histograms of the ball coefficient from a `rftdem field` file, per sweep point."""
+    with open_hdf5(path) as f:
+        particles = []  # (diameter_mm, mother indices)
+        for name in sorted(f.get("particles", {})):
+            group = f["particles"][name]
+            particles.append((float(group.attrs["diameter_mm"]), group["mother_index"][()]))
+        particles.sort(key=lambda p: p[0])
+        points = []
+        for name in sorted(f["grid_points"], key=lambda n: int(n.lstrip("p") or 0)):
+            group = f["grid_points"][name]
+            coefficient = np.atleast_2d(group["coefficient"][()])  # draws x mother-cube balls
+            points.append((text(group.attrs.get("label", name)), coefficient))
+    if not points:
+        sys.exit(f"{path}: field file without grid points (COV = 0 draws no field)")
+    cmap = plt.get_cmap("viridis")
+    fig, axes = panel_grid(len(points))
+    for ax, (label, coefficient) in zip(axes, points):
+        top = np.quantile(coefficient, 0.995)
+        bins = np.linspace(0, max(top, 1.05), 60)
+        ax.hist(coefficient.ravel(), bins=bins, density=True, histtype="stepfilled",
+                color="0.85", label=f"mother cube ({coefficient.shape[1]} balls)")
+        for k, (d, mother) in enumerate(particles):
+            values = coefficient[:, mother].ravel()
+            weak = np.mean(values <= 1)
+            ax.hist(values, bins=bins, density=True, histtype="step",
+                    color=cmap(0.85 * k / max(1, len(particles) - 1)),
+                    label=f"d = {d:g} mm: weak {100 * weak:.0f} %, mean {values.mean():.2f}, "
+                          f"COV {values.std() / values.mean():.2f}")
+        ax.axvline(1.0, color="k", lw=0.6, ls="--")
+        ax.set_ylim(0, 1.35 * ax.get_ylim()[1])  # room for the legend
+        ax.set_xlabel("random-field coefficient (≤ 1: weak)")
+        ax.set_ylabel("density")
+        ax.set_title(f"{label} ({coefficient.shape[0]} draws)", fontsize=9)
+        legend(ax, fontsize=6)
+    save(fig, out, "field_histograms.png", written)
 
 
 def main():
@@ -397,6 +448,15 @@ def main():
     parser.add_argument("results", help="results file written by `rftdem run`")
     parser.add_argument("--out", default=".", help="folder for the PNGs (created if missing)")
     args = parser.parse_args()
+    with open_hdf5(args.results) as f:
+        field_file = "grid_points" in f and "realizations" not in f
+    if field_file:
+        os.makedirs(args.out, exist_ok=True)
+        written = []
+        plot_field_file(args.results, args.out, written)
+        for path in written:
+            print("wrote", path)
+        return
     points, has_summary, version, columns = read_results(args.results)
     if not points:
         sys.exit(f"{args.results}: holds no realizations yet")
@@ -410,7 +470,7 @@ def main():
     plot_coefficients(points, columns, args.out, written)
     note = "" if has_summary else " (no /summary: run unfinished; fits computed here)"
     print(f"{args.results}: {len(columns['sweep_point'])} realizations, {len(points)} sweep "
-          f"points, rftdem {version}{note}")
+          f"points, written by {version}{note}")
     for path in written:
         print("wrote", path)
 
