@@ -12,6 +12,9 @@ add_library(field
   lognormal.cpp
   sampler.cpp
   cholesky.cpp
+  kl_anasazi.cpp
+  kl_tensor.cpp
+  vecchia.cpp
 )
 target_include_directories(field PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(field SYSTEM PRIVATE ${Trilinos_INCLUDE_DIRS} ${Trilinos_TPL_INCLUDE_DIRS})

@@ -104,6 +104,9 @@ struct MethodEntry {
 };
 const MethodEntry kMethods[] = {
     {"cholesky", make_cholesky},
+    {"kl", make_kl_anasazi},
+    {"kl_tensor", make_kl_tensor},
+    {"vecchia", make_vecchia},
 };
 } // namespace
 } // namespace detail
@@ -161,7 +164,7 @@ std::unique_ptr<detail::SamplerMethod> build(const std::string& name, const Poin
     if (name == m.name) {
       auto method = m.factory(points, kernel, settings);
       method->mutable_report().n = points.size();
-      if (settings.measure_errors) detail::measure_errors(*method, points, kernel, settings, settings.error_columns);
+      if (settings.measure_errors) detail::measure_errors(*method, points, kernel, settings, method->error_columns(settings.error_columns));
       return method;
     }
   std::string known;
@@ -169,11 +172,68 @@ std::unique_ptr<detail::SamplerMethod> build(const std::string& name, const Poin
   throw std::invalid_argument("unknown field method '" + name + "' (known: " + known + ")");
 }
 
+constexpr std::size_t kAutoDenseLimit = 4000; // dense Cholesky: < ~2 s and 128 MiB
+
+std::string format_errors(const SamplerReport& r) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "variance error mean %.1e / worst %.1e, correlation error %.1e, setup %.2f s",
+                r.mean_variance_error, r.max_pointwise_variance_error, r.max_correlation_error, r.setup_seconds);
+  return buf;
+}
+
 std::unique_ptr<detail::SamplerMethod> choose_auto(const PointSet& points, const Kernel& kernel,
                                                    const SamplerSettings& settings) {
-  auto method = build("cholesky", points, kernel, settings);
-  method->mutable_report().reason = "auto: only cholesky available; " + method->report().reason;
-  return method;
+  SamplerSettings s = settings;
+  s.measure_errors = true; // auto decides on measured errors
+  const std::size_t n = points.size();
+  if (n <= kAutoDenseLimit) {
+    auto method = build("cholesky", points, kernel, s);
+    method->mutable_report().reason = "auto: n = " + std::to_string(n) + " <= " + std::to_string(kAutoDenseLimit) +
+                                      ": Cholesky is exact and cheap; " + method->report().reason;
+    return method;
+  }
+  struct Candidate {
+    std::string method;
+    int neighbours;
+  };
+  std::vector<Candidate> candidates;
+  if (kernel.separable()) candidates.push_back({"kl_tensor", 0});
+  candidates.push_back({"vecchia", 40});
+  candidates.push_back({"vecchia", 80});
+  if (n <= 6000) candidates.push_back({"kl", 0});
+  auto meets = [&](const SamplerReport& r) {
+    return r.mean_variance_error <= s.variance_error && r.max_pointwise_variance_error <= s.pointwise_variance_error &&
+           r.max_correlation_error <= s.correlation_error;
+  };
+  auto excess = [&](const SamplerReport& r) {
+    return std::max({r.mean_variance_error / s.variance_error, r.max_pointwise_variance_error / s.pointwise_variance_error,
+                     r.max_correlation_error / s.correlation_error});
+  };
+  std::string rejected;
+  std::unique_ptr<detail::SamplerMethod> best;
+  for (const Candidate& c : candidates) {
+    SamplerSettings cs = s;
+    cs.vecchia_neighbours = c.neighbours;
+    const std::string label = c.method + (c.neighbours ? "(m=" + std::to_string(c.neighbours) + ")" : "");
+    try {
+      auto method = build(c.method, points, kernel, cs);
+      if (meets(method->report())) {
+        method->mutable_report().reason = "auto: " + label + " meets the targets (" + format_errors(method->report()) +
+                                          ")" + (rejected.empty() ? "" : "; rejected: " + rejected) + "; " +
+                                          method->report().reason;
+        return method;
+      }
+      rejected += (rejected.empty() ? "" : "; ") + label + " misses (" + format_errors(method->report()) + ")";
+      if (!best || excess(method->report()) < excess(best->report())) best = std::move(method);
+    } catch (const std::runtime_error& e) {
+      rejected += (rejected.empty() ? "" : "; ") + label + ": " + e.what();
+    }
+  }
+  if (!best) throw std::runtime_error("auto: no field method succeeded: " + rejected);
+  best->mutable_report().met_targets = false;
+  best->mutable_report().reason = "auto: NO method met the targets; returning the closest, " + best->report().method +
+                                  "; tried: " + rejected + "; " + best->report().reason;
+  return best;
 }
 } // namespace
 

@@ -20,6 +20,7 @@ struct SamplerSettings {
   std::string method = "auto";
   double variance_error = 0.01;           // target: mean over points of |1 - var_i|
   double pointwise_variance_error = 0.05; // target: worst point
+  double correlation_error = 0.05;        // auto's target: worst |C_ij - rho_ij| on the checked columns
   std::filesystem::path cache_dir;        // empty = no disk cache (not implemented yet: must be empty)
   // KL methods: rescale each point's field to unit variance (removes the pointwise
   // variance error of truncation exactly; the correlation error is measured and reported).
@@ -33,6 +34,7 @@ struct SamplerSettings {
 
 struct SamplerReport {
   std::string method, reason;
+  bool met_targets = true; // false only when auto found no method meeting the targets (it then returns the best)
   std::size_t n = 0;
   int modes = 0;     // KL modes kept (kl, kl_tensor)
   int neighbours = 0; // vecchia conditioning set size
@@ -58,6 +60,11 @@ public:
   virtual const SamplerReport& report() const = 0;
 };
 
+// auto: n <= 4000 -> cholesky (exact, < ~2 s); otherwise it builds the candidates in
+// order of expected cost (kl_tensor for a separable kernel, then vecchia with 40 and
+// with 80 neighbours, then kl for small n), measures each one's errors against the
+// kernel, and keeps the first that meets variance_error, pointwise_variance_error and
+// correlation_error; report().reason says what was chosen and why the others were not.
 // Throws std::invalid_argument (unknown method, empty point set, bad settings) or
 // std::runtime_error (a factorisation that cannot be made to succeed).
 std::unique_ptr<GaussianSampler> make_sampler(const PointSet& points, const KernelSpec& kernel,

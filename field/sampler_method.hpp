@@ -28,6 +28,9 @@ public:
   virtual Eigen::MatrixXd covariance_columns(std::span<const std::size_t> columns) const = 0;
   // Exact realized variances at every point, if cheap (else return false).
   virtual bool variances(std::span<double> out) const = 0;
+  // How many covariance columns to check, given the requested number (cheap methods
+  // check more, expensive ones fewer).
+  virtual std::size_t error_columns(std::size_t requested) const { return requested; }
 
 protected:
   explicit SamplerMethod(std::size_t n) : n_(n) {}
