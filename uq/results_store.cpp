@@ -564,9 +564,18 @@ std::vector<SweepPointSummary> read_summary(const H5::Group& group,
 }
 
 // ---- whole files ----
-void write_file(const std::filesystem::path& path, const ResultsFile& contents) {
+// HDF5's own flock of each file adds nothing to the rename protocol (nobody opens the .tmp but
+// its writer; readers of <path> never see it change) and fails on file systems without flock
+// (some cluster file systems), so it is off.
+H5::FileAccPropList file_access() {
     H5::FileAccPropList access;
     access.setFcloseDegree(H5F_CLOSE_STRONG);
+    access.setFileLocking(false, true);
+    return access;
+}
+
+void write_file(const std::filesystem::path& path, const ResultsFile& contents) {
+    const H5::FileAccPropList access = file_access();
     H5::H5File file(path.string(), H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
     write_scalar_attribute<int>(file, "schema_version", schema_version);
     write_string_dataset(file, "study_text", contents.study_text);
@@ -581,8 +590,7 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
 }
 
 ResultsFile read_file(const std::filesystem::path& path) {
-    H5::FileAccPropList access;
-    access.setFcloseDegree(H5F_CLOSE_STRONG);
+    const H5::FileAccPropList access = file_access();
     H5::H5File file(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
     if (!file.attrExists("schema_version") || !file.nameExists("study_text") ||
         !file.nameExists("realizations")) {
@@ -690,7 +698,9 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
     const std::filesystem::path lock_path = path.string() + ".lock";
     impl->lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (impl->lock_fd < 0) throw system_error("cannot create the lock file " + lock_path.string());
-    if (::flock(impl->lock_fd, LOCK_EX | LOCK_NB) != 0) {
+    // Only "held by someone else" refuses; a file system without flock (ENOLCK, EOPNOTSUPP)
+    // runs unguarded rather than not at all.
+    if (::flock(impl->lock_fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
         throw std::runtime_error(path.string() +
                                  " is being written by another rftdem process (it holds " +
                                  lock_path.string() + "); wait for it or use another output path");

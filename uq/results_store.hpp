@@ -7,8 +7,9 @@
 // realization whose append() returned. A stale "<path>.tmp" from a killed run is ignored and
 // removed by the next open. An advisory lock (flock on "<path>.lock", released by the kernel
 // when the process dies) refuses a second process writing the same store at the same time,
-// which would otherwise lose records. Files are small (hundreds of realizations with
-// ~200-point curves: a few MB), so rewriting them per realization costs little: measured 12 ms
+// which would otherwise lose records (on a file system without flock the guard is skipped;
+// HDF5's own file locking is off, see results_store.cpp). Files are small (hundreds of realizations
+// with ~200-point curves: a few MB), so rewriting them per realization costs little: measured 12 ms
 // per append at 100 records and ~30 ms at 600 records with 200-point curves (2 MB, ext4).
 //
 // HDF5 schema (schema_version 1). Units in each dataset's "unit" attribute ("1" for
