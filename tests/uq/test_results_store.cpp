@@ -337,7 +337,8 @@ TEST_CASE("SIGKILL at any moment leaves a readable prefix and resumes", "[result
         }
         return true;
     };
-    for (int round = 0; round < 6; ++round) {
+    const int rounds = 6;
+    for (int round = 0; round < rounds; ++round) {
         const pid_t child = ::fork();
         REQUIRE(child >= 0);
         if (child == 0) {
@@ -351,16 +352,27 @@ TEST_CASE("SIGKILL at any moment leaves a readable prefix and resumes", "[result
             }
             ::_exit(0);
         }
-        const auto deadline =
+        auto deadline =
             std::chrono::steady_clock::now() + std::chrono::milliseconds(40 + delays.below(150));
+        // The last round first waits (up to 20 s) for the child to store a record of its own,
+        // so a heavily loaded machine cannot leave the file empty throughout.
+        const bool wait_for_growth = round == rounds - 1;
+        const auto patience = std::chrono::steady_clock::now() + std::chrono::seconds(20);
         int reads = 0, good_reads = 0;
         while (std::chrono::steady_clock::now() < deadline) {
             if (fs::exists(path)) {
                 ++reads;
                 try {
-                    good_reads += check_prefix(ResultsStore::read(path));
+                    const ResultsFile file = ResultsStore::read(path);
+                    good_reads += check_prefix(file);
+                    if (wait_for_growth && file.records.size() <= previous &&
+                        std::chrono::steady_clock::now() < patience) {
+                        deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(1);
+                    }
                 } catch (const std::exception&) {
                 }
+            } else if (wait_for_growth && std::chrono::steady_clock::now() < patience) {
+                deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(1);
             }
         }
         ::kill(child, SIGKILL);
