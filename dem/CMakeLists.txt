@@ -3,8 +3,13 @@ add_library(dem
   packing.cpp
   specimen.cpp
   scene.cpp
+  parallel_bond.cpp
+  linear_contact.cpp
   crush.cpp
   vtk.cpp
 )
 target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem PUBLIC Threads::Threads)
+# sqrt without errno lets the bond and contact kernels vectorise. IEEE semantics are
+# kept (no fast-math): NaN detection and bit-reproducibility depend on it.
+target_compile_options(dem PRIVATE -fno-math-errno)

@@ -7,7 +7,9 @@
 // builds its parameters, updates its force and reports its stiffness for the time step.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "dem/vec3.hpp"
 
@@ -47,6 +49,46 @@ struct LinearContact {
     if (sliding) shear_force *= limit / std::sqrt(fs2);
     return fn;
   }
+
+
+  // ---- The step-loop kernel for ball pairs: structure of arrays, vectorised. ----
+  // One slot per pair of the neighbour list (touching or not); non-touching pairs
+  // reset their shear force and output nothing.
+  struct Batch {
+    std::vector<int> a, b;
+    std::vector<std::int64_t> a3, b3;  // 64-bit offsets into the xyz arrays
+    std::vector<double> sum_radii, half_radius_difference, kn, ks, mu;
+    std::vector<double> fsx, fsy, fsz, nx, ny, nz, touching;  // touching: 1 or 0
+    std::vector<double> fx, fy, fz, tax, tay, taz, tbx, tby, tbz;  // force on B, torques on A and B
+    std::vector<std::uint8_t> sliding;
+    std::size_t size() const { return a.size(); }
+    void clear() {
+      a.clear(); b.clear(); a3.clear(); b3.clear(); sliding.clear();
+      for_each_array([](std::vector<double>& v) { v.clear(); });
+    }
+    template <class F> void for_each_array(F&& f) {
+      for (auto* v : {&sum_radii, &half_radius_difference, &kn, &ks, &mu, &fsx, &fsy, &fsz, &nx, &ny, &nz, &touching,
+                      &fx, &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz})
+        f(*v);
+    }
+    void push(int ball_a, int ball_b, double radius_a, double radius_b, const Params& p) {
+      a.push_back(ball_a);
+      b.push_back(ball_b);
+      a3.push_back(3 * static_cast<std::int64_t>(ball_a));
+      b3.push_back(3 * static_cast<std::int64_t>(ball_b));
+      sum_radii.push_back(radius_a + radius_b);
+      half_radius_difference.push_back(0.5 * (radius_a - radius_b));
+      kn.push_back(p.normal_stiffness_n_per_m);
+      ks.push_back(p.shear_stiffness_n_per_m);
+      mu.push_back(p.friction_coefficient);
+      for (auto* v : {&fsx, &fsy, &fsz, &nx, &ny, &nz, &touching, &fx, &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz})
+        v->push_back(0.0);
+      sliding.push_back(0);
+    }
+    Params params(std::size_t i) const { return {kn[i], ks[i], mu[i]}; }
+  };
+
+  static void update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt);
 
   // Elastic energy stored in the contact (J); the slip part is dissipated.
   static double strain_energy(const Params& p, double overlap_m, const Vec3& shear_force) {

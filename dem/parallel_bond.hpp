@@ -11,7 +11,9 @@
 // (carry_tangential), so a rigid motion creates no bond force.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
+#include <vector>
 
 #include "dem/vec3.hpp"
 
@@ -99,6 +101,86 @@ struct ParallelBond {
     if (shear_stress(p, s) > p.cohesion_pa - sigma * p.tan_friction) return Failure::shear;
     return Failure::none;
   }
+
+
+  // ---- The step-loop kernel: all intact bonds at once, structure of arrays. ----
+  // One slot per intact bond; the loop has no branch the compiler cannot turn into a
+  // blend, so it vectorises (omp simd, gathers of the ball data).
+  struct Batch {
+    std::vector<int> a, b, id;  // balls and the bond's index in the scene
+    std::vector<std::int64_t> a3, b3;  // 3 a, 3 b: 64-bit offsets into the xyz arrays (keeps the kernel at one vector width)
+    // parameters
+    std::vector<double> kn, ks, kb, kt, rest, half_radius_difference, inv_area, bend_stress, twist_stress, tensile,
+        cohesion, tan_phi;
+    // state
+    std::vector<double> fn, fsx, fsy, fsz, mt, mbx, mby, mbz, nx, ny, nz;
+    // per-step output: force on B, torques on A and B, failure (0 none, 1 tension, 2 shear)
+    std::vector<double> fx, fy, fz, tax, tay, taz, tbx, tby, tbz;
+    std::vector<std::uint8_t> failure;
+
+    std::size_t size() const { return a.size(); }
+    template <class F> void for_each_array(F&& f) {
+      for (auto* v : {&kn, &ks, &kb, &kt, &rest, &half_radius_difference, &inv_area, &bend_stress, &twist_stress,
+                      &tensile, &cohesion, &tan_phi, &fn, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz, &fx,
+                      &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz})
+        f(*v);
+    }
+    void push(int ball_a, int ball_b, int bond_id, double radius_a, double radius_b, const Params& p,
+              const State& s) {
+      a.push_back(ball_a);
+      b.push_back(ball_b);
+      a3.push_back(3 * static_cast<std::int64_t>(ball_a));
+      b3.push_back(3 * static_cast<std::int64_t>(ball_b));
+      id.push_back(bond_id);
+      kn.push_back(p.normal_stiffness_n_per_m);
+      ks.push_back(p.shear_stiffness_n_per_m);
+      kb.push_back(p.bending_stiffness_nm_per_rad);
+      kt.push_back(p.twist_stiffness_nm_per_rad);
+      rest.push_back(p.rest_distance_m);
+      half_radius_difference.push_back(0.5 * (radius_a - radius_b));
+      inv_area.push_back(p.inverse_area_per_m2);
+      bend_stress.push_back(p.bending_stress_per_nm);
+      twist_stress.push_back(p.twist_stress_per_nm);
+      tensile.push_back(p.tensile_strength_pa);
+      cohesion.push_back(p.cohesion_pa);
+      tan_phi.push_back(p.tan_friction);
+      fn.push_back(s.normal_force_n);
+      fsx.push_back(s.shear_force.x); fsy.push_back(s.shear_force.y); fsz.push_back(s.shear_force.z);
+      mt.push_back(s.twist_moment_nm);
+      mbx.push_back(s.bending_moment.x); mby.push_back(s.bending_moment.y); mbz.push_back(s.bending_moment.z);
+      nx.push_back(s.normal.x); ny.push_back(s.normal.y); nz.push_back(s.normal.z);
+      for (auto* v : {&fx, &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz}) v->push_back(0.0);
+      failure.push_back(0);
+    }
+    State state(std::size_t i) const {
+      State s;
+      s.normal_force_n = fn[i];
+      s.shear_force = {fsx[i], fsy[i], fsz[i]};
+      s.twist_moment_nm = mt[i];
+      s.bending_moment = {mbx[i], mby[i], mbz[i]};
+      s.normal = {nx[i], ny[i], nz[i]};
+      return s;
+    }
+    // Removes the slots whose failure flag is set, keeping the order of the rest.
+    void remove_failed() {
+      std::size_t w = 0;
+      const std::size_t n = size();
+      for (std::size_t r = 0; r < n; ++r) {
+        if (failure[r]) continue;
+        if (w != r) {
+          a[w] = a[r]; b[w] = b[r]; id[w] = id[r]; a3[w] = a3[r]; b3[w] = b3[r];
+          for_each_array([&](std::vector<double>& v) { v[w] = v[r]; });
+        }
+        ++w;
+      }
+      a.resize(w); b.resize(w); id.resize(w); a3.resize(w); b3.resize(w); failure.assign(w, 0);
+      for_each_array([&](std::vector<double>& v) { v.resize(w); });
+    }
+  };
+
+  // pos, vel, spin: interleaved xyz per ball. Returns the number of bonds that failed
+  // (their slots carry the failure flag; forces of failed slots must not be applied).
+  static int update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt);
 
   static double strain_energy(const Params& p, const State& s) {
     return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +

@@ -60,6 +60,7 @@ int Scene::add_bond(int a, int b, const BondSpec& s) {
     throw std::invalid_argument("add_bond: bond property out of range (bond " + std::to_string(bond_a_.size()) + ")");
   const Vec3 d = position[b] - position[a];
   const double dist = norm(d);
+  const int id = static_cast<int>(bond_a_.size());
   bond_a_.push_back(a);
   bond_b_.push_back(b);
   bond_params_.push_back(ParallelBond::make(radius[a], radius[b], dist, s.modulus_pa, s.stiffness_ratio,
@@ -67,10 +68,10 @@ int Scene::add_bond(int a, int b, const BondSpec& s) {
                                             s.cohesion_pa, s.friction_angle_rad));
   ParallelBond::State st;
   st.normal = d * (1.0 / dist);
-  bond_state_.push_back(st);
-  bond_alive_.push_back(1);
-  prepared_ = false;
-  return static_cast<int>(bond_a_.size()) - 1;
+  broken_state_.push_back(st);
+  slot_of_.push_back(static_cast<int>(bonds_.size()));
+  bonds_.push(a, b, id, radius[a], radius[b], bond_params_.back(), st);
+  return id;
 }
 
 int Scene::add_wall(const Vec3& point, const Vec3& normal, const Vec3& vel) {
@@ -81,10 +82,6 @@ int Scene::add_wall(const Vec3& point, const Vec3& normal, const Vec3& vel) {
   walls.push_back(w);
   prepared_ = false;
   return static_cast<int>(walls.size()) - 1;
-}
-
-std::size_t Scene::intact_bond_count() const {
-  return static_cast<std::size_t>(std::count(bond_alive_.begin(), bond_alive_.end(), std::uint8_t{1}));
 }
 
 void Scene::prepare() {
@@ -101,9 +98,6 @@ void Scene::prepare() {
   wall_shear_.assign(walls.size(), std::vector<Vec3>(n));
   wall_sliding_.assign(walls.size(), std::vector<std::uint8_t>(n, 0));
   wall_candidates_.assign(walls.size(), {});
-  live_bonds_.clear();
-  for (std::size_t k = 0; k < bond_alive_.size(); ++k)
-    if (bond_alive_[k]) live_bonds_.push_back(static_cast<int>(k));
   prepared_ = true;
   rebuild_neighbours();
   // Forces at the initial state (no increment), so the first half kick is consistent.
@@ -137,7 +131,7 @@ void Scene::rebuild_neighbours() {
     cell_next_[i] = cell_head_[c];
     cell_head_[c] = i;
   }
-  contacts_scratch_.clear();
+  pairs_scratch_.clear();
   std::vector<int> partners;
   partners.reserve(64);
   for (int i = 0; i < static_cast<int>(n); ++i) {
@@ -153,28 +147,25 @@ void Scene::rebuild_neighbours() {
             if (norm2(position[j] - p) < reach * reach) partners.push_back(j);
           }
     std::sort(partners.begin(), partners.end());
-    for (int j : partners) {
-      PairContact c{};
-      c.a = i;
-      c.b = j;
-      c.params = LinearContact::ball_ball(settings_.ball_modulus_pa, settings_.ball_stiffness_ratio,
-                                          settings_.friction_coefficient, radius[i], radius[j]);
-      c.touching = false;
-      contacts_scratch_.push_back(c);
-    }
+    for (int j : partners)
+      pairs_scratch_.push(i, j, radius[i], radius[j],
+                          LinearContact::ball_ball(settings_.ball_modulus_pa, settings_.ball_stiffness_ratio,
+                                                   settings_.friction_coefficient, radius[i], radius[j]));
   }
   // Carry the shear state of pairs that stay in the list (both lists sorted by (a,b)).
   std::size_t k = 0;
-  for (PairContact& c : contacts_scratch_) {
-    while (k < contacts_.size() && (contacts_[k].a < c.a || (contacts_[k].a == c.a && contacts_[k].b < c.b))) ++k;
-    if (k < contacts_.size() && contacts_[k].a == c.a && contacts_[k].b == c.b) {
-      c.shear_force = contacts_[k].shear_force;
-      c.normal = contacts_[k].normal;
-      c.touching = contacts_[k].touching;
-      c.sliding = contacts_[k].sliding;
+  const std::size_t old_n = pairs_.size();
+  for (std::size_t s = 0; s < pairs_scratch_.size(); ++s) {
+    const int a = pairs_scratch_.a[s], b = pairs_scratch_.b[s];
+    while (k < old_n && (pairs_.a[k] < a || (pairs_.a[k] == a && pairs_.b[k] < b))) ++k;
+    if (k < old_n && pairs_.a[k] == a && pairs_.b[k] == b) {
+      pairs_scratch_.fsx[s] = pairs_.fsx[k]; pairs_scratch_.fsy[s] = pairs_.fsy[k]; pairs_scratch_.fsz[s] = pairs_.fsz[k];
+      pairs_scratch_.nx[s] = pairs_.nx[k]; pairs_scratch_.ny[s] = pairs_.ny[k]; pairs_scratch_.nz[s] = pairs_.nz[k];
+      pairs_scratch_.touching[s] = pairs_.touching[k];
+      pairs_scratch_.sliding[s] = pairs_.sliding[k];
     }
   }
-  std::swap(contacts_, contacts_scratch_);
+  std::swap(pairs_, pairs_scratch_);
   for (std::size_t w = 0; w < walls.size(); ++w) {
     auto& cand = wall_candidates_[w];
     cand.clear();
@@ -187,8 +178,6 @@ void Scene::rebuild_neighbours() {
   reference_position_ = position;
   wall_reference_point_.resize(walls.size());
   for (std::size_t w = 0; w < walls.size(); ++w) wall_reference_point_[w] = walls[w].point;
-  // Drop broken bonds from the list the step loop walks.
-  std::erase_if(live_bonds_, [&](int b) { return bond_alive_[b] == 0; });
   ++rebuilds_;
   if (profiling_) profile_.search += seconds_since(t0);
   refresh_time_step();
@@ -202,7 +191,7 @@ double Scene::critical_time_step() const {
   // (>= sqrt(2) sqrt(m/K) by Gershgorin's bound) covers the contacts that form between.
   const std::size_t n = position.size();
   std::vector<double> kt(n, 0.0), kr(n, 0.0);
-  for (int k : live_bonds_) {
+  for (int k : bonds_.id) {
     const auto& p = bond_params_[k];
     const auto s = ParallelBond::stiffness(p);
     for (int i : {bond_a_[k], bond_b_[k]}) {
@@ -211,11 +200,12 @@ double Scene::critical_time_step() const {
       kr[i] += s.rotational_nm_per_rad + p.shear_stiffness_n_per_m * radius[i] * radius[i];
     }
   }
-  for (const PairContact& c : contacts_) {
-    const double sum = radius[c.a] + radius[c.b];
-    if (norm2(position[c.b] - position[c.a]) >= sum * sum) continue;
-    const auto s = LinearContact::stiffness(c.params);
-    for (int i : {c.a, c.b}) {
+  for (std::size_t c = 0; c < pairs_.size(); ++c) {
+    const int a = pairs_.a[c], b = pairs_.b[c];
+    const double sum = radius[a] + radius[b];
+    if (norm2(position[b] - position[a]) >= sum * sum) continue;
+    const auto s = LinearContact::stiffness(pairs_.params(c));
+    for (int i : {a, b}) {
       kt[i] += s.normal_n_per_m + s.shear_n_per_m;
       kr[i] += s.shear_n_per_m * radius[i] * radius[i];
     }
@@ -250,68 +240,59 @@ void Scene::compute_forces(double dt) {
     force[i] = external_force[i];
     torque[i] = {};
   }
-  // Parallel bonds (MODEL.md 2).
-  bool bond_broke = false;
-  for (int k : live_bonds_) {
-    const int a = bond_a_[k], b = bond_b_[k];
-    const ParallelBond::Params& p = bond_params_[k];
-    ParallelBond::State& s = bond_state_[k];
-    const Vec3 d = position[b] - position[a];
-    const double dist = std::sqrt(norm2(d));
-    const Vec3 nrm = d * (1.0 / dist);
-    const double half_gap = 0.5 * (dist - radius[a] - radius[b]);
-    const Vec3 arm_a = nrm * (radius[a] + half_gap), arm_b = nrm * (-(radius[b] + half_gap));
-    const Vec3 vrel = velocity[b] + cross(spin[b], arm_b) - velocity[a] - cross(spin[a], arm_a);
-    const Vec3 vs = vrel - nrm * dot(vrel, nrm);
-    ParallelBond::update(p, s, nrm, dist, vs * dt, (spin[b] - spin[a]) * dt, 0.5 * dot(spin[a] + spin[b], nrm) * dt);
-    const auto failure = ParallelBond::failure(p, s);
-    if (failure != ParallelBond::Failure::none) {
-      // MODEL.md 2: removed at once, the pair continues as a linear contact
-      bond_alive_[k] = 0;
-      bond_broke = true;
-      breaks.push_back({step_, time_, position[a] + arm_a, failure == ParallelBond::Failure::tension, k});
-      continue;
+  const double* pos = &position[0].x;
+  const double* vel = &velocity[0].x;
+  const double* spn = &spin[0].x;
+  // Parallel bonds (MODEL.md 2): the vectorised kernel, then the scatter.
+  const int failures = ParallelBond::update_all(bonds_, pos, vel, spn, dt);
+  {
+    const std::size_t m = bonds_.size();
+    const int* ia = bonds_.a.data();
+    const int* ib = bonds_.b.data();
+    const std::uint8_t* fail = bonds_.failure.data();
+    for (std::size_t k = 0; k < m; ++k) {
+      if (fail[k]) continue;
+      const int a = ia[k], b = ib[k];
+      const Vec3 fb{bonds_.fx[k], bonds_.fy[k], bonds_.fz[k]};
+      force[b] += fb;
+      force[a] -= fb;
+      torque[a] += Vec3{bonds_.tax[k], bonds_.tay[k], bonds_.taz[k]};
+      torque[b] += Vec3{bonds_.tbx[k], bonds_.tby[k], bonds_.tbz[k]};
     }
-    const Vec3 fb = s.shear_force - nrm * s.normal_force_n;
-    const Vec3 mb = s.bending_moment + nrm * s.twist_moment_nm;
-    force[b] += fb;
-    force[a] -= fb;
-    torque[b] += mb + cross(arm_b, s.shear_force);
-    torque[a] -= mb + cross(arm_a, s.shear_force);
   }
-  if (bond_broke) std::erase_if(live_bonds_, [&](int b) { return bond_alive_[b] == 0; });
+  if (failures > 0) {
+    // MODEL.md 2: removed at once, the pair continues as a linear contact
+    for (std::size_t k = 0; k < bonds_.size(); ++k) {
+      if (!bonds_.failure[k]) continue;
+      const int id = bonds_.id[k], a = bonds_.a[k];
+      const ParallelBond::State st = bonds_.state(k);
+      const double dist = norm(position[bonds_.b[k]] - position[a]);
+      const Vec3 contact_point = position[a] + st.normal * (0.5 * dist + bonds_.half_radius_difference[k]);
+      breaks.push_back({step_, time_, contact_point, bonds_.failure[k] == 1, id});
+      broken_state_[id] = st;
+      slot_of_[id] = -1;
+    }
+    bonds_.remove_failed();
+    for (std::size_t k = 0; k < bonds_.size(); ++k) slot_of_[bonds_.id[k]] = static_cast<int>(k);
+  }
   if (profiling_) {
     const auto t1 = Clock::now();
     profile_.bonds += std::chrono::duration<double>(t1 - t0).count();
     t0 = t1;
   }
   // Linear contacts between balls (compression only).
-  for (PairContact& c : contacts_) {
-    const int a = c.a, b = c.b;
-    const Vec3 d = position[b] - position[a];
-    const double d2 = norm2(d), sum = radius[a] + radius[b];
-    if (d2 >= sum * sum) {
-      c.touching = false;
-      continue;
+  LinearContact::update_all(pairs_, pos, vel, spn, dt);
+  {
+    const std::size_t m = pairs_.size();
+    for (std::size_t k = 0; k < m; ++k) {
+      if (pairs_.touching[k] == 0.0) continue;
+      const int a = pairs_.a[k], b = pairs_.b[k];
+      const Vec3 fb{pairs_.fx[k], pairs_.fy[k], pairs_.fz[k]};
+      force[b] += fb;
+      force[a] -= fb;
+      torque[a] += Vec3{pairs_.tax[k], pairs_.tay[k], pairs_.taz[k]};
+      torque[b] += Vec3{pairs_.tbx[k], pairs_.tby[k], pairs_.tbz[k]};
     }
-    const double dist = std::sqrt(d2);
-    const Vec3 nrm = d * (1.0 / dist);
-    const double overlap = sum - dist;
-    const Vec3 arm_a = nrm * (radius[a] - 0.5 * overlap), arm_b = nrm * (-(radius[b] - 0.5 * overlap));
-    const Vec3 vrel = velocity[b] + cross(spin[b], arm_b) - velocity[a] - cross(spin[a], arm_a);
-    const Vec3 vs = vrel - nrm * dot(vrel, nrm);
-    if (c.touching) c.shear_force = carry_tangential(c.shear_force, c.normal, nrm, 0.5 * dot(spin[a] + spin[b], nrm) * dt);
-    else c.shear_force = {};
-    c.touching = true;
-    c.normal = nrm;
-    bool sliding;
-    const double fn = LinearContact::update(c.params, overlap, vs * dt, c.shear_force, sliding);
-    c.sliding = sliding;
-    const Vec3 fb = nrm * fn + c.shear_force;
-    force[b] += fb;
-    force[a] -= fb;
-    torque[b] += cross(arm_b, c.shear_force);
-    torque[a] -= cross(arm_a, c.shear_force);
   }
   if (profiling_) {
     const auto t1 = Clock::now();
@@ -406,12 +387,12 @@ double Scene::kinetic_energy() const {
 
 double Scene::strain_energy() const {
   double e = 0;
-  for (int k : live_bonds_)
-    if (bond_alive_[k]) e += ParallelBond::strain_energy(bond_params_[k], bond_state_[k]);
-  for (const PairContact& c : contacts_) {
-    const double sum = radius[c.a] + radius[c.b];
-    const double dist = norm(position[c.b] - position[c.a]);
-    if (dist < sum) e += LinearContact::strain_energy(c.params, sum - dist, c.shear_force);
+  for (std::size_t k = 0; k < bonds_.size(); ++k) e += ParallelBond::strain_energy(bond_params_[bonds_.id[k]], bonds_.state(k));
+  for (std::size_t k = 0; k < pairs_.size(); ++k) {
+    const int a = pairs_.a[k], b = pairs_.b[k];
+    const double sum = radius[a] + radius[b];
+    const double dist = norm(position[b] - position[a]);
+    if (dist < sum) e += LinearContact::strain_energy(pairs_.params(k), sum - dist, {pairs_.fsx[k], pairs_.fsy[k], pairs_.fsz[k]});
   }
   for (std::size_t w = 0; w < walls.size(); ++w)
     for (int i : wall_candidates_[w]) {
@@ -419,13 +400,6 @@ double Scene::strain_energy() const {
       if (overlap > 0) e += LinearContact::strain_energy(wall_params_[i], overlap, wall_shear_[w][i]);
     }
   return e;
-}
-
-const Vec3* Scene::contact_shear_force(int a, int b) const {
-  if (a > b) std::swap(a, b);
-  for (const PairContact& c : contacts_)
-    if (c.a == a && c.b == b) return &c.shear_force;
-  return nullptr;
 }
 
 bool Scene::wall_contact_sliding(int wall, int ball) const { return wall_sliding_[wall][ball] != 0; }

@@ -70,14 +70,16 @@ class Scene {
 
   std::size_t ball_count() const { return position.size(); }
   std::size_t bond_count() const { return bond_params_.size(); }
-  std::size_t intact_bond_count() const;
-  bool bond_intact(int k) const { return bond_alive_[k] != 0; }
-  const ParallelBond::State& bond_state(int k) const { return bond_state_[k]; }
+  std::size_t intact_bond_count() const { return bonds_.size(); }
+  bool bond_intact(int k) const { return slot_of_[k] >= 0; }
+  // The current state of bond k (its state at the step it broke, if broken).
+  ParallelBond::State bond_state(int k) const {
+    return slot_of_[k] >= 0 ? bonds_.state(static_cast<std::size_t>(slot_of_[k])) : broken_state_[k];
+  }
   const ParallelBond::Params& bond_params(int k) const { return bond_params_[k]; }
   int bond_ball_a(int k) const { return bond_a_[k]; }
   int bond_ball_b(int k) const { return bond_b_[k]; }
-  // Linear contact between a and b (shear force on b) if it is in the neighbour list.
-  const Vec3* contact_shear_force(int a, int b) const;
+  std::size_t neighbour_pair_count() const { return pairs_.size(); }
   bool wall_contact_sliding(int wall, int ball) const;
   const Vec3& wall_shear_force(int wall, int ball) const { return wall_shear_[wall][ball]; }
 
@@ -98,13 +100,6 @@ class Scene {
   double skin_m = -1;  // Verlet skin; default 0.1 * min radius
 
  private:
-  struct PairContact {
-    int a, b;
-    LinearContact::Params params;
-    Vec3 shear_force, normal;
-    bool touching;
-    bool sliding;
-  };
   void prepare();  // see initialize()
   void rebuild_neighbours();
   void refresh_time_step();
@@ -121,13 +116,13 @@ class Scene {
   std::vector<double> density_;
   std::vector<Vec3> acceleration_, angular_acceleration_, reference_position_;
   std::vector<Vec3> wall_reference_point_;
-  // bonds: parameters and state stored contiguously, one entry per bond
-  std::vector<int> bond_a_, bond_b_;
+  // bonds: the parameters of every bond as added (AoS, for queries), the intact ones
+  // as structure-of-arrays slots for the kernel
+  std::vector<int> bond_a_, bond_b_, slot_of_;
   std::vector<ParallelBond::Params> bond_params_;
-  std::vector<ParallelBond::State> bond_state_;
-  std::vector<std::uint8_t> bond_alive_;
-  std::vector<int> live_bonds_;  // indices of intact bonds
-  std::vector<PairContact> contacts_, contacts_scratch_;
+  std::vector<ParallelBond::State> broken_state_;
+  ParallelBond::Batch bonds_;
+  LinearContact::Batch pairs_, pairs_scratch_;
   std::vector<LinearContact::Params> wall_params_;  // per ball
   std::vector<std::vector<int>> wall_candidates_;
   std::vector<std::vector<Vec3>> wall_shear_;

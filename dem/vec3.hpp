@@ -44,6 +44,12 @@ inline Vec3 carry_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n_new
 
 // The same rotation applied to two tangential vectors of one contact (shear force and
 // bending moment of a bond), sharing the rotation's coefficients.
+inline Vec3 carry_with(const Vec3& x, const Vec3& w, double c, double k, const Vec3& n_new, double a, double b) {
+  const Vec3 r = x * c + cross(w, x) + w * (dot(w, x) * k);
+  const Vec3 t = r * a + cross(n_new, r) * b;
+  return t - n_new * dot(t, n_new);
+}
+
 inline void carry_tangential_pair(Vec3& u, Vec3& v, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
   const double c = dot(n_old, n_new);
   const Vec3 w = cross(n_old, n_new);
@@ -51,13 +57,8 @@ inline void carry_tangential_pair(Vec3& u, Vec3& v, const Vec3& n_old, const Vec
   const double h = 0.5 * twist_rad;
   const double inv = 1.0 / (1.0 + h * h);
   const double a = (1.0 - h * h) * inv, b = 2.0 * h * inv;
-  auto carry = [&](Vec3& x) {
-    Vec3 r = x * c + cross(w, x) + w * (dot(w, x) * k);
-    r = r * a + cross(n_new, r) * b;
-    x = r - n_new * dot(r, n_new);
-  };
-  carry(u);
-  carry(v);
+  u = carry_with(u, w, c, k, n_new, a, b);
+  v = carry_with(v, w, c, k, n_new, a, b);
 }
 
 }  // namespace rftdem::dem

@@ -25,7 +25,7 @@ struct BondedPair {
     bond = scene.add_bond(a, b, spec);
     scene.set_fixed_time_step(kDt);
   }
-  const ParallelBond::State& state() const { return scene.bond_state(bond); }
+  ParallelBond::State state() const { return scene.bond_state(bond); }
   const ParallelBond::Params& params() const { return scene.bond_params(bond); }
   // Steps until the bond breaks; returns the state of the last intact step.
   ParallelBond::State run_to_break(int max_steps, const std::function<void()>& drive = {}) {

@@ -1,0 +1,62 @@
+// The vectorised step-loop kernel of the LinearContact law (see linear_contact.hpp for the equations).
+// GCC auto-vectorises the loop (AVX2/AVX-512 gathers with -march=native); `omp simd`
+// would privatise the Vec3 temporaries into per-lane arrays and block it.
+#include "dem/linear_contact.hpp"
+
+namespace rftdem::dem {
+
+void LinearContact::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
+                       const double* __restrict spin, double dt) {
+  const int n = static_cast<int>(B.size());
+  const std::int64_t* __restrict ia3 = B.a3.data();
+  const std::int64_t* __restrict ib3 = B.b3.data();
+  const double* __restrict sum = B.sum_radii.data();
+  const double* __restrict hrd = B.half_radius_difference.data();
+  const double* __restrict kn = B.kn.data();
+  const double* __restrict ks = B.ks.data();
+  const double* __restrict mu = B.mu.data();
+  double* __restrict fsx = B.fsx.data(); double* __restrict fsy = B.fsy.data(); double* __restrict fsz = B.fsz.data();
+  double* __restrict nx = B.nx.data(); double* __restrict ny = B.ny.data(); double* __restrict nz = B.nz.data();
+  double* __restrict touching = B.touching.data();
+  double* __restrict ofx = B.fx.data(); double* __restrict ofy = B.fy.data(); double* __restrict ofz = B.fz.data();
+  double* __restrict otax = B.tax.data(); double* __restrict otay = B.tay.data(); double* __restrict otaz = B.taz.data();
+  double* __restrict otbx = B.tbx.data(); double* __restrict otby = B.tby.data(); double* __restrict otbz = B.tbz.data();
+  std::uint8_t* __restrict sliding = B.sliding.data();
+#pragma GCC ivdep
+  for (int k = 0; k < n; ++k) {
+    const std::int64_t a3 = ia3[k], b3 = ib3[k];
+    const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
+    const double d2 = dot(d, d);
+    const bool touch = d2 < sum[k] * sum[k];
+    const double dist = std::sqrt(d2);
+    const Vec3 nrm = d * (1.0 / dist);
+    const double overlap = sum[k] - dist;
+    const double la = 0.5 * dist + hrd[k], lb = 0.5 * dist - hrd[k];  // arms to the contact point
+    const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
+    const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
+    const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
+    const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
+    Vec3 fs{fsx[k], fsy[k], fsz[k]}, unused{};
+    carry_tangential_pair(fs, unused, Vec3{nx[k], ny[k], nz[k]}, nrm, 0.5 * dot(wa + wb, nrm) * dt);
+    fs = fs * touching[k];  // a new contact starts with no shear force
+    fs -= shear_increment * ks[k];
+    const double fn = kn[k] * overlap;
+    const double limit = mu[k] * fn, fs2 = dot(fs, fs);
+    const bool slide = touch && fs2 > limit * limit;  // MODEL.md 2: |F_s| <= mu F_n
+    const double scale = slide ? limit / std::sqrt(fs2) : 1.0;
+    const double on = touch ? 1.0 : 0.0;
+    fs = fs * (scale * on);
+    const double f_normal = fn * on;
+    fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
+    nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
+    touching[k] = on;
+    sliding[k] = slide ? 1 : 0;
+    const Vec3 fb = nrm * f_normal + fs;
+    const Vec3 n_cross_fs = cross(nrm, fs);
+    ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
+    otax[k] = -la * n_cross_fs.x; otay[k] = -la * n_cross_fs.y; otaz[k] = -la * n_cross_fs.z;
+    otbx[k] = -lb * n_cross_fs.x; otby[k] = -lb * n_cross_fs.y; otbz[k] = -lb * n_cross_fs.z;
+  }
+}
+
+}  // namespace rftdem::dem

@@ -1,0 +1,75 @@
+// The vectorised step-loop kernel of the ParallelBond law (see parallel_bond.hpp for the equations).
+// GCC auto-vectorises the loop (AVX2/AVX-512 gathers with -march=native); `omp simd`
+// would privatise the Vec3 temporaries into per-lane arrays and block it.
+#include "dem/parallel_bond.hpp"
+
+namespace rftdem::dem {
+
+int ParallelBond::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
+                      const double* __restrict spin, double dt) {
+  const int n = static_cast<int>(B.size());
+  const std::int64_t* __restrict ia3 = B.a3.data();
+  const std::int64_t* __restrict ib3 = B.b3.data();
+  double* __restrict fn = B.fn.data();
+  double* __restrict fsx = B.fsx.data(); double* __restrict fsy = B.fsy.data(); double* __restrict fsz = B.fsz.data();
+  double* __restrict mt = B.mt.data();
+  double* __restrict mbx = B.mbx.data(); double* __restrict mby = B.mby.data(); double* __restrict mbz = B.mbz.data();
+  double* __restrict nx = B.nx.data(); double* __restrict ny = B.ny.data(); double* __restrict nz = B.nz.data();
+  double* __restrict ofx = B.fx.data(); double* __restrict ofy = B.fy.data(); double* __restrict ofz = B.fz.data();
+  double* __restrict otax = B.tax.data(); double* __restrict otay = B.tay.data(); double* __restrict otaz = B.taz.data();
+  double* __restrict otbx = B.tbx.data(); double* __restrict otby = B.tby.data(); double* __restrict otbz = B.tbz.data();
+  std::uint8_t* __restrict fail = B.failure.data();
+  const double* __restrict kn = B.kn.data(); const double* __restrict ks = B.ks.data();
+  const double* __restrict kb = B.kb.data(); const double* __restrict kt = B.kt.data();
+  const double* __restrict rest = B.rest.data(); const double* __restrict hrd = B.half_radius_difference.data();
+  const double* __restrict inv_area = B.inv_area.data(); const double* __restrict bend_stress = B.bend_stress.data();
+  const double* __restrict twist_stress = B.twist_stress.data(); const double* __restrict tensile = B.tensile.data();
+  const double* __restrict cohesion = B.cohesion.data(); const double* __restrict tan_phi = B.tan_phi.data();
+  int failures = 0;
+#pragma GCC ivdep
+  for (int k = 0; k < n; ++k) {
+    const std::int64_t a3 = ia3[k], b3 = ib3[k];
+    const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
+    const double dist = std::sqrt(dot(d, d));
+    const Vec3 nrm = d * (1.0 / dist);
+    // contact point in the middle of the gap: arms la n from A and -lb n from B
+    const double la = 0.5 * dist + hrd[k], lb = 0.5 * dist - hrd[k];
+    const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
+    const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
+    // v_B + w_B x (-lb n) - v_A - w_A x (la n)
+    const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
+    const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
+    const Vec3 rotation_increment = (wb - wa) * dt;
+    const double twist = 0.5 * dot(wa + wb, nrm) * dt;
+    Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};
+    carry_tangential_pair(fs, mb, Vec3{nx[k], ny[k], nz[k]}, nrm, twist);
+    const double f_normal = kn[k] * (dist - rest[k]);
+    fs -= shear_increment * ks[k];
+    const double twist_increment = dot(rotation_increment, nrm);
+    const double m_twist = mt[k] - kt[k] * twist_increment;
+    mb -= (rotation_increment - nrm * twist_increment) * kb[k];
+    // MODEL.md 2 stresses and failure
+    const double sigma = f_normal * inv_area[k] + bend_stress[k] * std::sqrt(dot(mb, mb));
+    const double tau = std::sqrt(dot(fs, fs)) * inv_area[k] + twist_stress[k] * std::abs(m_twist);
+    const bool tension = sigma > tensile[k];
+    const bool shear = tau > cohesion[k] - sigma * tan_phi[k];
+    fail[k] = tension ? 1 : (shear ? 2 : 0);
+    failures += (tension || shear) ? 1 : 0;
+    fn[k] = f_normal;
+    fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
+    mt[k] = m_twist;
+    mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
+    nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
+    const Vec3 fb = fs - nrm * f_normal;  // on B
+    const Vec3 moment = mb + nrm * m_twist;  // on B
+    const Vec3 n_cross_fs = cross(nrm, fs);
+    const Vec3 tb = moment - n_cross_fs * lb;  // + (-lb n) x F_s
+    const Vec3 ta = -moment - n_cross_fs * la;  // - (la n) x F_s
+    ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
+    otax[k] = ta.x; otay[k] = ta.y; otaz[k] = ta.z;
+    otbx[k] = tb.x; otby[k] = tb.y; otbz[k] = tb.z;
+  }
+  return failures;
+}
+
+}  // namespace rftdem::dem
