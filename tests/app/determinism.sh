@@ -2,10 +2,12 @@
 # Same seed, same results: 1 thread, 2 threads and 2 MPI ranks give bit-identical records.
 set -euo pipefail
 BIN="$1"; SRC="$2"; WORK="$3"
+# Debian's python3 has h5py (scripts/setup.sh); a python3 earlier on PATH may not.
+PY=/usr/bin/python3; [ -x "$PY" ] || PY=python3
 rm -rf "$WORK"; mkdir -p "$WORK"; cp "$SRC/studies/tiny.toml" "$WORK/"
 cd "$WORK"
 "$BIN" -q run tiny.toml -j 1 -o t1.h5 > /dev/null
 "$BIN" -q run tiny.toml -j 2 -o t2.h5 > /dev/null
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 mpirun --oversubscribe -np 2 "$BIN" -q run tiny.toml -o m2.h5 > /dev/null
-python3 "$SRC/compare_results.py" t1.h5 t2.h5 m2.h5
+"$PY" "$SRC/compare_results.py" t1.h5 t2.h5 m2.h5

@@ -3,6 +3,8 @@
 # realizations are kept, none is repeated or lost, and the result equals an uninterrupted run.
 set -euo pipefail
 BIN="$1"; SRC="$2"; WORK="$3"
+# Debian's python3 has h5py (scripts/setup.sh); a python3 earlier on PATH may not.
+PY=/usr/bin/python3; [ -x "$PY" ] || PY=python3
 rm -rf "$WORK"; mkdir -p "$WORK"; cp "$SRC/studies/tiny.toml" "$WORK/"
 cd "$WORK"
 "$BIN" -q run tiny.toml -j 1 -o whole.h5 > /dev/null
@@ -15,7 +17,7 @@ for _ in $(seq 1 600); do
 done
 kill -9 $pid || true
 wait $pid 2>/dev/null || true
-python3 - <<'PY'
+"$PY" - <<'PY'
 import h5py
 with h5py.File("killed.h5", "r") as f:
     n = f["realizations/crushing_strength_mpa"].shape[0]
@@ -24,7 +26,7 @@ with h5py.File("killed.h5", "r") as f:
 PY
 "$BIN" run tiny.toml -j 1 -o killed.h5 > log2.txt
 grep -q "already in" log2.txt || { echo "second run did not resume"; cat log2.txt; exit 1; }
-python3 "$SRC/compare_results.py" whole.h5 killed.h5
+"$PY" "$SRC/compare_results.py" whole.h5 killed.h5
 # A changed study with the same output path is refused, and the file is left as it was.
 cp killed.h5 before.h5
 sed -i 's/cov = 0.5/cov = 0.4/' tiny.toml
