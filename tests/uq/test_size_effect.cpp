@@ -46,7 +46,8 @@ TEST_CASE("a 3-point fit computed by hand", "[size_effect]") {
     CHECK_THAT(fit.intercept, WithinRel(5.0 / 6.0, 1e-12));
     CHECK_THAT(fit.r_squared, WithinRel(27.0 / 28.0, 1e-12));
     CHECK_THAT(fit.slope_standard_error, WithinRel(std::sqrt(1.0 / 12.0), 1e-12));
-    // 1e-9: the t quantile is found by bisection to ~1e-12 relative.
+    // 1e-6 relative: the hand values carry 7 significant digits (the t quantile itself is
+    // bisected to ~1e-12).
     CHECK_THAT(fit.slope_interval.lower, WithinRel(-2.167966, 1e-6));
     CHECK_THAT(fit.slope_interval.upper, WithinRel(5.167966, 1e-6));
 }
