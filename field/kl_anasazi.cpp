@@ -223,7 +223,17 @@ public:
         throw std::runtime_error("kl: " + std::to_string(nev) + " modes (the cap, for n = " + std::to_string(n) +
                                  ") do not meet the variance error target: the KL does not compress at this "
                                  "SOF; use cholesky or vecchia");
-      nev = std::min(2 * nev, max_modes);
+      // Every further mode holds at most the smallest eigenvalue found, so the mean
+      // target needs at least nev + (remaining trace) / lambda_min modes: a flat spectrum
+      // (small SOF) is detected after one solve instead of several.
+      const double lambda_min = std::max(pairs.values[nev - 1], 1e-300);
+      const double remaining = (1.0 - settings.variance_error) * n - pairs.values.head(nev).cwiseMax(0.0).sum();
+      const double lower_bound = nev + std::max(0.0, remaining) / lambda_min;
+      if (lower_bound > max_modes)
+        throw std::runtime_error("kl: at least " + std::to_string(static_cast<long>(std::ceil(lower_bound))) +
+                                 " modes needed (cap " + std::to_string(max_modes) + " for n = " + std::to_string(n) +
+                                 "): the KL does not compress at this SOF; use cholesky or vecchia");
+      nev = std::min(std::max(2 * nev, static_cast<int>(std::ceil(1.2 * lower_bound))), max_modes);
     }
     basis_ = pairs.vectors.leftCols(modes_) *
              pairs.values.head(modes_).cwiseMax(0.0).cwiseSqrt().asDiagonal();

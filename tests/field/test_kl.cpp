@@ -48,7 +48,7 @@ TEST_CASE("kl: Anasazi's truncated covariance equals the dense eigendecompositio
   CHECK(kl->report().captured_variance == Approx(lambda.head(modes).sum() / 500).epsilon(1e-9));
 }
 
-TEST_CASE("kl: more modes converge to the Cholesky covariance; reported errors are the measured ones",
+TEST_CASE("kl: more modes converge to the Cholesky covariance and the reported errors are the measured ones",
           "[field][kl]") {
   const PointSet p = uniform_cube_points(400, 2e-3, 22);
   const auto kernel = make_kernel(isotropic("gaussian", 7e-4));

@@ -38,7 +38,7 @@ TEST_CASE("uniform() lies in (0,1) with mean 1/2 and variance 1/12", "[field][ra
   CHECK(std::abs(var - 1.0 / 12) < 5 * 7.5e-5);
 }
 
-TEST_CASE("normal() has the moments and tail of N(0,1); streams are uncorrelated", "[field][random]") {
+TEST_CASE("normal() has the moments and tail of N(0,1) and streams are uncorrelated", "[field][random]") {
   RandomStream s(11, 0), t(11, 1);
   const int n = 1'000'000;
   std::vector<double> z(n), w(n);
