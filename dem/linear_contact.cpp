@@ -3,6 +3,8 @@
 // would privatise the Vec3 temporaries into per-lane arrays and block it.
 #include "dem/linear_contact.hpp"
 
+#include <algorithm>
+
 namespace rftdem::dem {
 
 void LinearContact::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
@@ -22,40 +24,57 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
   double* __restrict otax = B.tax.data(); double* __restrict otay = B.tay.data(); double* __restrict otaz = B.taz.data();
   double* __restrict otbx = B.tbx.data(); double* __restrict otby = B.tby.data(); double* __restrict otbz = B.tbz.data();
   std::uint8_t* __restrict sliding = B.sliding.data();
+  // Two passes per block (gathers and kinematics, then the law), as in the bond kernel.
+  constexpr int kBlock = 128;
+  alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_ov[kBlock], t_la[kBlock], t_lb[kBlock];
+  alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_tw[kBlock], t_on[kBlock];
+  for (int base = 0; base < n; base += kBlock) {
+    const int m = std::min(kBlock, n - base);
 #pragma GCC ivdep
-  for (int k = 0; k < n; ++k) {
-    const std::int64_t a3 = ia3[k], b3 = ib3[k];
-    const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
-    const double d2 = dot(d, d);
-    const bool touch = d2 < sum[k] * sum[k];
-    const double dist = std::sqrt(d2);
-    const Vec3 nrm = d * (1.0 / dist);
-    const double overlap = sum[k] - dist;
-    const double la = 0.5 * dist + hrd[k], lb = 0.5 * dist - hrd[k];  // arms to the contact point
-    const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
-    const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
-    const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
-    const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
-    Vec3 fs{fsx[k], fsy[k], fsz[k]}, unused{};
-    carry_tangential_pair(fs, unused, Vec3{nx[k], ny[k], nz[k]}, nrm, 0.5 * dot(wa + wb, nrm) * dt);
-    fs = fs * touching[k];  // a new contact starts with no shear force
-    fs -= shear_increment * ks[k];
-    const double fn = kn[k] * overlap;
-    const double limit = mu[k] * fn, fs2 = dot(fs, fs);
-    const bool slide = touch && fs2 > limit * limit;  // MODEL.md 2: |F_s| <= mu F_n
-    const double scale = slide ? limit / std::sqrt(fs2) : 1.0;
-    const double on = touch ? 1.0 : 0.0;
-    fs = fs * (scale * on);
-    const double f_normal = fn * on;
-    fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
-    nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
-    touching[k] = on;
-    sliding[k] = slide ? 1 : 0;
-    const Vec3 fb = nrm * f_normal + fs;
-    const Vec3 n_cross_fs = cross(nrm, fs);
-    ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
-    otax[k] = -la * n_cross_fs.x; otay[k] = -la * n_cross_fs.y; otaz[k] = -la * n_cross_fs.z;
-    otbx[k] = -lb * n_cross_fs.x; otby[k] = -lb * n_cross_fs.y; otbz[k] = -lb * n_cross_fs.z;
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      const std::int64_t a3 = ia3[k], b3 = ib3[k];
+      const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
+      const double d2 = dot(d, d);
+      const double dist = std::sqrt(d2);
+      const Vec3 nrm = d * (1.0 / dist);
+      const double la = 0.5 * dist + hrd[k], lb = 0.5 * dist - hrd[k];  // arms to the contact point
+      const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
+      const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
+      const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
+      const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
+      t_nx[j] = nrm.x; t_ny[j] = nrm.y; t_nz[j] = nrm.z;
+      t_ov[j] = sum[k] - dist; t_la[j] = la; t_lb[j] = lb;
+      t_sx[j] = shear_increment.x; t_sy[j] = shear_increment.y; t_sz[j] = shear_increment.z;
+      t_tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
+      t_on[j] = d2 < sum[k] * sum[k] ? 1.0 : 0.0;
+    }
+#pragma GCC ivdep
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
+      const double on = t_on[j];
+      Vec3 fs{fsx[k], fsy[k], fsz[k]}, unused{};
+      carry_tangential_pair(fs, unused, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      fs = fs * touching[k];  // a new contact starts with no shear force
+      fs -= Vec3{t_sx[j], t_sy[j], t_sz[j]} * ks[k];
+      const double fn = kn[k] * t_ov[j];
+      const double limit = mu[k] * fn, fs2 = dot(fs, fs);
+      const bool slide = on > 0 && fs2 > limit * limit;  // MODEL.md 2: |F_s| <= mu F_n
+      const double scale = slide ? limit / std::sqrt(fs2) : 1.0;
+      fs = fs * (scale * on);
+      const double f_normal = fn * on;
+      fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
+      nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
+      touching[k] = on;
+      sliding[k] = slide ? 1 : 0;
+      const Vec3 fb = nrm * f_normal + fs;
+      const Vec3 n_cross_fs = cross(nrm, fs);
+      ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
+      const double la = t_la[j], lb = t_lb[j];
+      otax[k] = -la * n_cross_fs.x; otay[k] = -la * n_cross_fs.y; otaz[k] = -la * n_cross_fs.z;
+      otbx[k] = -lb * n_cross_fs.x; otby[k] = -lb * n_cross_fs.y; otbz[k] = -lb * n_cross_fs.z;
+    }
   }
 }
 

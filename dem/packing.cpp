@@ -179,7 +179,7 @@ class PeriodicPacking {
 
   std::vector<double> r_, x_, y_, z_, vx_, vy_, vz_, fx_, fy_, fz_, xr_, yr_, zr_;
   std::vector<int> pi_, pj_;
-  double side_, rmax_, skin_ = 0.3;
+  double side_, rmax_, skin_ = 0.15;
   bool list_valid_ = false;
 };
 
@@ -218,15 +218,26 @@ Packing build_packing(const PackingParams& params, const std::function<void(cons
   }
   // Relax at the nominal cube; while the mean overlap is above the target, expand the
   // periodic cell a little (the balls keep their radii) and relax again.
-  const double target = 0.003, accept = 0.0045;  // overlap / mean radius; acceptance is 0.005
-  int iterations = pack.relax(1e-4, 60000);
+  const double target = 0.0035, accept = 0.0045;  // overlap / mean radius; acceptance is 0.005
+  // Coarse relaxation (unbalanced force ratio 1e-2) while the cell is adjusted, then
+  // the fine one (1e-3, at most 25,000 cycles: near jamming FIRE converges slowly and
+  // the build must stay within 120 s) at the final cell; a fine state still too dense
+  // goes round again. The achieved ratio is reported.
+  int iterations = pack.relax(1e-2, 30000);
   auto s = pack.stats();
   say("packing: relaxed in " + std::to_string(iterations) + " cycles, mean overlap " + std::to_string(s.mean_overlap));
-  for (int round = 0; round < 30 && s.mean_overlap > accept; ++round) {
-    pack.scale_cell(1.0 + 0.5 * (s.mean_overlap - target));
-    iterations += pack.relax(1e-4, 20000);
+  for (int fine = 0; fine < 2; ++fine) {
+    for (int round = 0; round < 30 && s.mean_overlap > (fine ? accept : target * 1.1); ++round) {
+      pack.scale_cell(1.0 + 0.5 * (s.mean_overlap - target));
+      iterations += pack.relax(1e-2, 20000);
+      s = pack.stats();
+      say("packing: cell " + std::to_string(pack.side() * unit * 1e3) + " mm, mean overlap " + std::to_string(s.mean_overlap) +
+          ", " + std::to_string(iterations) + " cycles");
+    }
+    iterations += pack.relax(1e-3, 25000);
     s = pack.stats();
-    say("packing: cell " + std::to_string(pack.side() * unit * 1e3) + " mm, mean overlap " + std::to_string(s.mean_overlap));
+    say("packing: fine relaxation, mean overlap " + std::to_string(s.mean_overlap) + ", " + std::to_string(iterations) + " cycles");
+    if (s.mean_overlap <= accept) break;
   }
   Packing out;
   out.params = params;
@@ -252,7 +263,7 @@ Packing build_packing(const PackingParams& params, const std::function<void(cons
 
 namespace {
 constexpr char kMagic[8] = {'R', 'F', 'T', 'P', 'A', 'C', 'K', '1'};
-constexpr std::uint32_t kFormatVersion = 1;  // bump when the build algorithm changes
+constexpr std::uint32_t kFormatVersion = 3;  // bump when the build algorithm changes
 
 std::uint64_t params_hash(const PackingParams& p) {
   std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the parameter bytes and the format version

@@ -3,6 +3,8 @@
 // would privatise the Vec3 temporaries into per-lane arrays and block it.
 #include "dem/parallel_bond.hpp"
 
+#include <algorithm>
+
 namespace rftdem::dem {
 
 int ParallelBond::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
@@ -26,48 +28,68 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   const double* __restrict twist_stress = B.twist_stress.data(); const double* __restrict tensile = B.tensile.data();
   const double* __restrict cohesion = B.cohesion.data(); const double* __restrict tan_phi = B.tan_phi.data();
   int failures = 0;
+  // Two passes per block of bonds, so each loop keeps few enough values live to stay
+  // in registers: (1) gathers and kinematics, (2) the law. The block's temporaries
+  // (13 x 128 doubles) stay in L1.
+  constexpr int kBlock = 128;
+  alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_dist[kBlock], t_la[kBlock], t_lb[kBlock];
+  alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_rx[kBlock], t_ry[kBlock], t_rz[kBlock], t_tw[kBlock];
+  for (int base = 0; base < n; base += kBlock) {
+    const int m = std::min(kBlock, n - base);
 #pragma GCC ivdep
-  for (int k = 0; k < n; ++k) {
-    const std::int64_t a3 = ia3[k], b3 = ib3[k];
-    const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
-    const double dist = std::sqrt(dot(d, d));
-    const Vec3 nrm = d * (1.0 / dist);
-    // contact point in the middle of the gap: arms la n from A and -lb n from B
-    const double la = 0.5 * dist + hrd[k], lb = 0.5 * dist - hrd[k];
-    const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
-    const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
-    // v_B + w_B x (-lb n) - v_A - w_A x (la n)
-    const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
-    const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
-    const Vec3 rotation_increment = (wb - wa) * dt;
-    const double twist = 0.5 * dot(wa + wb, nrm) * dt;
-    Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};
-    carry_tangential_pair(fs, mb, Vec3{nx[k], ny[k], nz[k]}, nrm, twist);
-    const double f_normal = kn[k] * (dist - rest[k]);
-    fs -= shear_increment * ks[k];
-    const double twist_increment = dot(rotation_increment, nrm);
-    const double m_twist = mt[k] - kt[k] * twist_increment;
-    mb -= (rotation_increment - nrm * twist_increment) * kb[k];
-    // MODEL.md 2 stresses and failure
-    const double sigma = f_normal * inv_area[k] + bend_stress[k] * std::sqrt(dot(mb, mb));
-    const double tau = std::sqrt(dot(fs, fs)) * inv_area[k] + twist_stress[k] * std::abs(m_twist);
-    const bool tension = sigma > tensile[k];
-    const bool shear = tau > cohesion[k] - sigma * tan_phi[k];
-    fail[k] = tension ? 1 : (shear ? 2 : 0);
-    failures += (tension || shear) ? 1 : 0;
-    fn[k] = f_normal;
-    fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
-    mt[k] = m_twist;
-    mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
-    nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
-    const Vec3 fb = fs - nrm * f_normal;  // on B
-    const Vec3 moment = mb + nrm * m_twist;  // on B
-    const Vec3 n_cross_fs = cross(nrm, fs);
-    const Vec3 tb = moment - n_cross_fs * lb;  // + (-lb n) x F_s
-    const Vec3 ta = -moment - n_cross_fs * la;  // - (la n) x F_s
-    ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
-    otax[k] = ta.x; otay[k] = ta.y; otaz[k] = ta.z;
-    otbx[k] = tb.x; otby[k] = tb.y; otbz[k] = tb.z;
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      const std::int64_t a3 = ia3[k], b3 = ib3[k];
+      const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
+      const double dist = std::sqrt(dot(d, d));
+      const Vec3 nrm = d * (1.0 / dist);
+      // contact point in the middle of the gap: arms la n from A and -lb n from B
+      const double la = 0.5 * dist + hrd[k], lb = 0.5 * dist - hrd[k];
+      const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
+      const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
+      // v_B + w_B x (-lb n) - v_A - w_A x (la n)
+      const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
+      const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
+      const Vec3 rotation_increment = (wb - wa) * dt;
+      t_nx[j] = nrm.x; t_ny[j] = nrm.y; t_nz[j] = nrm.z;
+      t_dist[j] = dist; t_la[j] = la; t_lb[j] = lb;
+      t_sx[j] = shear_increment.x; t_sy[j] = shear_increment.y; t_sz[j] = shear_increment.z;
+      t_rx[j] = rotation_increment.x; t_ry[j] = rotation_increment.y; t_rz[j] = rotation_increment.z;
+      t_tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
+    }
+#pragma GCC ivdep
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
+      const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]}, rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
+      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};
+      carry_tangential_pair(fs, mb, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      const double f_normal = kn[k] * (t_dist[j] - rest[k]);
+      fs -= shear_increment * ks[k];
+      const double twist_increment = dot(rotation_increment, nrm);
+      const double m_twist = mt[k] - kt[k] * twist_increment;
+      mb -= (rotation_increment - nrm * twist_increment) * kb[k];
+      // MODEL.md 2 stresses and failure
+      const double sigma = f_normal * inv_area[k] + bend_stress[k] * std::sqrt(dot(mb, mb));
+      const double tau = std::sqrt(dot(fs, fs)) * inv_area[k] + twist_stress[k] * std::abs(m_twist);
+      const bool tension = sigma > tensile[k];
+      const bool shear = tau > cohesion[k] - sigma * tan_phi[k];
+      fail[k] = tension ? 1 : (shear ? 2 : 0);
+      failures += (tension || shear) ? 1 : 0;
+      fn[k] = f_normal;
+      fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
+      mt[k] = m_twist;
+      mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
+      nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
+      const Vec3 fb = fs - nrm * f_normal;     // on B
+      const Vec3 moment = mb + nrm * m_twist;  // on B
+      const Vec3 n_cross_fs = cross(nrm, fs);
+      const Vec3 tb = moment - n_cross_fs * t_lb[j];   // + (-lb n) x F_s
+      const Vec3 ta = -moment - n_cross_fs * t_la[j];  // - (la n) x F_s
+      ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
+      otax[k] = ta.x; otay[k] = ta.y; otaz[k] = ta.z;
+      otbx[k] = tb.x; otby[k] = tb.y; otbz[k] = tb.z;
+    }
   }
   return failures;
 }
