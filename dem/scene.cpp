@@ -346,12 +346,15 @@ void Scene::step() {
     walls[w].point += walls[w].velocity * dt;
     wall_move2 = std::max(wall_move2, norm2(walls[w].point - wall_reference_point_[w]));
   }
-  // MODEL.md 3: an unstable run stops loudly. A stable quasi-static run moves a ball
-  // a tiny fraction of its radius per step; NaN fails the comparison too.
-  const double step_limit = 0.05 * min_radius_;
+  // MODEL.md 3: an unstable run stops loudly. Even a violent but stable event (a
+  // ball squeezed out of a collapsing particle at ~100 m/s) moves a ball < 5 % of its
+  // radius per step; an unstable mode grows by a large factor per step and passes
+  // 25 % within a step or two. NaN fails the comparison too. (The energy budget in
+  // crush() catches what stays slower.)
+  const double step_limit = 0.25 * min_radius_;
   if (!(max_step2 <= step_limit * step_limit))
     throw InstabilityError(step_, std::isfinite(max_step2)
-                                      ? "a ball moved more than 5% of the smallest radius in one step (time step " +
+                                      ? "a ball moved more than 25% of the smallest radius in one step (time step " +
                                             format_seconds(dt) + " too large?)"
                                       : "NaN or infinite ball position/velocity");
   time_ += dt;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <utility>
 #include <stdexcept>
 #include <string>
 
@@ -16,15 +18,35 @@ Specimen carve(const Packing& p, double diameter_m, double bond_gap_ratio) {
   Specimen s;
   s.diameter_m = diameter_m;
   const double c = 0.5 * side, r2 = 0.25 * diameter_m * diameter_m;
+  std::vector<int> chosen;
   for (std::size_t i = 0; i < p.x.size(); ++i) {
     const double dx = p.x[i] - c, dy = p.y[i] - c, dz = p.z[i] - c;
-    if (dx * dx + dy * dy + dz * dz <= r2) {
-      s.mother_index.push_back(static_cast<int>(i));
-      s.x.push_back(dx);
-      s.y.push_back(dy);
-      s.z.push_back(dz);
-      s.radius.push_back(p.radius[i]);
-    }
+    if (dx * dx + dy * dy + dz * dz <= r2) chosen.push_back(static_cast<int>(i));
+  }
+  // Order the balls along a Morton (Z-order) curve, so balls close in space are close
+  // in memory: the bond and contact kernels gather from a few cache lines.
+  auto spread = [](std::uint64_t v) {  // 10 bits -> every third bit
+    v &= 0x3ff;
+    v = (v | (v << 16)) & 0x30000ff;
+    v = (v | (v << 8)) & 0x300f00f;
+    v = (v | (v << 4)) & 0x30c30c3;
+    v = (v | (v << 2)) & 0x9249249;
+    return v;
+  };
+  auto morton_cell = [&](double v) {
+    return static_cast<std::uint64_t>(std::clamp((v - c + 0.5 * diameter_m) / diameter_m, 0.0, 1.0) * 1023.0);
+  };
+  std::vector<std::pair<std::uint64_t, int>> keyed;
+  keyed.reserve(chosen.size());
+  for (int i : chosen)
+    keyed.push_back({spread(morton_cell(p.x[i])) | (spread(morton_cell(p.y[i])) << 1) | (spread(morton_cell(p.z[i])) << 2), i});
+  std::sort(keyed.begin(), keyed.end());
+  for (const auto& [key, i] : keyed) {
+    s.mother_index.push_back(i);
+    s.x.push_back(p.x[i] - c);
+    s.y.push_back(p.y[i] - c);
+    s.z.push_back(p.z[i] - c);
+    s.radius.push_back(p.radius[i]);
   }
   const int n = static_cast<int>(s.x.size());
   if (n == 0) return s;

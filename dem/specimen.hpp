@@ -8,7 +8,7 @@ namespace rftdem::dem {
 
 struct Specimen {
   double diameter_m = 0;
-  std::vector<int> mother_index;  // index of each ball in the packing
+  std::vector<int> mother_index;  // index of each ball in the packing (balls are in Morton order)
   std::vector<double> x, y, z, radius;  // centred on the particle centre
   std::vector<int> bond_a, bond_b;  // local ball indices, a < b
   std::vector<double> coefficient;  // optional per-ball scalar for VTK output (empty = none)
