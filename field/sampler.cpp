@@ -115,9 +115,9 @@ std::string SamplerReport::summary() const {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "%s n=%zu modes=%d neighbours=%d jitter=%.1e var_err mean=%.2e max=%.2e (over %zu points) "
-                "corr_err max=%.2e setup=%.3fs errors=%.3fs memory=%.1fMiB",
+                "corr_err max=%.2e setup=%.3fs draw=%.4fs errors=%.3fs memory=%.1fMiB",
                 method.c_str(), n, modes, neighbours, jitter, mean_variance_error, max_pointwise_variance_error,
-                variance_points, max_correlation_error, setup_seconds, error_seconds,
+                variance_points, max_correlation_error, setup_seconds, draw_seconds, error_seconds,
                 static_cast<double>(memory_bytes) / (1024.0 * 1024.0));
   return std::string(buf) + " [" + reason + "]";
 }
@@ -164,6 +164,12 @@ std::unique_ptr<detail::SamplerMethod> build(const std::string& name, const Poin
     if (name == m.name) {
       auto method = m.factory(points, kernel, settings);
       method->mutable_report().n = points.size();
+      {
+        std::vector<double> field(points.size());
+        const auto start = std::chrono::steady_clock::now();
+        method->draw(0, 0, 0, field);
+        method->mutable_report().draw_seconds = detail::seconds_since(start);
+      }
       if (settings.measure_errors) detail::measure_errors(*method, points, kernel, settings, method->error_columns(settings.error_columns));
       return method;
     }

@@ -46,6 +46,7 @@ struct SamplerReport {
   std::size_t variance_points = 0, correlation_entries = 0;
   double setup_seconds = 0; // factor / eigenbasis (excludes the error measurement)
   double error_seconds = 0; // measuring the errors above
+  double draw_seconds = 0;  // one draw, timed once at setup (draws cost the same every time)
   std::size_t memory_bytes = 0; // stored factor / basis
   std::string summary() const;
 };
