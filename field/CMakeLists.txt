@@ -9,6 +9,7 @@ add_library(field
   gaussian.cpp
   exponential.cpp
   triangular.cpp
+  triangular_separable.cpp
   lognormal.cpp
   sampler.cpp
   cholesky.cpp

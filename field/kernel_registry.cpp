@@ -10,6 +10,7 @@ namespace rftdem::field {
 std::unique_ptr<Kernel> make_gaussian_kernel(const KernelSpec&);
 std::unique_ptr<Kernel> make_exponential_kernel(const KernelSpec&);
 std::unique_ptr<Kernel> make_triangular_kernel(const KernelSpec&);
+std::unique_ptr<Kernel> make_triangular_separable_kernel(const KernelSpec&);
 
 namespace {
 using Factory = std::unique_ptr<Kernel> (*)(const KernelSpec&);
@@ -17,6 +18,7 @@ const std::pair<const char*, Factory> kKernels[] = {
     {"gaussian", make_gaussian_kernel},
     {"exponential", make_exponential_kernel},
     {"triangular", make_triangular_kernel},
+    {"triangular_separable", make_triangular_separable_kernel},
 };
 } // namespace
 

@@ -143,7 +143,9 @@ Eigenpairs solve_largest(const PointSet& points, const Kernel& kernel, int nev) 
   problem->setNEV(nev);
   if (!problem->setProblem()) throw std::runtime_error("kl: Anasazi rejected the eigenproblem");
   Teuchos::ParameterList pl;
-  pl.set("Which", std::string("LM"));
+  // Largest algebraic: rho is PSD for a valid kernel, and for an indefinite one (the
+  // isotropic triangular in 3-D) the negative eigenvalues must not be taken.
+  pl.set("Which", std::string("LR")); // largest real part
   pl.set("Block Size", block);
   const int num_blocks = std::min(std::max(3 * ((nev + block - 1) / block), 6), std::max(2, (n - 1) / block));
   pl.set("Num Blocks", num_blocks);
@@ -226,11 +228,15 @@ public:
       // Every further mode holds at most the smallest eigenvalue found, so the mean
       // target needs at least nev + (remaining trace) / lambda_min modes: a flat spectrum
       // (small SOF) is detected after one solve instead of several.
-      const double lambda_min = std::max(pairs.values[nev - 1], 1e-300);
+      if (pairs.values[nev - 1] <= 0)
+        throw std::runtime_error("kl: the positive spectrum is exhausted after " + std::to_string(nev) +
+                                 " modes and the targets are still missed (kernel '" + kernel.spec().name +
+                                 "' is not positive definite on these points)");
+      const double lambda_min = pairs.values[nev - 1];
       const double remaining = (1.0 - settings.variance_error) * n - pairs.values.head(nev).cwiseMax(0.0).sum();
       const double lower_bound = nev + std::max(0.0, remaining) / lambda_min;
-      if (lower_bound > max_modes)
-        throw std::runtime_error("kl: at least " + std::to_string(static_cast<long>(std::ceil(lower_bound))) +
+      if (!(lower_bound <= max_modes))
+        throw std::runtime_error("kl: at least " + std::to_string(static_cast<long>(std::ceil(std::min(lower_bound, 1e15)))) +
                                  " modes needed (cap " + std::to_string(max_modes) + " for n = " + std::to_string(n) +
                                  "): the KL does not compress at this SOF; use cholesky or vecchia");
       nev = std::min(std::max(2 * nev, static_cast<int>(std::ceil(1.2 * lower_bound))), max_modes);

@@ -129,18 +129,24 @@ public:
       if (s > 0) {
         Eigen::LLT<Eigen::MatrixXd> llt(rss);
         double nugget = kNugget;
-        while (llt.info() != Eigen::Success && nugget < 1e-2) {
+        // Numerical singularity needs ~1e-10; a matrix that needs more than 1e-6 is
+        // genuinely indefinite (the isotropic triangular kernel in 3-D): refuse.
+        while (llt.info() != Eigen::Success && nugget < 1e-6) {
           nugget *= 10;
           rss.diagonal().array() += nugget;
           llt.compute(rss);
         }
         if (llt.info() != Eigen::Success)
-          throw std::runtime_error("vecchia: conditioning matrix of point " + std::to_string(i) +
-                                   " is not positive definite (kernel '" + kernel.spec().name + "')");
+          throw std::runtime_error("vecchia: the correlation of the " + std::to_string(s) + " neighbours of point " +
+                                   std::to_string(i) + " is not positive definite (kernel '" + kernel.spec().name +
+                                   "'): the kernel is not a valid correlation in 3-D at this SOF");
         max_nugget_ = std::max(max_nugget_, nugget);
         const Eigen::VectorXd half = llt.matrixL().solve(rsk);
         const Eigen::VectorXd b = llt.matrixU().solve(half);
         variance = 1.0 - half.squaredNorm();
+        if (variance < -1e-6)
+          throw std::runtime_error("vecchia: negative conditional variance at point " + std::to_string(i) +
+                                   " (kernel '" + kernel.spec().name + "' is not positive definite here)");
         for (int a = 0; a < s; ++a) {
           neighbour_.push_back(static_cast<std::uint32_t>(found[a].second));
           weight_.push_back(b[a]);

@@ -54,7 +54,8 @@ TEST_CASE("Cholesky fields follow rho(distance) for each kernel, isotropic and a
   const std::vector<KernelSpec> specs{
       isotropic("gaussian", 6e-4), KernelSpec{"gaussian", {1.2e-3, 6e-4, 3e-4}},
       isotropic("exponential", 8e-4), KernelSpec{"exponential", {1.2e-3, 8e-4, 4e-4}},
-      isotropic("triangular", 1e-3), KernelSpec{"triangular", {1.5e-3, 1e-3, 6e-4}}};
+      isotropic("triangular", 1e-3), KernelSpec{"triangular", {1.5e-3, 1e-3, 6e-4}},
+      KernelSpec{"triangular_separable", {1.5e-3, 1e-3, 6e-4}}};
   for (const KernelSpec& spec : specs) {
     const auto kernel = make_kernel(spec);
     const auto sampler = make_sampler(p, spec, cholesky_settings());

@@ -33,17 +33,21 @@ TEST_CASE("exponential and triangular kernels", "[field][kernel]") {
   CHECK(t->correlation(0.6e-3, 0.8e-3, 0) == Approx(0.5).epsilon(1e-14));
   CHECK(t->correlation(2.1e-3, 0, 0) == 0.0);
   CHECK(t->support_radius_m(1e-12) == 2e-3);
+  const auto ts = make_kernel(KernelSpec{"triangular_separable", {1e-3, 2e-3, 4e-3}});
+  REQUIRE(ts->separable());
+  CHECK(ts->correlation(0.5e-3, 1e-3, 1e-3) == Approx(0.5 * 0.5 * 0.75).epsilon(1e-14));
+  CHECK(ts->correlation(1.1e-3, 0, 0) == 0.0);
 }
 
 TEST_CASE("make_kernel rejects unknown names and bad SOF loudly", "[field][kernel]") {
-  CHECK(kernel_names() == std::vector<std::string>{"gaussian", "exponential", "triangular"});
+  CHECK(kernel_names() == std::vector<std::string>{"gaussian", "exponential", "triangular", "triangular_separable"});
   try {
     make_kernel(isotropic("matern", 1e-3));
     FAIL("no exception");
   } catch (const std::invalid_argument& error) {
     const std::string message = error.what();
     CHECK(message.find("matern") != std::string::npos);
-    CHECK(message.find("gaussian, exponential, triangular") != std::string::npos);
+    CHECK(message.find("gaussian, exponential, triangular, triangular_separable") != std::string::npos);
   }
   CHECK_THROWS_AS(make_kernel(KernelSpec{"gaussian", {1e-3, -1e-3, 1e-3}}), std::invalid_argument);
   CHECK_THROWS_AS(make_kernel(KernelSpec{"gaussian", {1e-3, 1e-3, NAN}}), std::invalid_argument);
