@@ -3,6 +3,7 @@
 // peak resident memory (wait4 ru_maxrss) is its own.
 //   bench_field [--n 2000,10000,28844] [--sof 5e-5,1e-4,...] [--methods auto,cholesky,...]
 //               [--kernel gaussian] [--draws 20] [--normalize] [--timeout 120]
+//               [--packing FILE]  (ball centres of a dem packing cache instead of uniform points)
 #include "field/points.hpp"
 #include "field/sampler.hpp"
 
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -35,9 +37,30 @@ template <class T> std::vector<T> parse_list(const char* text) {
   return out;
 }
 
+// Ball centres of a DEM packing cache: the trailing 4 n doubles of the file are x, y, z
+// and radius (dem/packing.cpp's layout; the bench reads it raw so field/ stays free of dem/).
+PointSet packing_points(const std::string& file, std::size_t n) {
+  std::FILE* f = std::fopen(file.c_str(), "rb");
+  if (!f) throw std::runtime_error("cannot open packing file " + file);
+  std::fseek(f, 0, SEEK_END);
+  const long size = std::ftell(f);
+  const long offset = size - static_cast<long>(4 * n * sizeof(double));
+  if (offset < 0) throw std::runtime_error("packing file too small for n = " + std::to_string(n));
+  std::fseek(f, offset, SEEK_SET);
+  PointSet p;
+  for (auto* v : {&p.x, &p.y, &p.z}) {
+    v->resize(n);
+    if (std::fread(v->data(), sizeof(double), n, f) != n) throw std::runtime_error("short read in " + file);
+  }
+  std::fclose(f);
+  return p;
+}
+
+std::string packing_file;
+
 void run_case(std::size_t n, double sof, const std::string& method, const std::string& kernel, int draws,
               bool normalize, int fd) {
-  const PointSet points = uniform_cube_points(n, 2e-3, 2026);
+  const PointSet points = packing_file.empty() ? uniform_cube_points(n, 2e-3, 2026) : packing_points(packing_file, n);
   SamplerSettings settings;
   settings.method = method;
   settings.normalize_variance = normalize;
@@ -83,11 +106,20 @@ int main(int argc, char** argv) {
     else if (a == "--kernel" && i + 1 < argc) kernel = argv[++i];
     else if (a == "--draws" && i + 1 < argc) draws = std::atoi(argv[++i]);
     else if (a == "--normalize") normalize = true;
+    else if (a == "--packing" && i + 1 < argc) packing_file = argv[++i];
     else if (a == "--timeout" && i + 1 < argc) timeout_s = static_cast<unsigned>(std::atoi(argv[++i]));
     else {
       std::fprintf(stderr, "unknown argument %s\n", argv[i]);
       return 2;
     }
+  }
+  if (!packing_file.empty()) {
+    const PointSet p = packing_points(packing_file, ns.back());
+    const BoundingBox b = bounding_box(p);
+    std::printf("points: ball centres from %s, box [%.3g, %.3g] x [%.3g, %.3g] x [%.3g, %.3g] m\n\n",
+                packing_file.c_str(), b.lo[0], b.hi[0], b.lo[1], b.hi[1], b.lo[2], b.hi[2]);
+  } else {
+    std::printf("points: uniform in the 2 mm cube (seed 2026)\n\n");
   }
   std::printf("| N | SOF m | asked | method | setup s | s/draw | modes/m/jitter | mean var err | max var err | "
               "max corr err | error check s | peak RSS MiB | detail |\n");
