@@ -11,9 +11,10 @@
 namespace rftdem::dem {
 
 struct CrushSettings {
-  // Quasi-static default: halving it changes sigma by < 2 % (tests/dem slow test,
-  // bench/dem measurement).
-  double plate_velocity_m_per_s = 0.1;
+  // Quasi-static default, measured on the homogeneous 1.18 mm particle (default
+  // packing, MODEL.md 6 parameters): sigma 14.88 MPa at 0.2 m/s, 15.05 at 0.1 m/s
+  // (1.1 %), but 15.82 at 0.4 m/s (6 % from 0.2). tests/dem/test_quasi_static.cpp.
+  double plate_velocity_m_per_s = 0.2;
   double failure_drop_fraction = 0.5;  // failure: force below this fraction of its running maximum
   // The drop criterion is armed once the plate has moved this fraction of d, so the
   // first touch of single balls (forces of a few mN) cannot count as failure.

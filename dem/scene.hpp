@@ -50,11 +50,11 @@ class Scene {
   int add_wall(const Vec3& point, const Vec3& normal, const Vec3& velocity = {});
 
   // Time step: fixed (if > 0) or safety * critical_time_step(), refreshed whenever
-  // the neighbour list is rebuilt.
+  // the neighbour list is rebuilt and every 256 steps.
   void set_time_step_safety(double s) { safety_ = s; }
   void set_fixed_time_step(double dt_s) { fixed_dt_ = dt_s; }
-  // min over balls of sqrt(m/K_t) and sqrt(I/K_r), K summed over intact bonds, every
-  // pair and wall close enough to touch before the next neighbour rebuild (MODEL.md 3).
+  // min over balls of sqrt(m/K_t) and sqrt(I/K_r), K summed over the intact bonds
+  // (their own per-bond stiffnesses) and the touching pairs and walls (MODEL.md 3).
   double critical_time_step() const;
   double time_step() const { return dt_; }
 

@@ -8,7 +8,7 @@
 
 using namespace rftdem::dem;
 
-TEST_CASE("head-on collision: contact duration pi sqrt(m*/k_n), restitution 1 undamped", "[dem][linear]") {
+TEST_CASE("head-on collision: contact duration pi sqrt(m_eff/k_n) and restitution 1 undamped", "[dem][linear]") {
   ContactSettings cs;
   cs.local_damping = 0;  // undamped: an elastic collision
   Scene s(cs);
@@ -60,7 +60,7 @@ struct SlidingBall {
 };
 }  // namespace
 
-TEST_CASE("ball on a wall: stuck below mu N, friction mu N once sliding", "[dem][linear]") {
+TEST_CASE("ball on a wall: stuck below mu N and friction mu N once sliding", "[dem][linear]") {
   SECTION("stuck") {
     SlidingBall t(0.8);
     t.scene.run(200000);

@@ -21,7 +21,7 @@ PackingParams small_cube(std::uint64_t seed) {
 }
 }  // namespace
 
-TEST_CASE("packing: dense, small overlaps, at rest, reproducible", "[dem][packing]") {
+TEST_CASE("packing: dense with small overlaps at rest and reproducible", "[dem][packing]") {
   const Packing a = build_packing(small_cube(3));
   REQUIRE(a.x.size() == 400);
   // issue 3 acceptance: solid fraction >= 0.64, mean overlap <= 0.5 % of the mean radius
@@ -44,7 +44,7 @@ TEST_CASE("packing: dense, small overlaps, at rest, reproducible", "[dem][packin
   CHECK(a.x != c.x);
 }
 
-TEST_CASE("packing cache: built once, reloaded identically, rebuilt when unreadable", "[dem][packing]") {
+TEST_CASE("packing cache: built once then reloaded identically and rebuilt when unreadable", "[dem][packing]") {
   const auto dir = std::filesystem::temp_directory_path() / "rftdem-test-packing-cache";
   std::filesystem::remove_all(dir);
   const PackingParams p = small_cube(5);

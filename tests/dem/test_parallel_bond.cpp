@@ -86,7 +86,7 @@ double shear_force_at_break(double sigma_n_pa, double& sigma_at_break, bool& ten
 }
 }  // namespace
 
-TEST_CASE("sheared, a bond breaks at tau_c = c - sigma tan(phi); compression raises it", "[dem][bond]") {
+TEST_CASE("sheared a bond breaks at tau_c = c - sigma tan(phi) and compression raises it", "[dem][bond]") {
   const double area = std::numbers::pi * kR * kR, c = 4.5e7, tan_phi = std::tan(std::numbers::pi / 6);
   // one step of shear increment k_s A v dt, relative to the break force
   const double step_rel = (7e8 / (2 * kR) * area * 1e-2 * kDt) / (c * area);
