@@ -8,7 +8,8 @@
 namespace rftdem::dem {
 
 void LinearContact::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
-                       const double* __restrict spin, double dt) {
+                       const double* __restrict spin, double dt, double* __restrict force,
+                               double* __restrict torque) {
   const int n = static_cast<int>(B.size());
   const std::int64_t* __restrict ia3 = B.a3.data();
   const std::int64_t* __restrict ib3 = B.b3.data();
@@ -74,6 +75,15 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
       const double la = t_la[j], lb = t_lb[j];
       otax[k] = -la * n_cross_fs.x; otay[k] = -la * n_cross_fs.y; otaz[k] = -la * n_cross_fs.z;
       otbx[k] = -lb * n_cross_fs.x; otby[k] = -lb * n_cross_fs.y; otbz[k] = -lb * n_cross_fs.z;
+    }
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      if (t_on[j] == 0.0) continue;
+      const std::int64_t a3 = ia3[k], b3 = ib3[k];
+      force[b3] += ofx[k]; force[b3 + 1] += ofy[k]; force[b3 + 2] += ofz[k];
+      force[a3] -= ofx[k]; force[a3 + 1] -= ofy[k]; force[a3 + 2] -= ofz[k];
+      torque[a3] += otax[k]; torque[a3 + 1] += otay[k]; torque[a3 + 2] += otaz[k];
+      torque[b3] += otbx[k]; torque[b3 + 1] += otby[k]; torque[b3 + 2] += otbz[k];
     }
   }
 }

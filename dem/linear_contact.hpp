@@ -88,7 +88,9 @@ struct LinearContact {
     Params params(std::size_t i) const { return {kn[i], ks[i], mu[i]}; }
   };
 
-  static void update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt);
+  // Adds the forces and torques of the touching pairs to force/torque (interleaved xyz).
+  static void update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt, double* force,
+                         double* torque);
 
   // Elastic energy stored in the contact (J); the slip part is dissipated.
   static double strain_energy(const Params& p, double overlap_m, const Vec3& shear_force) {

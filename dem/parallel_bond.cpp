@@ -8,7 +8,8 @@
 namespace rftdem::dem {
 
 int ParallelBond::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
-                      const double* __restrict spin, double dt) {
+                      const double* __restrict spin, double dt, double* __restrict force,
+                              double* __restrict torque) {
   const int n = static_cast<int>(B.size());
   const std::int64_t* __restrict ia3 = B.a3.data();
   const std::int64_t* __restrict ib3 = B.b3.data();
@@ -89,6 +90,16 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
       otax[k] = ta.x; otay[k] = ta.y; otaz[k] = ta.z;
       otbx[k] = tb.x; otby[k] = tb.y; otbz[k] = tb.z;
+    }
+    // scatter (not vectorisable: balls repeat), skipping the bonds that failed
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      if (fail[k]) continue;
+      const std::int64_t a3 = ia3[k], b3 = ib3[k];
+      force[b3] += ofx[k]; force[b3 + 1] += ofy[k]; force[b3 + 2] += ofz[k];
+      force[a3] -= ofx[k]; force[a3 + 1] -= ofy[k]; force[a3 + 2] -= ofz[k];
+      torque[a3] += otax[k]; torque[a3 + 1] += otay[k]; torque[a3 + 2] += otaz[k];
+      torque[b3] += otbx[k]; torque[b3 + 1] += otby[k]; torque[b3 + 2] += otbz[k];
     }
   }
   return failures;

@@ -178,9 +178,12 @@ struct ParallelBond {
     }
   };
 
-  // pos, vel, spin: interleaved xyz per ball. Returns the number of bonds that failed
-  // (their slots carry the failure flag; forces of failed slots must not be applied).
-  static int update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt);
+  // pos, vel, spin, force, torque: interleaved xyz per ball. Adds the forces and
+  // torques of the intact bonds to force/torque (block by block, while they are in
+  // cache). Returns the number of bonds that failed this step: their slots carry the
+  // failure flag and their forces are not applied.
+  static int update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt, double* force,
+                        double* torque);
 
   static double strain_energy(const Params& p, const State& s) {
     return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +

@@ -243,23 +243,8 @@ void Scene::compute_forces(double dt) {
   const double* pos = &position[0].x;
   const double* vel = &velocity[0].x;
   const double* spn = &spin[0].x;
-  // Parallel bonds (MODEL.md 2): the vectorised kernel, then the scatter.
-  const int failures = ParallelBond::update_all(bonds_, pos, vel, spn, dt);
-  {
-    const std::size_t m = bonds_.size();
-    const int* ia = bonds_.a.data();
-    const int* ib = bonds_.b.data();
-    const std::uint8_t* fail = bonds_.failure.data();
-    for (std::size_t k = 0; k < m; ++k) {
-      if (fail[k]) continue;
-      const int a = ia[k], b = ib[k];
-      const Vec3 fb{bonds_.fx[k], bonds_.fy[k], bonds_.fz[k]};
-      force[b] += fb;
-      force[a] -= fb;
-      torque[a] += Vec3{bonds_.tax[k], bonds_.tay[k], bonds_.taz[k]};
-      torque[b] += Vec3{bonds_.tbx[k], bonds_.tby[k], bonds_.tbz[k]};
-    }
-  }
+  // Parallel bonds (MODEL.md 2): the vectorised kernel, which also adds the forces.
+  const int failures = ParallelBond::update_all(bonds_, pos, vel, spn, dt, &force[0].x, &torque[0].x);
   if (failures > 0) {
     // MODEL.md 2: removed at once, the pair continues as a linear contact
     for (std::size_t k = 0; k < bonds_.size(); ++k) {
@@ -281,19 +266,7 @@ void Scene::compute_forces(double dt) {
     t0 = t1;
   }
   // Linear contacts between balls (compression only).
-  LinearContact::update_all(pairs_, pos, vel, spn, dt);
-  {
-    const std::size_t m = pairs_.size();
-    for (std::size_t k = 0; k < m; ++k) {
-      if (pairs_.touching[k] == 0.0) continue;
-      const int a = pairs_.a[k], b = pairs_.b[k];
-      const Vec3 fb{pairs_.fx[k], pairs_.fy[k], pairs_.fz[k]};
-      force[b] += fb;
-      force[a] -= fb;
-      torque[a] += Vec3{pairs_.tax[k], pairs_.tay[k], pairs_.taz[k]};
-      torque[b] += Vec3{pairs_.tbx[k], pairs_.tby[k], pairs_.tbz[k]};
-    }
-  }
+  LinearContact::update_all(pairs_, pos, vel, spn, dt, &force[0].x, &torque[0].x);
   if (profiling_) {
     const auto t1 = Clock::now();
     profile_.contacts += std::chrono::duration<double>(t1 - t0).count();
