@@ -98,6 +98,7 @@ void Scene::prepare() {
   wall_shear_.assign(walls.size(), std::vector<Vec3>(n));
   wall_sliding_.assign(walls.size(), std::vector<std::uint8_t>(n, 0));
   wall_candidates_.assign(walls.size(), {});
+  breaks.reserve(bond_params_.size());  // at most one event per bond: no allocation when they break
   prepared_ = true;
   rebuild_neighbours();
   // Forces at the initial state (no increment), so the first half kick is consistent.
@@ -132,8 +133,7 @@ void Scene::rebuild_neighbours() {
     cell_head_[c] = i;
   }
   pairs_scratch_.clear();
-  std::vector<int> partners;
-  partners.reserve(64);
+  std::vector<int>& partners = partners_scratch_;
   for (int i = 0; i < static_cast<int>(n); ++i) {
     const Vec3& p = position[i];
     const int cx = cell_of(p.x, lo.x, nx), cy = cell_of(p.y, lo.y, ny), cz = cell_of(p.z, lo.z, nz);
@@ -190,7 +190,10 @@ double Scene::critical_time_step() const {
   // counted; the margin between safety * sqrt(m/K) and the velocity Verlet limit
   // (>= sqrt(2) sqrt(m/K) by Gershgorin's bound) covers the contacts that form between.
   const std::size_t n = position.size();
-  std::vector<double> kt(n, 0.0), kr(n, 0.0);
+  std::vector<double>& kt = stiffness_scratch_t_;  // reused: no allocation in the step loop
+  std::vector<double>& kr = stiffness_scratch_r_;
+  kt.assign(n, 0.0);
+  kr.assign(n, 0.0);
   for (int k : bonds_.id) {
     const auto& p = bond_params_[k];
     const auto s = ParallelBond::stiffness(p);

@@ -127,7 +127,8 @@ class Scene {
   std::vector<std::vector<int>> wall_candidates_;
   std::vector<std::vector<Vec3>> wall_shear_;
   std::vector<std::vector<std::uint8_t>> wall_sliding_;
-  std::vector<int> cell_head_, cell_next_;
+  std::vector<int> cell_head_, cell_next_, partners_scratch_;
+  mutable std::vector<double> stiffness_scratch_t_, stiffness_scratch_r_;
 };
 
 }  // namespace rftdem::dem
