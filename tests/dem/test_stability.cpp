@@ -2,9 +2,11 @@
 // unstable, never returned as a number; the same inputs give bit-identical results.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <string>
 
 #include "dem/crush.hpp"
+#include "dem/scene.hpp"
 #include "lattice.hpp"
 
 using namespace rftdem::dem;
@@ -58,4 +60,31 @@ TEST_CASE("the same inputs give bit-identical crush results", "[dem][stability]"
     CHECK(a.breaks[i].step == b.breaks[i].step);
     CHECK(a.breaks[i].x == b.breaks[i].x);
   }
+}
+
+TEST_CASE("the time step follows the actual per-bond stiffness", "[dem][stability]") {
+  // MODEL.md 3: dt from the actual stiffnesses. A bonded pair with a 1 % gap (no linear
+  // contact): K is linear in the bond modulus, so dt scales as 1/sqrt(E) exactly.
+  auto pair_dt = [](double modulus) {
+    Scene s;
+    s.add_ball({0, 0, 0}, 3.5e-5, 2650);
+    s.add_ball({7.07e-5, 0, 0}, 3.5e-5, 2650);
+    BondSpec b;
+    b.modulus_pa = modulus;
+    s.add_bond(0, 1, b);
+    s.initialize();
+    return s.critical_time_step();
+  };
+  CHECK(pair_dt(7e8) / pair_dt(20 * 7e8) == Approx(std::sqrt(20.0)).epsilon(1e-12));
+  // In the lattice particle a ball carries ~6 contacts (k_n + k_s each) and ~6 bonds of
+  // 0.35 k_n + 0.35 k_s: one bond 20 times stiffer adds ~13 k_n, nearly doubling K of
+  // its balls, so dt falls to ~0.7 of the uniform one (any value below 0.8 shows it).
+  const Specimen sp = lattice_particle();
+  BondProperties bp = BondProperties::uniform(sp.bond_count());
+  CrushSettings cs;
+  cs.max_steps = 10;
+  const double uniform_dt = crush(sp, Material{}, bp, cs).time_step_s;
+  bp.modulus_pa[sp.bond_count() / 2] *= 20;
+  const double stiff_dt = crush(sp, Material{}, bp, cs).time_step_s;
+  CHECK(stiff_dt < 0.8 * uniform_dt);
 }
