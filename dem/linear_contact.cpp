@@ -57,14 +57,8 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
       const double on = t_on[j];
       Vec3 fs{fsx[k], fsy[k], fsz[k]}, unused{};
       carry_tangential_pair(fs, unused, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
-      fs = fs * touching[k];  // a new contact starts with no shear force
-      fs -= Vec3{t_sx[j], t_sy[j], t_sz[j]} * ks[k];
-      const double fn = kn[k] * t_ov[j];
-      const double limit = mu[k] * fn, fs2 = dot(fs, fs);
-      const bool slide = on > 0 && fs2 > limit * limit;  // MODEL.md 2: |F_s| <= mu F_n
-      const double scale = slide ? limit / std::sqrt(fs2) : 1.0;
-      fs = fs * (scale * on);
-      const double f_normal = fn * on;
+      bool slide;
+      const double f_normal = apply(kn[k], ks[k], mu[k], t_ov[j], touching[k], Vec3{t_sx[j], t_sy[j], t_sz[j]}, fs, slide);
       fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
       nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
       touching[k] = on;

@@ -51,6 +51,24 @@ struct LinearContact {
   }
 
 
+  // The law on precomputed kinematics, shared by the pair kernel and the bond kernel
+  // (the compressive linear part of a bonded pair). fs: the shear force carried into
+  // the current contact plane; was_touching (1 or 0) zeroes it for a new contact.
+  // Returns F_n (0 when apart, and then fs is 0). Branch-free, for vectorised loops.
+  static double apply(double kn, double ks, double mu, double overlap_m, double was_touching,
+                      const Vec3& shear_increment_m, Vec3& fs, bool& slide) {
+    const bool on = overlap_m > 0;
+    fs = fs * was_touching;
+    fs -= shear_increment_m * ks;
+    const double fn = kn * overlap_m;
+    const double limit = mu * fn, fs2 = dot(fs, fs);
+    slide = on && fs2 > limit * limit;  // MODEL.md 2: |F_s| <= mu F_n
+    const double scale = slide ? limit / std::sqrt(fs2) : 1.0;
+    const double onf = on ? 1.0 : 0.0;
+    fs = fs * (scale * onf);
+    return fn * onf;
+  }
+
   // ---- The step-loop kernel for ball pairs: structure of arrays, vectorised. ----
   // One slot per pair of the neighbour list (touching or not); non-touching pairs
   // reset their shear force and output nothing.
@@ -86,6 +104,26 @@ struct LinearContact {
       sliding.push_back(0);
     }
     Params params(std::size_t i) const { return {kn[i], ks[i], mu[i]}; }
+    // Appends a pair with its current state (a bond that broke goes on as this contact).
+    void push_state(int ball_a, int ball_b, double radius_a, double radius_b, const Params& p, const Vec3& shear_force,
+                    const Vec3& normal, double was_touching) {
+      push(ball_a, ball_b, radius_a, radius_b, p);
+      fsx.back() = shear_force.x; fsy.back() = shear_force.y; fsz.back() = shear_force.z;
+      nx.back() = normal.x; ny.back() = normal.y; nz.back() = normal.z;
+      touching.back() = was_touching;
+    }
+    // Sorts the slots by (a, b) (pairs appended at breaks come last).
+    void sort_by_pair() {
+      std::vector<std::size_t> order(size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return a[x] != a[y] ? a[x] < a[y] : b[x] < b[y]; });
+      auto permute = [&](auto& v) {
+        auto copy = v;
+        for (std::size_t i = 0; i < order.size(); ++i) v[i] = copy[order[i]];
+      };
+      permute(a); permute(b); permute(a3); permute(b3); permute(sliding);
+      for_each_array([&](std::vector<double>& v) { permute(v); });
+    }
   };
 
   // Adds the forces and torques of the touching pairs to force/torque (interleaved xyz).

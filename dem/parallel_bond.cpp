@@ -28,6 +28,10 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   const double* __restrict inv_area = B.inv_area.data(); const double* __restrict bend_stress = B.bend_stress.data();
   const double* __restrict twist_stress = B.twist_stress.data(); const double* __restrict tensile = B.tensile.data();
   const double* __restrict cohesion = B.cohesion.data(); const double* __restrict tan_phi = B.tan_phi.data();
+  const double* __restrict ckn = B.ckn.data(); const double* __restrict cks = B.cks.data();
+  const double* __restrict cmu = B.cmu.data(); const double* __restrict csum = B.csum.data();
+  double* __restrict cfsx = B.cfsx.data(); double* __restrict cfsy = B.cfsy.data(); double* __restrict cfsz = B.cfsz.data();
+  double* __restrict ctouch = B.ctouch.data();
   int failures = 0;
   // Two passes per block of bonds, so each loop keeps few enough values live to stay
   // in registers: (1) gathers and kinematics, (2) the law. The block's temporaries
@@ -63,8 +67,8 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
       const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]}, rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
-      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};
-      carry_tangential_pair(fs, mb, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]}, cfs{cfsx[k], cfsy[k], cfsz[k]};
+      carry_tangential_triple(fs, mb, cfs, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
       const double f_normal = kn[k] * (t_dist[j] - rest[k]);
       fs -= shear_increment * ks[k];
       const double twist_increment = dot(rotation_increment, nrm);
@@ -76,25 +80,32 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const bool tension = sigma > tensile[k];
       const bool shear = tau > cohesion[k] - sigma * tan_phi[k];
       fail[k] = tension ? 1 : (shear ? 2 : 0);
+      const double bond_on = (tension || shear) ? 0.0 : 1.0;  // a failed bond applies no force
+      // the linear contact of the pair (compression only)
+      bool slide;
+      const double overlap = csum[k] - t_dist[j];
+      const double fn_contact = LinearContact::apply(ckn[k], cks[k], cmu[k], overlap, ctouch[k], shear_increment, cfs, slide);
+      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
+      ctouch[k] = overlap > 0 ? 1.0 : 0.0;
       failures += (tension || shear) ? 1 : 0;
       fn[k] = f_normal;
       fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
       mt[k] = m_twist;
       mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
       nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
-      const Vec3 fb = fs - nrm * f_normal;     // on B
-      const Vec3 moment = mb + nrm * m_twist;  // on B
-      const Vec3 n_cross_fs = cross(nrm, fs);
+      const Vec3 shear_total = fs * bond_on + cfs;
+      const Vec3 fb = shear_total + nrm * (fn_contact - bond_on * f_normal);  // on B
+      const Vec3 moment = (mb + nrm * m_twist) * bond_on;                     // on B
+      const Vec3 n_cross_fs = cross(nrm, shear_total);
       const Vec3 tb = moment - n_cross_fs * t_lb[j];   // + (-lb n) x F_s
       const Vec3 ta = -moment - n_cross_fs * t_la[j];  // - (la n) x F_s
       ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
       otax[k] = ta.x; otay[k] = ta.y; otaz[k] = ta.z;
       otbx[k] = tb.x; otby[k] = tb.y; otbz[k] = tb.z;
     }
-    // scatter (not vectorisable: balls repeat), skipping the bonds that failed
+    // scatter (not vectorisable: balls repeat)
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
-      if (fail[k]) continue;
       const std::int64_t a3 = ia3[k], b3 = ib3[k];
       force[b3] += ofx[k]; force[b3 + 1] += ofy[k]; force[b3 + 2] += ofz[k];
       force[a3] -= ofx[k]; force[a3 + 1] -= ofy[k]; force[a3 + 2] -= ofz[k];

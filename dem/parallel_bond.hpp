@@ -15,6 +15,7 @@
 #include <numbers>
 #include <vector>
 
+#include "dem/linear_contact.hpp"
 #include "dem/vec3.hpp"
 
 namespace rftdem::dem {
@@ -114,6 +115,9 @@ struct ParallelBond {
         cohesion, tan_phi;
     // state
     std::vector<double> fn, fsx, fsy, fsz, mt, mbx, mby, mbz, nx, ny, nz;
+    // the pair's linear contact, which acts in parallel in compression (MODEL.md 2):
+    // computed here on the bond's kinematics, so a bonded pair is visited once
+    std::vector<double> ckn, cks, cmu, csum, cfsx, cfsy, cfsz, ctouch;
     // per-step output: force on B, torques on A and B, failure (0 none, 1 tension, 2 shear)
     std::vector<double> fx, fy, fz, tax, tay, taz, tbx, tby, tbz;
     std::vector<std::uint8_t> failure;
@@ -122,11 +126,17 @@ struct ParallelBond {
     template <class F> void for_each_array(F&& f) {
       for (auto* v : {&kn, &ks, &kb, &kt, &rest, &half_radius_difference, &inv_area, &bend_stress, &twist_stress,
                       &tensile, &cohesion, &tan_phi, &fn, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz, &fx,
-                      &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz})
+                      &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz, &ckn, &cks, &cmu, &csum, &cfsx, &cfsy, &cfsz,
+                      &ctouch})
         f(*v);
     }
     void push(int ball_a, int ball_b, int bond_id, double radius_a, double radius_b, const Params& p,
-              const State& s) {
+              const State& s, const LinearContact::Params& contact) {
+      ckn.push_back(contact.normal_stiffness_n_per_m);
+      cks.push_back(contact.shear_stiffness_n_per_m);
+      cmu.push_back(contact.friction_coefficient);
+      csum.push_back(radius_a + radius_b);
+      for (auto* v : {&cfsx, &cfsy, &cfsz, &ctouch}) v->push_back(0.0);
       a.push_back(ball_a);
       b.push_back(ball_b);
       a3.push_back(3 * static_cast<std::int64_t>(ball_a));
@@ -152,6 +162,8 @@ struct ParallelBond {
       for (auto* v : {&fx, &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz}) v->push_back(0.0);
       failure.push_back(0);
     }
+    LinearContact::Params contact_params(std::size_t i) const { return {ckn[i], cks[i], cmu[i]}; }
+    Vec3 contact_shear_force(std::size_t i) const { return {cfsx[i], cfsy[i], cfsz[i]}; }
     State state(std::size_t i) const {
       State s;
       s.normal_force_n = fn[i];
@@ -179,9 +191,10 @@ struct ParallelBond {
   };
 
   // pos, vel, spin, force, torque: interleaved xyz per ball. Adds the forces and
-  // torques of the intact bonds to force/torque (block by block, while they are in
-  // cache). Returns the number of bonds that failed this step: their slots carry the
-  // failure flag and their forces are not applied.
+  // torques of the intact bonds and of their pairs' linear contacts to force/torque
+  // (block by block, while they are in cache). Returns the number of bonds that failed
+  // this step: their slots carry the failure flag, their bond forces are not applied
+  // (the linear contact part is), and the engine moves the pair to the contact list.
   static int update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt, double* force,
                         double* torque);
 

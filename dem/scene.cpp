@@ -70,7 +70,9 @@ int Scene::add_bond(int a, int b, const BondSpec& s) {
   st.normal = d * (1.0 / dist);
   broken_state_.push_back(st);
   slot_of_.push_back(static_cast<int>(bonds_.size()));
-  bonds_.push(a, b, id, radius[a], radius[b], bond_params_.back(), st);
+  bonds_.push(a, b, id, radius[a], radius[b], bond_params_.back(), st,
+              LinearContact::ball_ball(settings_.ball_modulus_pa, settings_.ball_stiffness_ratio,
+                                       settings_.friction_coefficient, radius[a], radius[b]));
   return id;
 }
 
@@ -132,6 +134,26 @@ void Scene::rebuild_neighbours() {
     cell_next_[i] = cell_head_[c];
     cell_head_[c] = i;
   }
+  // Intact bonded pairs carry their linear contact in the bond kernel: leave them out.
+  bond_partner_start_.assign(n + 1, 0);
+  for (std::size_t k = 0; k < bonds_.size(); ++k) ++bond_partner_start_[std::min(bonds_.a[k], bonds_.b[k]) + 1];
+  for (std::size_t i = 0; i < n; ++i) bond_partner_start_[i + 1] += bond_partner_start_[i];
+  bond_partner_.resize(bonds_.size());
+  {
+    std::vector<int>& fill = partners_scratch_;
+    fill.assign(bond_partner_start_.begin(), bond_partner_start_.end() - 1);
+    for (std::size_t k = 0; k < bonds_.size(); ++k)
+      bond_partner_[fill[std::min(bonds_.a[k], bonds_.b[k])]++] = std::max(bonds_.a[k], bonds_.b[k]);
+  }
+  auto bonded = [&](int i, int j) {  // i < j; listed under the smaller index
+    for (int q = bond_partner_start_[i]; q < bond_partner_start_[i + 1]; ++q)
+      if (bond_partner_[q] == j) return true;
+    return false;
+  };
+  if (pairs_unsorted_) {
+    pairs_.sort_by_pair();
+    pairs_unsorted_ = false;
+  }
   pairs_scratch_.clear();
   std::vector<int>& partners = partners_scratch_;
   for (int i = 0; i < static_cast<int>(n); ++i) {
@@ -144,7 +166,7 @@ void Scene::rebuild_neighbours() {
           for (int j = cell_head_[(static_cast<std::size_t>(z) * ny + y) * nx + x]; j >= 0; j = cell_next_[j]) {
             if (j <= i) continue;
             const double reach = radius[i] + radius[j] + skin_m;
-            if (norm2(position[j] - p) < reach * reach) partners.push_back(j);
+            if (norm2(position[j] - p) < reach * reach && !bonded(i, j)) partners.push_back(j);
           }
     std::sort(partners.begin(), partners.end());
     for (int j : partners)
@@ -194,13 +216,21 @@ double Scene::critical_time_step() const {
   std::vector<double>& kr = stiffness_scratch_r_;
   kt.assign(n, 0.0);
   kr.assign(n, 0.0);
-  for (int k : bonds_.id) {
+  for (std::size_t slot = 0; slot < bonds_.size(); ++slot) {
+    const int k = bonds_.id[slot];
     const auto& p = bond_params_[k];
     const auto s = ParallelBond::stiffness(p);
+    const double sum = bonds_.csum[slot];
+    const bool touching = norm2(position[bond_b_[k]] - position[bond_a_[k]]) < sum * sum;
+    const auto c = LinearContact::stiffness(bonds_.contact_params(slot));
     for (int i : {bond_a_[k], bond_b_[k]}) {
       kt[i] += s.translational_n_per_m;
       // the shear spring at the contact point (arm ~ R) also resists rotation
       kr[i] += s.rotational_nm_per_rad + p.shear_stiffness_n_per_m * radius[i] * radius[i];
+      if (touching) {  // its linear contact, in parallel
+        kt[i] += c.normal_n_per_m + c.shear_n_per_m;
+        kr[i] += c.shear_n_per_m * radius[i] * radius[i];
+      }
     }
   }
   for (std::size_t c = 0; c < pairs_.size(); ++c) {
@@ -259,6 +289,8 @@ void Scene::compute_forces(double dt) {
       breaks.push_back({step_, time_, contact_point, bonds_.failure[k] == 1, id});
       broken_state_[id] = st;
       slot_of_[id] = -1;
+      pending_pairs_.push_back({a, bonds_.b[k], bonds_.contact_params(k), bonds_.contact_shear_force(k), st.normal,
+                                bonds_.ctouch[k]});
     }
     bonds_.remove_failed();
     for (std::size_t k = 0; k < bonds_.size(); ++k) slot_of_[bonds_.id[k]] = static_cast<int>(k);
@@ -270,6 +302,13 @@ void Scene::compute_forces(double dt) {
   }
   // Linear contacts between balls (compression only).
   LinearContact::update_all(pairs_, pos, vel, spn, dt, &force[0].x, &torque[0].x);
+  // MODEL.md 2: the pair of a broken bond continues as a linear contact, from the next
+  // step on (this step its contact force came from the bond kernel), with its state.
+  for (const PendingPair& q : pending_pairs_) {
+    pairs_.push_state(q.a, q.b, radius[q.a], radius[q.b], q.params, q.shear_force, q.normal, q.touching);
+    pairs_unsorted_ = true;
+  }
+  pending_pairs_.clear();
   if (profiling_) {
     const auto t1 = Clock::now();
     profile_.contacts += std::chrono::duration<double>(t1 - t0).count();
@@ -366,7 +405,11 @@ double Scene::kinetic_energy() const {
 
 double Scene::strain_energy() const {
   double e = 0;
-  for (std::size_t k = 0; k < bonds_.size(); ++k) e += ParallelBond::strain_energy(bond_params_[bonds_.id[k]], bonds_.state(k));
+  for (std::size_t k = 0; k < bonds_.size(); ++k) {
+    e += ParallelBond::strain_energy(bond_params_[bonds_.id[k]], bonds_.state(k));
+    const double overlap = bonds_.csum[k] - norm(position[bonds_.b[k]] - position[bonds_.a[k]]);
+    if (overlap > 0) e += LinearContact::strain_energy(bonds_.contact_params(k), overlap, bonds_.contact_shear_force(k));
+  }
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
     const int a = pairs_.a[k], b = pairs_.b[k];
     const double sum = radius[a] + radius[b];

@@ -127,7 +127,15 @@ class Scene {
   std::vector<std::vector<int>> wall_candidates_;
   std::vector<std::vector<Vec3>> wall_shear_;
   std::vector<std::vector<std::uint8_t>> wall_sliding_;
-  std::vector<int> cell_head_, cell_next_, partners_scratch_;
+  std::vector<int> cell_head_, cell_next_, partners_scratch_, bond_partner_start_, bond_partner_;
+  struct PendingPair {
+    int a, b;
+    LinearContact::Params params;
+    Vec3 shear_force, normal;
+    double touching;
+  };
+  std::vector<PendingPair> pending_pairs_;
+  bool pairs_unsorted_ = false;
   mutable std::vector<double> stiffness_scratch_t_, stiffness_scratch_r_;
 };
 

@@ -61,4 +61,16 @@ inline void carry_tangential_pair(Vec3& u, Vec3& v, const Vec3& n_old, const Vec
   v = carry_with(v, w, c, k, n_new, a, b);
 }
 
+inline void carry_tangential_triple(Vec3& u, Vec3& v, Vec3& x, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
+  const double c = dot(n_old, n_new);
+  const Vec3 w = cross(n_old, n_new);
+  const double k = 1.0 / (1.0 + c);
+  const double h = 0.5 * twist_rad;
+  const double inv = 1.0 / (1.0 + h * h);
+  const double a = (1.0 - h * h) * inv, b = 2.0 * h * inv;
+  u = carry_with(u, w, c, k, n_new, a, b);
+  v = carry_with(v, w, c, k, n_new, a, b);
+  x = carry_with(x, w, c, k, n_new, a, b);
+}
+
 }  // namespace rftdem::dem
