@@ -21,12 +21,12 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
   double* __restrict fsx = B.fsx.data(); double* __restrict fsy = B.fsy.data(); double* __restrict fsz = B.fsz.data();
   double* __restrict nx = B.nx.data(); double* __restrict ny = B.ny.data(); double* __restrict nz = B.nz.data();
   double* __restrict touching = B.touching.data();
-  double* __restrict ofx = B.fx.data(); double* __restrict ofy = B.fy.data(); double* __restrict ofz = B.fz.data();
-  double* __restrict otax = B.tax.data(); double* __restrict otay = B.tay.data(); double* __restrict otaz = B.taz.data();
-  double* __restrict otbx = B.tbx.data(); double* __restrict otby = B.tby.data(); double* __restrict otbz = B.tbz.data();
   std::uint8_t* __restrict sliding = B.sliding.data();
   // Two passes per block (gathers and kinematics, then the law), as in the bond kernel.
   constexpr int kBlock = 128;
+  // outputs of the block (force on B, torques on A and B), scattered at the block's end
+  alignas(64) double ofx[kBlock], ofy[kBlock], ofz[kBlock], otax[kBlock], otay[kBlock], otaz[kBlock], otbx[kBlock],
+      otby[kBlock], otbz[kBlock];
   alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_ov[kBlock], t_la[kBlock], t_lb[kBlock];
   alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_tw[kBlock], t_on[kBlock];
   for (int base = 0; base < n; base += kBlock) {
@@ -65,19 +65,19 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
       sliding[k] = slide ? 1 : 0;
       const Vec3 fb = nrm * f_normal + fs;
       const Vec3 n_cross_fs = cross(nrm, fs);
-      ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
+      ofx[j] = fb.x; ofy[j] = fb.y; ofz[j] = fb.z;
       const double la = t_la[j], lb = t_lb[j];
-      otax[k] = -la * n_cross_fs.x; otay[k] = -la * n_cross_fs.y; otaz[k] = -la * n_cross_fs.z;
-      otbx[k] = -lb * n_cross_fs.x; otby[k] = -lb * n_cross_fs.y; otbz[k] = -lb * n_cross_fs.z;
+      otax[j] = -la * n_cross_fs.x; otay[j] = -la * n_cross_fs.y; otaz[j] = -la * n_cross_fs.z;
+      otbx[j] = -lb * n_cross_fs.x; otby[j] = -lb * n_cross_fs.y; otbz[j] = -lb * n_cross_fs.z;
     }
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
       if (t_on[j] == 0.0) continue;
       const std::int64_t a3 = ia3[k], b3 = ib3[k];
-      force[b3] += ofx[k]; force[b3 + 1] += ofy[k]; force[b3 + 2] += ofz[k];
-      force[a3] -= ofx[k]; force[a3 + 1] -= ofy[k]; force[a3 + 2] -= ofz[k];
-      torque[a3] += otax[k]; torque[a3 + 1] += otay[k]; torque[a3 + 2] += otaz[k];
-      torque[b3] += otbx[k]; torque[b3 + 1] += otby[k]; torque[b3 + 2] += otbz[k];
+      force[b3] += ofx[j]; force[b3 + 1] += ofy[j]; force[b3 + 2] += ofz[j];
+      force[a3] -= ofx[j]; force[a3 + 1] -= ofy[j]; force[a3 + 2] -= ofz[j];
+      torque[a3] += otax[j]; torque[a3 + 1] += otay[j]; torque[a3 + 2] += otaz[j];
+      torque[b3] += otbx[j]; torque[b3 + 1] += otby[j]; torque[b3 + 2] += otbz[j];
     }
   }
 }

@@ -77,7 +77,6 @@ struct LinearContact {
     std::vector<std::int64_t> a3, b3;  // 64-bit offsets into the xyz arrays
     std::vector<double> sum_radii, half_radius_difference, kn, ks, mu;
     std::vector<double> fsx, fsy, fsz, nx, ny, nz, touching;  // touching: 1 or 0
-    std::vector<double> fx, fy, fz, tax, tay, taz, tbx, tby, tbz;  // force on B, torques on A and B
     std::vector<std::uint8_t> sliding;
     std::size_t size() const { return a.size(); }
     void clear() {
@@ -85,8 +84,7 @@ struct LinearContact {
       for_each_array([](std::vector<double>& v) { v.clear(); });
     }
     template <class F> void for_each_array(F&& f) {
-      for (auto* v : {&sum_radii, &half_radius_difference, &kn, &ks, &mu, &fsx, &fsy, &fsz, &nx, &ny, &nz, &touching,
-                      &fx, &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz})
+      for (auto* v : {&sum_radii, &half_radius_difference, &kn, &ks, &mu, &fsx, &fsy, &fsz, &nx, &ny, &nz, &touching})
         f(*v);
     }
     void push(int ball_a, int ball_b, double radius_a, double radius_b, const Params& p) {
@@ -99,7 +97,7 @@ struct LinearContact {
       kn.push_back(p.normal_stiffness_n_per_m);
       ks.push_back(p.shear_stiffness_n_per_m);
       mu.push_back(p.friction_coefficient);
-      for (auto* v : {&fsx, &fsy, &fsz, &nx, &ny, &nz, &touching, &fx, &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz})
+      for (auto* v : {&fsx, &fsy, &fsz, &nx, &ny, &nz, &touching})
         v->push_back(0.0);
       sliding.push_back(0);
     }

@@ -18,9 +18,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   double* __restrict mt = B.mt.data();
   double* __restrict mbx = B.mbx.data(); double* __restrict mby = B.mby.data(); double* __restrict mbz = B.mbz.data();
   double* __restrict nx = B.nx.data(); double* __restrict ny = B.ny.data(); double* __restrict nz = B.nz.data();
-  double* __restrict ofx = B.fx.data(); double* __restrict ofy = B.fy.data(); double* __restrict ofz = B.fz.data();
-  double* __restrict otax = B.tax.data(); double* __restrict otay = B.tay.data(); double* __restrict otaz = B.taz.data();
-  double* __restrict otbx = B.tbx.data(); double* __restrict otby = B.tby.data(); double* __restrict otbz = B.tbz.data();
   std::uint8_t* __restrict fail = B.failure.data();
   const double* __restrict kn = B.kn.data(); const double* __restrict ks = B.ks.data();
   const double* __restrict kb = B.kb.data(); const double* __restrict kt = B.kt.data();
@@ -37,6 +34,9 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   // in registers: (1) gathers and kinematics, (2) the law. The block's temporaries
   // (13 x 128 doubles) stay in L1.
   constexpr int kBlock = 128;
+  // outputs of the block (force on B, torques on A and B), scattered at the block's end
+  alignas(64) double ofx[kBlock], ofy[kBlock], ofz[kBlock], otax[kBlock], otay[kBlock], otaz[kBlock], otbx[kBlock],
+      otby[kBlock], otbz[kBlock];
   alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_dist[kBlock], t_la[kBlock], t_lb[kBlock];
   alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_rx[kBlock], t_ry[kBlock], t_rz[kBlock], t_tw[kBlock];
   for (int base = 0; base < n; base += kBlock) {
@@ -99,18 +99,18 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const Vec3 n_cross_fs = cross(nrm, shear_total);
       const Vec3 tb = moment - n_cross_fs * t_lb[j];   // + (-lb n) x F_s
       const Vec3 ta = -moment - n_cross_fs * t_la[j];  // - (la n) x F_s
-      ofx[k] = fb.x; ofy[k] = fb.y; ofz[k] = fb.z;
-      otax[k] = ta.x; otay[k] = ta.y; otaz[k] = ta.z;
-      otbx[k] = tb.x; otby[k] = tb.y; otbz[k] = tb.z;
+      ofx[j] = fb.x; ofy[j] = fb.y; ofz[j] = fb.z;
+      otax[j] = ta.x; otay[j] = ta.y; otaz[j] = ta.z;
+      otbx[j] = tb.x; otby[j] = tb.y; otbz[j] = tb.z;
     }
     // scatter (not vectorisable: balls repeat)
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
       const std::int64_t a3 = ia3[k], b3 = ib3[k];
-      force[b3] += ofx[k]; force[b3 + 1] += ofy[k]; force[b3 + 2] += ofz[k];
-      force[a3] -= ofx[k]; force[a3 + 1] -= ofy[k]; force[a3 + 2] -= ofz[k];
-      torque[a3] += otax[k]; torque[a3 + 1] += otay[k]; torque[a3 + 2] += otaz[k];
-      torque[b3] += otbx[k]; torque[b3 + 1] += otby[k]; torque[b3 + 2] += otbz[k];
+      force[b3] += ofx[j]; force[b3 + 1] += ofy[j]; force[b3 + 2] += ofz[j];
+      force[a3] -= ofx[j]; force[a3 + 1] -= ofy[j]; force[a3 + 2] -= ofz[j];
+      torque[a3] += otax[j]; torque[a3 + 1] += otay[j]; torque[a3 + 2] += otaz[j];
+      torque[b3] += otbx[j]; torque[b3 + 1] += otby[j]; torque[b3 + 2] += otbz[j];
     }
   }
   return failures;

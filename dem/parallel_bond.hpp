@@ -106,7 +106,7 @@ struct ParallelBond {
 
   // ---- The step-loop kernel: all intact bonds at once, structure of arrays. ----
   // One slot per intact bond; the loop has no branch the compiler cannot turn into a
-  // blend, so it vectorises (omp simd, gathers of the ball data).
+  // blend, so GCC auto-vectorises it (gathers of the ball data).
   struct Batch {
     std::vector<int> a, b, id;  // balls and the bond's index in the scene
     std::vector<std::int64_t> a3, b3;  // 3 a, 3 b: 64-bit offsets into the xyz arrays (keeps the kernel at one vector width)
@@ -118,15 +118,14 @@ struct ParallelBond {
     // the pair's linear contact, which acts in parallel in compression (MODEL.md 2):
     // computed here on the bond's kinematics, so a bonded pair is visited once
     std::vector<double> ckn, cks, cmu, csum, cfsx, cfsy, cfsz, ctouch;
-    // per-step output: force on B, torques on A and B, failure (0 none, 1 tension, 2 shear)
-    std::vector<double> fx, fy, fz, tax, tay, taz, tbx, tby, tbz;
+    // per-step output: failure (0 none, 1 tension, 2 shear)
     std::vector<std::uint8_t> failure;
 
     std::size_t size() const { return a.size(); }
     template <class F> void for_each_array(F&& f) {
       for (auto* v : {&kn, &ks, &kb, &kt, &rest, &half_radius_difference, &inv_area, &bend_stress, &twist_stress,
-                      &tensile, &cohesion, &tan_phi, &fn, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz, &fx,
-                      &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz, &ckn, &cks, &cmu, &csum, &cfsx, &cfsy, &cfsz,
+                      &tensile, &cohesion, &tan_phi, &fn, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz,
+                      &ckn, &cks, &cmu, &csum, &cfsx, &cfsy, &cfsz,
                       &ctouch})
         f(*v);
     }
@@ -159,7 +158,6 @@ struct ParallelBond {
       mt.push_back(s.twist_moment_nm);
       mbx.push_back(s.bending_moment.x); mby.push_back(s.bending_moment.y); mbz.push_back(s.bending_moment.z);
       nx.push_back(s.normal.x); ny.push_back(s.normal.y); nz.push_back(s.normal.z);
-      for (auto* v : {&fx, &fy, &fz, &tax, &tay, &taz, &tbx, &tby, &tbz}) v->push_back(0.0);
       failure.push_back(0);
     }
     LinearContact::Params contact_params(std::size_t i) const { return {ckn[i], cks[i], cmu[i]}; }

@@ -25,6 +25,7 @@ struct BondSpec {
   double tensile_strength_pa = 4.5e7, cohesion_pa = 4.5e7, friction_angle_rad = 0.5235987755982988;
 };
 
+// Fixed: the velocity (or spin) is prescribed and forces do not change it.
 enum BallFlag : std::uint8_t { kFixTranslation = 1, kFixRotation = 2 };
 
 struct Wall {
