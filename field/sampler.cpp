@@ -115,9 +115,9 @@ std::string SamplerReport::summary() const {
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "%s n=%zu modes=%d neighbours=%d jitter=%.1e var_err mean=%.2e max=%.2e (over %zu points) "
-                "corr_err max=%.2e setup=%.3fs draw=%.4fs errors=%.3fs memory=%.1fMiB",
+                "corr_err max=%.2e setup=%.3fs draw=%.4fs errors=%.3fs total=%.3fs memory=%.1fMiB",
                 method.c_str(), n, modes, neighbours, jitter, mean_variance_error, max_pointwise_variance_error,
-                variance_points, max_correlation_error, setup_seconds, draw_seconds, error_seconds,
+                variance_points, max_correlation_error, setup_seconds, draw_seconds, error_seconds, total_seconds,
                 static_cast<double>(memory_bytes) / (1024.0 * 1024.0));
   return std::string(buf) + " [" + reason + "]";
 }
@@ -245,10 +245,13 @@ std::unique_ptr<detail::SamplerMethod> choose_auto(const PointSet& points, const
 
 std::unique_ptr<GaussianSampler> make_sampler(const PointSet& points, const KernelSpec& spec,
                                               const SamplerSettings& settings) {
+  const auto start = std::chrono::steady_clock::now();
   validate(points, settings);
   const auto kernel = make_kernel(spec);
-  if (settings.method == "auto") return choose_auto(points, *kernel, settings);
-  return build(settings.method, points, *kernel, settings);
+  auto method = settings.method == "auto" ? choose_auto(points, *kernel, settings)
+                                          : build(settings.method, points, *kernel, settings);
+  method->mutable_report().total_seconds = detail::seconds_since(start);
+  return method;
 }
 
 } // namespace rftdem::field

@@ -47,6 +47,7 @@ struct SamplerReport {
   double setup_seconds = 0; // factor / eigenbasis (excludes the error measurement)
   double error_seconds = 0; // measuring the errors above
   double draw_seconds = 0;  // one draw, timed once at setup (draws cost the same every time)
+  double total_seconds = 0; // all of make_sampler: auto's rejected candidates and the error checks included
   std::size_t memory_bytes = 0; // stored factor / basis
   std::string summary() const;
 };

@@ -73,8 +73,8 @@ void run_case(std::size_t n, double sof, const std::string& method, const std::s
     const double per_draw = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / draws;
     const SamplerReport& r = sampler->report();
     char buf[1024];
-    std::snprintf(buf, sizeof buf, "| %zu | %.0e | %s | %s | %.2f | %.4f | %s | %.2e | %.2e | %.2e | %.2f | %s |",
-                  n, sof, method.c_str(), r.method.c_str(), r.setup_seconds, per_draw,
+    std::snprintf(buf, sizeof buf, "| %zu | %.0e | %s | %s | %.2f | %.2f | %.4f | %s | %.2e | %.2e | %.2e | %.2f | %s |",
+                  n, sof, method.c_str(), r.method.c_str(), r.setup_seconds, r.total_seconds, per_draw,
                   r.modes ? std::to_string(r.modes).c_str()
                           : (r.neighbours ? ("m=" + std::to_string(r.neighbours)).c_str()
                                           : ("j=" + std::to_string(r.jitter).substr(0, 8)).c_str()),
@@ -83,7 +83,7 @@ void run_case(std::size_t n, double sof, const std::string& method, const std::s
     line = buf;
   } catch (const std::exception& e) {
     char buf[1024];
-    std::snprintf(buf, sizeof buf, "| %zu | %.0e | %s | failed | | | | | | | | %s |", n, sof, method.c_str(), e.what());
+    std::snprintf(buf, sizeof buf, "| %zu | %.0e | %s | failed | | | | | | | | | %s |", n, sof, method.c_str(), e.what());
     line = buf;
   }
   if (write(fd, line.data(), line.size()) < 0) std::perror("write");
@@ -121,9 +121,9 @@ int main(int argc, char** argv) {
   } else {
     std::printf("points: uniform in the 2 mm cube (seed 2026)\n\n");
   }
-  std::printf("| N | SOF m | asked | method | setup s | s/draw | modes/m/jitter | mean var err | max var err | "
+  std::printf("| N | SOF m | asked | method | setup s | total s | s/draw | modes/m/jitter | mean var err | max var err | "
               "max corr err | error check s | peak RSS MiB | detail |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (std::size_t n : ns)
     for (double sof : sofs)
       for (const std::string& method : methods) {

@@ -26,3 +26,19 @@ TEST_CASE("auto fields follow rho(distance), isotropic and anisotropic, at n abo
     CHECK(m.max_bin_dev < 4 * std::sqrt(2.0 / realizations) + sampler->report().max_correlation_error);
   }
 }
+
+TEST_CASE("auto meets the targets at n = 28,844 for every SOF of the studies", "[field][sampler][slow]") {
+  // The main use: the whole 2 mm mother cube (uniform points of the packing's count).
+  // Accuracy only: time and memory are the benchmark's business (bench/field).
+  const PointSet p = uniform_cube_points(28844, 2e-3, 57);
+  for (double sof : {5e-5, 1e-4, 3e-4, 5e-4, 1e-3, 5e-3}) {
+    const auto sampler = make_sampler(p, isotropic("gaussian", sof), SamplerSettings{});
+    const SamplerReport& r = sampler->report();
+    INFO(r.summary());
+    CHECK(r.met_targets);
+    CHECK(r.mean_variance_error <= 0.01);
+    CHECK(r.max_pointwise_variance_error <= 0.05);
+    CHECK(r.max_correlation_error <= 0.05);
+    CHECK(r.memory_bytes < (std::size_t{1} << 30));
+  }
+}
