@@ -62,12 +62,12 @@ struct BondSection {
 // MODEL.md 3.
 struct MotionSection {
     double local_damping = 0.5;
-    double time_step_safety = 0.5;
+    double time_step_safety = 0.8;
 };
 
 // MODEL.md 5: the crushing test.
 struct LoadingSection {
-    double plate_velocity_m_per_s = 0.05;
+    double plate_velocity_m_per_s = 0.2;   // quasi-static: sigma changes 1.1 % when halved (dem/README.md)
     double failure_drop_fraction = 0.5;   // failure when F < fraction * running max
     double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
     std::int64_t max_steps = 20'000'000;
