@@ -57,11 +57,14 @@ void gauss_legendre(int q, double a, double b, Eigen::VectorXd& nodes, Eigen::Ve
 }
 
 struct Axis {
-  Eigen::VectorXd lambda;   // descending, sum <= 1
-  Eigen::MatrixXd phi;      // n x modes: eigenfunctions at the points (unit L2 on the interval)
+  Eigen::VectorXd lambda;    // descending, sum <= 1
+  Eigen::VectorXd nodes;     // Gauss-Legendre nodes on the interval
+  Eigen::MatrixXd extension; // q x modes: Nystrom extension weights
+  Eigen::MatrixXd phi;       // n x modes: eigenfunctions at the points (unit L2 on the interval)
 };
 
-Axis solve_axis(const Kernel& kernel, int axis, const std::vector<double>& coord, double lo, double hi) {
+// The 1-D eigenproblem alone (no points): q x q, q ~ 8 L / SOF + 32.
+Axis solve_axis(const Kernel& kernel, int axis, double lo, double hi) {
   const double sof = kernel.spec().sof_m[axis];
   const double length = hi - lo;
   const int q = std::clamp(static_cast<int>(std::ceil(8.0 * length / sof)) + 32, 32, 600);
@@ -78,21 +81,61 @@ Axis solve_axis(const Kernel& kernel, int axis, const std::vector<double>& coord
   int modes = 0;
   while (modes < q && eig.eigenvalues()[q - 1 - modes] > kRelativeEigenFloor * top) ++modes;
   Axis out;
+  out.nodes = t;
   out.lambda.resize(modes);
   // Nystrom extension: phi_k(x) = (1/lambda_k) sum_j w_j f(x - t_j) phi_k(t_j),
   // with phi_k(t_j) = v_jk / sqrt(w_j).
-  Eigen::MatrixXd extension(q, modes);
+  out.extension.resize(q, modes);
   for (int k = 0; k < modes; ++k) {
     const double lambda = eig.eigenvalues()[q - 1 - k];
     out.lambda[k] = lambda;
-    extension.col(k) = sw.cwiseProduct(eig.eigenvectors().col(q - 1 - k)) / lambda;
+    out.extension.col(k) = sw.cwiseProduct(eig.eigenvectors().col(q - 1 - k)) / lambda;
   }
-  const std::size_t n = coord.size();
-  Eigen::MatrixXd f(n, q);
-  for (int j = 0; j < q; ++j)
-    for (std::size_t p = 0; p < n; ++p) f(p, j) = kernel.correlation_1d(axis, coord[p] - t[j]);
-  out.phi = f * extension;
   return out;
+}
+
+void extend_to_points(const Kernel& kernel, int axis, const std::vector<double>& coord, Axis& ax) {
+  const std::size_t n = coord.size();
+  const auto q = ax.nodes.size();
+  Eigen::MatrixXd f(n, q);
+  for (Eigen::Index j = 0; j < q; ++j)
+    for (std::size_t p = 0; p < n; ++p) f(p, j) = kernel.correlation_1d(axis, coord[p] - ax.nodes[j]);
+  ax.phi = f * ax.extension;
+}
+
+// The fewest product modes lambda_i lambda_j lambda_l whose sum reaches `target`, from
+// the 1-D spectra alone: bisection on the threshold, counting by binary search over l.
+double modes_for_captured_variance(const Eigen::VectorXd& lx, const Eigen::VectorXd& ly, const Eigen::VectorXd& lz,
+                                   double target) {
+  std::vector<double> prefix(lz.size() + 1, 0.0);
+  for (Eigen::Index l = 0; l < lz.size(); ++l) prefix[l + 1] = prefix[l] + lz[l];
+  auto count_sum = [&](double t, double& sum) {
+    double count = 0;
+    sum = 0;
+    for (Eigen::Index i = 0; i < lx.size(); ++i)
+      for (Eigen::Index j = 0; j < ly.size(); ++j) {
+        const double lij = lx[i] * ly[j];
+        // lz is descending: the l with lij * lz[l] >= t form a prefix.
+        const double* begin = lz.data();
+        const double* end = begin + lz.size();
+        const auto d = std::upper_bound(begin, end, t / lij, std::greater<>()) - begin;
+        count += static_cast<double>(d);
+        sum += lij * prefix[d];
+      }
+    return count;
+  };
+  double lo = std::log(1e-16), hi = std::log(lx[0] * ly[0] * lz[0]) + 1e-12, sum = 0;
+  double count_at_lo = count_sum(std::exp(lo), sum);
+  if (sum < target) return count_at_lo; // unreachable target: report what all modes give
+  for (int iter = 0; iter < 60; ++iter) {
+    const double mid = 0.5 * (lo + hi);
+    const double c = count_sum(std::exp(mid), sum);
+    if (sum >= target)
+      lo = mid, count_at_lo = c;
+    else
+      hi = mid;
+  }
+  return count_at_lo;
 }
 
 class TensorKL final : public SamplerMethod {
@@ -107,10 +150,20 @@ public:
     const BoundingBox box = bounding_box(points);
     const std::vector<double>* coords[3] = {&points.x, &points.y, &points.z};
     Axis axes[3];
-    for (int a = 0; a < 3; ++a) axes[a] = solve_axis(kernel, a, *coords[a], box.lo[a], box.hi[a]);
+    for (int a = 0; a < 3; ++a) axes[a] = solve_axis(kernel, a, box.lo[a], box.hi[a]);
     const Eigen::VectorXd& lx = axes[0].lambda;
     const Eigen::VectorXd& ly = axes[1].lambda;
     const Eigen::VectorXd& lz = axes[2].lambda;
+    // Cheap lower bound before touching the points: the mean variance error of the best
+    // M modes on the box is 1 - (sum of the M largest products); if even that needs a
+    // draw over budget, stop now.
+    if (settings.kl_modes == 0) {
+      const double needed = modes_for_captured_variance(lx, ly, lz, 1.0 - settings.variance_error);
+      if (static_cast<double>(n) * needed > kDrawBudgetFlops)
+        throw std::runtime_error("kl_tensor: at least " + std::to_string(static_cast<long>(needed)) +
+                                 " modes needed for " + std::to_string(n) + " points: a draw would exceed ~0.1 s");
+    }
+    for (int a = 0; a < 3; ++a) extend_to_points(kernel, a, *coords[a], axes[a]);
     nx_ = static_cast<int>(lx.size());
     ny_ = static_cast<int>(ly.size());
     nz_ = static_cast<int>(lz.size());
@@ -131,18 +184,6 @@ public:
         for (int l = 0; l < nz_ && lij * lz[l] > 1e-14; ++l) candidates.push_back(lij * lz[l]);
       }
     std::sort(candidates.begin(), candidates.end(), std::greater<>());
-    // Cheap lower bound before touching the points: the mean variance error of the best
-    // M modes on the box is 1 - (sum of the M largest products); if even that needs a
-    // draw over budget, stop now.
-    if (settings.kl_modes == 0) {
-      double captured = 0;
-      std::size_t needed = 0;
-      while (needed < candidates.size() && captured < 1.0 - settings.variance_error) captured += candidates[needed++];
-      if (static_cast<double>(n) * static_cast<double>(needed) > kDrawBudgetFlops)
-        throw std::runtime_error("kl_tensor: at least " + std::to_string(needed) + " modes needed for " +
-                                 std::to_string(n) + " points: a draw would exceed ~0.1 s");
-    }
-
     // Variances of the modes kept at threshold t; returns the mode count.
     Eigen::VectorXd variance(n);
     auto evaluate = [&](double t, std::vector<int>& depth) {

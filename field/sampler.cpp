@@ -151,9 +151,9 @@ void validate(const PointSet& points, const SamplerSettings& s) {
   if (!(s.pointwise_variance_error > 0 && s.pointwise_variance_error < 1))
     throw std::invalid_argument("make_sampler: pointwise_variance_error = " +
                                 std::to_string(s.pointwise_variance_error) + " must lie in (0, 1)");
-  if (!s.cache_dir.empty())
-    throw std::invalid_argument("make_sampler: cache_dir '" + s.cache_dir.string() +
-                                "' given, but the disk cache is not implemented yet; leave it empty");
+  if (!(s.correlation_error > 0 && s.correlation_error <= 1))
+    throw std::invalid_argument("make_sampler: correlation_error = " + std::to_string(s.correlation_error) +
+                                " must lie in (0, 1]");
   if (s.kl_modes < 0) throw std::invalid_argument("make_sampler: kl_modes must be >= 0");
   if (s.vecchia_neighbours < 0) throw std::invalid_argument("make_sampler: vecchia_neighbours must be >= 0");
 }
@@ -204,7 +204,15 @@ std::unique_ptr<detail::SamplerMethod> choose_auto(const PointSet& points, const
   };
   std::vector<Candidate> candidates;
   if (kernel.separable()) candidates.push_back({"kl_tensor", 0});
-  candidates.push_back({"vecchia", 40});
+  // Vecchia's error grows with the number of points inside one SOF-radius ball: with
+  // more than ~60 (SOF >~ 2e-4 m at the mother cube's density) 40 neighbours were
+  // measured to miss the 5 % correlation target, so go straight to 80 there.
+  const BoundingBox box = bounding_box(points);
+  const double volume = std::max(box.extent(0), 1e-300) * std::max(box.extent(1), 1e-300) *
+                        std::max(box.extent(2), 1e-300);
+  const double sof = kernel.max_sof_m();
+  const double per_ball = static_cast<double>(n) * (4.0 / 3.0) * 3.14159265358979 * sof * sof * sof / volume;
+  if (per_ball <= 60) candidates.push_back({"vecchia", 40});
   candidates.push_back({"vecchia", 80});
   if (n <= 6000) candidates.push_back({"kl", 0});
   auto meets = [&](const SamplerReport& r) {
@@ -250,6 +258,11 @@ std::unique_ptr<GaussianSampler> make_sampler(const PointSet& points, const Kern
   const auto kernel = make_kernel(spec);
   auto method = settings.method == "auto" ? choose_auto(points, *kernel, settings)
                                           : build(settings.method, points, *kernel, settings);
+  // The disk cache is not implemented: the result is the same without it, only the
+  // setup is repeated, so say so instead of refusing.
+  if (!settings.cache_dir.empty())
+    method->mutable_report().reason += "; disk cache not implemented, cache_dir '" + settings.cache_dir.string() +
+                                       "' ignored (setup recomputed)";
   method->mutable_report().total_seconds = detail::seconds_since(start);
   return method;
 }

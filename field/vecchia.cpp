@@ -203,7 +203,7 @@ public:
 
   bool variances(std::span<double>) const override { return false; }
   std::size_t error_columns(std::size_t requested) const override {
-    return std::max<std::size_t>(requested, std::min<std::size_t>(size(), 512));
+    return std::max<std::size_t>(requested, std::min<std::size_t>(size(), 256));
   }
 
 private:
