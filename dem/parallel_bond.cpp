@@ -30,8 +30,8 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   double* __restrict cfsx = B.cfsx.data(); double* __restrict cfsy = B.cfsy.data(); double* __restrict cfsz = B.cfsz.data();
   double* __restrict ctouch = B.ctouch.data();
   int failures = 0;
-  // Two passes per block of bonds, so each loop keeps few enough values live to stay
-  // in registers: (1) gathers and kinematics, (2) the law. The block's temporaries
+  // Three passes per block of bonds, so each loop keeps few enough values live to stay
+  // in registers: (1) gathers and kinematics, (2) the bond law, (3) the linear contact. The block's temporaries
   // (13 x 128 doubles) stay in L1.
   constexpr int kBlock = 128;
   // outputs of the block (force on B, torques on A and B), scattered at the block's end
@@ -67,8 +67,8 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
       const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]}, rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
-      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]}, cfs{cfsx[k], cfsy[k], cfsz[k]};
-      carry_tangential_triple(fs, mb, cfs, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};
+      carry_tangential_pair(fs, mb, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
       const double f_normal = kn[k] * (t_dist[j] - rest[k]);
       fs -= shear_increment * ks[k];
       const double twist_increment = dot(rotation_increment, nrm);
@@ -77,31 +77,45 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       // MODEL.md 2 stresses and failure
       const double sigma = f_normal * inv_area[k] + bend_stress[k] * std::sqrt(dot(mb, mb));
       const double tau = std::sqrt(dot(fs, fs)) * inv_area[k] + twist_stress[k] * std::abs(m_twist);
-      const bool tension = sigma > tensile[k];
-      const bool shear = tau > cohesion[k] - sigma * tan_phi[k];
-      fail[k] = tension ? 1 : (shear ? 2 : 0);
-      const double bond_on = (tension || shear) ? 0.0 : 1.0;  // a failed bond applies no force
-      // the linear contact of the pair (compression only)
-      bool slide;
-      const double overlap = csum[k] - t_dist[j];
-      const double fn_contact = LinearContact::apply(ckn[k], cks[k], cmu[k], overlap, ctouch[k], shear_increment, cfs, slide);
-      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
-      ctouch[k] = overlap > 0 ? 1.0 : 0.0;
-      failures += (tension || shear) ? 1 : 0;
+      // (arithmetic rather than || so that the loop stays branch-free and vectorises)
+      const double tension = sigma > tensile[k] ? 1.0 : 0.0;
+      const double shear = (1.0 - tension) * (tau > cohesion[k] - sigma * tan_phi[k] ? 1.0 : 0.0);
+      fail[k] = static_cast<std::uint8_t>(tension + 2.0 * shear);
+      failures += static_cast<int>(tension + shear);
+      const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
       fn[k] = f_normal;
       fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
       mt[k] = m_twist;
       mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
-      nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
-      const Vec3 shear_total = fs * bond_on + cfs;
-      const Vec3 fb = shear_total + nrm * (fn_contact - bond_on * f_normal);  // on B
-      const Vec3 moment = (mb + nrm * m_twist) * bond_on;                     // on B
-      const Vec3 n_cross_fs = cross(nrm, shear_total);
+      const Vec3 fb = (fs - nrm * f_normal) * bond_on;         // on B
+      const Vec3 moment = (mb + nrm * m_twist) * bond_on;      // on B
+      const Vec3 n_cross_fs = cross(nrm, fs) * bond_on;
       const Vec3 tb = moment - n_cross_fs * t_lb[j];   // + (-lb n) x F_s
       const Vec3 ta = -moment - n_cross_fs * t_la[j];  // - (la n) x F_s
       ofx[j] = fb.x; ofy[j] = fb.y; ofz[j] = fb.z;
       otax[j] = ta.x; otay[j] = ta.y; otaz[j] = ta.z;
       otbx[j] = tb.x; otby[j] = tb.y; otbz[j] = tb.z;
+    }
+    // (3) the pair's linear contact (compression only), on the same kinematics; it
+    // also acts in the step its bond fails
+#pragma GCC ivdep
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
+      Vec3 cfs{cfsx[k], cfsy[k], cfsz[k]}, unused{};
+      carry_tangential_pair(cfs, unused, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      bool slide;
+      const double overlap = csum[k] - t_dist[j];
+      const double fn_contact = LinearContact::apply(ckn[k], cks[k], cmu[k], overlap, ctouch[k],
+                                                     Vec3{t_sx[j], t_sy[j], t_sz[j]}, cfs, slide);
+      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
+      ctouch[k] = overlap > 0 ? 1.0 : 0.0;
+      nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
+      const Vec3 fc = nrm * fn_contact + cfs;
+      const Vec3 n_cross_c = cross(nrm, cfs);
+      ofx[j] += fc.x; ofy[j] += fc.y; ofz[j] += fc.z;
+      otax[j] -= t_la[j] * n_cross_c.x; otay[j] -= t_la[j] * n_cross_c.y; otaz[j] -= t_la[j] * n_cross_c.z;
+      otbx[j] -= t_lb[j] * n_cross_c.x; otby[j] -= t_lb[j] * n_cross_c.y; otbz[j] -= t_lb[j] * n_cross_c.z;
     }
     // scatter (not vectorisable: balls repeat)
     for (int j = 0; j < m; ++j) {
