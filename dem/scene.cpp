@@ -346,32 +346,49 @@ void Scene::step() {
   auto t0 = Clock::now();
   const std::size_t n = position.size();
   const double dt = dt_, half = 0.5 * dt;
-  double max_move2 = 0, max_step2 = 0;
+  // Prescribed motion as multipliers (1 free, 0 fixed), so the loops are branch-free.
+  if (flags != flags_seen_) {
+    flags_seen_ = flags;
+    free_translation_.resize(n);
+    free_rotation_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      free_translation_[i] = (flags[i] & kFixTranslation) ? 0.0 : 1.0;
+      free_rotation_[i] = (flags[i] & kFixRotation) ? 0.0 : 1.0;
+    }
+  }
+  const double* __restrict ft = free_translation_.data();
+  const double* __restrict fr = free_rotation_.data();
   // Velocity Verlet: half kick with a(t), drift.
   for (std::size_t i = 0; i < n; ++i) {
-    if (!(flags[i] & kFixTranslation)) velocity[i] += acceleration_[i] * half;
-    if (!(flags[i] & kFixRotation)) spin[i] += angular_acceleration_[i] * half;
-    const Vec3 dx = velocity[i] * dt;
-    position[i] += dx;
-    max_step2 = std::max(max_step2, norm2(dx));
-    max_move2 = std::max(max_move2, norm2(position[i] - reference_position_[i]));
+    velocity[i] += acceleration_[i] * (half * ft[i]);
+    spin[i] += angular_acceleration_[i] * (half * fr[i]);
+    position[i] += velocity[i] * dt;
+  }
+  // MODEL.md 3: an unstable run stops loudly. Even a violent but stable event (a
+  // ball squeezed out of a collapsing particle at ~100 m/s) moves a ball < 5 % of its
+  // radius per step; an unstable mode grows by a large factor per step and passes
+  // 25 % within a step or two. NaN fails the comparison too (counted, not maxed: a
+  // max would skip it). The energy budget in crush() catches what stays slower.
+  const double step_limit = 0.25 * min_radius_, step_limit2 = step_limit * step_limit / (dt * dt);
+  int too_fast = 0;
+  double max_move2 = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    too_fast += norm2(velocity[i]) <= step_limit2 ? 0 : 1;
+    const double move2 = norm2(position[i] - reference_position_[i]);
+    max_move2 = move2 > max_move2 ? move2 : max_move2;
   }
   double wall_move2 = 0;
   for (std::size_t w = 0; w < walls.size(); ++w) {
     walls[w].point += walls[w].velocity * dt;
     wall_move2 = std::max(wall_move2, norm2(walls[w].point - wall_reference_point_[w]));
   }
-  // MODEL.md 3: an unstable run stops loudly. Even a violent but stable event (a
-  // ball squeezed out of a collapsing particle at ~100 m/s) moves a ball < 5 % of its
-  // radius per step; an unstable mode grows by a large factor per step and passes
-  // 25 % within a step or two. NaN fails the comparison too. (The energy budget in
-  // crush() catches what stays slower.)
-  const double step_limit = 0.25 * min_radius_;
-  if (!(max_step2 <= step_limit * step_limit))
-    throw InstabilityError(step_, std::isfinite(max_step2)
-                                      ? "a ball moved more than 25% of the smallest radius in one step (time step " +
-                                            format_seconds(dt) + " too large?)"
-                                      : "NaN or infinite ball position/velocity");
+  if (too_fast > 0) {
+    bool finite = true;
+    for (std::size_t i = 0; i < n; ++i) finite = finite && std::isfinite(norm2(velocity[i]) + norm2(position[i]));
+    throw InstabilityError(step_, finite ? "a ball moved more than 25% of the smallest radius in one step (time step " +
+                                               format_seconds(dt) + " too large?)"
+                                         : "NaN or infinite ball position/velocity");
+  }
   time_ += dt;
   ++step_;
   if (profiling_) profile_.integration += seconds_since(t0);
@@ -382,16 +399,16 @@ void Scene::step() {
   t0 = Clock::now();
   // Damped forces at t+dt with the sign of v(t+dt/2); second half kick.
   const double beta = settings_.local_damping;
-  double twice_ke = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3 f = force[i], v = velocity[i], m = torque[i], w = spin[i];
     const double im = 1.0 / mass[i], ii = 1.0 / inertia[i];
     acceleration_[i] = Vec3{damped(f.x, v.x, beta), damped(f.y, v.y, beta), damped(f.z, v.z, beta)} * im;
     angular_acceleration_[i] = Vec3{damped(m.x, w.x, beta), damped(m.y, w.y, beta), damped(m.z, w.z, beta)} * ii;
-    if (!(flags[i] & kFixTranslation)) velocity[i] += acceleration_[i] * half;
-    if (!(flags[i] & kFixRotation)) spin[i] += angular_acceleration_[i] * half;
-    twice_ke += mass[i] * norm2(velocity[i]) + inertia[i] * norm2(spin[i]);
+    velocity[i] += acceleration_[i] * (half * ft[i]);
+    spin[i] += angular_acceleration_[i] * (half * fr[i]);
   }
+  double twice_ke = 0;
+  for (std::size_t i = 0; i < n; ++i) twice_ke += mass[i] * norm2(velocity[i]) + inertia[i] * norm2(spin[i]);
   kinetic_energy_ = 0.5 * twice_ke;
   if (profiling_) profile_.integration += seconds_since(t0);
 }

@@ -137,6 +137,8 @@ class Scene {
   };
   std::vector<PendingPair> pending_pairs_;
   bool pairs_unsorted_ = false;
+  std::vector<std::uint8_t> flags_seen_;
+  std::vector<double> free_translation_, free_rotation_;
   mutable std::vector<double> stiffness_scratch_t_, stiffness_scratch_r_;
 };
 
