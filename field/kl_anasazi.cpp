@@ -31,7 +31,9 @@ class CorrelationOperator final : public Epetra_Operator {
 public:
   CorrelationOperator(const PointSet& points, const Kernel& kernel, const Epetra_Map& map)
       : points_(points), kernel_(kernel), map_(map) {
-    // Small n: store rho once (<= 256 MiB) instead of re-evaluating the kernel per apply.
+    // n <= 11,585: store rho once (<= 1 GiB, only during setup) instead of re-evaluating
+    // the kernel per apply: block applies become one GEMM (the 1.8 mm particle, 11,000
+    // balls, fits).
     const std::size_t n = points.size();
     if (n * n * sizeof(double) <= kStoreBytes) {
       stored_.resize(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
@@ -86,7 +88,7 @@ public:
 
 private:
   static constexpr int kPanel = 128;
-  static constexpr std::size_t kStoreBytes = std::size_t{256} << 20;
+  static constexpr std::size_t kStoreBytes = std::size_t{1} << 30;
   Eigen::MatrixXd stored_;
   const PointSet& points_;
   const Kernel& kernel_;
@@ -149,7 +151,8 @@ Eigenpairs solve_largest(const PointSet& points, const Kernel& kernel, int nev) 
   pl.set("Block Size", block);
   const int num_blocks = std::min(std::max(3 * ((nev + block - 1) / block), 6), std::max(2, (n - 1) / block));
   pl.set("Num Blocks", num_blocks);
-  pl.set("Maximum Restarts", 500);
+  // A flat spectrum (small SOF) converges slowly; give up after 100 restarts and say so.
+  pl.set("Maximum Restarts", 100);
   pl.set("Convergence Tolerance", 1e-9);
   pl.set("Verbosity", static_cast<int>(Anasazi::Errors));
   // DGKS re-orthogonalises and refills rank-deficient blocks; SVQB gives up ("constraints
