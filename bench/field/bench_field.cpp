@@ -58,6 +58,12 @@ PointSet packing_points(const std::string& file, std::size_t n) {
 
 std::string packing_file;
 
+std::string jitter_text(double jitter) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "j=%.0e", jitter);
+  return buf;
+}
+
 void run_case(std::size_t n, double sof, const std::string& method, const std::string& kernel, int draws,
               bool normalize, int fd) {
   const PointSet points = packing_file.empty() ? uniform_cube_points(n, 2e-3, 2026) : packing_points(packing_file, n);
@@ -77,7 +83,7 @@ void run_case(std::size_t n, double sof, const std::string& method, const std::s
                   n, sof, method.c_str(), r.method.c_str(), r.setup_seconds, r.total_seconds, per_draw,
                   r.modes ? std::to_string(r.modes).c_str()
                           : (r.neighbours ? ("m=" + std::to_string(r.neighbours)).c_str()
-                                          : ("j=" + std::to_string(r.jitter).substr(0, 8)).c_str()),
+                                          : jitter_text(r.jitter).c_str()),
                   r.mean_variance_error, r.max_pointwise_variance_error, r.max_correlation_error, r.error_seconds,
                   r.reason.c_str());
     line = buf;
