@@ -228,9 +228,11 @@ const std::vector<Entry>& schema() {
             s.push_back(std::move(e));
         }
         s.push_back(text("field.kernel", [](Study& x) -> std::string& { return x.field.kernel; },
-                         "correlation kernel", {"gaussian", "exponential", "triangular"}));
+                         "correlation kernel (MODEL.md 4; triangular_separable: the product form, positive definite in 3-D)",
+                         {"gaussian", "exponential", "triangular", "triangular_separable"}));
         s.push_back(text("field.method", [](Study& x) -> std::string& { return x.field.method; },
-                         "field method", {"auto", "cholesky", "kl"}));
+                         "field method (field/README.md): auto picks the cheapest that meets the error targets",
+                         {"auto", "cholesky", "kl", "kl_tensor", "vecchia"}));
         s.push_back(real("field.variance_error",
                          [](Study& x) -> double& { return x.field.variance_error; }, "-",
                          "target mean variance error of the field", {0, 1, true, true}));
