@@ -150,6 +150,7 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
             row.balls = sp.ball_count();
             row.method = rep.method;
             row.modes = rep.modes;
+            row.neighbours = rep.neighbours;
             row.jitter = rep.jitter;
             row.mean_variance_error = rep.mean_variance_error;
             row.max_pointwise_variance_error = rep.max_pointwise_variance_error;
@@ -189,7 +190,8 @@ std::string field_table(const std::vector<FieldSizeRow>& rows) {
         out += fmt::format(
             "{:<{}} {:>6.3g} {:>6} {:>10} {:>9} {:>9.2e} {:>9.2e} {:>8.3f} {:>8.4f} {:>6.3f} {:>6.3f} {:>6.3f} {:>6.3f} {:>6.3f} {:>8.1f}\n",
             r.grid_label, w, r.diameter_mm, r.balls, r.method,
-            r.modes > 0 ? fmt::format("{}", r.modes) : fmt::format("{:.0e}", r.jitter),
+            r.modes > 0 ? fmt::format("{}", r.modes)
+                        : (r.neighbours > 0 ? fmt::format("nb={}", r.neighbours) : fmt::format("{:.0e}", r.jitter)),
             r.mean_variance_error, r.max_pointwise_variance_error, r.setup_seconds, r.seconds_per_draw,
             r.mean, r.cov, r.min, r.max, r.weak_fraction, r.weak_count_per_draw);
     }

@@ -18,6 +18,7 @@ struct FieldSizeRow {
     std::size_t balls = 0;
     std::string method;
     int modes = 0;
+    int neighbours = 0;  // vecchia
     double jitter = 0;
     double mean_variance_error = 0, max_pointwise_variance_error = 0;
     double setup_seconds = 0, seconds_per_draw = 0;
