@@ -12,8 +12,10 @@ namespace rftdem::dem {
 
 struct CrushSettings {
   // Quasi-static default, measured on the homogeneous 1.18 mm particle (default
-  // packing, MODEL.md 6 parameters): sigma 14.88 MPa at 0.2 m/s, 15.05 at 0.1 m/s
-  // (1.1 %), but 15.82 at 0.4 m/s (6 % from 0.2). tests/dem/test_quasi_static.cpp.
+  // packing, MODEL.md 6), sigma as the mean of three runs at time-step factors
+  // 0.75/0.8/0.85 (single runs scatter by ~2 % from round-off-level bifurcations):
+  // 0.2 m/s 15.04 +- 0.16 MPa, 0.1 m/s 14.67 +- 0.19 (2.5 %, within the noise),
+  // 0.05 m/s ~14.9; 0.4 m/s is ~7 % above 0.2. tests/dem/test_quasi_static.cpp.
   double plate_velocity_m_per_s = 0.2;
   double failure_drop_fraction = 0.5;  // failure: force below this fraction of its running maximum
   // The drop criterion is armed once the plate has moved this fraction of d, so the
