@@ -29,14 +29,14 @@ set_tests_properties(cli:missing_file cli:unknown_subcommand cli:unknown_option 
 # End to end: the whole pipeline on a tiny study.
 add_test(NAME run:determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh
          $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/determinism)
-set_tests_properties(run:determinism PROPERTIES LABELS "mpi" TIMEOUT 900)
+set_tests_properties(run:determinism PROPERTIES LABELS "mpi;app" TIMEOUT 900)
 add_test(NAME run:resume_after_kill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume.sh
          $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/resume)
-set_tests_properties(run:resume_after_kill PROPERTIES LABELS "fast" TIMEOUT 900)
+set_tests_properties(run:resume_after_kill PROPERTIES LABELS "fast;app" TIMEOUT 900)
 # The README's schema table is what `rftdem schema` prints.
 add_test(NAME readme:schema COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:rftdem>
          -DREADME=${PROJECT_SOURCE_DIR}/README.md -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_schema.cmake)
-set_tests_properties(readme:schema PROPERTIES LABELS "fast")
+set_tests_properties(readme:schema PROPERTIES LABELS "fast;app")
 # Every study definition shipped in studies/ is valid as written.
 file(GLOB shipped_studies ${PROJECT_SOURCE_DIR}/studies/*.toml)
 foreach(study ${shipped_studies})
