@@ -4,8 +4,29 @@
 #include "field/points.hpp"
 #include "field/sampler.hpp"
 
+#include <Eigen/Dense>
+
 #include <cmath>
+#include <numeric>
 #include <vector>
+
+namespace rftdem::field {
+
+// The exact correlation matrix of the points as an Eigen matrix (small n only).
+inline Eigen::MatrixXd exact_matrix(const PointSet& p, const Kernel& k) {
+  const auto c = correlation_matrix(p, k);
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      c.data(), static_cast<Eigen::Index>(p.size()), static_cast<Eigen::Index>(p.size()));
+}
+
+// Indices 0 .. n-1, for error measures over every point.
+inline std::vector<std::size_t> all_points(std::size_t n) {
+  std::vector<std::size_t> v(n);
+  std::iota(v.begin(), v.end(), std::size_t{0});
+  return v;
+}
+
+}  // namespace rftdem::field
 
 namespace rftdem::field::test {
 

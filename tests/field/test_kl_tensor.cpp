@@ -1,5 +1,6 @@
 // Separable (tensor-product) KL for the Gaussian kernel.
 #include "field/sampler_method.hpp"
+#include "support.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -8,18 +9,6 @@
 
 using namespace rftdem::field;
 
-namespace {
-Eigen::MatrixXd exact_matrix(const PointSet& p, const Kernel& k) {
-  const auto c = correlation_matrix(p, k);
-  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      c.data(), static_cast<Eigen::Index>(p.size()), static_cast<Eigen::Index>(p.size()));
-}
-std::vector<std::size_t> all_points(std::size_t n) {
-  std::vector<std::size_t> v(n);
-  std::iota(v.begin(), v.end(), std::size_t{0});
-  return v;
-}
-} // namespace
 
 TEST_CASE("kl_tensor with every mode reproduces rho (Nystrom accuracy)", "[field][kl_tensor]") {
   const PointSet p = uniform_cube_points(300, 2e-3, 31);

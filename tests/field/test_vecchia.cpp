@@ -1,5 +1,6 @@
 // Vecchia nearest-neighbour conditional sampler.
 #include "field/sampler_method.hpp"
+#include "support.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -8,18 +9,6 @@
 
 using namespace rftdem::field;
 
-namespace {
-Eigen::MatrixXd exact_matrix(const PointSet& p, const Kernel& k) {
-  const auto c = correlation_matrix(p, k);
-  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-      c.data(), static_cast<Eigen::Index>(p.size()), static_cast<Eigen::Index>(p.size()));
-}
-std::vector<std::size_t> all_points(std::size_t n) {
-  std::vector<std::size_t> v(n);
-  std::iota(v.begin(), v.end(), std::size_t{0});
-  return v;
-}
-} // namespace
 
 TEST_CASE("vecchia conditioning on all predecessors is exact", "[field][vecchia]") {
   // m >= n - 1: every conditional is the exact one, so L L^T = rho up to the 1e-10 nugget.
