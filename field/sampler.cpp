@@ -258,11 +258,6 @@ std::unique_ptr<GaussianSampler> make_sampler(const PointSet& points, const Kern
   const auto kernel = make_kernel(spec);
   auto method = settings.method == "auto" ? choose_auto(points, *kernel, settings)
                                           : build(settings.method, points, *kernel, settings);
-  // The disk cache is not implemented: the result is the same without it, only the
-  // setup is repeated, so say so instead of refusing.
-  if (!settings.cache_dir.empty())
-    method->mutable_report().reason += "; disk cache not implemented, cache_dir '" + settings.cache_dir.string() +
-                                       "' ignored (setup recomputed)";
   method->mutable_report().total_seconds = detail::seconds_since(start);
   return method;
 }

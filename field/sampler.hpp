@@ -21,7 +21,6 @@ struct SamplerSettings {
   double variance_error = 0.01;           // target: mean over points of |1 - var_i|
   double pointwise_variance_error = 0.05; // target: worst point
   double correlation_error = 0.05;        // auto's target: worst |C_ij - rho_ij| on the checked columns
-  std::filesystem::path cache_dir;        // disk cache: NOT implemented yet; a non-empty path is ignored and the report says so
   // KL methods: rescale each point's field to unit variance (removes the pointwise
   // variance error of truncation exactly; the correlation error is measured and reported).
   bool normalize_variance = false;

@@ -42,9 +42,6 @@ TEST_CASE("make_sampler fails loudly on bad input", "[field][sampler]") {
   SamplerSettings bad;
   bad.variance_error = 0;
   CHECK_THROWS_AS(make_sampler(p, KernelSpec{}, bad), std::invalid_argument);
-  SamplerSettings cached;
-  cached.cache_dir = "/tmp/rftdem-field-cache";
-  CHECK_THAT(make_sampler(p, KernelSpec{}, cached)->report().reason, Catch::Contains("cache_dir") && Catch::Contains("ignored"));
   SamplerSettings bad_corr;
   bad_corr.correlation_error = 0;
   CHECK_THROWS_AS(make_sampler(p, KernelSpec{}, bad_corr), std::invalid_argument);
