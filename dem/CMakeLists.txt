@@ -12,4 +12,5 @@ target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem PUBLIC Threads::Threads)
 # sqrt without errno lets the bond and contact kernels vectorise. IEEE semantics are
 # kept (no fast-math): NaN detection and bit-reproducibility depend on it.
-target_compile_options(dem PRIVATE -fno-math-errno)
+# -fopenmp-simd: only the `omp simd` reductions of the integrator (no OpenMP runtime).
+target_compile_options(dem PRIVATE -fno-math-errno -fopenmp-simd)

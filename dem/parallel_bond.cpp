@@ -62,13 +62,28 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       t_rx[j] = rotation_increment.x; t_ry[j] = rotation_increment.y; t_rz[j] = rotation_increment.z;
       t_tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
     }
+    // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
+    // contact shear force) carried into the new contact plane by one shared rotation
+#pragma GCC ivdep
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
+      const CarryRotation r(Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      const Vec3 fs = r.apply(Vec3{fsx[k], fsy[k], fsz[k]}, nrm);
+      const Vec3 mb = r.apply(Vec3{mbx[k], mby[k], mbz[k]}, nrm);
+      const Vec3 cfs = r.apply(Vec3{cfsx[k], cfsy[k], cfsz[k]}, nrm);
+      fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
+      mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
+      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
+      nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
+    }
+    // (3) the bond law
 #pragma GCC ivdep
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
       const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]}, rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
-      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};
-      carry_tangential_pair(fs, mb, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};  // carried in pass (2)
       const double f_normal = kn[k] * (t_dist[j] - rest[k]);
       fs -= shear_increment * ks[k];
       const double twist_increment = dot(rotation_increment, nrm);
@@ -96,21 +111,19 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       otax[j] = ta.x; otay[j] = ta.y; otaz[j] = ta.z;
       otbx[j] = tb.x; otby[j] = tb.y; otbz[j] = tb.z;
     }
-    // (3) the pair's linear contact (compression only), on the same kinematics; it
+    // (4) the pair's linear contact (compression only), on the same kinematics; it
     // also acts in the step its bond fails
 #pragma GCC ivdep
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
-      Vec3 cfs{cfsx[k], cfsy[k], cfsz[k]}, unused{};
-      carry_tangential_pair(cfs, unused, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      Vec3 cfs{cfsx[k], cfsy[k], cfsz[k]};  // carried in pass (2)
       bool slide;
       const double overlap = csum[k] - t_dist[j];
       const double fn_contact = LinearContact::apply(ckn[k], cks[k], cmu[k], overlap, ctouch[k],
                                                      Vec3{t_sx[j], t_sy[j], t_sz[j]}, cfs, slide);
       cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
       ctouch[k] = overlap > 0 ? 1.0 : 0.0;
-      nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
       const Vec3 fc = nrm * fn_contact + cfs;
       const Vec3 n_cross_c = cross(nrm, cfs);
       ofx[j] += fc.x; ofy[j] += fc.y; ofz[j] += fc.z;

@@ -25,7 +25,7 @@ std::string format_seconds(double s) {
 }
 
 inline double damped(double f, double v, double beta) {
-  return f - beta * std::abs(f) * (v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0));
+  return f - beta * std::abs(f) * ((v > 0 ? 1.0 : 0.0) - (v < 0 ? 1.0 : 0.0));
 }
 }  // namespace
 
@@ -101,6 +101,7 @@ void Scene::prepare() {
   wall_sliding_.assign(walls.size(), std::vector<std::uint8_t>(n, 0));
   wall_candidates_.assign(walls.size(), {});
   breaks.reserve(bond_params_.size());  // at most one event per bond: no allocation when they break
+  refresh_ball_factors();
   prepared_ = true;
   rebuild_neighbours();
   // Forces at the initial state (no increment), so the first half kick is consistent.
@@ -341,28 +342,47 @@ void Scene::compute_forces(double dt) {
   if (profiling_) profile_.walls += seconds_since(t0);
 }
 
+void Scene::refresh_ball_factors() {
+  // Per component (3 per ball), so the integration loops run over flat arrays.
+  const std::size_t n = position.size();
+  flags_seen_ = flags;
+  free_translation_.resize(3 * n);
+  free_rotation_.resize(3 * n);
+  inverse_mass_.resize(3 * n);
+  inverse_inertia_.resize(3 * n);
+  mass3_.resize(3 * n);
+  inertia3_.resize(3 * n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t c = 0; c < 3; ++c) {
+      free_translation_[3 * i + c] = (flags[i] & kFixTranslation) ? 0.0 : 1.0;
+      free_rotation_[3 * i + c] = (flags[i] & kFixRotation) ? 0.0 : 1.0;
+      inverse_mass_[3 * i + c] = 1.0 / mass[i];
+      inverse_inertia_[3 * i + c] = 1.0 / inertia[i];
+      mass3_[3 * i + c] = mass[i];
+      inertia3_[3 * i + c] = inertia[i];
+    }
+}
+
 void Scene::step() {
   if (!prepared_) prepare();
   auto t0 = Clock::now();
-  const std::size_t n = position.size();
+  const std::size_t n = position.size(), n3 = 3 * n;
   const double dt = dt_, half = 0.5 * dt;
   // Prescribed motion as multipliers (1 free, 0 fixed), so the loops are branch-free.
-  if (flags != flags_seen_) {
-    flags_seen_ = flags;
-    free_translation_.resize(n);
-    free_rotation_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      free_translation_[i] = (flags[i] & kFixTranslation) ? 0.0 : 1.0;
-      free_rotation_[i] = (flags[i] & kFixRotation) ? 0.0 : 1.0;
-    }
-  }
+  if (flags != flags_seen_) refresh_ball_factors();
   const double* __restrict ft = free_translation_.data();
   const double* __restrict fr = free_rotation_.data();
+  double* __restrict x = &position[0].x;
+  double* __restrict v = &velocity[0].x;
+  double* __restrict w = &spin[0].x;
+  const double* __restrict acc = &acceleration_[0].x;
+  const double* __restrict aacc = &angular_acceleration_[0].x;
   // Velocity Verlet: half kick with a(t), drift.
-  for (std::size_t i = 0; i < n; ++i) {
-    velocity[i] += acceleration_[i] * (half * ft[i]);
-    spin[i] += angular_acceleration_[i] * (half * fr[i]);
-    position[i] += velocity[i] * dt;
+#pragma omp simd
+  for (std::size_t q = 0; q < n3; ++q) {
+    v[q] += acc[q] * (half * ft[q]);
+    w[q] += aacc[q] * (half * fr[q]);
+    x[q] += v[q] * dt;
   }
   // MODEL.md 3: an unstable run stops loudly. Even a violent but stable event (a
   // ball squeezed out of a collapsing particle at ~100 m/s) moves a ball < 5 % of its
@@ -372,15 +392,19 @@ void Scene::step() {
   const double step_limit = 0.25 * min_radius_, step_limit2 = step_limit * step_limit / (dt * dt);
   int too_fast = 0;
   double max_move2 = 0;
+  const double* __restrict ref = &reference_position_[0].x;
+#pragma omp simd reduction(+ : too_fast) reduction(max : max_move2)
   for (std::size_t i = 0; i < n; ++i) {
-    too_fast += norm2(velocity[i]) <= step_limit2 ? 0 : 1;
-    const double move2 = norm2(position[i] - reference_position_[i]);
+    const double v2 = v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
+    too_fast += v2 <= step_limit2 ? 0 : 1;
+    const double dx = x[3 * i] - ref[3 * i], dy = x[3 * i + 1] - ref[3 * i + 1], dz = x[3 * i + 2] - ref[3 * i + 2];
+    const double move2 = dx * dx + dy * dy + dz * dz;
     max_move2 = move2 > max_move2 ? move2 : max_move2;
   }
   double wall_move2 = 0;
-  for (std::size_t w = 0; w < walls.size(); ++w) {
-    walls[w].point += walls[w].velocity * dt;
-    wall_move2 = std::max(wall_move2, norm2(walls[w].point - wall_reference_point_[w]));
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    walls[k].point += walls[k].velocity * dt;
+    wall_move2 = std::max(wall_move2, norm2(walls[k].point - wall_reference_point_[k]));
   }
   if (too_fast > 0) {
     bool finite = true;
@@ -397,18 +421,30 @@ void Scene::step() {
   else if (step_ % kTimeStepRefreshSteps == 0) refresh_time_step();
   compute_forces(dt);
   t0 = Clock::now();
-  // Damped forces at t+dt with the sign of v(t+dt/2); second half kick.
+  // Damped forces at t+dt with the sign of v(t+dt/2) (MODEL.md 3); second half kick;
+  // kinetic energy.
   const double beta = settings_.local_damping;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 f = force[i], v = velocity[i], m = torque[i], w = spin[i];
-    const double im = 1.0 / mass[i], ii = 1.0 / inertia[i];
-    acceleration_[i] = Vec3{damped(f.x, v.x, beta), damped(f.y, v.y, beta), damped(f.z, v.z, beta)} * im;
-    angular_acceleration_[i] = Vec3{damped(m.x, w.x, beta), damped(m.y, w.y, beta), damped(m.z, w.z, beta)} * ii;
-    velocity[i] += acceleration_[i] * (half * ft[i]);
-    spin[i] += angular_acceleration_[i] * (half * fr[i]);
-  }
+  const double* __restrict f = &force[0].x;
+  const double* __restrict m = &torque[0].x;
+  const double* __restrict im = inverse_mass_.data();
+  const double* __restrict ii = inverse_inertia_.data();
+  double* __restrict acc_out = &acceleration_[0].x;
+  double* __restrict aacc_out = &angular_acceleration_[0].x;
+  const double* __restrict mq = mass3_.data();
+  const double* __restrict iq = inertia3_.data();
   double twice_ke = 0;
-  for (std::size_t i = 0; i < n; ++i) twice_ke += mass[i] * norm2(velocity[i]) + inertia[i] * norm2(spin[i]);
+#pragma omp simd reduction(+ : twice_ke)
+  for (std::size_t q = 0; q < n3; ++q) {
+    const double a = damped(f[q], v[q], beta) * im[q];
+    const double b = damped(m[q], w[q], beta) * ii[q];
+    acc_out[q] = a;
+    aacc_out[q] = b;
+    const double vq = v[q] + a * (half * ft[q]);
+    const double wq = w[q] + b * (half * fr[q]);
+    v[q] = vq;
+    w[q] = wq;
+    twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
+  }
   kinetic_energy_ = 0.5 * twice_ke;
   if (profiling_) profile_.integration += seconds_since(t0);
 }

@@ -50,27 +50,35 @@ inline Vec3 carry_with(const Vec3& x, const Vec3& w, double c, double k, const V
   return t - n_new * dot(t, n_new);
 }
 
+// The rotation coefficients of carry_tangential, computed once per contact and shared
+// by the vectors it carries (one division for both 1/(1+c) and 1/(1+h^2)).
+struct CarryRotation {
+  Vec3 w;
+  double c, k, a, b;
+  CarryRotation(const Vec3& n_old, const Vec3& n_new, double twist_rad) {
+    c = dot(n_old, n_new);
+    w = cross(n_old, n_new);
+    const double h = 0.5 * twist_rad, hh = 1.0 + h * h, cc = 1.0 + c;
+    const double q = 1.0 / (cc * hh);
+    k = q * hh;  // 1/(1+c)
+    const double inv = q * cc;  // 1/(1+h^2)
+    a = (1.0 - h * h) * inv;
+    b = 2.0 * h * inv;
+  }
+  Vec3 apply(const Vec3& x, const Vec3& n_new) const { return carry_with(x, w, c, k, n_new, a, b); }
+};
+
 inline void carry_tangential_pair(Vec3& u, Vec3& v, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
-  const double c = dot(n_old, n_new);
-  const Vec3 w = cross(n_old, n_new);
-  const double k = 1.0 / (1.0 + c);
-  const double h = 0.5 * twist_rad;
-  const double inv = 1.0 / (1.0 + h * h);
-  const double a = (1.0 - h * h) * inv, b = 2.0 * h * inv;
-  u = carry_with(u, w, c, k, n_new, a, b);
-  v = carry_with(v, w, c, k, n_new, a, b);
+  const CarryRotation r(n_old, n_new, twist_rad);
+  u = r.apply(u, n_new);
+  v = r.apply(v, n_new);
 }
 
 inline void carry_tangential_triple(Vec3& u, Vec3& v, Vec3& x, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
-  const double c = dot(n_old, n_new);
-  const Vec3 w = cross(n_old, n_new);
-  const double k = 1.0 / (1.0 + c);
-  const double h = 0.5 * twist_rad;
-  const double inv = 1.0 / (1.0 + h * h);
-  const double a = (1.0 - h * h) * inv, b = 2.0 * h * inv;
-  u = carry_with(u, w, c, k, n_new, a, b);
-  v = carry_with(v, w, c, k, n_new, a, b);
-  x = carry_with(x, w, c, k, n_new, a, b);
+  const CarryRotation r(n_old, n_new, twist_rad);
+  u = r.apply(u, n_new);
+  v = r.apply(v, n_new);
+  x = r.apply(x, n_new);
 }
 
 }  // namespace rftdem::dem
