@@ -13,7 +13,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   const int n = static_cast<int>(B.size());
   const std::int64_t* __restrict ia3 = B.a3.data();
   const std::int64_t* __restrict ib3 = B.b3.data();
-  double* __restrict fn = B.fn.data();
   double* __restrict fsx = B.fsx.data(); double* __restrict fsy = B.fsy.data(); double* __restrict fsz = B.fsz.data();
   double* __restrict mt = B.mt.data();
   double* __restrict mbx = B.mbx.data(); double* __restrict mby = B.mby.data(); double* __restrict mbz = B.mbz.data();
@@ -28,7 +27,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   const double* __restrict ckn = B.ckn.data(); const double* __restrict cks = B.cks.data();
   const double* __restrict cmu = B.cmu.data(); const double* __restrict csum = B.csum.data();
   double* __restrict cfsx = B.cfsx.data(); double* __restrict cfsy = B.cfsy.data(); double* __restrict cfsz = B.cfsz.data();
-  double* __restrict ctouch = B.ctouch.data();
   int failures = 0;
   // Three passes per block of bonds, so each loop keeps few enough values live to stay
   // in registers: (1) gathers and kinematics, (2) the bond law, (3) the linear contact. The block's temporaries
@@ -98,7 +96,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       fail[k] = static_cast<std::uint8_t>(tension + 2.0 * shear);
       failures += static_cast<int>(tension + shear);
       const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
-      fn[k] = f_normal;
       fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
       mt[k] = m_twist;
       mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
@@ -120,25 +117,37 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       Vec3 cfs{cfsx[k], cfsy[k], cfsz[k]};  // carried in pass (2)
       bool slide;
       const double overlap = csum[k] - t_dist[j];
-      const double fn_contact = LinearContact::apply(ckn[k], cks[k], cmu[k], overlap, ctouch[k],
+      // was_touching = 1: the stored shear force is already zero if the pair did not touch
+      const double fn_contact = LinearContact::apply(ckn[k], cks[k], cmu[k], overlap, 1.0,
                                                      Vec3{t_sx[j], t_sy[j], t_sz[j]}, cfs, slide);
       cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
-      ctouch[k] = overlap > 0 ? 1.0 : 0.0;
       const Vec3 fc = nrm * fn_contact + cfs;
       const Vec3 n_cross_c = cross(nrm, cfs);
       ofx[j] += fc.x; ofy[j] += fc.y; ofz[j] += fc.z;
       otax[j] -= t_la[j] * n_cross_c.x; otay[j] -= t_la[j] * n_cross_c.y; otaz[j] -= t_la[j] * n_cross_c.z;
       otbx[j] -= t_lb[j] * n_cross_c.x; otby[j] -= t_lb[j] * n_cross_c.y; otbz[j] -= t_lb[j] * n_cross_c.z;
     }
-    // scatter (not vectorisable: balls repeat)
+    // scatter (not vectorisable: balls repeat). Carving lists each bond under its
+    // smaller ball, so runs of slots share ball a: its sums stay in registers for the
+    // run instead of a load-add-store chain through memory per slot.
+    std::int64_t run_a = ia3[base];
+    double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
       const std::int64_t a3 = ia3[k], b3 = ib3[k];
+      if (a3 != run_a) {
+        force[run_a] += sfx; force[run_a + 1] += sfy; force[run_a + 2] += sfz;
+        torque[run_a] += stx; torque[run_a + 1] += sty; torque[run_a + 2] += stz;
+        run_a = a3;
+        sfx = sfy = sfz = stx = sty = stz = 0;
+      }
+      sfx -= ofx[j]; sfy -= ofy[j]; sfz -= ofz[j];
+      stx += otax[j]; sty += otay[j]; stz += otaz[j];
       force[b3] += ofx[j]; force[b3 + 1] += ofy[j]; force[b3 + 2] += ofz[j];
-      force[a3] -= ofx[j]; force[a3 + 1] -= ofy[j]; force[a3 + 2] -= ofz[j];
-      torque[a3] += otax[j]; torque[a3 + 1] += otay[j]; torque[a3 + 2] += otaz[j];
       torque[b3] += otbx[j]; torque[b3 + 1] += otby[j]; torque[b3 + 2] += otbz[j];
     }
+    force[run_a] += sfx; force[run_a + 1] += sfy; force[run_a + 2] += sfz;
+    torque[run_a] += stx; torque[run_a + 1] += sty; torque[run_a + 2] += stz;
   }
   return failures;
 }

@@ -114,19 +114,21 @@ struct ParallelBond {
     std::vector<double> kn, ks, kb, kt, rest, half_radius_difference, inv_area, bend_stress, twist_stress, tensile,
         cohesion, tan_phi;
     // state
-    std::vector<double> fn, fsx, fsy, fsz, mt, mbx, mby, mbz, nx, ny, nz;
+    // (the normal force is not stored: in total form it follows from the distance, state())
+    std::vector<double> fsx, fsy, fsz, mt, mbx, mby, mbz, nx, ny, nz;
     // the pair's linear contact, which acts in parallel in compression (MODEL.md 2):
-    // computed here on the bond's kinematics, so a bonded pair is visited once
-    std::vector<double> ckn, cks, cmu, csum, cfsx, cfsy, cfsz, ctouch;
+    // computed here on the bond's kinematics, so a bonded pair is visited once. Its
+    // shear force is zero whenever the pair did not touch in the last step, so no
+    // touching flag is needed.
+    std::vector<double> ckn, cks, cmu, csum, cfsx, cfsy, cfsz;
     // per-step output: failure (0 none, 1 tension, 2 shear)
     std::vector<std::uint8_t> failure;
 
     std::size_t size() const { return a.size(); }
     template <class F> void for_each_array(F&& f) {
       for (auto* v : {&kn, &ks, &kb, &kt, &rest, &half_radius_difference, &inv_area, &bend_stress, &twist_stress,
-                      &tensile, &cohesion, &tan_phi, &fn, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz,
-                      &ckn, &cks, &cmu, &csum, &cfsx, &cfsy, &cfsz,
-                      &ctouch})
+                      &tensile, &cohesion, &tan_phi, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz,
+                      &ckn, &cks, &cmu, &csum, &cfsx, &cfsy, &cfsz})
         f(*v);
     }
     void push(int ball_a, int ball_b, int bond_id, double radius_a, double radius_b, const Params& p,
@@ -135,7 +137,7 @@ struct ParallelBond {
       cks.push_back(contact.shear_stiffness_n_per_m);
       cmu.push_back(contact.friction_coefficient);
       csum.push_back(radius_a + radius_b);
-      for (auto* v : {&cfsx, &cfsy, &cfsz, &ctouch}) v->push_back(0.0);
+      for (auto* v : {&cfsx, &cfsy, &cfsz}) v->push_back(0.0);
       a.push_back(ball_a);
       b.push_back(ball_b);
       a3.push_back(3 * static_cast<std::int64_t>(ball_a));
@@ -153,7 +155,6 @@ struct ParallelBond {
       tensile.push_back(p.tensile_strength_pa);
       cohesion.push_back(p.cohesion_pa);
       tan_phi.push_back(p.tan_friction);
-      fn.push_back(s.normal_force_n);
       fsx.push_back(s.shear_force.x); fsy.push_back(s.shear_force.y); fsz.push_back(s.shear_force.z);
       mt.push_back(s.twist_moment_nm);
       mbx.push_back(s.bending_moment.x); mby.push_back(s.bending_moment.y); mbz.push_back(s.bending_moment.z);
@@ -162,9 +163,10 @@ struct ParallelBond {
     }
     LinearContact::Params contact_params(std::size_t i) const { return {ckn[i], cks[i], cmu[i]}; }
     Vec3 contact_shear_force(std::size_t i) const { return {cfsx[i], cfsy[i], cfsz[i]}; }
-    State state(std::size_t i) const {
+    // distance_m: the current centre distance (the normal force is k_n A (d - d0))
+    State state(std::size_t i, double distance_m) const {
       State s;
-      s.normal_force_n = fn[i];
+      s.normal_force_n = kn[i] * (distance_m - rest[i]);
       s.shear_force = {fsx[i], fsy[i], fsz[i]};
       s.twist_moment_nm = mt[i];
       s.bending_moment = {mbx[i], mby[i], mbz[i]};

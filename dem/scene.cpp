@@ -284,14 +284,15 @@ void Scene::compute_forces(double dt) {
     for (std::size_t k = 0; k < bonds_.size(); ++k) {
       if (!bonds_.failure[k]) continue;
       const int id = bonds_.id[k], a = bonds_.a[k];
-      const ParallelBond::State st = bonds_.state(k);
       const double dist = norm(position[bonds_.b[k]] - position[a]);
+      const ParallelBond::State st = bonds_.state(k, dist);
       const Vec3 contact_point = position[a] + st.normal * (0.5 * dist + bonds_.half_radius_difference[k]);
       breaks.push_back({step_, time_, contact_point, bonds_.failure[k] == 1, id});
       broken_state_[id] = st;
       slot_of_[id] = -1;
+      const double touching = bonds_.csum[k] > dist ? 1.0 : 0.0;  // as the kernel saw it this step
       pending_pairs_.push_back({a, bonds_.b[k], bonds_.contact_params(k), bonds_.contact_shear_force(k), st.normal,
-                                bonds_.ctouch[k]});
+                                touching});
     }
     bonds_.remove_failed();
     for (std::size_t k = 0; k < bonds_.size(); ++k) slot_of_[bonds_.id[k]] = static_cast<int>(k);
@@ -459,8 +460,9 @@ double Scene::kinetic_energy() const {
 double Scene::strain_energy() const {
   double e = 0;
   for (std::size_t k = 0; k < bonds_.size(); ++k) {
-    e += ParallelBond::strain_energy(bond_params_[bonds_.id[k]], bonds_.state(k));
-    const double overlap = bonds_.csum[k] - norm(position[bonds_.b[k]] - position[bonds_.a[k]]);
+    const double dist = norm(position[bonds_.b[k]] - position[bonds_.a[k]]);
+    e += ParallelBond::strain_energy(bond_params_[bonds_.id[k]], bonds_.state(k, dist));
+    const double overlap = bonds_.csum[k] - dist;
     if (overlap > 0) e += LinearContact::strain_energy(bonds_.contact_params(k), overlap, bonds_.contact_shear_force(k));
   }
   for (std::size_t k = 0; k < pairs_.size(); ++k) {

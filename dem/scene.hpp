@@ -75,7 +75,8 @@ class Scene {
   bool bond_intact(int k) const { return slot_of_[k] >= 0; }
   // The current state of bond k (its state at the step it broke, if broken).
   ParallelBond::State bond_state(int k) const {
-    return slot_of_[k] >= 0 ? bonds_.state(static_cast<std::size_t>(slot_of_[k])) : broken_state_[k];
+    return slot_of_[k] >= 0 ? bonds_.state(static_cast<std::size_t>(slot_of_[k]), norm(position[bond_b_[k]] - position[bond_a_[k]]))
+                            : broken_state_[k];
   }
   const ParallelBond::Params& bond_params(int k) const { return bond_params_[k]; }
   int bond_ball_a(int k) const { return bond_a_[k]; }
