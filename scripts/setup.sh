@@ -15,6 +15,7 @@ PACKAGES=(
   libnlopt-cxx-dev
   catch2 libtomlplusplus-dev libcli11-dev libfmt-dev libspdlog-dev
   python3 python3-matplotlib python3-h5py python3-numpy
+  python3-vtk9  # VTK's own reader checks the VTK output (tests/app/check_vtk.py)
 )
 
 missing=()

@@ -33,6 +33,10 @@ set_tests_properties(run:determinism PROPERTIES LABELS "mpi;app" TIMEOUT 900)
 add_test(NAME run:resume_after_kill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume.sh
          $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/resume)
 set_tests_properties(run:resume_after_kill PROPERTIES LABELS "fast;app" TIMEOUT 900)
+# The VTK output reads back through VTK's legacy reader (ParaView's), arrays and all.
+add_test(NAME run:vtk_readback COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.sh
+         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/vtk_readback)
+set_tests_properties(run:vtk_readback PROPERTIES LABELS "fast;app" TIMEOUT 600)
 # The README's schema table is what `rftdem schema` prints.
 add_test(NAME readme:schema COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:rftdem>
          -DREADME=${PROJECT_SOURCE_DIR}/README.md -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_schema.cmake)
