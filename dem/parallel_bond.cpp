@@ -19,13 +19,13 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   double* __restrict nx = B.nx.data(); double* __restrict ny = B.ny.data(); double* __restrict nz = B.nz.data();
   std::uint8_t* __restrict fail = B.failure.data();
   const double* __restrict kn = B.kn.data(); const double* __restrict ks = B.ks.data();
-  const double* __restrict kb = B.kb.data(); const double* __restrict kt = B.kt.data();
+  const double* __restrict quarter_r2 = B.quarter_r2.data();
   const double* __restrict rest = B.rest.data(); const double* __restrict hrd = B.half_radius_difference.data();
   const double* __restrict inv_area = B.inv_area.data(); const double* __restrict bend_stress = B.bend_stress.data();
-  const double* __restrict twist_stress = B.twist_stress.data(); const double* __restrict tensile = B.tensile.data();
+  const double* __restrict tensile = B.tensile.data();
   const double* __restrict cohesion = B.cohesion.data(); const double* __restrict tan_phi = B.tan_phi.data();
-  const double* __restrict ckn = B.ckn.data(); const double* __restrict cks = B.cks.data();
-  const double* __restrict cmu = B.cmu.data(); const double* __restrict csum = B.csum.data();
+  const double* __restrict ckn = B.ckn.data(); const double* __restrict csum = B.csum.data();
+  const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
   double* __restrict cfsx = B.cfsx.data(); double* __restrict cfsy = B.cfsy.data(); double* __restrict cfsz = B.cfsz.data();
   int failures = 0;
   // Three passes per block of bonds, so each loop keeps few enough values live to stay
@@ -35,8 +35,8 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   // outputs of the block (force on B, torques on A and B), scattered at the block's end
   alignas(64) double ofx[kBlock], ofy[kBlock], ofz[kBlock], otax[kBlock], otay[kBlock], otaz[kBlock], otbx[kBlock],
       otby[kBlock], otbz[kBlock];
-  alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_dist[kBlock], t_la[kBlock], t_lb[kBlock];
-  alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_rx[kBlock], t_ry[kBlock], t_rz[kBlock], t_tw[kBlock];
+  alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_dist[kBlock];
+  alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_rx[kBlock], t_ry[kBlock], t_rz[kBlock], t_tw[kBlock], t_fc[kBlock];
   for (int base = 0; base < n; base += kBlock) {
     const int m = std::min(kBlock, n - base);
 #pragma GCC ivdep
@@ -55,7 +55,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
       const Vec3 rotation_increment = (wb - wa) * dt;
       t_nx[j] = nrm.x; t_ny[j] = nrm.y; t_nz[j] = nrm.z;
-      t_dist[j] = dist; t_la[j] = la; t_lb[j] = lb;
+      t_dist[j] = dist;
       t_sx[j] = shear_increment.x; t_sy[j] = shear_increment.y; t_sz[j] = shear_increment.z;
       t_rx[j] = rotation_increment.x; t_ry[j] = rotation_increment.y; t_rz[j] = rotation_increment.z;
       t_tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
@@ -75,7 +75,20 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
       nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
     }
-    // (3) the bond law
+    // (3) the pair's linear contact (compression only), on the same kinematics; it
+    // also acts in the step its bond fails. Its shear force goes back to the state, its
+    // normal force to t_fc; pass (4) adds both to the bond's.
+#pragma GCC ivdep
+    for (int j = 0; j < m; ++j) {
+      const int k = base + j;
+      Vec3 cfs{cfsx[k], cfsy[k], cfsz[k]};  // carried in pass (2)
+      bool slide;
+      // was_touching = 1: the stored shear force is already zero if the pair did not touch
+      t_fc[j] = LinearContact::apply(ckn[k], ckn[k] * shear_per_normal, friction, csum[k] - t_dist[j], 1.0, Vec3{t_sx[j], t_sy[j], t_sz[j]},
+                                     cfs, slide);
+      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
+    }
+    // (4) the bond law; the outputs sum the bond and its pair's contact
 #pragma GCC ivdep
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
@@ -85,11 +98,11 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const double f_normal = kn[k] * (t_dist[j] - rest[k]);
       fs -= shear_increment * ks[k];
       const double twist_increment = dot(rotation_increment, nrm);
-      const double m_twist = mt[k] - kt[k] * twist_increment;
-      mb -= (rotation_increment - nrm * twist_increment) * kb[k];
+      const double m_twist = mt[k] - ks[k] * (2.0 * quarter_r2[k]) * twist_increment;  // k_s J
+      mb -= (rotation_increment - nrm * twist_increment) * (kn[k] * quarter_r2[k]);   // k_n I
       // MODEL.md 2 stresses and failure
       const double sigma = f_normal * inv_area[k] + bend_stress[k] * std::sqrt(dot(mb, mb));
-      const double tau = std::sqrt(dot(fs, fs)) * inv_area[k] + twist_stress[k] * std::abs(m_twist);
+      const double tau = std::sqrt(dot(fs, fs)) * inv_area[k] + 0.5 * bend_stress[k] * std::abs(m_twist);
       // (arithmetic rather than || so that the loop stays branch-free and vectorises)
       const double tension = sigma > tensile[k] ? 1.0 : 0.0;
       const double shear = (1.0 - tension) * (tau > cohesion[k] - sigma * tan_phi[k] ? 1.0 : 0.0);
@@ -99,33 +112,17 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
       mt[k] = m_twist;
       mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
-      const Vec3 fb = (fs - nrm * f_normal) * bond_on;         // on B
-      const Vec3 moment = (mb + nrm * m_twist) * bond_on;      // on B
-      const Vec3 n_cross_fs = cross(nrm, fs) * bond_on;
-      const Vec3 tb = moment - n_cross_fs * t_lb[j];   // + (-lb n) x F_s
-      const Vec3 ta = -moment - n_cross_fs * t_la[j];  // - (la n) x F_s
+      // on B: tangential T = bond shear + contact shear, normal (F_c - F_n) n
+      const Vec3 tangential = fs * bond_on + Vec3{cfsx[k], cfsy[k], cfsz[k]};
+      const Vec3 fb = tangential + nrm * (t_fc[j] - f_normal * bond_on);
+      const Vec3 moment = (mb + nrm * m_twist) * bond_on;  // on B
+      const Vec3 n_cross_t = cross(nrm, tangential);
+      const double la = 0.5 * t_dist[j] + hrd[k], lb = 0.5 * t_dist[j] - hrd[k];  // arms, as in pass (1)
+      const Vec3 tb = moment - n_cross_t * lb;   // + (-lb n) x T
+      const Vec3 ta = -moment - n_cross_t * la;  // - (la n) x T
       ofx[j] = fb.x; ofy[j] = fb.y; ofz[j] = fb.z;
       otax[j] = ta.x; otay[j] = ta.y; otaz[j] = ta.z;
       otbx[j] = tb.x; otby[j] = tb.y; otbz[j] = tb.z;
-    }
-    // (4) the pair's linear contact (compression only), on the same kinematics; it
-    // also acts in the step its bond fails
-#pragma GCC ivdep
-    for (int j = 0; j < m; ++j) {
-      const int k = base + j;
-      const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
-      Vec3 cfs{cfsx[k], cfsy[k], cfsz[k]};  // carried in pass (2)
-      bool slide;
-      const double overlap = csum[k] - t_dist[j];
-      // was_touching = 1: the stored shear force is already zero if the pair did not touch
-      const double fn_contact = LinearContact::apply(ckn[k], cks[k], cmu[k], overlap, 1.0,
-                                                     Vec3{t_sx[j], t_sy[j], t_sz[j]}, cfs, slide);
-      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
-      const Vec3 fc = nrm * fn_contact + cfs;
-      const Vec3 n_cross_c = cross(nrm, cfs);
-      ofx[j] += fc.x; ofy[j] += fc.y; ofz[j] += fc.z;
-      otax[j] -= t_la[j] * n_cross_c.x; otay[j] -= t_la[j] * n_cross_c.y; otaz[j] -= t_la[j] * n_cross_c.z;
-      otbx[j] -= t_lb[j] * n_cross_c.x; otby[j] -= t_lb[j] * n_cross_c.y; otbz[j] -= t_lb[j] * n_cross_c.z;
     }
     // scatter (not vectorisable: balls repeat). Carving lists each bond under its
     // smaller ball, so runs of slots share ball a: its sums stay in registers for the

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <stdexcept>
 #include <vector>
 
 #include "dem/linear_contact.hpp"
@@ -111,8 +112,10 @@ struct ParallelBond {
     std::vector<int> a, b, id;  // balls and the bond's index in the scene
     std::vector<std::int64_t> a3, b3;  // 3 a, 3 b: 64-bit offsets into the xyz arrays (keeps the kernel at one vector width)
     // parameters
-    std::vector<double> kn, ks, kb, kt, rest, half_radius_difference, inv_area, bend_stress, twist_stress, tensile,
-        cohesion, tan_phi;
+    // (bending and twist stiffness follow as k_n A R^2/4 and k_s A R^2/2: one array
+    // quarter_r2 = R^2/4 instead of two)
+    std::vector<double> kn, ks, quarter_r2, rest, half_radius_difference, inv_area, bend_stress, tensile, cohesion,
+        tan_phi;  // (the twist stress factor beta R / J is bend_stress / 2: J = 2 I)
     // state
     // (the normal force is not stored: in total form it follows from the distance, state())
     std::vector<double> fsx, fsy, fsz, mt, mbx, mby, mbz, nx, ny, nz;
@@ -120,22 +123,30 @@ struct ParallelBond {
     // computed here on the bond's kinematics, so a bonded pair is visited once. Its
     // shear force is zero whenever the pair did not touch in the last step, so no
     // touching flag is needed.
-    std::vector<double> ckn, cks, cmu, csum, cfsx, cfsy, cfsz;
+    std::vector<double> ckn, csum, cfsx, cfsy, cfsz;
+    // shared by every bonded pair (one ball stiffness ratio and friction per scene)
+    double contact_shear_per_normal = 0, contact_friction = 0;
     // per-step output: failure (0 none, 1 tension, 2 shear)
     std::vector<std::uint8_t> failure;
 
     std::size_t size() const { return a.size(); }
     template <class F> void for_each_array(F&& f) {
-      for (auto* v : {&kn, &ks, &kb, &kt, &rest, &half_radius_difference, &inv_area, &bend_stress, &twist_stress,
+      for (auto* v : {&kn, &ks, &quarter_r2, &rest, &half_radius_difference, &inv_area, &bend_stress,
                       &tensile, &cohesion, &tan_phi, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz,
-                      &ckn, &cks, &cmu, &csum, &cfsx, &cfsy, &cfsz})
+                      &ckn, &csum, &cfsx, &cfsy, &cfsz})
         f(*v);
     }
     void push(int ball_a, int ball_b, int bond_id, double radius_a, double radius_b, const Params& p,
               const State& s, const LinearContact::Params& contact) {
+      const double shear_per_normal = contact.shear_stiffness_n_per_m / contact.normal_stiffness_n_per_m;
+      if (a.empty()) {
+        contact_shear_per_normal = shear_per_normal;
+        contact_friction = contact.friction_coefficient;
+      } else if (std::abs(shear_per_normal / contact_shear_per_normal - 1) > 1e-12 ||
+                 contact.friction_coefficient != contact_friction) {
+        throw std::invalid_argument("ParallelBond::Batch: bonded pairs must share one contact stiffness ratio and friction");
+      }
       ckn.push_back(contact.normal_stiffness_n_per_m);
-      cks.push_back(contact.shear_stiffness_n_per_m);
-      cmu.push_back(contact.friction_coefficient);
       csum.push_back(radius_a + radius_b);
       for (auto* v : {&cfsx, &cfsy, &cfsz}) v->push_back(0.0);
       a.push_back(ball_a);
@@ -145,13 +156,11 @@ struct ParallelBond {
       id.push_back(bond_id);
       kn.push_back(p.normal_stiffness_n_per_m);
       ks.push_back(p.shear_stiffness_n_per_m);
-      kb.push_back(p.bending_stiffness_nm_per_rad);
-      kt.push_back(p.twist_stiffness_nm_per_rad);
+      quarter_r2.push_back(0.25 * p.radius_m * p.radius_m);
       rest.push_back(p.rest_distance_m);
       half_radius_difference.push_back(0.5 * (radius_a - radius_b));
       inv_area.push_back(p.inverse_area_per_m2);
       bend_stress.push_back(p.bending_stress_per_nm);
-      twist_stress.push_back(p.twist_stress_per_nm);
       tensile.push_back(p.tensile_strength_pa);
       cohesion.push_back(p.cohesion_pa);
       tan_phi.push_back(p.tan_friction);
@@ -161,7 +170,9 @@ struct ParallelBond {
       nx.push_back(s.normal.x); ny.push_back(s.normal.y); nz.push_back(s.normal.z);
       failure.push_back(0);
     }
-    LinearContact::Params contact_params(std::size_t i) const { return {ckn[i], cks[i], cmu[i]}; }
+    LinearContact::Params contact_params(std::size_t i) const {
+      return {ckn[i], ckn[i] * contact_shear_per_normal, contact_friction};
+    }
     Vec3 contact_shear_force(std::size_t i) const { return {cfsx[i], cfsy[i], cfsz[i]}; }
     // distance_m: the current centre distance (the normal force is k_n A (d - d0))
     State state(std::size_t i, double distance_m) const {

@@ -101,14 +101,15 @@ void Scene::prepare() {
   wall_sliding_.assign(walls.size(), std::vector<std::uint8_t>(n, 0));
   wall_candidates_.assign(walls.size(), {});
   breaks.reserve(bond_params_.size());  // at most one event per bond: no allocation when they break
+  flags_seen_.clear();
   refresh_ball_factors();
   prepared_ = true;
   rebuild_neighbours();
   // Forces at the initial state (no increment), so the first half kick is consistent.
   compute_forces(0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    acceleration_[i] = force[i] * (1.0 / mass[i]);
-    angular_acceleration_[i] = torque[i] * (1.0 / inertia[i]);
+  for (std::size_t q = 0; q < 3 * n; ++q) {
+    (&acceleration_[0].x)[q] = (&force[0].x)[q] * inverse_mass_[q];
+    (&angular_acceleration_[0].x)[q] = (&torque[0].x)[q] * inverse_inertia_[q];
   }
 }
 
@@ -344,24 +345,37 @@ void Scene::compute_forces(double dt) {
 }
 
 void Scene::refresh_ball_factors() {
-  // Per component (3 per ball), so the integration loops run over flat arrays.
+  // Per component (3 per ball), so the integration loops run over flat arrays. The
+  // inverse masses carry the prescribed-motion flags (0 for a fixed component), and so
+  // do the stored accelerations: a fixed component is never kicked.
   const std::size_t n = position.size();
-  flags_seen_ = flags;
-  free_translation_.resize(3 * n);
-  free_rotation_.resize(3 * n);
+  const bool have_state = acceleration_.size() == n && flags_seen_.size() == n;
   inverse_mass_.resize(3 * n);
   inverse_inertia_.resize(3 * n);
   mass3_.resize(3 * n);
   inertia3_.resize(3 * n);
-  for (std::size_t i = 0; i < n; ++i)
+  const double beta = settings_.local_damping;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool free_t = !(flags[i] & kFixTranslation), free_r = !(flags[i] & kFixRotation);
     for (std::size_t c = 0; c < 3; ++c) {
-      free_translation_[3 * i + c] = (flags[i] & kFixTranslation) ? 0.0 : 1.0;
-      free_rotation_[3 * i + c] = (flags[i] & kFixRotation) ? 0.0 : 1.0;
-      inverse_mass_[3 * i + c] = 1.0 / mass[i];
-      inverse_inertia_[3 * i + c] = 1.0 / inertia[i];
+      inverse_mass_[3 * i + c] = free_t ? 1.0 / mass[i] : 0.0;
+      inverse_inertia_[3 * i + c] = free_r ? 1.0 / inertia[i] : 0.0;
       mass3_[3 * i + c] = mass[i];
       inertia3_[3 * i + c] = inertia[i];
     }
+    if (!have_state) continue;
+    // A component released from prescribed motion starts with the damped acceleration
+    // of the last forces (its velocity has not changed since they were computed); a
+    // component that becomes fixed has none.
+    double* acc = &acceleration_[i].x;
+    double* aacc = &angular_acceleration_[i].x;
+    const bool was_free_t = !(flags_seen_[i] & kFixTranslation), was_free_r = !(flags_seen_[i] & kFixRotation);
+    for (std::size_t c = 0; c < 3; ++c) {
+      if (free_t != was_free_t) acc[c] = free_t ? damped((&force[i].x)[c], (&velocity[i].x)[c], beta) / mass[i] : 0.0;
+      if (free_r != was_free_r) aacc[c] = free_r ? damped((&torque[i].x)[c], (&spin[i].x)[c], beta) / inertia[i] : 0.0;
+    }
+  }
+  flags_seen_ = flags;
 }
 
 void Scene::step() {
@@ -369,10 +383,8 @@ void Scene::step() {
   auto t0 = Clock::now();
   const std::size_t n = position.size(), n3 = 3 * n;
   const double dt = dt_, half = 0.5 * dt;
-  // Prescribed motion as multipliers (1 free, 0 fixed), so the loops are branch-free.
+  // Prescribed motion lives in the inverse masses (0 where fixed): the loops are branch-free.
   if (flags != flags_seen_) refresh_ball_factors();
-  const double* __restrict ft = free_translation_.data();
-  const double* __restrict fr = free_rotation_.data();
   double* __restrict x = &position[0].x;
   double* __restrict v = &velocity[0].x;
   double* __restrict w = &spin[0].x;
@@ -381,8 +393,8 @@ void Scene::step() {
   // Velocity Verlet: half kick with a(t), drift.
 #pragma omp simd
   for (std::size_t q = 0; q < n3; ++q) {
-    v[q] += acc[q] * (half * ft[q]);
-    w[q] += aacc[q] * (half * fr[q]);
+    v[q] += acc[q] * half;  // fixed components have zero acceleration
+    w[q] += aacc[q] * half;
     x[q] += v[q] * dt;
   }
   // MODEL.md 3: an unstable run stops loudly. Even a violent but stable event (a
@@ -440,8 +452,8 @@ void Scene::step() {
     const double b = damped(m[q], w[q], beta) * ii[q];
     acc_out[q] = a;
     aacc_out[q] = b;
-    const double vq = v[q] + a * (half * ft[q]);
-    const double wq = w[q] + b * (half * fr[q]);
+    const double vq = v[q] + a * half;
+    const double wq = w[q] + b * half;
     v[q] = vq;
     w[q] = wq;
     twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;

@@ -106,7 +106,7 @@ class Scene {
   void rebuild_neighbours();
   void refresh_time_step();
   void compute_forces(double increment_dt_s);
-  void refresh_ball_factors();  // per-component free flags and inverse masses
+  void refresh_ball_factors();  // per-component inverse masses (0 where fixed)
 
   ContactSettings settings_;
   static constexpr std::int64_t kTimeStepRefreshSteps = 256;
@@ -140,7 +140,7 @@ class Scene {
   std::vector<PendingPair> pending_pairs_;
   bool pairs_unsorted_ = false;
   std::vector<std::uint8_t> flags_seen_;
-  std::vector<double> free_translation_, free_rotation_, inverse_mass_, inverse_inertia_, mass3_, inertia3_;
+  std::vector<double> inverse_mass_, inverse_inertia_, mass3_, inertia3_;
   mutable std::vector<double> stiffness_scratch_t_, stiffness_scratch_r_;
 };
 
