@@ -13,32 +13,69 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
   const int n = static_cast<int>(B.size());
   const std::int64_t* __restrict ia3 = B.a3.data();
   const std::int64_t* __restrict ib3 = B.b3.data();
-  double* __restrict fsx = B.fsx.data(); double* __restrict fsy = B.fsy.data(); double* __restrict fsz = B.fsz.data();
-  double* __restrict mt = B.mt.data();
-  double* __restrict mbx = B.mbx.data(); double* __restrict mby = B.mby.data(); double* __restrict mbz = B.mbz.data();
-  double* __restrict nx = B.nx.data(); double* __restrict ny = B.ny.data(); double* __restrict nz = B.nz.data();
   std::uint8_t* __restrict fail = B.failure.data();
-  const double* __restrict kn = B.kn.data(); const double* __restrict ks = B.ks.data();
-  const double* __restrict quarter_r2 = B.quarter_r2.data();
-  const double* __restrict rest = B.rest.data(); const double* __restrict hrd = B.half_radius_difference.data();
-  const double* __restrict inv_area = B.inv_area.data(); const double* __restrict bend_stress = B.bend_stress.data();
-  const double* __restrict tensile = B.tensile.data();
-  const double* __restrict cohesion = B.cohesion.data(); const double* __restrict tan_phi = B.tan_phi.data();
-  const double* __restrict ckn = B.ckn.data(); const double* __restrict csum = B.csum.data();
   const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
-  double* __restrict cfsx = B.cfsx.data(); double* __restrict cfsy = B.cfsy.data(); double* __restrict cfsz = B.cfsz.data();
   int failures = 0;
-  // Three passes per block of bonds, so each loop keeps few enough values live to stay
-  // in registers: (1) gathers and kinematics, (2) the bond law, (3) the linear contact. The block's temporaries
-  // (13 x 128 doubles) stay in L1.
-  constexpr int kBlock = 128;
-  // outputs of the block (force on B, torques on A and B), scattered at the block's end
-  alignas(64) double ofx[kBlock], ofy[kBlock], ofz[kBlock], otax[kBlock], otay[kBlock], otaz[kBlock], otbx[kBlock],
-      otby[kBlock], otbz[kBlock];
-  alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_dist[kBlock];
-  alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_rx[kBlock], t_ry[kBlock], t_rz[kBlock], t_tw[kBlock], t_fc[kBlock];
+  // Five passes per block of bonds, so each loop keeps few enough values live to stay
+  // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
+  // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
+  // The block's fields and temporaries stay in L1/L2.
+  constexpr int kBlock = Batch::kBlock;
+  // The block's temporaries: the outputs (force on B, torques on A and B, scattered at
+  // the block's end) and the kinematics of pass (1). Rows kStride apart, like the
+  // fields, so that they do not compete for the same L1 sets.
+  constexpr int kTemporaries = 21;
+  alignas(64) double scratch[kTemporaries][Batch::kStride];
+  double* __restrict ofx = scratch[0];
+  double* __restrict ofy = scratch[1];
+  double* __restrict ofz = scratch[2];
+  double* __restrict otax = scratch[3];
+  double* __restrict otay = scratch[4];
+  double* __restrict otaz = scratch[5];
+  double* __restrict otbx = scratch[6];
+  double* __restrict otby = scratch[7];
+  double* __restrict otbz = scratch[8];
+  double* __restrict t_nx = scratch[9];
+  double* __restrict t_ny = scratch[10];
+  double* __restrict t_nz = scratch[11];
+  double* __restrict t_dist = scratch[12];
+  double* __restrict t_sx = scratch[13];
+  double* __restrict t_sy = scratch[14];
+  double* __restrict t_sz = scratch[15];
+  double* __restrict t_rx = scratch[16];
+  double* __restrict t_ry = scratch[17];
+  double* __restrict t_rz = scratch[18];
+  double* __restrict t_tw = scratch[19];
+  double* __restrict t_fc = scratch[20];
   for (int base = 0; base < n; base += kBlock) {
     const int m = std::min(kBlock, n - base);
+    // this block's fields, contiguous (Batch's block-major layout)
+    double* const blk = B.block(static_cast<std::size_t>(base));
+    double* __restrict kn = blk + Batch::kKn * Batch::kStride;
+    double* __restrict ks = blk + Batch::kKs * Batch::kStride;
+    double* __restrict quarter_r2 = blk + Batch::kQuarterR2 * Batch::kStride;
+    double* __restrict rest = blk + Batch::kRest * Batch::kStride;
+    double* __restrict hrd = blk + Batch::kHalfRadiusDifference * Batch::kStride;
+    double* __restrict inv_area = blk + Batch::kInvArea * Batch::kStride;
+    double* __restrict bend_stress = blk + Batch::kBendStress * Batch::kStride;
+    double* __restrict tensile = blk + Batch::kTensile * Batch::kStride;
+    double* __restrict cohesion = blk + Batch::kCohesion * Batch::kStride;
+    double* __restrict tan_phi = blk + Batch::kTanPhi * Batch::kStride;
+    double* __restrict fsx = blk + Batch::kFsx * Batch::kStride;
+    double* __restrict fsy = blk + Batch::kFsy * Batch::kStride;
+    double* __restrict fsz = blk + Batch::kFsz * Batch::kStride;
+    double* __restrict mt = blk + Batch::kMt * Batch::kStride;
+    double* __restrict mbx = blk + Batch::kMbx * Batch::kStride;
+    double* __restrict mby = blk + Batch::kMby * Batch::kStride;
+    double* __restrict mbz = blk + Batch::kMbz * Batch::kStride;
+    double* __restrict nx = blk + Batch::kNx * Batch::kStride;
+    double* __restrict ny = blk + Batch::kNy * Batch::kStride;
+    double* __restrict nz = blk + Batch::kNz * Batch::kStride;
+    double* __restrict ckn = blk + Batch::kCkn * Batch::kStride;
+    double* __restrict csum = blk + Batch::kCsum * Batch::kStride;
+    double* __restrict cfsx = blk + Batch::kCfsx * Batch::kStride;
+    double* __restrict cfsy = blk + Batch::kCfsy * Batch::kStride;
+    double* __restrict cfsz = blk + Batch::kCfsz * Batch::kStride;
 #pragma GCC ivdep
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
@@ -47,7 +84,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const double dist = std::sqrt(dot(d, d));
       const Vec3 nrm = d * (1.0 / dist);
       // contact point in the middle of the gap: arms la n from A and -lb n from B
-      const double la = 0.5 * dist + hrd[k], lb = 0.5 * dist - hrd[k];
+      const double la = 0.5 * dist + hrd[j], lb = 0.5 * dist - hrd[j];
       const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
       const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
       // v_B + w_B x (-lb n) - v_A - w_A x (la n)
@@ -66,14 +103,14 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
-      const CarryRotation r(Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
-      const Vec3 fs = r.apply(Vec3{fsx[k], fsy[k], fsz[k]}, nrm);
-      const Vec3 mb = r.apply(Vec3{mbx[k], mby[k], mbz[k]}, nrm);
-      const Vec3 cfs = r.apply(Vec3{cfsx[k], cfsy[k], cfsz[k]}, nrm);
-      fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
-      mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
-      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
-      nx[k] = nrm.x; ny[k] = nrm.y; nz[k] = nrm.z;
+      const CarryRotation r(Vec3{nx[j], ny[j], nz[j]}, nrm, t_tw[j]);
+      const Vec3 fs = r.apply(Vec3{fsx[j], fsy[j], fsz[j]}, nrm);
+      const Vec3 mb = r.apply(Vec3{mbx[j], mby[j], mbz[j]}, nrm);
+      const Vec3 cfs = r.apply(Vec3{cfsx[j], cfsy[j], cfsz[j]}, nrm);
+      fsx[j] = fs.x; fsy[j] = fs.y; fsz[j] = fs.z;
+      mbx[j] = mb.x; mby[j] = mb.y; mbz[j] = mb.z;
+      cfsx[j] = cfs.x; cfsy[j] = cfs.y; cfsz[j] = cfs.z;
+      nx[j] = nrm.x; ny[j] = nrm.y; nz[j] = nrm.z;
     }
     // (3) the pair's linear contact (compression only), on the same kinematics; it
     // also acts in the step its bond fails. Its shear force goes back to the state, its
@@ -81,12 +118,12 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
 #pragma GCC ivdep
     for (int j = 0; j < m; ++j) {
       const int k = base + j;
-      Vec3 cfs{cfsx[k], cfsy[k], cfsz[k]};  // carried in pass (2)
+      Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};  // carried in pass (2)
       bool slide;
       // was_touching = 1: the stored shear force is already zero if the pair did not touch
-      t_fc[j] = LinearContact::apply(ckn[k], ckn[k] * shear_per_normal, friction, csum[k] - t_dist[j], 1.0, Vec3{t_sx[j], t_sy[j], t_sz[j]},
+      t_fc[j] = LinearContact::apply(ckn[j], ckn[j] * shear_per_normal, friction, csum[j] - t_dist[j], 1.0, Vec3{t_sx[j], t_sy[j], t_sz[j]},
                                      cfs, slide);
-      cfsx[k] = cfs.x; cfsy[k] = cfs.y; cfsz[k] = cfs.z;
+      cfsx[j] = cfs.x; cfsy[j] = cfs.y; cfsz[j] = cfs.z;
     }
     // (4) the bond law; the outputs sum the bond and its pair's contact
 #pragma GCC ivdep
@@ -94,30 +131,30 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
       const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]}, rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
-      Vec3 fs{fsx[k], fsy[k], fsz[k]}, mb{mbx[k], mby[k], mbz[k]};  // carried in pass (2)
-      const double f_normal = kn[k] * (t_dist[j] - rest[k]);
-      fs -= shear_increment * ks[k];
+      Vec3 fs{fsx[j], fsy[j], fsz[j]}, mb{mbx[j], mby[j], mbz[j]};  // carried in pass (2)
+      const double f_normal = kn[j] * (t_dist[j] - rest[j]);
+      fs -= shear_increment * ks[j];
       const double twist_increment = dot(rotation_increment, nrm);
-      const double m_twist = mt[k] - ks[k] * (2.0 * quarter_r2[k]) * twist_increment;  // k_s J
-      mb -= (rotation_increment - nrm * twist_increment) * (kn[k] * quarter_r2[k]);   // k_n I
+      const double m_twist = mt[j] - ks[j] * (2.0 * quarter_r2[j]) * twist_increment;  // k_s J
+      mb -= (rotation_increment - nrm * twist_increment) * (kn[j] * quarter_r2[j]);   // k_n I
       // MODEL.md 2 stresses and failure
-      const double sigma = f_normal * inv_area[k] + bend_stress[k] * std::sqrt(dot(mb, mb));
-      const double tau = std::sqrt(dot(fs, fs)) * inv_area[k] + 0.5 * bend_stress[k] * std::abs(m_twist);
+      const double sigma = f_normal * inv_area[j] + bend_stress[j] * std::sqrt(dot(mb, mb));
+      const double tau = std::sqrt(dot(fs, fs)) * inv_area[j] + 0.5 * bend_stress[j] * std::abs(m_twist);
       // (arithmetic rather than || so that the loop stays branch-free and vectorises)
-      const double tension = sigma > tensile[k] ? 1.0 : 0.0;
-      const double shear = (1.0 - tension) * (tau > cohesion[k] - sigma * tan_phi[k] ? 1.0 : 0.0);
+      const double tension = sigma > tensile[j] ? 1.0 : 0.0;
+      const double shear = (1.0 - tension) * (tau > cohesion[j] - sigma * tan_phi[j] ? 1.0 : 0.0);
       fail[k] = static_cast<std::uint8_t>(tension + 2.0 * shear);
       failures += static_cast<int>(tension + shear);
       const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
-      fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;
-      mt[k] = m_twist;
-      mbx[k] = mb.x; mby[k] = mb.y; mbz[k] = mb.z;
+      fsx[j] = fs.x; fsy[j] = fs.y; fsz[j] = fs.z;
+      mt[j] = m_twist;
+      mbx[j] = mb.x; mby[j] = mb.y; mbz[j] = mb.z;
       // on B: tangential T = bond shear + contact shear, normal (F_c - F_n) n
-      const Vec3 tangential = fs * bond_on + Vec3{cfsx[k], cfsy[k], cfsz[k]};
+      const Vec3 tangential = fs * bond_on + Vec3{cfsx[j], cfsy[j], cfsz[j]};
       const Vec3 fb = tangential + nrm * (t_fc[j] - f_normal * bond_on);
       const Vec3 moment = (mb + nrm * m_twist) * bond_on;  // on B
       const Vec3 n_cross_t = cross(nrm, tangential);
-      const double la = 0.5 * t_dist[j] + hrd[k], lb = 0.5 * t_dist[j] - hrd[k];  // arms, as in pass (1)
+      const double la = 0.5 * t_dist[j] + hrd[j], lb = 0.5 * t_dist[j] - hrd[j];  // arms, as in pass (1)
       const Vec3 tb = moment - n_cross_t * lb;   // + (-lb n) x T
       const Vec3 ta = -moment - n_cross_t * la;  // - (la n) x T
       ofx[j] = fb.x; ofy[j] = fb.y; ofz[j] = fb.z;

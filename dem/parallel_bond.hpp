@@ -109,33 +109,44 @@ struct ParallelBond {
   // One slot per intact bond; the loop has no branch the compiler cannot turn into a
   // blend, so GCC auto-vectorises it (gathers of the ball data).
   struct Batch {
+    // Slots are processed in blocks of kBlock; each block holds all its fields
+    // contiguously (block-major "array of structures of arrays"), so the kernel reads
+    // and writes one sequential stream instead of one per field.
+    static constexpr int kBlock = 128;
+    // fields lie kStride doubles apart: one cache line more than a block, so the fields
+    // of a slot do not all fall into the same few L1 sets (a 1 KiB stride would)
+    static constexpr int kStride = kBlock + 8;
+    enum Field : int {
+      // parameters. Bending and twist stiffness follow as k_n A R^2/4 and k_s A R^2/2
+      // (one field quarter_r2 = R^2/4); the twist stress factor beta R / J is
+      // bend_stress / 2 (J = 2 I).
+      kKn, kKs, kQuarterR2, kRest, kHalfRadiusDifference, kInvArea, kBendStress, kTensile, kCohesion, kTanPhi,
+      // state (the normal force is not stored: in total form it follows from the
+      // distance, see state())
+      kFsx, kFsy, kFsz, kMt, kMbx, kMby, kMbz, kNx, kNy, kNz,
+      // the pair's linear contact, which acts in parallel in compression (MODEL.md 2):
+      // computed here on the bond's kinematics, so a bonded pair is visited once. Its
+      // shear force is zero whenever the pair did not touch in the last step, so no
+      // touching flag is needed.
+      kCkn, kCsum, kCfsx, kCfsy, kCfsz,
+      kFields
+    };
     std::vector<int> a, b, id;  // balls and the bond's index in the scene
     std::vector<std::int64_t> a3, b3;  // 3 a, 3 b: 64-bit offsets into the xyz arrays (keeps the kernel at one vector width)
-    // parameters
-    // (bending and twist stiffness follow as k_n A R^2/4 and k_s A R^2/2: one array
-    // quarter_r2 = R^2/4 instead of two)
-    std::vector<double> kn, ks, quarter_r2, rest, half_radius_difference, inv_area, bend_stress, tensile, cohesion,
-        tan_phi;  // (the twist stress factor beta R / J is bend_stress / 2: J = 2 I)
-    // state
-    // (the normal force is not stored: in total form it follows from the distance, state())
-    std::vector<double> fsx, fsy, fsz, mt, mbx, mby, mbz, nx, ny, nz;
-    // the pair's linear contact, which acts in parallel in compression (MODEL.md 2):
-    // computed here on the bond's kinematics, so a bonded pair is visited once. Its
-    // shear force is zero whenever the pair did not touch in the last step, so no
-    // touching flag is needed.
-    std::vector<double> ckn, csum, cfsx, cfsy, cfsz;
+    std::vector<double> data;  // field f of slot k at offset(f, k)
     // shared by every bonded pair (one ball stiffness ratio and friction per scene)
     double contact_shear_per_normal = 0, contact_friction = 0;
     // per-step output: failure (0 none, 1 tension, 2 shear)
     std::vector<std::uint8_t> failure;
 
     std::size_t size() const { return a.size(); }
-    template <class F> void for_each_array(F&& f) {
-      for (auto* v : {&kn, &ks, &quarter_r2, &rest, &half_radius_difference, &inv_area, &bend_stress,
-                      &tensile, &cohesion, &tan_phi, &fsx, &fsy, &fsz, &mt, &mbx, &mby, &mbz, &nx, &ny, &nz,
-                      &ckn, &csum, &cfsx, &cfsy, &cfsz})
-        f(*v);
+    static std::size_t offset(int f, std::size_t k) {
+      return (k / kBlock) * (kFields * kStride) + static_cast<std::size_t>(f) * kStride + k % kBlock;
     }
+    double& at(int f, std::size_t k) { return data[offset(f, k)]; }
+    double at(int f, std::size_t k) const { return data[offset(f, k)]; }
+    double* block(std::size_t base) { return data.data() + (base / kBlock) * (kFields * kStride); }
+
     void push(int ball_a, int ball_b, int bond_id, double radius_a, double radius_b, const Params& p,
               const State& s, const LinearContact::Params& contact) {
       const double shear_per_normal = contact.shear_stiffness_n_per_m / contact.normal_stiffness_n_per_m;
@@ -146,42 +157,38 @@ struct ParallelBond {
                  contact.friction_coefficient != contact_friction) {
         throw std::invalid_argument("ParallelBond::Batch: bonded pairs must share one contact stiffness ratio and friction");
       }
-      ckn.push_back(contact.normal_stiffness_n_per_m);
-      csum.push_back(radius_a + radius_b);
-      for (auto* v : {&cfsx, &cfsy, &cfsz}) v->push_back(0.0);
+      const std::size_t k = size();
+      if (k % kBlock == 0) data.resize(data.size() + kFields * kStride, 0.0);
       a.push_back(ball_a);
       b.push_back(ball_b);
       a3.push_back(3 * static_cast<std::int64_t>(ball_a));
       b3.push_back(3 * static_cast<std::int64_t>(ball_b));
       id.push_back(bond_id);
-      kn.push_back(p.normal_stiffness_n_per_m);
-      ks.push_back(p.shear_stiffness_n_per_m);
-      quarter_r2.push_back(0.25 * p.radius_m * p.radius_m);
-      rest.push_back(p.rest_distance_m);
-      half_radius_difference.push_back(0.5 * (radius_a - radius_b));
-      inv_area.push_back(p.inverse_area_per_m2);
-      bend_stress.push_back(p.bending_stress_per_nm);
-      tensile.push_back(p.tensile_strength_pa);
-      cohesion.push_back(p.cohesion_pa);
-      tan_phi.push_back(p.tan_friction);
-      fsx.push_back(s.shear_force.x); fsy.push_back(s.shear_force.y); fsz.push_back(s.shear_force.z);
-      mt.push_back(s.twist_moment_nm);
-      mbx.push_back(s.bending_moment.x); mby.push_back(s.bending_moment.y); mbz.push_back(s.bending_moment.z);
-      nx.push_back(s.normal.x); ny.push_back(s.normal.y); nz.push_back(s.normal.z);
       failure.push_back(0);
+      const double values[kFields] = {
+          p.normal_stiffness_n_per_m, p.shear_stiffness_n_per_m, 0.25 * p.radius_m * p.radius_m, p.rest_distance_m,
+          0.5 * (radius_a - radius_b), p.inverse_area_per_m2, p.bending_stress_per_nm, p.tensile_strength_pa,
+          p.cohesion_pa, p.tan_friction,
+          s.shear_force.x, s.shear_force.y, s.shear_force.z, s.twist_moment_nm,
+          s.bending_moment.x, s.bending_moment.y, s.bending_moment.z, s.normal.x, s.normal.y, s.normal.z,
+          contact.normal_stiffness_n_per_m, radius_a + radius_b, 0.0, 0.0, 0.0};
+      for (int f = 0; f < kFields; ++f) at(f, k) = values[f];
     }
     LinearContact::Params contact_params(std::size_t i) const {
-      return {ckn[i], ckn[i] * contact_shear_per_normal, contact_friction};
+      const double kn_c = at(kCkn, i);
+      return {kn_c, kn_c * contact_shear_per_normal, contact_friction};
     }
-    Vec3 contact_shear_force(std::size_t i) const { return {cfsx[i], cfsy[i], cfsz[i]}; }
+    Vec3 contact_shear_force(std::size_t i) const { return {at(kCfsx, i), at(kCfsy, i), at(kCfsz, i)}; }
+    double sum_of_radii(std::size_t i) const { return at(kCsum, i); }
+    double half_radius_difference(std::size_t i) const { return at(kHalfRadiusDifference, i); }
     // distance_m: the current centre distance (the normal force is k_n A (d - d0))
     State state(std::size_t i, double distance_m) const {
       State s;
-      s.normal_force_n = kn[i] * (distance_m - rest[i]);
-      s.shear_force = {fsx[i], fsy[i], fsz[i]};
-      s.twist_moment_nm = mt[i];
-      s.bending_moment = {mbx[i], mby[i], mbz[i]};
-      s.normal = {nx[i], ny[i], nz[i]};
+      s.normal_force_n = at(kKn, i) * (distance_m - at(kRest, i));
+      s.shear_force = {at(kFsx, i), at(kFsy, i), at(kFsz, i)};
+      s.twist_moment_nm = at(kMt, i);
+      s.bending_moment = {at(kMbx, i), at(kMby, i), at(kMbz, i)};
+      s.normal = {at(kNx, i), at(kNy, i), at(kNz, i)};
       return s;
     }
     // Removes the slots whose failure flag is set, keeping the order of the rest.
@@ -192,12 +199,12 @@ struct ParallelBond {
         if (failure[r]) continue;
         if (w != r) {
           a[w] = a[r]; b[w] = b[r]; id[w] = id[r]; a3[w] = a3[r]; b3[w] = b3[r];
-          for_each_array([&](std::vector<double>& v) { v[w] = v[r]; });
+          for (int f = 0; f < kFields; ++f) at(f, w) = at(f, r);
         }
         ++w;
       }
       a.resize(w); b.resize(w); id.resize(w); a3.resize(w); b3.resize(w); failure.assign(w, 0);
-      for_each_array([&](std::vector<double>& v) { v.resize(w); });
+      data.resize((w + kBlock - 1) / kBlock * (kFields * kStride));
     }
   };
 

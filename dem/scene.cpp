@@ -222,7 +222,7 @@ double Scene::critical_time_step() const {
     const int k = bonds_.id[slot];
     const auto& p = bond_params_[k];
     const auto s = ParallelBond::stiffness(p);
-    const double sum = bonds_.csum[slot];
+    const double sum = bonds_.sum_of_radii(slot);
     const bool touching = norm2(position[bond_b_[k]] - position[bond_a_[k]]) < sum * sum;
     const auto c = LinearContact::stiffness(bonds_.contact_params(slot));
     for (int i : {bond_a_[k], bond_b_[k]}) {
@@ -287,11 +287,11 @@ void Scene::compute_forces(double dt) {
       const int id = bonds_.id[k], a = bonds_.a[k];
       const double dist = norm(position[bonds_.b[k]] - position[a]);
       const ParallelBond::State st = bonds_.state(k, dist);
-      const Vec3 contact_point = position[a] + st.normal * (0.5 * dist + bonds_.half_radius_difference[k]);
+      const Vec3 contact_point = position[a] + st.normal * (0.5 * dist + bonds_.half_radius_difference(k));
       breaks.push_back({step_, time_, contact_point, bonds_.failure[k] == 1, id});
       broken_state_[id] = st;
       slot_of_[id] = -1;
-      const double touching = bonds_.csum[k] > dist ? 1.0 : 0.0;  // as the kernel saw it this step
+      const double touching = bonds_.sum_of_radii(k) > dist ? 1.0 : 0.0;  // as the kernel saw it this step
       pending_pairs_.push_back({a, bonds_.b[k], bonds_.contact_params(k), bonds_.contact_shear_force(k), st.normal,
                                 touching});
     }
@@ -474,7 +474,7 @@ double Scene::strain_energy() const {
   for (std::size_t k = 0; k < bonds_.size(); ++k) {
     const double dist = norm(position[bonds_.b[k]] - position[bonds_.a[k]]);
     e += ParallelBond::strain_energy(bond_params_[bonds_.id[k]], bonds_.state(k, dist));
-    const double overlap = bonds_.csum[k] - dist;
+    const double overlap = bonds_.sum_of_radii(k) - dist;
     if (overlap > 0) e += LinearContact::strain_energy(bonds_.contact_params(k), overlap, bonds_.contact_shear_force(k));
   }
   for (std::size_t k = 0; k < pairs_.size(); ++k) {
