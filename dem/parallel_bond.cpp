@@ -101,7 +101,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     // contact shear force) carried into the new contact plane by one shared rotation
 #pragma GCC ivdep
     for (int j = 0; j < m; ++j) {
-      const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
       const CarryRotation r(Vec3{nx[j], ny[j], nz[j]}, nrm, t_tw[j]);
       const Vec3 fs = r.apply(Vec3{fsx[j], fsy[j], fsz[j]}, nrm);
@@ -117,7 +116,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     // normal force to t_fc; pass (4) adds both to the bond's.
 #pragma GCC ivdep
     for (int j = 0; j < m; ++j) {
-      const int k = base + j;
       Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};  // carried in pass (2)
       bool slide;
       // was_touching = 1: the stored shear force is already zero if the pair did not touch
