@@ -13,9 +13,9 @@ namespace rftdem::dem {
 struct CrushSettings {
   // Quasi-static default, measured on the homogeneous 1.18 mm particle (default
   // packing, MODEL.md 6), sigma as the mean of three runs at time-step factors
-  // 0.75/0.8/0.85 (single runs scatter by ~2 % from round-off-level bifurcations):
-  // 0.2 m/s 15.04 +- 0.16 MPa, 0.1 m/s 14.67 +- 0.19 (2.5 %, within the noise),
-  // 0.05 m/s ~14.9; 0.4 m/s is ~7 % above 0.2. tests/dem/test_quasi_static.cpp.
+  // 0.75/0.8/0.85 (single runs scatter by 2-5 % from round-off-level bifurcations):
+  // 0.2 m/s 15.00 +- 0.22 MPa, 0.1 m/s 15.05 +- 0.41 (0.3 %); the pre-peak loading
+  // branch agrees to 0.7 %; 0.4 m/s is ~7 % above 0.2. tests/dem/test_quasi_static.cpp.
   double plate_velocity_m_per_s = 0.2;
   double failure_drop_fraction = 0.5;  // failure: force below this fraction of its running maximum
   // The drop criterion is armed once the plate has moved this fraction of d, so the
