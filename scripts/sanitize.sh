@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # A Debug build with AddressSanitizer and UndefinedBehaviorSanitizer in ./build-asan,
-# running the study-file, statistics, results-store and calibration tests and the
-# end-to-end kill/resume run (which goes through the DEM, the field and the store).
+# running the DEM verification tests (contact laws, bonds, integrator, packing, crush),
+# the study-file, statistics, results-store and calibration tests and the end-to-end
+# kill/resume run (which goes through the DEM, the field and the store).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export RFTDEM_BUILD_DIR=build-asan
 if [ ! -f build-asan/CMakeCache.txt ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DRFTDEM_SANITIZE=ON -DRFTDEM_NATIVE=OFF
 fi
-cmake --build build-asan -j 2 --target rftdem test_study test_uq test_calibration
+cmake --build build-asan -j 2 --target rftdem test_study test_uq test_calibration test_dem
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-ctest --test-dir build-asan --output-on-failure -j 2 -L "app|uq|calibration" -LE "slow|mpi|plot" -E "^studies:"
+ctest --test-dir build-asan --output-on-failure -j 2 -L "app|uq|calibration|dem" -LE "slow|mpi|plot" -E "^studies:"
