@@ -4,9 +4,14 @@
 // the default plate velocity and at half of it).
 //
 //   bench_dem [--cache DIR] [--sizes 1.0,1.18,1.8] [--velocity V] [--safety S] [--halve]
-//             [--max-steps N] [--rebuild-packing] [--vtk DIR]
+//             [--max-steps N] [--repeat N] [--rebuild-packing] [--vtk DIR]
+//
+// --repeat N runs each crush N times (identical results, bit for bit) and prints a
+// row per run plus the minimum, median and maximum throughput: on a shared machine
+// the speed of one binary drifts by tens of per cent, so quote the median.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
@@ -48,6 +53,7 @@ int main(int argc, char** argv) {
   std::vector<double> sizes_mm = {1.0, 1.18, 1.8};
   CrushSettings settings;
   bool halve = false, rebuild = false;
+  int repeat = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -61,6 +67,10 @@ int main(int argc, char** argv) {
     else if (a == "--halve") halve = true;
     else if (a == "--max-steps") settings.max_steps = std::stoll(next());
     else if (a == "--rebuild-packing") rebuild = true;
+    else if (a == "--repeat") {
+      repeat = std::stoi(next());
+      if (repeat < 1) { std::fprintf(stderr, "--repeat must be >= 1\n"); return 2; }
+    }
     else if (a == "--vtk") { settings.vtk_directory = next(); settings.vtk_at_stop = true; settings.vtk_displacement_ratios = {0.0, 0.01}; }
     else { std::fprintf(stderr, "unknown option %s\n", a.c_str()); return 2; }
   }
@@ -81,17 +91,31 @@ int main(int argc, char** argv) {
     const Specimen sp = carve(packing, d_mm * 1e-3, 0.05);
     const Material mat;
     const BondProperties bp = BondProperties::uniform(sp.bond_count());
-    const double t0 = cpu_seconds();
-    const CrushResult r = crush(sp, mat, bp, settings);
-    const double cpu = cpu_seconds() - t0;
-    const double total = r.profile_bonds_s + r.profile_contacts_s + r.profile_walls_s + r.profile_search_s + r.profile_integration_s;
-    std::printf("%6.2f %6d %6d %10.3e %9lld %9.3f %8.3f %8.2f %10.2f %8d %8.1f | %5.1f %5.1f %5.1f %5.1f %5.1f  (%s)\n", d_mm,
-                r.ball_count, r.bonds_total, r.time_step_s, static_cast<long long>(r.steps), r.crushing_strength_mpa,
-                r.peak_force_n, cpu, 1e-6 * r.ball_count * static_cast<double>(r.steps) / cpu,
-                r.bonds_broken_tension + r.bonds_broken_shear, peak_rss_mib(), 100 * r.profile_bonds_s / total,
-                100 * r.profile_contacts_s / total, 100 * r.profile_walls_s / total, 100 * r.profile_search_s / total,
-                100 * r.profile_integration_s / total, r.stop_reason.c_str());
-    std::fflush(stdout);
+    std::vector<double> rates;
+    CrushResult r;
+    for (int rep = 0; rep < repeat; ++rep) {
+      const double t0 = cpu_seconds();
+      r = crush(sp, mat, bp, settings);
+      const double cpu = cpu_seconds() - t0;
+      const double total =
+          r.profile_bonds_s + r.profile_contacts_s + r.profile_walls_s + r.profile_search_s + r.profile_integration_s;
+      rates.push_back(1e-6 * r.ball_count * static_cast<double>(r.steps) / cpu);
+      std::printf("%6.2f %6d %6d %10.3e %9lld %9.3f %8.3f %8.2f %10.2f %8d %8.1f | %5.1f %5.1f %5.1f %5.1f %5.1f  (%s)\n",
+                  d_mm, r.ball_count, r.bonds_total, r.time_step_s, static_cast<long long>(r.steps),
+                  r.crushing_strength_mpa, r.peak_force_n, cpu, rates.back(), r.bonds_broken_tension + r.bonds_broken_shear,
+                  peak_rss_mib(), 100 * r.profile_bonds_s / total, 100 * r.profile_contacts_s / total,
+                  100 * r.profile_walls_s / total, 100 * r.profile_search_s / total, 100 * r.profile_integration_s / total,
+                  r.stop_reason.c_str());
+      std::fflush(stdout);
+    }
+    if (repeat > 1) {
+      std::sort(rates.begin(), rates.end());
+      const std::size_t h = rates.size() / 2;
+      const double median = rates.size() % 2 ? rates[h] : 0.5 * (rates[h - 1] + rates[h]);
+      std::printf("       %.2f mm over %d runs: M ball-steps/CPU-s min %.2f, median %.2f, max %.2f\n", d_mm, repeat,
+                  rates.front(), median, rates.back());
+      std::fflush(stdout);
+    }
     if (halve) {
       CrushSettings slow = settings;
       slow.plate_velocity_m_per_s *= 0.5;
