@@ -55,8 +55,7 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
       const int k = base + j;
       const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
       const double on = t_on[j];
-      Vec3 fs{fsx[k], fsy[k], fsz[k]}, unused{};
-      carry_tangential_pair(fs, unused, Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]);
+      Vec3 fs = CarryRotation(Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j]).apply(Vec3{fsx[k], fsy[k], fsz[k]}, nrm);
       bool slide;
       const double f_normal = apply(kn[k], ks[k], mu[k], t_ov[j], touching[k], Vec3{t_sx[j], t_sy[j], t_sz[j]}, fs, slide);
       fsx[k] = fs.x; fsy[k] = fs.y; fsz[k] = fs.z;

@@ -25,33 +25,15 @@ inline Vec3 cross(const Vec3& a, const Vec3& b) {
 inline double norm2(const Vec3& a) { return dot(a, a); }
 inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 
-// Carries a tangential vector (shear force, bending moment) from the contact plane
-// with normal n_old into the plane with normal n_new, as PFC's objective incremental
-// update does: the minimal rotation n_old -> n_new (Rodrigues in the trig-free form
-// R v = c v + w x v + w (w.v)/(1+c), w = n_old x n_new, c = n_old.n_new, exact),
-// followed by the spin of the pair about n_new by twist_rad (Cayley form: an exact
-// rotation by 2 atan(twist/2), equal to twist to O(twist^3)). Both are orthogonal, so
-// the magnitude is preserved; a rigid rotation of the pair rotates v with it.
-inline Vec3 carry_tangential(const Vec3& v, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
-  const double c = dot(n_old, n_new);
-  const Vec3 w = cross(n_old, n_new);
-  Vec3 r = v * c + cross(w, v) + w * (dot(w, v) / (1.0 + c));
-  const double h = 0.5 * twist_rad;
-  const double inv = 1.0 / (1.0 + h * h);
-  r = (r * (1.0 - h * h) + cross(n_new, r) * (2.0 * h)) * inv;
-  return r - n_new * dot(r, n_new);  // drop the rounding residue along the normal
-}
-
-// The same rotation applied to two tangential vectors of one contact (shear force and
-// bending moment of a bond), sharing the rotation's coefficients.
-inline Vec3 carry_with(const Vec3& x, const Vec3& w, double c, double k, const Vec3& n_new, double a, double b) {
-  const Vec3 r = x * c + cross(w, x) + w * (dot(w, x) * k);
-  const Vec3 t = r * a + cross(n_new, r) * b;
-  return t - n_new * dot(t, n_new);
-}
-
-// The rotation coefficients of carry_tangential, computed once per contact and shared
-// by the vectors it carries (one division for both 1/(1+c) and 1/(1+h^2)).
+// Carries tangential vectors of one contact (shear force, bending moment) from the
+// contact plane with normal n_old into the plane with normal n_new, as PFC's objective
+// incremental update does: the minimal rotation n_old -> n_new (Rodrigues in the
+// trig-free form R v = c v + w x v + w (w.v)/(1+c), w = n_old x n_new, c = n_old.n_new,
+// exact), followed by the spin of the pair about n_new by twist_rad (Cayley form: an
+// exact rotation by 2 atan(twist/2), equal to twist to O(twist^3)). Both are
+// orthogonal, so the magnitude is preserved; a rigid rotation of the pair rotates v
+// with it. The coefficients are computed once per contact and shared by the vectors it
+// carries (one division for both 1/(1+c) and 1/(1+h^2)).
 struct CarryRotation {
   Vec3 w;
   double c, k, a, b;
@@ -65,20 +47,17 @@ struct CarryRotation {
     a = (1.0 - h * h) * inv;
     b = 2.0 * h * inv;
   }
-  Vec3 apply(const Vec3& x, const Vec3& n_new) const { return carry_with(x, w, c, k, n_new, a, b); }
+  Vec3 apply(const Vec3& x, const Vec3& n_new) const {
+    const Vec3 r = x * c + cross(w, x) + w * (dot(w, x) * k);
+    const Vec3 t = r * a + cross(n_new, r) * b;
+    return t - n_new * dot(t, n_new);  // drop the rounding residue along the normal
+  }
 };
 
 inline void carry_tangential_pair(Vec3& u, Vec3& v, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
   const CarryRotation r(n_old, n_new, twist_rad);
   u = r.apply(u, n_new);
   v = r.apply(v, n_new);
-}
-
-inline void carry_tangential_triple(Vec3& u, Vec3& v, Vec3& x, const Vec3& n_old, const Vec3& n_new, double twist_rad) {
-  const CarryRotation r(n_old, n_new, twist_rad);
-  u = r.apply(u, n_new);
-  v = r.apply(v, n_new);
-  x = r.apply(x, n_new);
 }
 
 }  // namespace rftdem::dem

@@ -59,10 +59,7 @@ TEST_CASE("auto: exact Cholesky for small n, cheaper methods with measured error
     const auto sampler = make_sampler(p, isotropic("gaussian", sof), SamplerSettings{});
     const SamplerReport& r = sampler->report();
     INFO(r.summary());
-    CHECK(r.met_targets);
-    CHECK(r.mean_variance_error <= 0.01);
-    CHECK(r.max_pointwise_variance_error <= 0.05);
-    CHECK(r.max_correlation_error <= 0.05);
+    test::check_auto_targets(r);
     // The separable KL compresses at large SOF, the conditional sampler at small SOF.
     CHECK(r.method == (sof < 1e-4 ? "vecchia" : "kl_tensor"));
     std::vector<double> f(p.size());

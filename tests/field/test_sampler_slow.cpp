@@ -35,10 +35,7 @@ TEST_CASE("auto meets the targets at n = 28,844 for every SOF of the studies", "
     const auto sampler = make_sampler(p, isotropic("gaussian", sof), SamplerSettings{});
     const SamplerReport& r = sampler->report();
     INFO(r.summary());
-    CHECK(r.met_targets);
-    CHECK(r.mean_variance_error <= 0.01);
-    CHECK(r.max_pointwise_variance_error <= 0.05);
-    CHECK(r.max_correlation_error <= 0.05);
+    test::check_auto_targets(r);
     CHECK(r.memory_bytes < (std::size_t{1} << 30));
   }
 }
