@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cstdio>
+#include <ctime>
+#include <fmt/ranges.h>
 #include <filesystem>
 
 #include "calibration/calibrate.hpp"
@@ -46,14 +49,40 @@ int run_command(const Options& opt) {
     return 0;
 }
 
+namespace {
+void write_text_atomically(const std::filesystem::path& path, const std::string& text) {
+    const auto tmp = path.string() + ".tmp";
+    std::FILE* f = std::fopen(tmp.c_str(), "w");
+    if (!f) throw UsageError(fmt::format("{}: cannot be written", tmp));
+    const bool ok = std::fputs(text.c_str(), f) >= 0;
+    if (std::fclose(f) != 0 || !ok) throw std::runtime_error(fmt::format("{}: write failed", tmp));
+    std::filesystem::rename(tmp, path);
+}
+
+std::string today() {
+    const std::time_t t = std::time(nullptr);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%d", std::gmtime(&t));
+    return buf;
+}
+
+std::string interval_text(double value, const uq::ConfidenceInterval& ci) {
+    return fmt::format("{:.3g} [{:.3g}, {:.3g}]", value, ci.lower, ci.upper);
+}
+}  // namespace
+
 int calibrate_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path);
     calibration::validate_calibration_study(study);
+    const auto& c = study.calibration;
     uq::Console console(opt.level);
     const bool root = !opt.transport || opt.transport->rank() == 0;
     const std::filesystem::path source = opt.study_path;
     const std::filesystem::path stem = source.parent_path() / source.stem();
-    const std::filesystem::path out_path = opt.output.empty() ? stem.string() + "-calibrated.toml" : opt.output;
+    std::filesystem::path out_path = stem.string() + "-calibrated.toml";
+    if (!c.output.empty()) out_path = std::filesystem::path(c.output).is_relative() ? source.parent_path() / c.output
+                                                                                     : std::filesystem::path(c.output);
+    if (!opt.output.empty()) out_path = opt.output;
     const std::filesystem::path work = stem.string() + "-calibration";
 
     uq::RunOptions run;
@@ -62,58 +91,95 @@ int calibrate_command(const Options& opt) {
     run.transport = opt.transport;
     uq::Console inner(uq::Console::Level::quiet);
     run.console = opt.level == uq::Console::Level::verbose ? &console : &inner;
-    console.info(fmt::format("calibrating {} parameter(s) of '{}' to sigma_c = {} MPa, m = {} ({} realizations per "
-                             "evaluation, at most {} evaluations; runs kept in {})",
-                             study.calibration.parameters.size(), study.study.name,
-                             study.calibration.target_strength_mpa, study.calibration.target_weibull_modulus,
-                             study.monte_carlo.realizations, study.calibration.max_evaluations, work.string()));
+    std::string stages;
+    for (double n : c.stage_realizations) stages += (stages.empty() ? "" : ", ") + fmt::format("{}", n);
+    console.info(fmt::format("calibrating '{}' ({} route, varying {}) to sigma_c = {} MPa, m = {} at d = {} mm; "
+                             "realizations per stage [{}], at most {} evaluations; runs kept in {}",
+                             study.study.name, c.route, fmt::join(c.parameters, ", "), c.target_strength_mpa,
+                             c.target_weibull_modulus, study.specimen.diameters_mm.front(), stages,
+                             c.max_evaluations, work.string()));
+    const auto started = std::chrono::steady_clock::now();
     const auto outcome = calibration::calibrate(study, calibration::monte_carlo_simulator(run, work), &console);
+    const double search_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    int crushes = 0;
+    for (const auto& e : outcome.history) crushes += e.realizations;
 
-    // Validation on fresh seeds (MODEL.md 7.1): a different study seed, more realizations.
-    uq::Study validation = outcome.calibrated;
-    validation.study.seed = study.study.seed + 1000003;
-    validation.monte_carlo.realizations = study.calibration.validation_realizations;
-    run.output = work / "validation.h5";
-    const auto checked = uq::run_study(validation, run);
+    // The calibrated study: fresh seeds and the validation size, so that running it is the
+    // validation (and `rftdem run` on it resumes the validation this command ran).
+    uq::Study calibrated = outcome.calibrated;
+    calibrated.study.name = out_path.stem().string();
+    calibrated.study.output = out_path.stem().string() + ".h5";
+    calibrated.study.seed = study.study.seed + 1000003;
+    calibrated.monte_carlo.realizations =
+        c.validation_realizations > 0 ? c.validation_realizations : outcome.best.realizations;
+    const auto& b = outcome.best.statistics;
+    std::string header = fmt::format(
+        "# Calibrated parameter set, written by `rftdem calibrate {}` ({}) on {}.\n"
+        "# Route '{}', {} evaluation(s), {} crushes of the {} mm particle in {:.0f} s; {}.\n"
+        "# Final evaluation (N = {}, seed {}): sigma_c = {} MPa (target {}), m = {} (target {}), ML m = {:.3g}.\n"
+        "# Changed: {}.\n"
+        "# Running this file is the validation on fresh seeds (seed {}, N = {}).\n"
+        "# The history of every evaluation: {}\n",
+        opt.study_path, opt.version, today(), c.route, outcome.history.size(), crushes,
+        study.specimen.diameters_mm.front(), search_seconds, outcome.stop_reason, outcome.best.realizations,
+        study.study.seed, interval_text(b.characteristic_strength_mpa, b.strength_interval), c.target_strength_mpa,
+        interval_text(b.weibull_modulus, b.modulus_interval), c.target_weibull_modulus, b.mle_weibull_modulus,
+        outcome.changes, calibrated.study.seed, calibrated.monte_carlo.realizations,
+        (work / "history.csv").string());
+    if (root) {
+        std::filesystem::create_directories(work);
+        write_text_atomically(work / "history.csv", calibration::history_csv(study, outcome.history));
+        write_text_atomically(out_path, header + uq::to_toml(calibrated));
+    }
+    if (opt.transport) opt.transport->barrier();
+
+    uq::StudyOutcome checked;
+    if (c.validation_realizations > 0) {
+        console.info(fmt::format("validating on fresh seeds: {} realizations of {}", calibrated.monte_carlo.realizations,
+                                 out_path.string()));
+        const uq::Study reread = uq::load_study(out_path);
+        run.output.clear();
+        checked = uq::run_study(reread, run);
+    }
     if (!root) return 0;
 
-    uq::Study calibrated = outcome.calibrated;
-    calibrated.study.name = study.study.name + "-calibrated";
-    calibrated.study.output = out_path.stem().string() + ".h5";
-    const std::string text = "# written by rftdem calibrate from " + opt.study_path + "\n" + uq::to_toml(calibrated);
-    {
-        const auto tmp = out_path.string() + ".tmp";
-        std::FILE* f = std::fopen(tmp.c_str(), "w");
-        if (!f) throw std::runtime_error(fmt::format("{}: cannot be written", tmp));
-        std::fputs(text.c_str(), f);
-        std::fclose(f);
-        std::filesystem::rename(tmp, out_path);
-    }
     std::fputs("\n", stdout);
-    std::fprintf(stdout, "%-4s  %-60s  %10s  %8s  %10s\n", "eval", "parameters", "sigma_c", "m", "objective");
+    std::fprintf(stdout, "%-4s %-5s %-4s  %-40s  %-22s  %-20s  %6s  %6s\n", "eval", "stage", "N", "variables",
+                 "sigma_c MPa [95 %]", "m [95 %]", "ML m", "s");
     for (std::size_t k = 0; k < outcome.history.size(); ++k) {
         const auto& e = outcome.history[k];
         std::string p;
-        for (std::size_t i = 0; i < e.parameters.size(); ++i)
-            p += fmt::format("{}{}={:.4g}", i ? " " : "", study.calibration.parameters[i], e.parameters[i]);
-        std::fprintf(stdout, "%-4zu  %-60s  %10.3f  %8.3f  %10.3e\n", k, p.c_str(),
-                     e.statistics.characteristic_strength_mpa, e.statistics.weibull_modulus, e.objective);
+        for (std::size_t i = 0; i < e.variables.size(); ++i)
+            p += fmt::format("{}{}={:.4g}", i ? " " : "", c.parameters[i], e.variables[i]);
+        if (c.route == "similarity") p += fmt::format(" scale={:.4g}", e.scale);
+        const auto& st = e.statistics;
+        std::fprintf(stdout, "%-4zu %-5d %-4d  %-40s  %-22s  %-20s  %6.2f  %6.0f%s\n", k, e.stage, e.realizations,
+                     p.c_str(), interval_text(st.characteristic_strength_mpa, st.strength_interval).c_str(),
+                     interval_text(st.weibull_modulus, st.modulus_interval).c_str(), st.mle_weibull_modulus,
+                     st.seconds, e.met ? "  met" : "");
     }
-    std::fprintf(stdout, "\nstopped: %s; %s\n", outcome.stop_reason.c_str(),
-                 outcome.converged ? "both targets met within calibration.tolerance"
-                                   : "targets NOT met within calibration.tolerance");
+    std::fprintf(stdout, "\nstopped: %s; %s (%d crushes, %.0f s)\nchanged: %s\n", outcome.stop_reason.c_str(),
+                 outcome.converged ? "both targets inside the final intervals" : "targets NOT met", crushes,
+                 search_seconds, outcome.changes.c_str());
+    bool validated = true;
     if (!checked.summaries.empty()) {
         const auto& v = checked.summaries.front();
+        const bool s_in = v.intervals.lsq_characteristic_strength.contains(c.target_strength_mpa);
+        const bool m_in = v.intervals.lsq_weibull_modulus.contains(c.target_weibull_modulus);
+        validated = s_in && m_in;
         std::fprintf(stdout,
-                     "validation on fresh seeds (%d realizations): sigma_c = %.2f MPa [%.2f, %.2f] (target %.2f), "
-                     "m = %.2f [%.2f, %.2f] (target %.2f)\n",
-                     v.realizations, v.lsq.characteristic_strength, v.intervals.lsq_characteristic_strength.lower,
-                     v.intervals.lsq_characteristic_strength.upper, study.calibration.target_strength_mpa,
-                     v.lsq.weibull_modulus, v.intervals.lsq_weibull_modulus.lower,
-                     v.intervals.lsq_weibull_modulus.upper, study.calibration.target_weibull_modulus);
+                     "validation on fresh seeds (%d realizations): sigma_c = %s MPa (target %.2f%s), m = %s "
+                     "(target %.2f%s), ML m = %.2f\n",
+                     v.realizations,
+                     interval_text(v.lsq.characteristic_strength, v.intervals.lsq_characteristic_strength).c_str(),
+                     c.target_strength_mpa, s_in ? ", inside" : ", OUTSIDE",
+                     interval_text(v.lsq.weibull_modulus, v.intervals.lsq_weibull_modulus).c_str(),
+                     c.target_weibull_modulus, m_in ? ", inside" : ", OUTSIDE", v.mle.weibull_modulus);
     }
-    std::fprintf(stdout, "calibrated study written to %s\n", out_path.string().c_str());
-    return outcome.converged ? 0 : 1;
+    std::fprintf(stdout, "calibrated study written to %s; history in %s\n", out_path.string().c_str(),
+                 (work / "history.csv").string().c_str());
+    return outcome.converged && validated ? 0 : 1;
 }
 
 int field_command(const Options& opt) {

@@ -3,52 +3,102 @@
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
+#include <algorithm>
 #include <cmath>
-#include <limits>
+#include <exception>
 #include <stdexcept>
 
 namespace rftdem::calibration {
 namespace {
 
-struct Context {
-    const uq::Study* study;
-    const Simulator* simulate;
-    uq::Console* console;
-    std::vector<Evaluation>* history;
+std::string file_of(const uq::Study& s) { return s.source.empty() ? "study" : s.source.string(); }
+
+// A target is met when it lies inside the estimate's interval and the misfit is within the
+// tolerance (which the study check keeps no finer than the last stage can resolve).
+void judge(Evaluation& e, const uq::CalibrationSection& c) {
+    const auto& st = e.statistics;
+    e.strength_inside = st.strength_interval.contains(c.target_strength_mpa);
+    e.modulus_inside = st.modulus_interval.contains(c.target_weibull_modulus);
+    const double es = std::fabs(st.characteristic_strength_mpa / c.target_strength_mpa - 1);
+    const double em = std::fabs(st.weibull_modulus / c.target_weibull_modulus - 1);
+    e.met = e.strength_inside && e.modulus_inside && es <= c.tolerance && em <= c.tolerance;
+}
+
+// Runs evaluations, keeps the history, and reports each on the console.
+class Search {
+  public:
+    Search(const uq::Study& study, const Simulator& simulate, uq::Console* console)
+        : study_(study), simulate_(simulate), console_(console) {}
+
+    std::vector<Evaluation> history;
+
+    bool budget_left() const {
+        return static_cast<std::int64_t>(history.size()) < study_.calibration.max_evaluations;
+    }
+
+    const Evaluation& evaluate(const std::vector<double>& variables, double scale, int stage) {
+        const auto& c = study_.calibration;
+        Evaluation e;
+        e.stage = stage;
+        e.realizations = static_cast<int>(c.stage_realizations.at(static_cast<std::size_t>(stage)));
+        e.variables = variables;
+        e.scale = scale;
+        uq::Study s = apply_variables(study_, variables, scale);
+        s.monte_carlo.realizations = e.realizations;
+        e.statistics = simulate_(s, static_cast<int>(history.size()));
+        const auto& st = e.statistics;
+        e.objective = objective(c, st);
+        judge(e, c);
+        history.push_back(e);
+        if (console_) console_->info(describe(history.back(), static_cast<int>(history.size()) - 1));
+        return history.back();
+    }
+
+    std::string describe(const Evaluation& e, int k) const {
+        const auto& st = e.statistics;
+        std::string vars;
+        for (std::size_t i = 0; i < e.variables.size(); ++i)
+            vars += fmt::format("{}{} = {:.4g}", i ? ", " : "", study_.calibration.parameters[i], e.variables[i]);
+        if (study_.calibration.route == "similarity") vars += fmt::format(", scale = {:.4g}", e.scale);
+        return fmt::format(
+            "evaluation {} (stage {}, N = {}): {} -> sigma_c = {:.2f} [{:.2f}, {:.2f}] MPa{}, m = {:.2f} "
+            "[{:.2f}, {:.2f}]{} (ML {:.2f}), {:.0f} s{}",
+            k, e.stage, e.realizations, vars, st.characteristic_strength_mpa, st.strength_interval.lower,
+            st.strength_interval.upper, e.strength_inside ? "" : " (target outside)", st.weibull_modulus,
+            st.modulus_interval.lower, st.modulus_interval.upper, e.modulus_inside ? "" : " (target outside)",
+            st.mle_weibull_modulus, st.seconds, e.met ? ": targets met" : "");
+    }
+
+  private:
+    const uq::Study& study_;
+    const Simulator& simulate_;
+    uq::Console* console_;
 };
 
-std::string format_parameters(const uq::Study& s, const std::vector<double>& p) {
-    std::string out;
-    for (std::size_t i = 0; i < p.size(); ++i)
-        out += fmt::format("{}{} = {:.5g}", i ? ", " : "", s.calibration.parameters[i], p[i]);
-    return out;
+}  // namespace
+
+const std::vector<std::string>& similarity_keys() {
+    static const std::vector<std::string> keys{"contact.modulus_pa", "bond.modulus_pa", "bond.tensile_strength_pa",
+                                               "bond.cohesion_pa"};
+    return keys;
 }
 
-uq::Study with_parameters(const uq::Study& base, const std::vector<double>& p) {
+uq::Study apply_variables(const uq::Study& base, const std::vector<double>& variables, double scale) {
     uq::Study s = base;
-    for (std::size_t i = 0; i < p.size(); ++i) uq::set_numeric(s, base.calibration.parameters[i], p[i]);
+    const auto& c = base.calibration;
+    for (std::size_t i = 0; i < variables.size() && i < c.parameters.size(); ++i) {
+        const auto keys = uq::split_tied_keys(c.parameters[i]);
+        const double first = uq::get_numeric(base, keys.front());
+        uq::set_numeric(s, keys.front(), variables[i]);
+        for (std::size_t k = 1; k < keys.size(); ++k)
+            uq::set_numeric(s, keys[k], uq::get_numeric(base, keys[k]) * (variables[i] / first));
+    }
+    if (scale != 1) {
+        for (const auto& key : similarity_keys()) uq::set_numeric(s, key, uq::get_numeric(s, key) * scale);
+        s.loading.plate_velocity_m_per_s *= std::sqrt(scale);
+    }
     return s;
 }
-
-double nlopt_objective(const std::vector<double>& u, std::vector<double>& grad, void* data) {
-    auto& ctx = *static_cast<Context*>(data);
-    if (!grad.empty()) throw std::logic_error("calibration uses derivative-free algorithms only");
-    const auto& c = ctx.study->calibration;
-    Evaluation e;
-    for (std::size_t i = 0; i < u.size(); ++i) e.parameters.push_back(to_parameter(u[i], c.lower[i], c.upper[i]));
-    const int k = static_cast<int>(ctx.history->size());
-    e.statistics = (*ctx.simulate)(with_parameters(*ctx.study, e.parameters), k);
-    e.objective = objective(c, e.statistics);
-    if (ctx.console)
-        ctx.console->info(fmt::format("evaluation {}: {} -> sigma_c = {:.2f} MPa, m = {:.2f}, objective {:.3e}", k,
-                                      format_parameters(*ctx.study, e.parameters),
-                                      e.statistics.characteristic_strength_mpa, e.statistics.weibull_modulus,
-                                      e.objective));
-    ctx.history->push_back(e);
-    return e.objective;
-}
-
-}  // namespace
 
 double to_parameter(double u, double lower, double upper) {
     u = std::clamp(u, 0.0, 1.0);
@@ -65,77 +115,231 @@ double objective(const uq::CalibrationSection& target, const Statistics& s) {
     if (!std::isfinite(s.characteristic_strength_mpa) || s.characteristic_strength_mpa <= 0)
         return 1e6;  // a failed or meaningless simulation: far from any target
     const double es = s.characteristic_strength_mpa / target.target_strength_mpa - 1;
-    // A homogeneous study has no Weibull modulus; only sigma_c can then be matched.
-    const double em = std::isfinite(s.weibull_modulus) ? s.weibull_modulus / target.target_weibull_modulus - 1 : 0;
+    const double em = std::isfinite(s.weibull_modulus) ? s.weibull_modulus / target.target_weibull_modulus - 1 : 1e3;
     return es * es + em * em;
 }
 
 void validate_calibration_study(const uq::Study& study) {
-    const std::string file = study.source.empty() ? "study" : study.source.string();
+    const std::string file = file_of(study);
     if (!study.sweeps.empty())
         throw uq::StudyError(fmt::format("{}: key 'sweep': a calibration study takes no [[sweep]] (it varies "
                                          "calibration.parameters itself)", file));
     if (study.specimen.diameters_mm.size() != 1)
         throw uq::StudyError(fmt::format("{}: key 'specimen.diameters_mm': a calibration study needs exactly one "
-                                         "particle size (MODEL.md 7.1: 1.18 mm)", file));
-    if (study.field.cov <= 0 && study.monte_carlo.realizations > 1)
+                                         "particle size (docs/model.md 7.1: 1.18 mm)", file));
+    const auto& c = study.calibration;
+    bool varies_field = false;
+    for (const auto& p : c.parameters)
+        for (const auto& key : uq::split_tied_keys(p))
+            if (key == "field.cov") varies_field = true;
+    if (study.field.cov <= 0 && !varies_field)
         throw uq::StudyError(fmt::format("{}: key 'field.cov' = 0: a homogeneous particle has no Weibull "
                                          "modulus to calibrate; give a COV > 0", file));
-    if (study.monte_carlo.realizations < 3)
-        throw uq::StudyError(fmt::format("{}: key 'monte_carlo.realizations' = {}: a Weibull fit needs at least 3",
-                                         file, study.monte_carlo.realizations));
 }
+
+namespace {
+
+// Route "similarity": a safeguarded secant on ln m against ln x (x the scatter variable),
+// and the scale set after every evaluation so that sigma_c meets its target.
+void similarity_search(const uq::Study& study, Search& search, CalibrationOutcome& out) {
+    const auto& c = study.calibration;
+    const double lo = c.lower.front(), hi = c.upper.front();
+    const auto key = uq::split_tied_keys(c.parameters.front()).front();
+    double x = std::clamp(uq::get_numeric(study, key), lo, hi);
+    double scale = 1;
+    // d ln m / d ln x: m falls about as 1/COV for a lognormal strength field (a first guess,
+    // replaced by the secant as soon as two points exist); d ln sigma_c / d ln x starts at 0.
+    double slope_m = -1.0, slope_s = 0.0;
+    const double lm_t = std::log(c.target_weibull_modulus), ls_t = std::log(c.target_strength_mpa);
+    const int stages = static_cast<int>(c.stage_realizations.size());
+    for (int stage = 0; stage < stages; ++stage) {
+        const bool last = stage + 1 == stages;
+        std::vector<const Evaluation*> points;  // this stage's evaluations (common random numbers)
+        double below = lo, above = hi;           // bracket of the root in x, from this stage
+        bool stage_done = false;
+        while (!stage_done) {
+            if (!search.budget_left()) {
+                out.stop_reason = "calibration.max_evaluations reached";
+                return;
+            }
+            const Evaluation& e = search.evaluate({x}, scale, stage);
+            const auto& st = e.statistics;
+            if (!std::isfinite(st.weibull_modulus) || !std::isfinite(st.characteristic_strength_mpa) ||
+                st.characteristic_strength_mpa <= 0)
+                throw std::runtime_error(fmt::format(
+                    "evaluation {} gave no Weibull fit (sigma_c = {}, m = {}): check the study's failures",
+                    search.history.size() - 1, st.characteristic_strength_mpa, st.weibull_modulus));
+            points.push_back(&search.history.back());
+            const double lm = std::log(st.weibull_modulus);
+            const double ls = std::log(st.characteristic_strength_mpa / e.scale);  // at scale 1
+            if (points.size() >= 2) {
+                const Evaluation& p = *points[points.size() - 2];
+                const double dx = std::log(x) - std::log(p.variables.front());
+                if (std::fabs(dx) > 1e-9) {
+                    const double sm = (lm - std::log(p.statistics.weibull_modulus)) / dx;
+                    // Only a falling m is physical here; a secant that says otherwise is noise.
+                    if (sm < -0.05) slope_m = sm;
+                    slope_s = (ls - std::log(p.statistics.characteristic_strength_mpa / p.scale)) / dx;
+                }
+            }
+            (lm > lm_t ? below : above) = x;  // m above target: the root has a larger x
+            stage_done = last ? e.met : e.modulus_inside;
+            // Next point: the root of the local model, kept inside the bracket.
+            double next = std::exp(std::log(x) + (lm_t - lm) / slope_m);
+            if (next <= below || next >= above) next = std::sqrt(below * above);
+            next = std::clamp(next, lo, hi);
+            const double next_scale = std::exp(ls_t - (ls + slope_s * (std::log(next) - std::log(x))));
+            if (!stage_done && ((x == lo && next == lo) || (x == hi && next == hi)))
+                if (!e.modulus_inside) {
+                    out.stop_reason = fmt::format(
+                        "target m = {} unreachable within [{}, {}] of {}: m = {:.3g} [{:.3g}, {:.3g}] at the "
+                        "bound", c.target_weibull_modulus, lo, hi, c.parameters.front(), st.weibull_modulus,
+                        st.modulus_interval.lower, st.modulus_interval.upper);
+                    return;
+                }
+            if (stage_done && last) break;
+            x = next;
+            scale = next_scale;
+        }
+    }
+    out.stop_reason = "both targets inside the final stage's intervals";
+}
+
+struct NloptContext {
+    const uq::Study* study;
+    Search* search;
+    int stage;
+    std::exception_ptr error;
+};
+
+double nlopt_objective(const std::vector<double>& u, std::vector<double>& grad, void* data) {
+    auto& ctx = *static_cast<NloptContext*>(data);
+    if (!grad.empty()) throw std::logic_error("calibration uses derivative-free algorithms only");
+    const auto& c = ctx.study->calibration;
+    try {
+        if (!ctx.search->budget_left()) throw nlopt::forced_stop();
+        std::vector<double> v;
+        for (std::size_t i = 0; i < u.size(); ++i) v.push_back(to_parameter(u[i], c.lower[i], c.upper[i]));
+        const Evaluation& e = ctx.search->evaluate(v, 1, ctx.stage);
+        const bool last = ctx.stage + 1 == static_cast<int>(c.stage_realizations.size());
+        if (last ? e.met : (e.strength_inside && e.modulus_inside)) throw nlopt::forced_stop();
+        return e.objective;
+    } catch (const nlopt::forced_stop&) {
+        throw;
+    } catch (...) {
+        // NLopt would swallow the message; keep it and stop.
+        ctx.error = std::current_exception();
+        throw nlopt::forced_stop();
+    }
+}
+
+// Route "strengths": NLopt stage by stage, each stage starting from the previous one's last point.
+void optimizer_search(const uq::Study& study, Search& search, CalibrationOutcome& out) {
+    const auto& c = study.calibration;
+    const std::size_t n = c.parameters.size();
+    std::vector<double> u(n);
+    for (std::size_t i = 0; i < n; ++i)
+        u[i] = std::clamp(to_unit(uq::get_numeric(study, uq::split_tied_keys(c.parameters[i]).front()), c.lower[i],
+                                  c.upper[i]),
+                          0.0, 1.0);
+    const int stages = static_cast<int>(c.stage_realizations.size());
+    for (int stage = 0; stage < stages; ++stage) {
+        NloptContext ctx{&study, &search, stage, nullptr};
+        nlopt::opt opt(c.algorithm.c_str(), static_cast<unsigned>(n));
+        opt.set_lower_bounds(std::vector<double>(n, 0.0));
+        opt.set_upper_bounds(std::vector<double>(n, 1.0));
+        opt.set_min_objective(nlopt_objective, &ctx);
+        opt.set_xtol_abs(1e-3);
+        // A first step of a quarter of the range: wide enough to see the trend through the
+        // Monte Carlo noise of a finite sample.
+        opt.set_initial_step(std::vector<double>(n, 0.25));
+        double best = 0;
+        nlopt::result result = nlopt::FAILURE;
+        try {
+            result = opt.optimize(u, best);
+        } catch (const nlopt::roundoff_limited&) {
+            result = nlopt::ROUNDOFF_LIMITED;
+        } catch (const nlopt::forced_stop&) {
+            result = nlopt::FORCED_STOP;
+        } catch (const std::invalid_argument& e) {
+            throw std::runtime_error(std::string("NLopt refused the problem: ") + e.what());
+        }
+        if (ctx.error) std::rethrow_exception(ctx.error);
+        // Continue from the best point of this stage.
+        const Evaluation* best_e = nullptr;
+        for (const auto& e : search.history)
+            if (e.stage == stage && (!best_e || e.objective < best_e->objective)) best_e = &e;
+        if (best_e)
+            for (std::size_t i = 0; i < n; ++i) u[i] = to_unit(best_e->variables[i], c.lower[i], c.upper[i]);
+        if (!search.budget_left()) {
+            out.stop_reason = "calibration.max_evaluations reached";
+            return;
+        }
+        if (result != nlopt::FORCED_STOP && stage + 1 == stages) {
+            out.stop_reason = fmt::format("NLopt stopped (result {}) before the targets were met",
+                                          static_cast<int>(result));
+            return;
+        }
+    }
+    out.stop_reason = "both targets inside the final stage's intervals";
+}
+
+}  // namespace
 
 CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate, uq::Console* console) {
     validate_calibration_study(study);
     const auto& c = study.calibration;
-    const std::size_t n = c.parameters.size();
     CalibrationOutcome out;
-    Context ctx{&study, &simulate, console, &out.history};
-
-    nlopt::opt opt(c.algorithm.c_str(), static_cast<unsigned>(n));
-    opt.set_lower_bounds(std::vector<double>(n, 0.0));
-    opt.set_upper_bounds(std::vector<double>(n, 1.0));
-    opt.set_min_objective(nlopt_objective, &ctx);
-    opt.set_maxeval(static_cast<int>(c.max_evaluations));
-    // objective <= tol^2 implies both relative misfits are within tol.
-    opt.set_stopval(c.tolerance * c.tolerance);
-    opt.set_xtol_abs(1e-3);
-    // A first step of a quarter of the range: wide enough to see the trend through the
-    // Monte Carlo noise of a finite sample.
-    opt.set_initial_step(std::vector<double>(n, 0.25));
-
-    // Start from the study's own values (clamped into the bounds).
-    std::vector<double> u(n);
-    for (std::size_t i = 0; i < n; ++i)
-        u[i] = std::clamp(to_unit(uq::get_numeric(study, c.parameters[i]), c.lower[i], c.upper[i]), 0.0, 1.0);
-    double best = 0;
-    nlopt::result result;
-    try {
-        result = opt.optimize(u, best);
-    } catch (const nlopt::roundoff_limited&) {
-        result = nlopt::ROUNDOFF_LIMITED;
-    } catch (const nlopt::forced_stop&) {
-        result = nlopt::FORCED_STOP;
-    } catch (const std::invalid_argument& e) {
-        throw std::runtime_error(std::string("NLopt refused the problem: ") + e.what());
-    }
-    switch (result) {
-        case nlopt::STOPVAL_REACHED: out.stop_reason = "target reached within calibration.tolerance"; break;
-        case nlopt::MAXEVAL_REACHED: out.stop_reason = "calibration.max_evaluations reached"; break;
-        case nlopt::XTOL_REACHED: out.stop_reason = "parameters converged (step below 1e-3 of the range)"; break;
-        case nlopt::FTOL_REACHED: out.stop_reason = "objective converged"; break;
-        case nlopt::ROUNDOFF_LIMITED: out.stop_reason = "round-off limited (Monte Carlo noise dominates)"; break;
-        default: out.stop_reason = fmt::format("NLopt result {}", static_cast<int>(result)); break;
-    }
+    Search search(study, simulate, console);
+    if (c.route == "similarity")
+        similarity_search(study, search, out);
+    else
+        optimizer_search(study, search, out);
+    out.history = search.history;
     if (out.history.empty()) throw std::runtime_error("calibration made no evaluation");
-    out.best = out.history.front();
+    // The result is the last evaluation of the furthest stage reached: the most realizations,
+    // and the search's latest answer (earlier stages only steered it).
+    const int reached = out.history.back().stage;
+    const Evaluation* pick = nullptr;
     for (const auto& e : out.history)
-        if (e.objective < out.best.objective) out.best = e;
-    out.calibrated = with_parameters(study, out.best.parameters);
-    const double es = std::fabs(out.best.statistics.characteristic_strength_mpa / c.target_strength_mpa - 1);
-    const double em = std::fabs(out.best.statistics.weibull_modulus / c.target_weibull_modulus - 1);
-    out.converged = es <= c.tolerance && em <= c.tolerance;
+        if (e.stage == reached && (!pick || (e.met && !pick->met) || (e.met == pick->met && e.objective < pick->objective)))
+            pick = &e;
+    out.best = *pick;
+    out.calibrated = apply_variables(study, out.best.variables, out.best.scale);
+    out.converged = out.best.met && reached + 1 == static_cast<int>(c.stage_realizations.size());
+    if (out.converged) out.stop_reason = "both targets inside the final stage's intervals";
+    for (std::size_t i = 0; i < c.parameters.size(); ++i)
+        for (const auto& key : uq::split_tied_keys(c.parameters[i]))
+            out.changes += fmt::format("{}{}: {:.6g} -> {:.6g}", out.changes.empty() ? "" : "; ", key,
+                                       uq::get_numeric(study, key), uq::get_numeric(out.calibrated, key));
+    if (c.route == "similarity") {
+        for (const auto& key : similarity_keys())
+            out.changes += fmt::format("; {}: {:.6g} -> {:.6g}", key, uq::get_numeric(study, key),
+                                       uq::get_numeric(out.calibrated, key));
+        out.changes += fmt::format("; loading.plate_velocity_m_per_s: {:.6g} -> {:.6g} (similarity scale s = {:.5g}, "
+                                   "velocity x sqrt(s))",
+                                   study.loading.plate_velocity_m_per_s,
+                                   out.calibrated.loading.plate_velocity_m_per_s, out.best.scale);
+    }
+    return out;
+}
+
+std::string history_csv(const uq::Study& study, const std::vector<Evaluation>& history) {
+    std::string out = "evaluation,stage,realizations";
+    for (const auto& p : study.calibration.parameters) out += "," + p;
+    out += ",scale,sigma_c_mpa,sigma_c_lower,sigma_c_upper,m,m_lower,m_upper,m_ml,sigma_c_ml_mpa,objective,"
+           "targets_met,seconds\n";
+    for (std::size_t k = 0; k < history.size(); ++k) {
+        const auto& e = history[k];
+        const auto& s = e.statistics;
+        out += fmt::format("{},{},{}", k, e.stage, e.realizations);
+        for (double v : e.variables) out += fmt::format(",{:.8g}", v);
+        out += fmt::format(",{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.1f}\n",
+                           e.scale, s.characteristic_strength_mpa, s.strength_interval.lower,
+                           s.strength_interval.upper, s.weibull_modulus, s.modulus_interval.lower,
+                           s.modulus_interval.upper, s.mle_weibull_modulus, s.mle_characteristic_strength_mpa,
+                           e.objective, e.met ? 1 : 0, s.seconds);
+    }
     return out;
 }
 

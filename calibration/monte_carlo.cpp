@@ -2,25 +2,43 @@
 
 #include <fmt/format.h>
 
-#include <cmath>
+#include <chrono>
 #include <cstring>
-#include <functional>
-#include <limits>
 
 namespace rftdem::calibration {
+
+std::uint64_t stable_hash(const std::string& text) {
+    // FNV-1a, 64 bit: the same value on every platform and standard library, so a resumed
+    // calibration finds the evaluation files of an interrupted one whatever built it.
+    std::uint64_t h = 0xcbf29ce484222325ULL;
+    for (unsigned char ch : text) {
+        h ^= ch;
+        h *= 0x100000001b3ULL;
+    }
+    return h;
+}
 
 Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesystem::path& work_dir) {
     return [options, work_dir](const uq::Study& study, int) {
         uq::RunOptions run = options;
         const std::string text = uq::to_toml(study);
-        run.output = work_dir / fmt::format("eval-{:016x}.h5", std::hash<std::string>{}(text));
+        run.output = work_dir / fmt::format("eval-{:016x}.h5", stable_hash(text));
+        const auto start = std::chrono::steady_clock::now();
         const uq::StudyOutcome outcome = uq::run_study(study, run);
-        Statistics s{std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN()};
+        Statistics s;
         if (!outcome.summaries.empty()) {
-            s.characteristic_strength_mpa = outcome.summaries.front().lsq.characteristic_strength;
-            s.weibull_modulus = outcome.summaries.front().lsq.weibull_modulus;
+            const auto& v = outcome.summaries.front();
+            s.characteristic_strength_mpa = v.lsq.characteristic_strength;
+            s.weibull_modulus = v.lsq.weibull_modulus;
+            s.strength_interval = v.intervals.lsq_characteristic_strength;
+            s.modulus_interval = v.intervals.lsq_weibull_modulus;
+            s.mle_weibull_modulus = v.mle.weibull_modulus;
+            s.mle_characteristic_strength_mpa = v.mle.characteristic_strength;
+            s.realizations = v.realizations;
         }
+        s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         if (options.transport && options.transport->size() > 1) {
+            static_assert(std::is_trivially_copyable_v<Statistics>);
             std::vector<char> bytes(sizeof(Statistics));
             std::memcpy(bytes.data(), &s, sizeof(Statistics));
             options.transport->broadcast(bytes);

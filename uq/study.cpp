@@ -123,6 +123,10 @@ const std::vector<Entry>& schema() {
         s.push_back(integer<std::uint64_t>(
             "study.seed", [](Study& x) -> std::uint64_t& { return x.study.seed; }, "-",
             "study seed; realization i draws from the stream (seed, i)", {0, 9.0e15}));
+        s.push_back(text("study.base", [](Study& x) -> std::string& { return x.study.base; },
+                         "base study file (relative to this one): this file starts from its keys and "
+                         "overrides some; study.name and study.output are not inherited, [[sweep]] "
+                         "tables only when this file has none"));
         // [specimen]
         s.push_back(real("specimen.side_mm", [](Study& x) -> double& { return x.specimen.side_mm; },
                          "mm", "side of the mother cube", positive));
@@ -283,15 +287,27 @@ const std::vector<Entry>& schema() {
         s.push_back(real("calibration.target_weibull_modulus",
                          [](Study& x) -> double& { return x.calibration.target_weibull_modulus; }, "-",
                          "target Weibull modulus m", positive));
+        s.push_back(text("calibration.route",
+                         [](Study& x) -> std::string& { return x.calibration.route; },
+                         "similarity: search the one scatter variable for m, then scale all moduli and "
+                         "strengths (and the plate velocity by the square root) for sigma_c; strengths: "
+                         "NLopt over all variables, moduli kept",
+                         {"similarity", "strengths"}));
         s.push_back(text_list("calibration.parameters",
                               [](Study& x) -> std::vector<std::string>& { return x.calibration.parameters; },
-                              "numeric keys the optimiser adjusts", {}, 1));
+                              "real-valued keys the calibration varies; \"a+b\" ties b to a (b moves by "
+                              "the same factor), bounds in a's unit", {}, 1));
         s.push_back(real_list("calibration.lower",
                               [](Study& x) -> std::vector<double>& { return x.calibration.lower; }, "as key",
                               "lower bounds, one per parameter", {-inf, inf}, 1));
         s.push_back(real_list("calibration.upper",
                               [](Study& x) -> std::vector<double>& { return x.calibration.upper; }, "as key",
                               "upper bounds, one per parameter", {-inf, inf}, 1));
+        s.push_back(real_list("calibration.stage_realizations",
+                              [](Study& x) -> std::vector<double>& { return x.calibration.stage_realizations; },
+                              "-", "realizations per evaluation, stage by stage (non-decreasing integers; the "
+                              "search moves on when the target is inside the stage's intervals)",
+                              {5, 1.0e7}, 1));
         s.push_back(text("calibration.algorithm",
                          [](Study& x) -> std::string& { return x.calibration.algorithm; },
                          "NLopt derivative-free algorithm", {"LN_BOBYQA", "LN_COBYLA", "LN_NELDERMEAD", "LN_SBPLX"}));
@@ -301,11 +317,15 @@ const std::vector<Entry>& schema() {
             "objective evaluations (each a Monte Carlo run)", {1, 1.0e5}));
         s.push_back(real("calibration.tolerance",
                          [](Study& x) -> double& { return x.calibration.tolerance; }, "-",
-                         "relative tolerance on sigma_c and m", fraction_open));
+                         "largest accepted relative misfit of sigma_c and m (refused if finer than "
+                         "the last stage can resolve)", fraction_open));
         s.push_back(integer<std::int64_t>(
             "calibration.validation_realizations",
             [](Study& x) -> std::int64_t& { return x.calibration.validation_realizations; }, "-",
-            "realizations of the validation run on fresh seeds", {1, 1.0e7}));
+            "realizations of the validation run on fresh seeds (0: none)", {0, 1.0e7}));
+        s.push_back(text("calibration.output",
+                         [](Study& x) -> std::string& { return x.calibration.output; },
+                         "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
         return s;
     }();
     return entries;
@@ -604,17 +624,60 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
              fmt::format("{} parameters but {} lower and {} upper bounds", c.parameters.size(),
                          c.lower.size(), c.upper.size()));
     for (std::size_t i = 0; i < c.parameters.size(); ++i) {
-        const Entry* e = find_entry(c.parameters[i]);
-        if (!e || !is_numeric_scalar(*e) || c.parameters[i].rfind("calibration.", 0) == 0)
-            fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
-                 "not a numeric study key" + did_you_mean(c.parameters[i], numeric_keys()));
+        const auto keys = split_tied_keys(c.parameters[i]);
+        for (const auto& key : keys) {
+            const Entry* e = find_entry(key);
+            if (!e || !is_numeric_scalar(*e) || key.rfind("calibration.", 0) == 0)
+                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
+                     fmt::format("'{}' is not a numeric study key{}", key, did_you_mean(key, numeric_keys())));
+            if (e->kind == Kind::integer)
+                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
+                     fmt::format("'{}' is an integer key; a calibration varies real-valued keys only", key));
+            if (keys.size() > 1 && !(get_numeric(s, key) > 0))
+                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
+                     fmt::format("a tied key must be positive to move by a factor ('{}' = {})", key,
+                                 format_real(get_numeric(s, key))));
+        }
         if (!(c.lower[i] < c.upper[i]))
             fail(where("calibration.lower"), "calibration.lower", format_real(c.lower[i]),
                  fmt::format("not below calibration.upper = {} for '{}'", format_real(c.upper[i]),
                              c.parameters[i]));
         Study probe = s;
-        set_numeric_at(probe, c.parameters[i], c.lower[i], where("calibration.lower"));
-        set_numeric_at(probe, c.parameters[i], c.upper[i], where("calibration.upper"));
+        set_numeric_at(probe, keys.front(), c.lower[i], where("calibration.lower"));
+        set_numeric_at(probe, keys.front(), c.upper[i], where("calibration.upper"));
+    }
+    if (c.route == "similarity") {
+        if (c.parameters.size() != 1)
+            fail(where("calibration.parameters"), "calibration.parameters", "",
+                 fmt::format("route 'similarity' varies one scatter variable (field.cov or field.sof_m), "
+                             "not {}; the strength level is set by the similarity scaling",
+                             c.parameters.size()));
+        static const std::set<std::string> level{"contact.modulus_pa", "bond.modulus_pa",
+                                                 "bond.tensile_strength_pa", "bond.cohesion_pa",
+                                                 "loading.plate_velocity_m_per_s"};
+        for (const auto& key : split_tied_keys(c.parameters.front()))
+            if (level.count(key))
+                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters.front()),
+                     fmt::format("'{}' is set by the similarity scaling under route 'similarity'; list "
+                                 "a scatter variable such as field.cov, or use route = \"strengths\"",
+                                 key));
+    }
+    double previous = 0;
+    for (double n : c.stage_realizations) {
+        if (n != std::floor(n) || n < previous)
+            fail(where("calibration.stage_realizations"), "calibration.stage_realizations", format_real(n),
+                 "stages must be non-decreasing whole numbers of realizations");
+        previous = n;
+    }
+    const double last = c.stage_realizations.back();
+    const double resolvable = lsq_modulus_half_width(last);
+    if (c.tolerance < resolvable) {
+        const double needed = std::ceil(std::pow(1.96 * 0.98 / c.tolerance, 2));
+        fail(where("calibration.tolerance"), "calibration.tolerance", format_real(c.tolerance),
+             fmt::format("finer than {:.0f} realizations can resolve: the 95 % interval of the least-squares m "
+                         "is about +/-{:.0f} % there; raise the last calibration.stage_realizations to "
+                         "at least {} or the tolerance to at least {:.2f}",
+                         last, 100 * resolvable, needed, resolvable));
     }
 }
 
@@ -633,7 +696,48 @@ std::string SweepPoint::label() const {
     return out;
 }
 
+namespace {
+Study load_study_chain(const std::filesystem::path& path, std::vector<std::filesystem::path>& chain);
+
+// Reads study.base, if any, and loads that study (recursively) as the starting point.
+std::optional<Study> load_base(const toml::table& root, const std::filesystem::path& path, const Context& ctx,
+                               std::vector<std::filesystem::path>& chain) {
+    const toml::node* node = root.at_path("study.base").node();
+    if (!node) return std::nullopt;
+    const std::string here = ctx.where(node->source());
+    auto text = node->as_string();
+    if (!text) fail(here, "study.base", node_text(*node), "wrong type: expected a string");
+    if (text->get().empty()) return std::nullopt;
+    std::filesystem::path base = text->get();
+    if (base.is_relative()) base = path.parent_path() / base;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(base, ec))
+        fail(here, "study.base", quote(text->get()),
+             fmt::format("base study not found (looked for {})", base.string()));
+    const auto canonical = std::filesystem::weakly_canonical(base, ec);
+    for (const auto& seen : chain)
+        if (seen == canonical) {
+            std::string cycle;
+            for (const auto& c : chain) cycle += c.filename().string() + " -> ";
+            fail(here, "study.base", quote(text->get()),
+                 fmt::format("inheritance cycle: {}{}", cycle, canonical.filename().string()));
+        }
+    return load_study_chain(base, chain);
+}
+}  // namespace
+
+Study parse_study_in_chain(const std::string& text_in, const std::filesystem::path& path,
+                           std::vector<std::filesystem::path>& chain);
+
 Study parse_study(const std::string& text_in, const std::filesystem::path& path) {
+    std::vector<std::filesystem::path> chain;
+    std::error_code ec;
+    if (!path.empty()) chain.push_back(std::filesystem::weakly_canonical(path, ec));
+    return parse_study_in_chain(text_in, path, chain);
+}
+
+Study parse_study_in_chain(const std::string& text_in, const std::filesystem::path& path,
+                           std::vector<std::filesystem::path>& chain) {
     Context ctx{path.string()};
     toml::table root;
     try {
@@ -644,11 +748,22 @@ Study parse_study(const std::string& text_in, const std::filesystem::path& path)
     }
 
     Study study;
+    if (auto base = load_base(root, path, ctx, chain)) {
+        study = std::move(*base);
+        // A base's identity is its own: the name and the results file come from this file.
+        study.study.name.clear();
+        study.study.output.clear();
+        std::error_code ec;
+        study.bases.insert(study.bases.begin(), std::filesystem::weakly_canonical(study.source, ec));
+        if (root.get("sweep")) study.sweeps.clear();
+    }
     study.source = path;
     std::map<std::string, std::string> located;  // key -> "file:line"
     auto where = [&](const std::string& key) {
         auto it = located.find(key);
-        return it != located.end() ? it->second : ctx.file + " (default value)";
+        if (it != located.end()) return it->second;
+        if (!study.bases.empty()) return ctx.file + " (value from base " + study.bases.front().string() + ")";
+        return ctx.file + " (default value)";
     };
 
     const auto sections = section_names();
@@ -729,6 +844,10 @@ Study parse_study(const std::string& text_in, const std::filesystem::path& path)
             if (sweep.key == "specimen.diameters_mm")
                 fail(here, "sweep.key", quote(sweep.key),
                      "particle sizes are already an axis: list them in specimen.diameters_mm");
+            if (sweep.key.rfind("specimen.", 0) == 0)
+                fail(here, "sweep.key", quote(sweep.key),
+                     "the mother cube and the carving are built once per study; a specimen key cannot "
+                     "be swept (run one study per value, or inherit a base study and override it)");
             if (!seen.insert(sweep.key).second)
                 fail(here, "sweep.key", quote(sweep.key), "swept twice");
             for (double v : sweep.values) {
@@ -741,12 +860,37 @@ Study parse_study(const std::string& text_in, const std::filesystem::path& path)
         }
     }
 
+    // Every combination of the grid, not only each axis against the other keys: two axes
+    // can together break a rule that each passes alone.
+    for (const auto& point : study.sweeps.empty() ? std::vector<SweepPoint>{} : sweep_points(study)) {
+        auto at = [&](const std::string& key) {
+            for (const auto& [k, v] : point.assignments)
+                if (k == key) return where(k) + " (sweep point " + point.label() + ")";
+            return where(key) + " (sweep point " + point.label() + ")";
+        };
+        validate_cross(point.study, at);
+    }
     const std::string stem = path.stem().string().empty() ? "study" : path.stem().string();
     if (study.study.name.empty()) study.study.name = stem;
     if (study.study.output.empty()) study.study.output = stem + ".h5";
+    study.study.base.clear();  // merged: the study is complete without its base
     validate_cross(study, where);
     return study;
 }
+
+namespace {
+Study load_study_chain(const std::filesystem::path& path, std::vector<std::filesystem::path>& chain) {
+    std::error_code ec;
+    chain.push_back(std::filesystem::weakly_canonical(path, ec));
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw StudyError(fmt::format("{}: cannot be read", path.string()));
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    Study s = parse_study_in_chain(ss.str(), path, chain);
+    chain.pop_back();
+    return s;
+}
+}  // namespace
 
 Study load_study(const std::filesystem::path& path) {
     std::error_code ec;
@@ -818,6 +962,31 @@ double get_numeric(const Study& study, const std::string& key) {
     if (auto d = std::get_if<double>(&v)) return *d;
     if (auto i = std::get_if<std::int64_t>(&v)) return static_cast<double>(*i);
     return std::get<std::vector<double>>(v).at(0);
+}
+
+bool is_real_key(const std::string& key) {
+    const Entry* e = find_entry(key);
+    return e && (e->kind == Kind::real || e->kind == Kind::real_or_triple);
+}
+
+std::vector<std::string> split_tied_keys(const std::string& variable) {
+    std::vector<std::string> out;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t plus = variable.find('+', start);
+        std::string key = variable.substr(start, plus == std::string::npos ? std::string::npos : plus - start);
+        const auto first = key.find_first_not_of(' ');
+        const auto end = key.find_last_not_of(' ');
+        out.push_back(first == std::string::npos ? std::string() : key.substr(first, end - first + 1));
+        if (plus == std::string::npos) return out;
+        start = plus + 1;
+    }
+}
+
+double lsq_modulus_half_width(double n) {
+    // 1.96 standard deviations; sd * sqrt(n) measured 0.91 (n = 10) to 1.0 (n = 120) on
+    // samples of a Weibull law, 0.98 at n = 60.
+    return 1.96 * 0.98 / std::sqrt(std::max(n, 1.0));
 }
 
 std::vector<std::string> schema_keys() {

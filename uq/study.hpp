@@ -26,6 +26,9 @@ struct StudySection {
     std::string name;            // study.name: a label for tables and plots
     std::string output;          // results file, relative to the study file's folder
     std::uint64_t seed = 1;      // study seed: realization i uses the stream (seed, i)
+    // A base study file (relative to this one) whose keys this file starts from and may
+    // override. Resolved at load time: a loaded Study holds the merged keys and an empty base.
+    std::string base;
 };
 
 // MODEL.md 1: the mother cube and the particles carved from it.
@@ -82,8 +85,10 @@ struct FieldSection {
     std::string method = "auto";
     double variance_error = 0.01;
     double pointwise_variance_error = 0.05;
-    std::vector<std::string> properties{"modulus", "tensile_strength", "cohesion",
-                                        "friction_angle"};
+    // The strengths follow the field, the moduli stay uniform: a weak bond is then no softer
+    // than its neighbours, carries its share of the load and fails first, which gives the
+    // weakest-link size effect and a laboratory-like scatter (docs/model.md 4).
+    std::vector<std::string> properties{"tensile_strength", "cohesion"};
     bool independent = false;               // one field per property instead of one shared
     std::string bond_averaging = "arithmetic";
     double friction_angle_max_deg = 80.0;
@@ -103,17 +108,27 @@ struct OutputSection {
     std::string vtk_dir;                   // empty: <output stem>-vtk beside the results
 };
 
-// Calibration (MODEL.md 7.1): NLopt adjusts the listed mean parameters.
+// Calibration (MODEL.md 7.1). Route "similarity": search the one listed variable that sets
+// the scatter (COV or SOF) until m matches, then scale every modulus and strength by one
+// factor (and the plate velocity by its square root) to match sigma_c. Route "strengths":
+// NLopt over the listed variables (a level variable tying the strengths, and the COV), moduli
+// kept. A variable "a+b" ties keys: a takes the value, b moves by the same factor.
 struct CalibrationSection {
     double target_strength_mpa = 46.37;
     double target_weibull_modulus = 2.45;
-    std::vector<std::string> parameters{"bond.tensile_strength_pa", "bond.cohesion_pa"};
-    std::vector<double> lower{1e7, 1e7};
-    std::vector<double> upper{2e8, 2e8};
+    std::string route = "similarity";
+    std::vector<std::string> parameters{"field.cov"};
+    std::vector<double> lower{0.05};
+    std::vector<double> upper{2.0};
+    // Realizations per stage: the search starts cheap and ends with the last count.
+    std::vector<double> stage_realizations{12, 30, 60};
     std::string algorithm = "LN_BOBYQA";
-    std::int64_t max_evaluations = 30;
-    double tolerance = 0.02;               // relative, on sigma_c and m
-    std::int64_t validation_realizations = 30;
+    std::int64_t max_evaluations = 12;
+    // Largest accepted relative misfit of sigma_c and m; must not be finer than the last
+    // stage can resolve (the 95 % half-width of the least-squares m, about 1.9/sqrt(N)).
+    double tolerance = 0.3;
+    std::int64_t validation_realizations = 60;
+    std::string output;                    // calibrated study file (default: <stem>-calibrated.toml)
 };
 
 // One axis of the sweep grid. Several [[sweep]] tables form a full grid.
@@ -135,6 +150,7 @@ struct Study {
     OutputSection output;
     CalibrationSection calibration;
     std::vector<Sweep> sweeps;
+    std::vector<std::filesystem::path> bases;  // base study files merged in, nearest first
 
     // The results file: study.output resolved against the study file's folder.
     std::filesystem::path output_path() const;
@@ -164,6 +180,13 @@ std::vector<SweepPoint> sweep_points(const Study& study);
 // Throws StudyError naming the key and value.
 void set_numeric(Study& study, const std::string& key, double value);
 double get_numeric(const Study& study, const std::string& key);
+// Whether a key is a real-valued (not integer) numeric key: what calibration may vary.
+bool is_real_key(const std::string& key);
+// The keys of a calibration variable: "a+b" ties a and b (b follows a's relative change).
+std::vector<std::string> split_tied_keys(const std::string& variable);
+// Expected relative 95 % half-width of the least-squares Weibull modulus from n strengths
+// (measured on Weibull samples: standard deviation 0.93-1.0 / sqrt(n) for n = 10-120).
+double lsq_modulus_half_width(double n);
 
 // The schema as a Markdown table (key, type, unit, default, range, meaning).
 std::string schema_markdown();

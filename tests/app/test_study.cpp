@@ -158,7 +158,7 @@ TEST_CASE("inconsistent combinations are refused", "[study][errors]") {
                Catch::Contains("specimen.ball_count"));
     CHECK_THAT(error_of("[calibration]\nparameters = [\"bond.modulus_pa\"]\nlower = [1e9]\nupper = [1e8]\n"),
                Catch::Contains("not below calibration.upper"));
-    CHECK_THAT(error_of("[calibration]\nparameters = [\"bond.modulus_pa\"]\n"),
+    CHECK_THAT(error_of("[calibration]\nparameters = [\"bond.modulus_pa\", \"field.cov\"]\n"),
                Catch::Contains("lower and"));
     CHECK_THAT(error_of("[[sweep]]\nkey = \"field.cov\"\nvalues = []\n"), Catch::Contains("empty"));
 }
@@ -172,4 +172,86 @@ TEST_CASE("syntax errors and missing files are reported, not crashed on", "[stud
     } catch (const StudyError& e) {
         CHECK_THAT(e.what(), Catch::Contains("/nonexistent/study.toml") && Catch::Contains("not found"));
     }
+}
+
+namespace {
+// Writes `text` to dir/name and returns the path.
+std::filesystem::path write_file(const std::filesystem::path& dir, const std::string& name, const std::string& text) {
+    std::filesystem::create_directories(dir);
+    const auto p = dir / name;
+    std::ofstream(p) << text;
+    return p;
+}
+}  // namespace
+
+TEST_CASE("a study inherits the keys of its base and overrides some", "[study][inheritance]") {
+    const auto dir = std::filesystem::temp_directory_path() / "rftdem-test-inheritance";
+    std::filesystem::remove_all(dir);
+    write_file(dir, "root.toml", "[study]\nname = \"root\"\nseed = 5\n[bond]\ncohesion_pa = 9.0e7\n"
+                                  "[[sweep]]\nkey = \"field.cov\"\nvalues = [0.1, 0.2]\n");
+    write_file(dir / "sub", "calibrated.toml", "[study]\nbase = \"../root.toml\"\n[bond]\nmodulus_pa = 2.0e9\n");
+    const auto child = write_file(dir / "sub", "child.toml",
+                                  "[study]\nbase = \"calibrated.toml\"\n[bond]\nmodulus_pa = 3.0e9\n");
+    const Study s = rftdem::uq::load_study(child);
+    CHECK(s.bond.modulus_pa == 3.0e9);           // the file's own value wins
+    CHECK(s.bond.cohesion_pa == 9.0e7);          // two levels up
+    CHECK(s.study.seed == 5);
+    CHECK(s.study.name == "child");              // identity is not inherited
+    CHECK(s.study.output == "child.h5");
+    CHECK(s.sweeps.size() == 1);                 // inherited: the file has none of its own
+    REQUIRE(s.bases.size() == 2);
+    CHECK(s.bases[0].filename() == "calibrated.toml");
+    CHECK(s.bases[1].filename() == "root.toml");
+    // The merged study is complete: written out it needs no base and parses to the same text.
+    const std::string text = rftdem::uq::to_toml(s);
+    CHECK(text.find("base = \"\"") != std::string::npos);
+    CHECK(rftdem::uq::to_toml(parse_study(text, dir / "sub" / "child.toml")) == text);
+
+    // A file with sweeps of its own replaces the base's.
+    const auto own = write_file(dir / "sub", "own.toml",
+                                "[study]\nbase = \"calibrated.toml\"\n[[sweep]]\nkey = \"field.sof_m\"\nvalues = [1e-4]\n");
+    const Study o = rftdem::uq::load_study(own);
+    REQUIRE(o.sweeps.size() == 1);
+    CHECK(o.sweeps[0].key == "field.sof_m");
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("a missing base, a cycle and a bad key in a base are clear errors", "[study][inheritance][errors]") {
+    const auto dir = std::filesystem::temp_directory_path() / "rftdem-test-inheritance-errors";
+    std::filesystem::remove_all(dir);
+    auto message = [](const std::filesystem::path& p) -> std::string {
+        try {
+            rftdem::uq::load_study(p);
+        } catch (const StudyError& e) {
+            return e.what();
+        }
+        return "";
+    };
+    const auto missing = write_file(dir, "missing.toml", "[study]\nbase = \"nowhere.toml\"\n");
+    CHECK_THAT(message(missing), Catch::Contains("missing.toml:2") && Catch::Contains("study.base") &&
+                                     Catch::Contains("nowhere.toml") && Catch::Contains("not found"));
+    write_file(dir, "a.toml", "[study]\nbase = \"b.toml\"\n");
+    const auto b = write_file(dir, "b.toml", "[study]\nbase = \"a.toml\"\n");
+    CHECK_THAT(message(b), Catch::Contains("inheritance cycle") && Catch::Contains("b.toml -> a.toml -> b.toml"));
+    const auto self = write_file(dir, "self.toml", "[study]\nbase = \"self.toml\"\n");
+    CHECK_THAT(message(self), Catch::Contains("inheritance cycle"));
+    write_file(dir, "typo.toml", "[bond]\ncohesoin_pa = 1.0\n");
+    const auto child = write_file(dir, "child.toml", "[study]\nbase = \"typo.toml\"\n");
+    CHECK_THAT(message(child), Catch::Contains("typo.toml:2") && Catch::Contains("bond.cohesoin_pa") &&
+                                   Catch::Contains("did you mean 'bond.cohesion_pa'"));
+    std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("every combination of the sweep grid is validated, and specimen keys are not swept",
+          "[study][errors]") {
+    // Each axis alone passes against the defaults (0.01 <= 0.05, 0.03 <= 0.04); together the
+    // pair breaks the rule that the worst point cannot beat the mean.
+    CHECK_THAT(error_of("[[sweep]]\nkey = \"field.variance_error\"\nvalues = [0.01, 0.04]\n"
+                        "[[sweep]]\nkey = \"field.pointwise_variance_error\"\nvalues = [0.02, 0.05]\n"),
+               Catch::Contains("field.pointwise_variance_error") && Catch::Contains("sweep point"));
+    CHECK_THAT(error_of("[[sweep]]\nkey = \"specimen.radius_min_mm\"\nvalues = [0.03, 0.035]\n"
+                        "[[sweep]]\nkey = \"specimen.radius_max_mm\"\nvalues = [0.032, 0.04]\n"),
+               Catch::Contains("specimen key cannot be swept"));
+    CHECK_THAT(error_of("[[sweep]]\nkey = \"specimen.packing_seed\"\nvalues = [1, 2]\n"),
+               Catch::Contains("specimen key cannot be swept"));
 }

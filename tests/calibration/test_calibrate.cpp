@@ -1,7 +1,11 @@
-// Calibration against a simulator whose answer is known in closed form.
+// Calibration against a stand-in whose answer is known in closed form, with the Monte Carlo
+// noise of a finite sample imitated: the estimate is off by a fixed relative amount per sample
+// size (common random numbers: the same seeds give the same error at every parameter), and its
+// interval has the width a real sample of that size would give.
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <stdexcept>
 
 #include "calibration/calibrate.hpp"
 #include "uq/study.hpp"
@@ -10,70 +14,159 @@ using namespace rftdem;
 
 namespace {
 
-// A smooth stand-in for the DEM: sigma_c grows with the bond strengths (sublinearly, as
-// a brittle aggregate does), m falls as the field's COV grows. The exact solution of
-// sigma_c = 46.37, m = 2.45 is tensile = 4.5e7 * (1.2)^(1/0.8) ... derived below.
-calibration::Statistics model(const uq::Study& s, int) {
-    const double sigma_c = 40.0 * std::pow(s.bond.tensile_strength_pa / 4.5e7, 0.8);
-    const double m = 0.9 / s.field.cov;
-    return {sigma_c, m};
+// The stand-in's laws. sigma_c responds to the strengths (x4.4 for x3, as the DEM did) and
+// falls slightly with the moduli; the exponents sum to 1, so scaling all four by s scales
+// sigma_c by s exactly, as the similarity of the real model says. m = 0.75 / COV.
+double true_strength(const uq::Study& s) {
+    return 16.0 * std::pow(s.bond.tensile_strength_pa / 4.5e7, 0.675) * std::pow(s.bond.cohesion_pa / 4.5e7, 0.675) *
+           std::pow(s.bond.modulus_pa / 7e8, -0.175) * std::pow(s.contact.modulus_pa / 2e9, -0.175);
+}
+double true_modulus(const uq::Study& s) { return 0.75 / s.field.cov; }
+
+// Relative error of an estimate from n realizations: fixed per n, about one standard
+// deviation of the least-squares m (1/sqrt(n)), high at 12 and 60 and low at 30.
+double noise(int n) { return (n % 4 == 0 ? 0.6 : -0.6) / std::sqrt(static_cast<double>(n)); }
+
+int calls = 0;
+calibration::Statistics standin(const uq::Study& s, int) {
+    ++calls;
+    const int n = static_cast<int>(s.monte_carlo.realizations);
+    calibration::Statistics st;
+    st.realizations = n;
+    st.characteristic_strength_mpa = true_strength(s) * (1 + 0.3 * noise(n));
+    st.weibull_modulus = true_modulus(s) * (1 + noise(n));
+    const double hm = uq::lsq_modulus_half_width(n), hs = 1.0 / std::sqrt(static_cast<double>(n));
+    st.modulus_interval = {st.weibull_modulus * (1 - hm), st.weibull_modulus * (1 + hm)};
+    st.strength_interval = {st.characteristic_strength_mpa * (1 - 0.5 * hs),
+                            st.characteristic_strength_mpa * (1 + 0.5 * hs)};
+    st.mle_weibull_modulus = 1.8 * st.weibull_modulus;
+    return st;
 }
 
-uq::Study calibration_study(const std::string& extra) {
-    return uq::parse_study(R"(
+uq::Study calibration_study(const std::string& calibration_keys) {
+    return uq::parse_study(std::string(R"(
 [field]
-cov = 0.5
-[bond]
-tensile_strength_pa = 2.0e7
-[monte_carlo]
-realizations = 10
+cov = 0.3
 [calibration]
 target_strength_mpa = 46.37
 target_weibull_modulus = 2.45
-parameters = ["bond.tensile_strength_pa", "field.cov"]
-lower = [1.0e7, 0.05]
-upper = [2.0e8, 1.0]
-max_evaluations = 200
-tolerance = 0.001
-)" + extra,
+)") + (calibration_keys.find("stage_realizations") == std::string::npos
+                             ? "stage_realizations = [12, 30, 60]\n" : "") +
+                               (calibration_keys.find("max_evaluations") == std::string::npos
+                                    ? "max_evaluations = 20\n" : "") + calibration_keys,
                            "calibration.toml");
 }
 
 }  // namespace
 
-TEST_CASE("the calibration recovers the parameters of a known model", "[calibration]") {
+TEST_CASE("the similarity route searches the COV for m and scales moduli and strengths for sigma_c",
+          "[calibration]") {
     const uq::Study study = calibration_study("");
-    const auto out = calibration::calibrate(study, model);
-    // Exact solution: 40 (t/4.5e7)^0.8 = 46.37 -> t = 4.5e7 (46.37/40)^(1/0.8);
-    // 0.9 / cov = 2.45 -> cov = 0.9/2.45.
-    const double t_exact = 4.5e7 * std::pow(46.37 / 40.0, 1.0 / 0.8);
-    const double cov_exact = 0.9 / 2.45;
+    calls = 0;
+    const auto out = calibration::calibrate(study, standin);
     REQUIRE(out.converged);
-    // tolerance 1e-3 on the statistics: sigma_c ~ t^0.8 gives |dt/t| <= 1e-3/0.8, and
-    // m ~ 1/cov gives |dcov/cov| <= 1e-3; 2e-3 leaves room for both.
-    CHECK(out.calibrated.bond.tensile_strength_pa == Approx(t_exact).epsilon(2e-3));
-    CHECK(out.calibrated.field.cov == Approx(cov_exact).epsilon(2e-3));
-    CHECK(out.best.statistics.characteristic_strength_mpa == Approx(46.37).epsilon(1e-3));
-    CHECK(out.best.statistics.weibull_modulus == Approx(2.45).epsilon(1e-3));
-    CHECK(out.history.size() <= 200);
+    CHECK(out.best.realizations == 60);
+    CHECK(out.best.stage == 2);
+    CHECK(calls == static_cast<int>(out.history.size()));
+    // At N = 60 the estimate reads m (1 + noise(60)); the search zeroes the estimated misfit,
+    // a secant on an exact power law hits the root to round-off, and the interval test stops it
+    // once the target is inside, so the point estimate is within the 60-sample half-width.
+    const double m_hat = out.best.statistics.weibull_modulus;
+    CHECK(std::fabs(m_hat / 2.45 - 1) <= uq::lsq_modulus_half_width(60));
+    CHECK(out.best.statistics.modulus_interval.contains(2.45));
+    CHECK(out.best.statistics.strength_interval.contains(46.37));
+    // Similarity: every modulus and strength moved by the same factor, the velocity by its root.
+    const double s = out.best.scale;
+    CHECK(out.calibrated.bond.modulus_pa == Approx(7e8 * s).epsilon(1e-12));
+    CHECK(out.calibrated.contact.modulus_pa == Approx(2e9 * s).epsilon(1e-12));
+    CHECK(out.calibrated.bond.tensile_strength_pa == Approx(4.5e7 * s).epsilon(1e-12));
+    CHECK(out.calibrated.bond.cohesion_pa == Approx(4.5e7 * s).epsilon(1e-12));
+    CHECK(out.calibrated.loading.plate_velocity_m_per_s == Approx(study.loading.plate_velocity_m_per_s * std::sqrt(s)).epsilon(1e-12));
+    // The stand-in's sigma_c is exactly linear in s (its exponents sum to 1), so the final
+    // estimate divided by s is the unscaled one; s itself is about 46.37 / 16 (the noise of
+    // the sample the scale was set from is at most 0.3 * 0.6 / sqrt(12) = 5 %).
+    uq::Study unscaled = study;
+    unscaled.field.cov = out.calibrated.field.cov;
+    CHECK(out.best.statistics.characteristic_strength_mpa / s ==
+          Approx(true_strength(unscaled) * (1 + 0.3 * noise(60))).epsilon(1e-12));
+    CHECK(s == Approx(46.37 / 16.0).epsilon(0.06));
+    CHECK(out.changes.find("bond.cohesion_pa") != std::string::npos);
 }
 
-TEST_CASE("an unreachable target is reported as not converged", "[calibration]") {
-    // m = 0.9/cov <= 0.9/0.5 = 1.8 < 2.45 when cov may not go below 0.5.
-    const uq::Study study = calibration_study("");
-    uq::Study bounded = study;
-    bounded.calibration.lower = {1.0e7, 0.5};
-    bounded.field.cov = 0.6;
-    const auto out = calibration::calibrate(bounded, model);
+TEST_CASE("the Monte Carlo grows stage by stage and a stage ends once the target is inside its interval",
+          "[calibration]") {
+    const auto out = calibration::calibrate(calibration_study(""), standin);
+    int previous_stage = 0;
+    for (const auto& e : out.history) {
+        CHECK(e.stage >= previous_stage);  // never back to fewer realizations
+        CHECK(e.realizations == std::vector<int>{12, 30, 60}[static_cast<std::size_t>(e.stage)]);
+        previous_stage = e.stage;
+    }
+    // At COV 0.3 the stand-in's m is 2.5 (N = 12 reads 2.5 (1 + 0.6/sqrt(12)) = 2.93, its
+    // interval +/- 55 %): the target is inside at once, so stage 0 takes one evaluation.
+    REQUIRE(out.history.size() >= 2);
+    CHECK(out.history[0].stage == 0);
+    CHECK(out.history[0].modulus_inside);
+    CHECK(out.history[1].stage == 1);
+    // The scale is set after the first evaluation, so the second already aims at 46.37 MPa.
+    CHECK(out.history[1].statistics.characteristic_strength_mpa == Approx(46.37).epsilon(0.25));
+}
+
+TEST_CASE("a target m outside the reachable range is reported as unreachable", "[calibration]") {
+    // COV <= 0.15 gives m >= 5, whose 60-sample interval (+/- 25 %) cannot reach 2.45.
+    const uq::Study study = calibration_study("parameters = [\"field.cov\"]\nlower = [0.05]\nupper = [0.15]\n");
+    const auto out = calibration::calibrate(study, standin);
     CHECK_FALSE(out.converged);
-    // The best it can do is the bound itself.
-    CHECK(out.calibrated.field.cov == Approx(0.5).epsilon(1e-2));
+    CHECK(out.stop_reason.find("unreachable") != std::string::npos);
+    CHECK(out.calibrated.field.cov == Approx(0.15));
 }
 
-TEST_CASE("the unit-cube mapping is log-scaled for positive bounds", "[calibration]") {
-    CHECK(calibration::to_parameter(0.5, 1e7, 1e9) == Approx(1e8));
-    CHECK(calibration::to_unit(1e8, 1e7, 1e9) == Approx(0.5));
-    CHECK(calibration::to_parameter(0.25, -1.0, 1.0) == Approx(-0.5));
+TEST_CASE("a tied strength variable moves both strengths by one factor on the strengths route", "[calibration]") {
+    const uq::Study study = calibration_study(R"(route = "strengths"
+parameters = ["bond.tensile_strength_pa+bond.cohesion_pa", "field.cov"]
+lower = [1.0e7, 0.05]
+upper = [5.0e8, 2.0]
+max_evaluations = 200
+)");
+    const auto out = calibration::calibrate(study, standin);
+    REQUIRE(out.converged);
+    // The cohesion followed the tensile strength exactly (both start at 4.5e7 Pa).
+    CHECK(out.calibrated.bond.cohesion_pa == Approx(out.calibrated.bond.tensile_strength_pa).epsilon(1e-12));
+    CHECK(out.calibrated.bond.tensile_strength_pa > 4.5e7);
+    // The moduli and the plate velocity were kept.
+    CHECK(out.calibrated.bond.modulus_pa == 7e8);
+    CHECK(out.calibrated.contact.modulus_pa == 2e9);
+    CHECK(out.calibrated.loading.plate_velocity_m_per_s == study.loading.plate_velocity_m_per_s);
+    CHECK(out.best.scale == 1);
+}
+
+TEST_CASE("an exception inside the simulator keeps its message through NLopt", "[calibration]") {
+    const uq::Study study = calibration_study(R"(route = "strengths"
+parameters = ["bond.tensile_strength_pa+bond.cohesion_pa", "field.cov"]
+lower = [1.0e7, 0.05]
+upper = [5.0e8, 2.0]
+)");
+    auto failing = [](const uq::Study&, int) -> calibration::Statistics {
+        throw std::runtime_error("results.h5: disk full");
+    };
+    CHECK_THROWS_WITH(calibration::calibrate(study, failing), "results.h5: disk full");
+}
+
+TEST_CASE("calibration inputs that cannot work are refused by the study check", "[calibration]") {
+    // An integer key, a non-numeric key, a level key on the similarity route, two scatter
+    // variables on it, and a tolerance finer than 60 realizations resolve (+/- 25 %).
+    CHECK_THROWS_WITH(calibration_study("parameters = [\"loading.max_steps\"]\nlower = [1.0]\nupper = [2.0]\n"),
+                      Catch::Contains("integer key"));
+    CHECK_THROWS_WITH(calibration_study("parameters = [\"field.kernel\"]\nlower = [1.0]\nupper = [2.0]\n"),
+                      Catch::Contains("not a numeric study key"));
+    CHECK_THROWS_WITH(calibration_study("parameters = [\"bond.cohesion_pa\"]\nlower = [1.0e7]\nupper = [1.0e9]\n"),
+                      Catch::Contains("similarity scaling"));
+    CHECK_THROWS_WITH(calibration_study("parameters = [\"field.cov\", \"field.sof_m\"]\nlower = [0.05, 1e-4]\n"
+                                        "upper = [2.0, 1e-2]\n"),
+                      Catch::Contains("one scatter variable"));
+    CHECK_THROWS_WITH(calibration_study("tolerance = 0.05\n"), Catch::Contains("finer than 60 realizations"));
+    CHECK_THROWS_WITH(calibration_study("stage_realizations = [30, 12]\n"), Catch::Contains("non-decreasing"));
+    CHECK_NOTHROW(calibration_study("tolerance = 0.05\nstage_realizations = [12, 1600]\n"));
 }
 
 TEST_CASE("studies that cannot be calibrated are refused", "[calibration]") {
@@ -83,4 +176,20 @@ TEST_CASE("studies that cannot be calibrated are refused", "[calibration]") {
     uq::Study two_sizes = calibration_study("");
     two_sizes.specimen.diameters_mm = {1.0, 1.18};
     CHECK_THROWS_AS(calibration::validate_calibration_study(two_sizes), uq::StudyError);
+}
+
+TEST_CASE("the unit-cube mapping is log-scaled for positive bounds", "[calibration]") {
+    CHECK(calibration::to_parameter(0.5, 1e7, 1e9) == Approx(1e8));
+    CHECK(calibration::to_unit(1e8, 1e7, 1e9) == Approx(0.5));
+    CHECK(calibration::to_parameter(0.25, -1.0, 1.0) == Approx(-0.5));
+}
+
+TEST_CASE("the history is written as CSV, one row per evaluation", "[calibration]") {
+    const uq::Study study = calibration_study("");
+    const auto out = calibration::calibrate(study, standin);
+    const std::string csv = calibration::history_csv(study, out.history);
+    std::size_t lines = 0;
+    for (char ch : csv) lines += ch == '\n';
+    CHECK(lines == out.history.size() + 1);
+    CHECK(csv.rfind("evaluation,stage,realizations,field.cov,scale,sigma_c_mpa", 0) == 0);
 }
