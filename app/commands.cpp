@@ -46,7 +46,9 @@ int run_command(const Options& opt) {
     std::fprintf(stdout, "\n%d realization(s) run, %d resumed, %.1f s; results in %s\n",
                  outcome.realizations_run, outcome.realizations_resumed, outcome.wall_seconds,
                  outcome.results_path.string().c_str());
-    return 0;
+    const auto missing = uq::cells_without_fit(study, outcome.summaries);
+    for (const auto& m : missing) console.warn("error: " + m);
+    return missing.empty() ? 0 : 1;
 }
 
 namespace {

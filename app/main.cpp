@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
             std::fputs(rftdem::uq::schema_markdown().c_str(), stdout);
             return 0;
         }
-    } catch (const rftdem::uq::StudyError& e) {
+    } catch (const rftdem::uq::InputError& e) {
         std::fprintf(stderr, "rftdem: error: %s\n", e.what());
         return 2;
     } catch (const rftdem::app::UsageError& e) {

@@ -86,6 +86,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
   };
 
   const double max_disp = cs.max_displacement_ratio * d, arm_disp = cs.failure_arm_displacement_ratio * d;
+  const double min_breaks = std::max(1.0, cs.failure_min_broken_fraction * static_cast<double>(sp.bond_count()));
   auto unstable = [&](const char* what, double energy, double budget) {
     char msg[200];
     std::snprintf(msg, sizeof msg, "%s %.3e J exceeds 1.5 x (initial energy + plate work) = %.3e J (time step %.3e s)", what,
@@ -104,7 +105,9 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     const double f = scene.walls[top].force_on_wall.z;
     for (const Wall& w : scene.walls) plate_work -= dot(w.force_on_wall, w.velocity) * dt;
     const double disp = v * scene.time_s();
-    if (f > running_max) {
+    // The peak is the particle's once the plate has moved the arming distance: a start-up
+    // spike of the first plate contacts (stiff contacts, a few nm of travel) is not a peak.
+    if (disp > arm_disp && f > running_max) {
       running_max = f;
       r.peak_force_n = f;
       r.displacement_at_peak_m = disp;
@@ -135,9 +138,14 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     if (!(scene.last_kinetic_energy() <= budget)) unstable("kinetic energy", scene.last_kinetic_energy(), budget);
     if (scene.steps_done() % 128 == 0) check_total(budget);
     if (disp > arm_disp && f < cs.failure_drop_fraction * running_max) {
-      r.failed_by_drop = true;
-      r.stop_reason = "force drop";
-      break;
+      if (static_cast<double>(scene.breaks.size()) >= min_breaks) {
+        r.failed_by_drop = true;
+        r.stop_reason = "force drop";
+        break;
+      }
+      // Not a fracture: count it once and keep loading from the new level.
+      ++r.drops_without_breaks;
+      running_max = f;
     }
     if (disp >= max_disp) {
       r.stop_reason = "displacement limit";

@@ -21,6 +21,11 @@ struct CrushSettings {
   // The drop criterion is armed once the plate has moved this fraction of d, so the
   // first touch of single balls (forces of a few mN) cannot count as failure.
   double failure_arm_displacement_ratio = 0.002;
+  // A drop is a failure only if the particle broke behind it: at least this fraction of
+  // the bonds broken since the start. Real crushes of the 1.18 mm particle have broken
+  // 10-17 % by the drop; start-up transients of stiff plate contacts drop with none or a
+  // handful (0.1 %). A drop without breaks is not a failure and the loading goes on.
+  double failure_min_broken_fraction = 0.01;
   double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
   double time_step_safety = 0.8;        // dt = safety * min sqrt(m/K) (MODEL.md 3)
   double fixed_time_step_s = 0;         // > 0 overrides the stiffness-based time step
@@ -49,8 +54,9 @@ struct CrushResult {
   std::int64_t steps = 0;
   double time_step_s = 0;  // the smallest time step used
   double wall_seconds = 0;
-  bool failed_by_drop = false;
+  bool failed_by_drop = false;  // a real failure (docs/model.md 5); nothing else has a strength
   std::string stop_reason;  // "force drop", "displacement limit", "step limit"
+  int drops_without_breaks = 0;  // force drops that did not count: too few bonds broken
   std::vector<double> curve_displacement_m, curve_force_n;
   std::vector<BondBreak> breaks;
   int ball_count = 0;

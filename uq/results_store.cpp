@@ -1,6 +1,8 @@
 // The only translation unit that sees HDF5 (DESIGN.md: heavy headers confined to one .cpp).
 #include "uq/results_store.hpp"
 
+#include "uq/study.hpp"
+
 #include <H5Cpp.h>
 #include <fcntl.h>
 #include <sys/file.h>
@@ -693,25 +695,56 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
     H5::Exception::dontPrint();
     auto impl = std::make_unique<Impl>();
     impl->path = path;
-    if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+    // Refuse what can be refused before anything is created beside the target: a folder, a
+    // device or other special file (the rename would replace it), a file that is not a
+    // results file or holds another study.
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    const bool exists = std::filesystem::exists(status);
+    if (exists && !std::filesystem::is_regular_file(status))
+        throw InputError(path.string() + " is not a regular file (a folder, device or special file); give the "
+                                         "path of a results file");
+    auto check_existing = [&]() {
+        ResultsFile existing;
+        try {
+            existing = read_file_or_throw(path);
+        } catch (const std::runtime_error& e) {
+            throw InputError(e.what());
+        }
+        if (existing.study_text != study_text)
+            throw InputError(path.string() + " holds results of a different study; use another output path or "
+                                             "delete it");
+        return existing;
+    };
+    if (exists) check_existing();
+    if (!path.parent_path().empty()) {
+        std::filesystem::create_directories(path.parent_path(), ec);
+        if (ec) throw InputError("cannot create the folder " + path.parent_path().string() + ": " + ec.message());
+    }
 
     const std::filesystem::path lock_path = path.string() + ".lock";
+    const bool lock_existed = std::filesystem::exists(lock_path, ec);
     impl->lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (impl->lock_fd < 0) throw system_error("cannot create the lock file " + lock_path.string());
+    if (impl->lock_fd < 0)
+        throw InputError("cannot create the lock file " + lock_path.string() + ": " + std::strerror(errno));
     // Only "held by someone else" refuses; a file system without flock (ENOLCK, EOPNOTSUPP)
     // runs unguarded rather than not at all.
     if (::flock(impl->lock_fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
-        throw std::runtime_error(path.string() +
-                                 " is being written by another rftdem process (it holds " +
-                                 lock_path.string() + "); wait for it or use another output path");
+        throw InputError(path.string() + " is being written by another rftdem process (it holds " +
+                         lock_path.string() + "); wait for it or use another output path");
     }
+    // From here a refusal removes the lock file if this call created it.
+    auto refuse = [&](const InputError& e) {
+        if (!lock_existed) std::filesystem::remove(lock_path, ec);
+        throw e;
+    };
 
     if (std::filesystem::exists(path)) {
-        ResultsFile existing = read_file_or_throw(path);
-        if (existing.study_text != study_text) {
-            throw std::runtime_error(path.string() +
-                                     " holds results of a different study; use another output "
-                                     "path or delete it");
+        ResultsFile existing;
+        try {
+            existing = check_existing();  // again, now that the lock is held
+        } catch (const InputError& e) {
+            refuse(e);
         }
         impl->contents = std::move(existing);
         std::error_code ignored;  // a stale <path>.tmp of a killed run; we hold the lock

@@ -29,6 +29,10 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Fewest real failures for which a cell gets bootstrap intervals.
+constexpr std::size_t kMinForIntervals = 5;
+// Below this many the summary says the intervals are approximate.
+constexpr int kFewRealizations = 10;
 
 double seconds_since(Clock::time_point t0) {
     return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -184,8 +188,11 @@ std::vector<SweepPointSummary> summarize(const Study& study,
     std::vector<SweepPointSummary> out;
     std::map<int, std::vector<double>> strengths;
     std::map<int, std::vector<const RealizationRecord*>> by_cell;
+    // docs/model.md 5: only a real failure has a crushing strength. A crush stopped by the
+    // displacement or step limit is censored (its peak is a lower bound of a strength it never
+    // reached); the fits leave it out and the summary counts it.
     for (const auto& r : records) {
-        strengths[r.sweep_point].push_back(r.crushing_strength_mpa);
+        if (r.failed_by_drop) strengths[r.sweep_point].push_back(r.crushing_strength_mpa);
         by_cell[r.sweep_point].push_back(&r);
     }
     for (const auto& c : cells) {
@@ -213,15 +220,21 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             if (v.size() >= 2 && spread) {
                 s.lsq = fit_weibull_least_squares(v);
                 s.mle = fit_weibull_maximum_likelihood(v);
-                s.intervals = bootstrap_weibull(v, static_cast<int>(study.monte_carlo.bootstrap_resamples),
-                                                study.monte_carlo.confidence,
-                                                study.study.seed + static_cast<std::uint64_t>(c.index));
+                // A bootstrap of a handful of values resamples the same few numbers and
+                // returns intervals narrower than the truth (two values give a zero-width
+                // one): below kMinForIntervals there are no intervals, only the fit.
+                if (v.size() >= kMinForIntervals)
+                    s.intervals = bootstrap_weibull(v, static_cast<int>(study.monte_carlo.bootstrap_resamples),
+                                                    study.monte_carlo.confidence,
+                                                    study.study.seed + static_cast<std::uint64_t>(c.index));
             } else if (v.size() == 1 || !spread) {
                 // Deterministic (COV = 0) or one realization: sigma_c is the strength itself;
                 // a Weibull modulus is undefined.
                 s.lsq.characteristic_strength = mean;
                 s.mle.characteristic_strength = mean;
             }
+        }
+        if (!by_cell[c.index].empty()) {
             double wall = 0, steps = 0, dt = std::numeric_limits<double>::infinity();
             int limit_stops = 0;
             FieldSummary fs{};
@@ -236,11 +249,11 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 fmax = std::max(fmax, r->field.max);
                 fs.bounded_friction_bonds += r->field.bounded_friction_bonds;
             }
-            const double n = static_cast<double>(v.size());
+            const double n = static_cast<double>(by_cell[c.index].size());
             s.metrics.push_back({"dem.mean_wall_seconds", wall / n});
             s.metrics.push_back({"dem.mean_steps", steps / n});
             s.metrics.push_back({"dem.min_time_step_s", dt});
-            s.metrics.push_back({"dem.displacement_limit_stops", static_cast<double>(limit_stops)});
+            s.metrics.push_back({"dem.unfailed_crushes", static_cast<double>(limit_stops)});
             s.metrics.push_back({"field.mean_weak_fraction", weak / n});
             s.metrics.push_back({"field.min_coefficient", fmin});
             s.metrics.push_back({"field.max_coefficient", fmax});
@@ -296,6 +309,49 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
             num(s.lsq.weibull_modulus) + " " + ci(s.intervals.lsq_weibull_modulus),
             num(s.lsq.r_squared, "{:.3f}"), num(s.mle.characteristic_strength),
             num(s.mle.weibull_modulus), b);
+    }
+    const auto notes = summary_notes(summaries);
+    if (!notes.empty()) out += "\n";
+    for (const auto& n : notes) out += "note: " + n + "\n";
+    return out;
+}
+
+std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& summaries) {
+    std::vector<std::string> notes;
+    for (const auto& s : summaries) {
+        double unfailed = 0;
+        for (const auto& m : s.metrics)
+            if (m.name == "dem.unfailed_crushes") unfailed = m.value;
+        if (unfailed > 0)
+            notes.push_back(fmt::format("{}: {:.0f} crush(es) ended without failure (displacement or step limit) "
+                                        "and have no strength; the statistics use the {} that failed",
+                                        s.label, unfailed, s.realizations));
+        for (const auto& m : s.metrics)
+            if (m.name == "field.bounded_friction_bonds" && m.value > 0)
+                notes.push_back(fmt::format("{}: the friction angle of {:.0f} bond(s) (all realizations together) was "
+                                            "capped at field.friction_angle_max_deg",
+                                            s.label, m.value));
+        const bool weibull = std::isfinite(s.lsq.weibull_modulus);
+        if (weibull && static_cast<std::size_t>(s.realizations) < kMinForIntervals)
+            notes.push_back(fmt::format("{}: {} failures are too few for intervals; the fit is shown without them",
+                                        s.label, s.realizations));
+        else if (weibull && s.realizations < kFewRealizations)
+            notes.push_back(fmt::format("{}: only {} failures: the bootstrap intervals are approximate and tend to be "
+                                        "too narrow", s.label, s.realizations));
+    }
+    return notes;
+}
+
+std::vector<std::string> cells_without_fit(const Study& study, const std::vector<SweepPointSummary>& summaries) {
+    std::vector<std::string> out;
+    const auto points = sweep_points(study);
+    const std::size_t sizes = study.specimen.diameters_mm.size();
+    for (const auto& s : summaries) {
+        const auto& point = points[static_cast<std::size_t>(s.sweep_point) / sizes].study;
+        const bool wanted = has_field(point) && point.monte_carlo.realizations >= 2;
+        if ((wanted && !std::isfinite(s.lsq.weibull_modulus)) || !std::isfinite(s.lsq.characteristic_strength))
+            out.push_back(fmt::format("{}: {} real failure(s), not enough for {}", s.label, s.realizations,
+                                      wanted ? "a Weibull fit" : "a strength"));
     }
     return out;
 }

@@ -54,6 +54,11 @@ std::vector<SweepPointSummary> summarize(const Study& study,
 
 // The summary table printed at the end of a run and by `rftdem report`.
 std::string summary_table(const std::vector<SweepPointSummary>& summaries);
+// Warnings about the summaries: crushes without failure, too few failures for intervals.
+std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& summaries);
+// The cells whose real failures are too few for a Weibull fit (or, homogeneous, for a strength).
+std::vector<std::string> cells_without_fit(const Study& study, const std::vector<SweepPointSummary>& summaries);
+
 // Error against run time per sweep point: field truncation or jitter, Monte Carlo interval
 // widths, DEM steps and seconds per realization.
 std::string error_table(const std::vector<SweepPointSummary>& summaries);

@@ -352,6 +352,7 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
 }
 
 std::string did_you_mean(const std::string& wrong, const std::vector<std::string>& candidates) {
+    if (wrong.size() > 100) return "";  // no key is that long; and the distance would cost seconds
     std::string best;
     std::size_t best_d = std::numeric_limits<std::size_t>::max();
     for (const auto& c : candidates) {
@@ -430,8 +431,15 @@ struct Context {
     }
 };
 
-[[noreturn]] void fail(const std::string& where, const std::string& key, const std::string& value,
+// A key as shown in a message: a runaway key (a megabyte of letters) is cut like a value.
+std::string shown_key(const std::string& key) {
+    return key.size() > 60 ? key.substr(0, 57) + "..." : key;
+}
+
+[[noreturn]] void fail(const std::string& where, const std::string& key_in, const std::string& value,
                        const std::string& why) {
+    const std::string key = shown_key(key_in);
+    if (value.size() > 80) fail(where, key, value.substr(0, 77) + "...", why);
     if (value.empty()) throw StudyError(fmt::format("{}: key '{}': {}", where, key, why));
     throw StudyError(fmt::format("{}: key '{}' = {}: {}", where, key, value, why));
 }
@@ -607,6 +615,12 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
     const double a = sp.radius_min_mm, b = sp.radius_max_mm;
     const double mean_r3 = (b > a) ? (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a)) : a * a * a;
     const double solid = sp.ball_count * (4.0 / 3.0) * M_PI * mean_r3 / std::pow(sp.side_mm, 3);
+    if (solid < 0.50)
+        fail(where("specimen.side_mm"), "specimen.side_mm", format_real(sp.side_mm),
+             fmt::format("{} balls of these radii would fill only {:.2g} of the cube; a dense random packing "
+                         "fills 0.55-0.66 (give a side of about {:.3g} mm for this ball count, or raise "
+                         "specimen.ball_count)",
+                         sp.ball_count, solid, sp.side_mm * std::cbrt(solid / 0.66)));
     if (solid > 0.70)
         fail(where("specimen.ball_count"), "specimen.ball_count", fmt::format("{}", sp.ball_count),
              fmt::format("{} balls of these radii would fill {:.2f} of the cube; a random packing "

@@ -16,10 +16,18 @@
 
 namespace rftdem::uq {
 
-// Thrown for every bad study file. what() is one line: "file:line: key 'a.b' = value: why".
-class StudyError : public std::runtime_error {
+// Thrown for bad input found at run time rather than in the study file: an output path
+// that is a folder or a device, a results file of another study or held by another run.
+// The command exits with code 2 for it, as for a bad study file.
+class InputError : public std::runtime_error {
 public:
     using std::runtime_error::runtime_error;
+};
+
+// Thrown for every bad study file. what() is one line: "file:line: key 'a.b' = value: why".
+class StudyError : public InputError {
+public:
+    using InputError::InputError;
 };
 
 struct StudySection {

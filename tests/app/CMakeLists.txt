@@ -48,3 +48,13 @@ foreach(study ${shipped_studies})
   add_test(NAME studies:${name} COMMAND rftdem -q check ${study})
   set_tests_properties(studies:${name} PROPERTIES LABELS "fast")
 endforeach()
+# Input errors found at run time exit 2 as well: an output path that is a folder or a device,
+# or a study file given as the results file (nothing is run, and no lock is left beside it).
+foreach(target_case "folder;${CMAKE_CURRENT_BINARY_DIR}" "device;/dev/null" "study_file;${CMAKE_CURRENT_SOURCE_DIR}/studies/tiny.toml")
+  list(GET target_case 0 name)
+  list(GET target_case 1 target)
+  add_test(NAME cli:bad_output_${name} COMMAND ${CMAKE_COMMAND} -DBIN=${RFTDEM_BIN}
+           "-DARGS=run;${CMAKE_CURRENT_SOURCE_DIR}/studies/tiny.toml;--output;${target}" -DEXPECT_CODE=2
+           "-DEXPECT_TEXT=${target}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
+  set_tests_properties(cli:bad_output_${name} PROPERTIES LABELS "fast;app")
+endforeach()

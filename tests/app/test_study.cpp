@@ -255,3 +255,14 @@ TEST_CASE("every combination of the sweep grid is validated, and specimen keys a
     CHECK_THAT(error_of("[[sweep]]\nkey = \"specimen.packing_seed\"\nvalues = [1, 2]\n"),
                Catch::Contains("specimen key cannot be swept"));
 }
+
+TEST_CASE("a cube too large for its balls and a runaway key are refused with short messages", "[study][errors]") {
+    // 28,844 balls fill 0.66 of a 2 mm cube; of a 1e308 mm cube nothing.
+    CHECK_THAT(error_of("[specimen]\nside_mm = 1e308\n"), Catch::Contains("specimen.side_mm") &&
+                                                             Catch::Contains("would fill only"));
+    CHECK_THAT(error_of("[specimen]\nside_mm = 3.0\n"), Catch::Contains("would fill only"));
+    const std::string key(1 << 20, 'k');
+    const std::string message = error_of("[field]\n" + key + " = 1\n");
+    CHECK(message.size() < 300);
+    CHECK_THAT(message, Catch::Contains("unknown key"));
+}

@@ -4,5 +4,5 @@ rftdem_catch_test(test_dem LABELS "fast;dem"
           test_stability.cpp test_crush.cpp test_packing.cpp test_specimen.cpp test_vtk.cpp test_integrator.cpp
   LINK dem)
 rftdem_catch_test(test_dem_slow LABELS "slow;dem"
-  SOURCES test_quasi_static.cpp
+  SOURCES test_quasi_static.cpp test_similarity.cpp
   LINK dem)

@@ -50,3 +50,34 @@ TEST_CASE("a bonded lattice particle fails by a force drop and records its break
   const double reach = 0.5 * 0.45e-3 + 3.5e-5;
   for (const BondBreak& b : res.breaks) CHECK(b.x * b.x + b.y * b.y + b.z * b.z <= 1.01 * reach * reach);
 }
+
+TEST_CASE("a failure needs a peak carried by the particle and broken bonds behind the drop", "[dem][crush]") {
+  // Stiff plate and ball contacts (100x the ball modulus) ring at the first touch: the plate
+  // force spikes within nanometres of travel and falls back. That spike is not a peak of the
+  // particle and the fall is not a fracture: a failure is a drop after the arming travel with
+  // at least failure_min_broken_fraction of the bonds broken.
+  const Specimen sp = carve(testing::cubic_lattice(7, 3.5e-5), 0.45e-3, 0.05);
+  for (double ball_modulus : {2e9, 2e11}) {
+    Material m;
+    m.ball_modulus_pa = ball_modulus;
+    CrushSettings cs;
+    cs.plate_velocity_m_per_s = 0.5;
+    const CrushResult res = crush(sp, m, BondProperties::uniform(sp.bond_count()), cs);
+    INFO("ball modulus " << ball_modulus << ": " << res.stop_reason << ", peak at "
+                         << res.displacement_at_peak_m << " m, broken "
+                         << res.bonds_broken_tension + res.bonds_broken_shear << " of " << res.bonds_total
+                         << ", drops without breaks " << res.drops_without_breaks);
+    REQUIRE(res.failed_by_drop);
+    CHECK(res.displacement_at_peak_m > cs.failure_arm_displacement_ratio * sp.diameter_m);
+    CHECK(res.bonds_broken_tension + res.bonds_broken_shear >= cs.failure_min_broken_fraction * res.bonds_total);
+  }
+  // The rule itself: with a break fraction no crush can reach, nothing counts as failure and
+  // the crush ends at the displacement limit, with no strength.
+  CrushSettings strict;
+  strict.plate_velocity_m_per_s = 0.5;
+  strict.failure_min_broken_fraction = 1.01;
+  const CrushResult never = crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), strict);
+  CHECK_FALSE(never.failed_by_drop);
+  CHECK(never.stop_reason == "displacement limit");
+  CHECK(never.drops_without_breaks >= 1);
+}

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "uq/results_store.hpp"
+#include "uq/study.hpp"
 
 using namespace rftdem::uq;
 namespace fs = std::filesystem;
@@ -491,4 +492,28 @@ TEST_CASE("write a synthetic results file", "[.synthetic]") {
     }
     store.write_summaries(summaries, {{"run_seconds", 1234.5}});
     CHECK(ResultsStore::read(path).summaries.size() == summaries.size());
+}
+
+TEST_CASE("a target that is not a results file is refused before anything is created beside it",
+          "[store][errors]") {
+    ScratchFolder dir;
+    // A folder, a device and a study file: each refused as input (InputError: exit code 2),
+    // and no "<target>.lock" left behind.
+    const fs::path study = dir.path / "study.toml";
+    std::ofstream(study) << "[study]\nseed = 1\n";
+    for (const fs::path& target : {dir.path, fs::path("/dev/null"), study}) {
+        CHECK_THROWS_AS(ResultsStore::open(target, study_text, "test"), InputError);
+        CHECK_FALSE(fs::exists(target.string() + ".lock"));
+    }
+    CHECK(fs::exists("/dev/null"));
+    CHECK(fs::is_character_file("/dev/null"));  // not replaced by a rename
+    // A results file of another study: refused, the file unchanged, no lock left.
+    const fs::path results = dir.path / "other.h5";
+    { auto store = ResultsStore::open(results, study_text, "test"); }
+    fs::remove(results.string() + ".lock");
+    const auto before = fs::file_size(results);
+    CHECK_THROWS_WITH(ResultsStore::open(results, study_text + "# changed\n", "test"),
+                      Catch::Contains("different study"));
+    CHECK(fs::file_size(results) == before);
+    CHECK_FALSE(fs::exists(results.string() + ".lock"));
 }

@@ -1,0 +1,85 @@
+// The statistics of a study's records (uq::summarize): only real failures are strengths,
+// too few failures give no intervals, and the notes say so.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+#include "uq/runner.hpp"
+#include "uq/weibull.hpp"
+
+using namespace rftdem::uq;
+
+namespace {
+
+Study one_cell(int realizations) {
+    Study s = parse_study("[monte_carlo]\nrealizations = " + std::to_string(realizations) + "\n", "s.toml");
+    return s;
+}
+
+// N records of a Weibull(m = 3, sigma_c = 20) sample at evenly spaced quantiles (the
+// fit recovers the law closely), the last `unfailed` of them stopped at the displacement limit.
+std::vector<RealizationRecord> records(int n, int unfailed) {
+    std::vector<RealizationRecord> out;
+    for (int i = 0; i < n; ++i) {
+        RealizationRecord r;
+        r.sweep_point = 0;
+        r.realization = i;
+        r.diameter_m = 1.18e-3;
+        r.crushing_strength_mpa = weibull_quantile((i + 0.5) / n, 3.0, 20.0);
+        r.failed_by_drop = i < n - unfailed;
+        if (!r.failed_by_drop) r.crushing_strength_mpa = 0.1;  // a peak that is no strength
+        r.steps = 1000;
+        r.wall_seconds = 1;
+        r.time_step_s = 1e-8;
+        out.push_back(r);
+    }
+    return out;
+}
+
+double metric(const SweepPointSummary& s, const std::string& name) {
+    for (const auto& m : s.metrics)
+        if (m.name == name) return m.value;
+    return std::nan("");
+}
+
+}  // namespace
+
+TEST_CASE("crushes that did not fail are left out of the fit and counted", "[summary]") {
+    const auto all = summarize(one_cell(30), records(30, 0));
+    const auto censored = summarize(one_cell(30), records(30, 2));
+    REQUIRE(all.size() == 1);
+    CHECK(all[0].realizations == 30);
+    CHECK(censored[0].realizations == 28);
+    CHECK(metric(censored[0], "dem.unfailed_crushes") == 2);
+    // Two 0.1 MPa "strengths" among values near 20 would drag m far below 3; left out, the fit
+    // is that of the 28 failures: sigma_c within 10 % of 20 and m within 25 % of 3 (the
+    // least-squares estimate from 28 evenly spaced quantiles of the law).
+    CHECK(censored[0].lsq.characteristic_strength == Approx(20.0).epsilon(0.10));
+    CHECK(censored[0].lsq.weibull_modulus == Approx(3.0).epsilon(0.25));
+    const auto notes = summary_notes(censored);
+    REQUIRE(notes.size() == 1);
+    CHECK_THAT(notes[0], Catch::Contains("2 crush(es) ended without failure"));
+    CHECK(cells_without_fit(one_cell(30), censored).empty());
+}
+
+TEST_CASE("too few failures give no intervals, never zero-width ones", "[summary]") {
+    // Two distinct values: a bootstrap would resample them into [lowest, highest] of the
+    // same two numbers, often a zero-width interval; rftdem gives none.
+    const auto two = summarize(one_cell(2), records(2, 0));
+    CHECK(std::isfinite(two[0].lsq.weibull_modulus));
+    CHECK(std::isnan(two[0].intervals.lsq_weibull_modulus.lower));
+    CHECK_THAT(summary_notes(two).at(0), Catch::Contains("too few for intervals"));
+    const auto eight = summarize(one_cell(8), records(8, 0));
+    CHECK(eight[0].intervals.lsq_weibull_modulus.width() > 0);
+    CHECK_THAT(summary_notes(eight).at(0), Catch::Contains("approximate"));
+    CHECK_THAT(summary_table(eight), Catch::Contains("note:"));
+}
+
+TEST_CASE("a cell where nothing failed has no strength and is reported", "[summary]") {
+    const auto none = summarize(one_cell(4), records(4, 4));
+    CHECK(none[0].realizations == 0);
+    CHECK(std::isnan(none[0].lsq.characteristic_strength));
+    const auto missing = cells_without_fit(one_cell(4), none);
+    REQUIRE(missing.size() == 1);
+    CHECK_THAT(missing[0], Catch::Contains("0 real failure(s)"));
+}
