@@ -851,6 +851,11 @@ std::vector<SweepPointSummary> ResultsStore::summaries() const {
     return impl_->contents.summaries;
 }
 
+std::vector<NamedValue> ResultsStore::study_metrics() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->contents.study_metrics;
+}
+
 std::string ResultsStore::study_text() const {
     std::lock_guard lock(impl_->mutex);
     return impl_->contents.study_text;

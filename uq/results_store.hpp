@@ -134,6 +134,7 @@ class ResultsStore {
     void write_summaries(const std::vector<SweepPointSummary>& summaries,
                          const std::vector<NamedValue>& study_metrics = {});
     std::vector<SweepPointSummary> summaries() const;
+    std::vector<NamedValue> study_metrics() const;  // as last written by write_summaries
 
     std::string study_text() const;
     std::string rftdem_version() const;  // that created the file

@@ -411,8 +411,14 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
     // ---- the results store (rank 0) and the list of pending realizations ----
     std::optional<ResultsStore> store;
     std::vector<char> done_bytes;
+    // What an earlier run recorded about its numerical error and time: a rerun or resume that
+    // does not rebuild a field factor keeps these instead of losing them.
+    std::vector<SweepPointSummary> prior_summaries;
+    std::vector<NamedValue> prior_metrics;
     if (root) {
         store.emplace(ResultsStore::open(outcome.results_path, study_text, options.version));
+        prior_summaries = store->summaries();
+        prior_metrics = store->study_metrics();
         for (const auto& r : store->records()) {
             put(done_bytes, r.sweep_point);
             put(done_bytes, r.realization);
@@ -648,7 +654,16 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
         // Field error estimates per grid point (the factor's, shared by its sizes).
         for (auto& s : outcome.summaries) {
             const auto* sampler = sampler_of_point[static_cast<std::size_t>(cells[static_cast<std::size_t>(s.sweep_point)].grid_point)];
-            if (!sampler) continue;
+            if (!sampler) {
+                for (const auto& p : prior_summaries)
+                    if (p.sweep_point == s.sweep_point)
+                        for (const auto& m : p.metrics)
+                            if (m.name.rfind("field.", 0) == 0 &&
+                                std::none_of(s.metrics.begin(), s.metrics.end(),
+                                             [&](const NamedValue& x) { return x.name == m.name; }))
+                                s.metrics.push_back(m);
+                continue;
+            }
             const auto& rep = sampler->report();
             s.metrics.push_back({"field.mean_variance_error", rep.mean_variance_error});
             s.metrics.push_back({"field.max_pointwise_variance_error", rep.max_pointwise_variance_error});
@@ -658,7 +673,13 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
             s.metrics.push_back({"field.setup_seconds", rep.setup_seconds});
         }
         outcome.wall_seconds = seconds_since(t0);
+        // The total over every invocation that worked on this file (a resumed run adds its own
+        // time); run.wall_seconds is this invocation's.
+        double earlier = 0;
+        for (const auto& m : prior_metrics)
+            if (m.name == "run.total_wall_seconds") earlier = m.value;
         outcome.metrics = {{"run.wall_seconds", outcome.wall_seconds},
+                           {"run.total_wall_seconds", earlier + outcome.wall_seconds},
                            {"run.realizations_run", static_cast<double>(outcome.realizations_run)},
                            {"run.realizations_resumed", static_cast<double>(outcome.realizations_resumed)},
                            {"run.ranks", static_cast<double>(net.size())},

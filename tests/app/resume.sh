@@ -27,6 +27,24 @@ PY
 "$BIN" run tiny.toml -j 1 -o killed.h5 > log2.txt
 grep -q "already in" log2.txt || { echo "second run did not resume"; cat log2.txt; exit 1; }
 "$PY" "$SRC/compare_results.py" whole.h5 killed.h5
+# A rerun of the finished study runs nothing and keeps the error record: the field's error
+# estimates and the run times survive, and the total time grows by the rerun's.
+"$PY" - <<'PY' > before_rerun.txt
+import h5py
+with h5py.File("whole.h5", "r") as f:
+    print(f["summary/metrics/field.mean_variance_error"][0], f["summary"].attrs["run.total_wall_seconds"])
+PY
+"$BIN" -q run tiny.toml -j 1 -o whole.h5 > /dev/null
+"$PY" - <<'PY'
+import h5py, math
+before = open("before_rerun.txt").read().split()
+with h5py.File("whole.h5", "r") as f:
+    err = f["summary/metrics/field.mean_variance_error"][0]
+    total = f["summary"].attrs["run.total_wall_seconds"]
+    assert math.isfinite(err) and err == float(before[0]), f"field error lost: {err} vs {before[0]}"
+    assert total >= float(before[1]), f"total wall time shrank: {total} < {before[1]}"
+    print(f"rerun kept the field error {err:.2e} and the total time {total:.1f} s")
+PY
 # A changed study with the same output path is refused, and the file is left as it was.
 cp killed.h5 before.h5
 sed -i 's/cov = 0.5/cov = 0.4/' tiny.toml
