@@ -15,6 +15,10 @@ option(RFTDEM_SANITIZE "Build with address and undefined-behaviour sanitizers" O
 option(RFTDEM_NATIVE "Optimise for the build machine (-march=native)" ON)
 
 add_compile_options(-Wall -Wextra)
+# GCC 12 reports "may be used uninitialized" inside its own AVX-512 intrinsic headers
+# whenever Eigen's packet code is inlined with -march=native (thousands of lines per
+# build, none about this project); the warning is silenced so real ones stand out.
+add_compile_options(-Wno-maybe-uninitialized)
 if(RFTDEM_NATIVE)
   add_compile_options($<$<CONFIG:Release>:-march=native>)
 endif()
@@ -42,14 +46,6 @@ find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Catch2 REQUIRED)
-
-# Version string with the git revision, for `rftdem --version` and the results store.
-execute_process(COMMAND git rev-parse --short=12 HEAD
-  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-  OUTPUT_VARIABLE RFTDEM_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT RFTDEM_GIT_REVISION)
-  set(RFTDEM_GIT_REVISION "unknown")
-endif()
 
 include_directories(${CMAKE_CURRENT_SOURCE_DIR})
 

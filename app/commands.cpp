@@ -181,6 +181,9 @@ int calibrate_command(const Options& opt) {
     }
     std::fprintf(stdout, "calibrated study written to %s; history in %s\n", out_path.string().c_str(),
                  (work / "history.csv").string().c_str());
+    if (checked.summaries.empty())
+        std::fprintf(stdout, "validate it on fresh seeds (%lld realizations): rftdem run %s\n",
+                     static_cast<long long>(calibrated.monte_carlo.realizations), out_path.string().c_str());
     return outcome.converged && validated ? 0 : 1;
 }
 

@@ -1,4 +1,4 @@
-# calibration/: NLopt around uq (MODEL.md 7.1).
+# calibration/: NLopt around uq (docs/model.md 7.1).
 add_library(calibration
   calibrate.cpp
   monte_carlo.cpp

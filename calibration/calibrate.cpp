@@ -183,14 +183,23 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
                 }
             }
             (lm > lm_t ? below : above) = x;  // m above target: the root has a larger x
-            stage_done = last ? e.met : e.modulus_inside;
+            // A stage ends when the estimate of m is within one standard error of the target
+            // (from the width of its 95 % interval), not merely when the target is somewhere
+            // inside the interval: a point estimate at the edge of the interval would leave
+            // the calibrated m off by a standard error of the next, independent sample.
+            const double se = std::log(st.modulus_interval.upper / st.modulus_interval.lower) / (2 * 1.96);
+            const bool close = std::isfinite(se) ? std::fabs(lm - lm_t) <= se : e.modulus_inside;
+            stage_done = last ? (e.met && close) : close;
             // Next point: the root of the local model, kept inside the bracket.
             double next = std::exp(std::log(x) + (lm_t - lm) / slope_m);
             if (next <= below || next >= above) next = std::sqrt(below * above);
             next = std::clamp(next, lo, hi);
             const double next_scale = std::exp(ls_t - (ls + slope_s * (std::log(next) - std::log(x))));
-            if (!stage_done && ((x == lo && next == lo) || (x == hi && next == hi)))
-                if (!e.modulus_inside) {
+            const bool pinned = (x == lo && next == lo) || (x == hi && next == hi);
+            // At a bound with the target still inside the interval, the bound is as close as the
+            // search may go: the stage ends there.
+            if (!stage_done && pinned && e.modulus_inside) stage_done = last ? e.met : true;
+            if (!stage_done && pinned) {
                     out.stop_reason = fmt::format(
                         "target m = {} unreachable within [{}, {}] of {}: m = {:.3g} [{:.3g}, {:.3g}] at the "
                         "bound", c.target_weibull_modulus, lo, hi, c.parameters.front(), st.weibull_modulus,
@@ -202,7 +211,8 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
             scale = next_scale;
         }
     }
-    out.stop_reason = "both targets inside the final stage's intervals";
+    out.stop_reason = "m within one standard error of its target and both targets inside the final stage's "
+                      "intervals";
 }
 
 struct NloptContext {

@@ -31,7 +31,7 @@ namespace rftdem::calibration {
 // What one Monte Carlo evaluation gives the search.
 struct Statistics {
     static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
-    double characteristic_strength_mpa = nan;  // sigma_c, least squares (MODEL.md 5)
+    double characteristic_strength_mpa = nan;  // sigma_c, least squares (docs/model.md 5)
     double weibull_modulus = nan;              // m, least squares
     uq::ConfidenceInterval strength_interval;  // bootstrap, the study's confidence level
     uq::ConfidenceInterval modulus_interval;

@@ -129,7 +129,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     if (vtk)
       while (next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d)
         write_vtk(std::to_string(next_vtk++));
-    // MODEL.md 3: no silent number from an unstable run. The plates are the only
+    // docs/model.md 3: no silent number from an unstable run. The plates are the only
     // source of energy: kinetic (checked every step, it comes free with the step) and
     // kinetic + strain energy (every 128 steps and at the stop) can never exceed the
     // initial energy plus the plate work. An unstable mode breaks this by orders of

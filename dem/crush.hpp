@@ -1,5 +1,5 @@
 #pragma once
-// MODEL.md 5: the single-particle crushing test between two rigid plates.
+// docs/model.md 5: the single-particle crushing test between two rigid plates.
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -12,7 +12,7 @@ namespace rftdem::dem {
 
 struct CrushSettings {
   // Quasi-static default, measured on the homogeneous 1.18 mm particle (default
-  // packing, MODEL.md 6), sigma as the mean of three runs at time-step factors
+  // packing, docs/model.md 6), sigma as the mean of three runs at time-step factors
   // 0.75/0.8/0.85 (single runs scatter by 2-5 % from round-off-level bifurcations):
   // 0.2 m/s 15.00 +- 0.22 MPa, 0.1 m/s 15.05 +- 0.41 (0.3 %); the pre-peak loading
   // branch agrees to 0.7 %; 0.4 m/s is ~7 % above 0.2. tests/dem/test_quasi_static.cpp.
@@ -27,7 +27,7 @@ struct CrushSettings {
   // handful (0.1 %). A drop without breaks is not a failure and the loading goes on.
   double failure_min_broken_fraction = 0.01;
   double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
-  double time_step_safety = 0.8;        // dt = safety * min sqrt(m/K) (MODEL.md 3)
+  double time_step_safety = 0.8;        // dt = safety * min sqrt(m/K) (docs/model.md 3)
   double fixed_time_step_s = 0;         // > 0 overrides the stiffness-based time step
   int curve_samples = 200;              // the recorded curve has at most this many points
   std::int64_t max_steps = 20'000'000;

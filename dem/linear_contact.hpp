@@ -1,5 +1,5 @@
 #pragma once
-// MODEL.md 2, linear contact: every touching pair without tension capacity
+// docs/model.md 2, linear contact: every touching pair without tension capacity
 // (unbonded pairs, the compressive part of a bonded pair) and every ball-wall pair.
 //   k_n = A E / L,  A = pi min(R_A,R_B)^2,  L = R_A + R_B   (ball-wall: A = pi R^2, L = R)
 //   k_s = k_n / k_r,  F_n = k_n U_n (U_n >= 0),  dF_s = -k_s dU_s,  |F_s| <= mu F_n.
@@ -62,7 +62,7 @@ struct LinearContact {
     fs -= shear_increment_m * ks;
     const double fn = kn * overlap_m;
     const double limit = mu * fn, fs2 = dot(fs, fs);
-    slide = on && fs2 > limit * limit;  // MODEL.md 2: |F_s| <= mu F_n
+    slide = on && fs2 > limit * limit;  // docs/model.md 2: |F_s| <= mu F_n
     const double scale = slide ? limit / std::sqrt(fs2) : 1.0;
     const double onf = on ? 1.0 : 0.0;
     fs = fs * (scale * onf);

@@ -1,5 +1,5 @@
 #pragma once
-// MODEL.md 6: the calibrated parameter set. Per-bond properties arrive as arrays
+// docs/model.md 6: the calibrated parameter set. Per-bond properties arrive as arrays
 // (one entry per bond of the specimen), so a random field is just other numbers.
 #include <cstddef>
 #include <numbers>

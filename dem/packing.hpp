@@ -1,5 +1,5 @@
 #pragma once
-// MODEL.md 1.1: the mother cube, a dense random packing built by radius expansion
+// docs/model.md 1.1: the mother cube, a dense random packing built by radius expansion
 // with frictionless relaxation, seeded, reproducible and cached on disk.
 #include <cstdint>
 #include <filesystem>

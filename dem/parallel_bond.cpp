@@ -135,7 +135,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
       const double twist_increment = dot(rotation_increment, nrm);
       const double m_twist = mt[j] - ks[j] * (2.0 * quarter_r2[j]) * twist_increment;  // k_s J
       mb -= (rotation_increment - nrm * twist_increment) * (kn[j] * quarter_r2[j]);   // k_n I
-      // MODEL.md 2 stresses and failure
+      // docs/model.md 2 stresses and failure
       const double sigma = f_normal * inv_area[j] + bend_stress[j] * std::sqrt(dot(mb, mb));
       const double tau = std::sqrt(dot(fs, fs)) * inv_area[j] + 0.5 * bend_stress[j] * std::abs(m_twist);
       // (arithmetic rather than || so that the loop stays branch-free and vectorises)

@@ -1,5 +1,5 @@
 #pragma once
-// MODEL.md 2, parallel bond (PFC conventions), in parallel with the linear contact.
+// docs/model.md 2, parallel bond (PFC conventions), in parallel with the linear contact.
 //   R = lambda min(R_A,R_B), A = pi R^2, I = pi R^4/4, J = pi R^4/2, L = R_A + R_B
 //   k_n = E / L (Pa/m), k_s = k_n / k_r
 //   dF_n = k_n A dU_n, dF_s = -k_s A dU_s, dM_t = -k_s J dtheta_t, dM_b = -k_n I dtheta_b
@@ -54,7 +54,7 @@ struct ParallelBond {
     p.area_m2 = std::numbers::pi * r * r;
     p.inertia_m4 = std::numbers::pi * r * r * r * r / 4.0;
     p.polar_m4 = 2.0 * p.inertia_m4;
-    const double kn = modulus_pa / (ra + rb);  // MODEL.md 2: k_n = E/L, per unit area
+    const double kn = modulus_pa / (ra + rb);  // docs/model.md 2: k_n = E/L, per unit area
     const double ks = kn / stiffness_ratio;
     p.normal_stiffness_n_per_m = kn * p.area_m2;
     p.shear_stiffness_n_per_m = ks * p.area_m2;
@@ -99,7 +99,7 @@ struct ParallelBond {
   static Failure failure(const Params& p, const State& s) {
     const double sigma = normal_stress(p, s);
     if (sigma > p.tensile_strength_pa) return Failure::tension;
-    // MODEL.md 2: tau_c = c - sigma tan(phi), compression (sigma < 0) raises it
+    // docs/model.md 2: tau_c = c - sigma tan(phi), compression (sigma < 0) raises it
     if (shear_stress(p, s) > p.cohesion_pa - sigma * p.tan_friction) return Failure::shear;
     return Failure::none;
   }
@@ -124,7 +124,7 @@ struct ParallelBond {
       // state (the normal force is not stored: in total form it follows from the
       // distance, see state())
       kFsx, kFsy, kFsz, kMt, kMbx, kMby, kMbz, kNx, kNy, kNz,
-      // the pair's linear contact, which acts in parallel in compression (MODEL.md 2):
+      // the pair's linear contact, which acts in parallel in compression (docs/model.md 2):
       // computed here on the bond's kinematics, so a bonded pair is visited once. Its
       // shear force is zero whenever the pair did not touch in the last step, so no
       // touching flag is needed.

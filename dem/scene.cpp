@@ -17,7 +17,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// MODEL.md 3: local non-viscous damping, each component reduced by beta |F_i| sign(v_i).
+// docs/model.md 3: local non-viscous damping, each component reduced by beta |F_i| sign(v_i).
 std::string format_seconds(double s) {
   char b[32];
   std::snprintf(b, sizeof b, "%.4g s", s);
@@ -208,7 +208,7 @@ void Scene::rebuild_neighbours() {
 }
 
 double Scene::critical_time_step() const {
-  // MODEL.md 3: K from the actual stiffnesses of what acts on each ball now: intact
+  // docs/model.md 3: K from the actual stiffnesses of what acts on each ball now: intact
   // bonds (their own per-bond E), touching ball pairs and touching walls. Refreshed at
   // every neighbour rebuild and every kTimeStepRefreshSteps steps, so new contacts are
   // counted; the margin between safety * sqrt(m/K) and the velocity Verlet limit
@@ -278,10 +278,10 @@ void Scene::compute_forces(double dt) {
   const double* pos = &position[0].x;
   const double* vel = &velocity[0].x;
   const double* spn = &spin[0].x;
-  // Parallel bonds (MODEL.md 2): the vectorised kernel, which also adds the forces.
+  // Parallel bonds (docs/model.md 2): the vectorised kernel, which also adds the forces.
   const int failures = ParallelBond::update_all(bonds_, pos, vel, spn, dt, &force[0].x, &torque[0].x);
   if (failures > 0) {
-    // MODEL.md 2: removed at once, the pair continues as a linear contact
+    // docs/model.md 2: removed at once, the pair continues as a linear contact
     for (std::size_t k = 0; k < bonds_.size(); ++k) {
       if (!bonds_.failure[k]) continue;
       const int id = bonds_.id[k], a = bonds_.a[k];
@@ -305,7 +305,7 @@ void Scene::compute_forces(double dt) {
   }
   // Linear contacts between balls (compression only).
   LinearContact::update_all(pairs_, pos, vel, spn, dt, &force[0].x, &torque[0].x);
-  // MODEL.md 2: the pair of a broken bond continues as a linear contact, from the next
+  // docs/model.md 2: the pair of a broken bond continues as a linear contact, from the next
   // step on (this step its contact force came from the bond kernel), with its state.
   for (const PendingPair& q : pending_pairs_) {
     pairs_.push_state(q.a, q.b, radius[q.a], radius[q.b], q.params, q.shear_force, q.normal, q.touching);
@@ -397,7 +397,7 @@ void Scene::step() {
     w[q] += aacc[q] * half;
     x[q] += v[q] * dt;
   }
-  // MODEL.md 3: an unstable run stops loudly. Even a violent but stable event (a
+  // docs/model.md 3: an unstable run stops loudly. Even a violent but stable event (a
   // ball squeezed out of a collapsing particle at ~100 m/s) moves a ball < 5 % of its
   // radius per step; an unstable mode grows by a large factor per step and passes
   // 25 % within a step or two. NaN fails the comparison too (counted, not maxed: a
@@ -434,7 +434,7 @@ void Scene::step() {
   else if (step_ % kTimeStepRefreshSteps == 0) refresh_time_step();
   compute_forces(dt);
   t0 = Clock::now();
-  // Damped forces at t+dt with the sign of v(t+dt/2) (MODEL.md 3); second half kick;
+  // Damped forces at t+dt with the sign of v(t+dt/2) (docs/model.md 3); second half kick;
   // kinetic energy.
   const double beta = settings_.local_damping;
   const double* __restrict f = &force[0].x;

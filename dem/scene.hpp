@@ -1,6 +1,6 @@
 #pragma once
 // The DEM engine: spheres, parallel bonds, linear contacts and rigid plane walls,
-// advanced by velocity Verlet with local non-viscous damping (MODEL.md 2-3).
+// advanced by velocity Verlet with local non-viscous damping (docs/model.md 2-3).
 // Per-ball data is one flat array per quantity; the step loop has no virtual call
 // and does not allocate (except when the neighbour list is rebuilt).
 #include <cstdint>
@@ -16,7 +16,7 @@ struct ContactSettings {
   double ball_modulus_pa = 2e9;
   double ball_stiffness_ratio = 1;
   double friction_coefficient = 0.577;
-  double local_damping = 0.5;  // MODEL.md 3: beta
+  double local_damping = 0.5;  // docs/model.md 3: beta
 };
 
 // What a bond needs beyond its two balls (one entry of the per-bond arrays).
@@ -55,7 +55,7 @@ class Scene {
   void set_time_step_safety(double s) { safety_ = s; }
   void set_fixed_time_step(double dt_s) { fixed_dt_ = dt_s; }
   // min over balls of sqrt(m/K_t) and sqrt(I/K_r), K summed over the intact bonds
-  // (their own per-bond stiffnesses) and the touching pairs and walls (MODEL.md 3).
+  // (their own per-bond stiffnesses) and the touching pairs and walls (docs/model.md 3).
   double critical_time_step() const;
   double time_step() const { return dt_; }
 

@@ -1,5 +1,5 @@
 #pragma once
-// MODEL.md 1.2-1.3: bonding and carving a particle out of the mother cube.
+// docs/model.md 1.2-1.3: bonding and carving a particle out of the mother cube.
 #include <vector>
 
 #include "dem/packing.hpp"

@@ -1,4 +1,4 @@
-// Cholesky sampler (MODEL.md 4: N = L U, rho = L L^T), dense or sparse.
+// Cholesky sampler (docs/model.md 4: N = L U, rho = L L^T), dense or sparse.
 //  - dense: Eigen LLT in place. The Gaussian kernel with a SOF large against the point
 //    spacing makes rho numerically singular; we then add the smallest diagonal jitter
 //    of the ladder 1e-14, 1e-13, ... that lets the factorisation succeed, and report it

@@ -1,4 +1,4 @@
-// Exponential (Markov) kernel, MODEL.md 4: rho = exp(-2 |d| / sof), with |d| the
+// Exponential (Markov) kernel, docs/model.md 4: rho = exp(-2 |d| / sof), with |d| the
 // SOF-scaled Euclidean distance sqrt((dx/sx)^2 + (dy/sy)^2 + (dz/sz)^2).
 #include "field/kernel.hpp"
 

@@ -1,4 +1,4 @@
-// Gaussian kernel, MODEL.md 4: rho = exp(-pi [(dx/dx_sof)^2 + (dy/dy_sof)^2 + (dz/dz_sof)^2]).
+// Gaussian kernel, docs/model.md 4: rho = exp(-pi [(dx/dx_sof)^2 + (dy/dy_sof)^2 + (dz/dz_sof)^2]).
 #include "field/kernel.hpp"
 
 #include <cmath>

@@ -1,5 +1,5 @@
 #pragma once
-// Correlation kernels (MODEL.md 4). One file per kernel, registered by one line in
+// Correlation kernels (docs/model.md 4). One file per kernel, registered by one line in
 // kernel_registry.cpp.
 #include <array>
 #include <memory>

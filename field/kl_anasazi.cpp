@@ -1,4 +1,4 @@
-// Truncated Karhunen-Loeve expansion with Trilinos Anasazi (MODEL.md 4:
+// Truncated Karhunen-Loeve expansion with Trilinos Anasazi (docs/model.md 4:
 // N = sum_k sqrt(lambda_k) phi_k xi_k), discrete on the points: the eigenpairs of the
 // n x n correlation matrix, found by Block Krylov-Schur on a matrix-free Epetra_Operator
 // that evaluates kernel rows on the fly (n^2 numbers are never stored). Works for any

@@ -1,6 +1,6 @@
 // Separable Karhunen-Loeve expansion on the points' bounding box (method kl_tensor).
 //
-// For a separable kernel rho = f_x(dx) f_y(dy) f_z(dz) (the Gaussian of MODEL.md 4) the
+// For a separable kernel rho = f_x(dx) f_y(dy) f_z(dz) (the Gaussian of docs/model.md 4) the
 // correlation operator on a box B = I_x x I_y x I_z (uniform probability measure) is the
 // tensor product of three 1-D operators, so its eigenpairs are products of 1-D ones:
 //   lambda_ijl = lambda_i^x lambda_j^y lambda_l^z,  phi_ijl(p) = phi_i(x) phi_j(y) phi_l(z).

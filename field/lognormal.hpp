@@ -1,5 +1,5 @@
 #pragma once
-// Lognormal material coefficients, bond values and the friction-angle bound (MODEL.md 4).
+// Lognormal material coefficients, bond values and the friction-angle bound (docs/model.md 4).
 #include <cstddef>
 #include <span>
 #include <string_view>
@@ -18,7 +18,7 @@ struct LognormalParams {
 // given COV. cov = 0 gives exactly 1 everywhere (no field); cov < 0 throws.
 void to_coefficient(double cov, std::span<const double> standard_normal, std::span<double> coefficient_out);
 
-// property = mean * coefficient (MODEL.md 4: one lognormal per property).
+// property = mean * coefficient (docs/model.md 4: one lognormal per property).
 void to_lognormal(const LognormalParams& params, std::span<const double> standard_normal,
                   std::span<double> values_out);
 
@@ -30,7 +30,7 @@ BondAveraging parse_bond_averaging(std::string_view name);
 void bond_coefficients(std::span<const double> ball_coefficient, std::span<const int> bond_a,
                        std::span<const int> bond_b, BondAveraging averaging, std::span<double> out);
 
-// The friction-angle bound (MODEL.md 4: phi must stay below 90 deg). Rule: phi is clipped
+// The friction-angle bound (docs/model.md 4: phi must stay below 90 deg). Rule: phi is clipped
 // to max_rad, phi = min(phi, max_rad), a hard cap that leaves every angle below the cap
 // untouched (so the field's distribution is unchanged below it). Returns how many angles
 // were clipped. max_rad must lie in (0, pi/2).

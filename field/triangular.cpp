@@ -1,4 +1,4 @@
-// Triangular kernel, MODEL.md 4: rho = max(0, 1 - |d| / sof), |d| the SOF-scaled
+// Triangular kernel, docs/model.md 4: rho = max(0, 1 - |d| / sof), |d| the SOF-scaled
 // Euclidean distance. Caution: this isotropic tent is a valid correlation only in 1-D;
 // in 3-D its correlation matrix can be indefinite, so Cholesky reports the jitter (or
 // eigenvalue clipping) it needed and the covariance error that follows.

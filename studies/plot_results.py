@@ -6,13 +6,13 @@
 writes PNGs into DIR:
   survival.png       survival probability P_s against crushing strength, with the fitted
                      Weibull laws (least squares and maximum likelihood)
-  weibull_plot.png   ln(ln(1/P_s)) against ln(sigma) with the least-squares line (MODEL.md 5)
+  weibull_plot.png   ln(ln(1/P_s)) against ln(sigma) with the least-squares line (docs/model.md 5)
   size_effect.png    sigma_c against d on log-log axes with the fitted slope b (several sizes)
   trend_<key>.png    sigma_c and m against each other swept key, e.g. field.cov, field.sof_m
   curves.png         force-displacement curves
   coefficients.png   histograms of the random-field coefficient statistics per realization
 
-Given a field file of `rftdem field` instead (MODEL.md 7.5: /grid_points/p<k>/coefficient),
+Given a field file of `rftdem field` instead (docs/model.md 7.5: /grid_points/p<k>/coefficient),
 it writes field_histograms.png: the coefficient of the balls of each particle size, per
 sweep point, with the weak fraction (coefficient <= 1).
 
@@ -122,7 +122,7 @@ def read_results(path):
 
 
 def least_squares(strengths):
-    """MODEL.md 5 least squares, for files without /summary: (m, sigma_c, R^2) or None."""
+    """docs/model.md 5 least squares, for files without /summary: (m, sigma_c, R^2) or None."""
     s = np.sort(np.asarray(strengths, dtype=float))
     if len(s) < 2 or s[0] <= 0 or s[0] == s[-1]:
         return None
@@ -177,7 +177,7 @@ def panel_grid(count, width=4.2, height=3.3):
 
 
 def survival_positions(n):
-    return 1 - np.arange(1, n + 1) / (n + 1)  # P_s,i = 1 - i/(N+1), MODEL.md 5
+    return 1 - np.arange(1, n + 1) / (n + 1)  # P_s,i = 1 - i/(N+1), docs/model.md 5
 
 
 def legend(ax, **kwargs):

@@ -12,7 +12,7 @@
 
 namespace rftdem::uq {
 
-// Statistics of the random-field coefficient over the particle's bonds (MODEL.md 7.5).
+// Statistics of the random-field coefficient over the particle's bonds (docs/model.md 7.5).
 struct FieldSummary {
     double mean = 1, cov = 0, min = 1, max = 1;
     double weak_fraction = 0;      // fraction of "weak" balls, coefficient <= 1
@@ -26,7 +26,7 @@ struct RealizationRecord {
     int realization = 0;
     std::uint64_t seed = 0;  // of this realization's random stream
     double diameter_m = 0;
-    double crushing_force_n = 0;       // F_p, peak plate force before failure (MODEL.md 5)
+    double crushing_force_n = 0;       // F_p, peak plate force before failure (docs/model.md 5)
     double crushing_strength_mpa = 0;  // sigma = F_p / d^2
     double displacement_at_peak_m = 0;
     int bonds_total = 0, bonds_broken_tension = 0, bonds_broken_shear = 0;

@@ -403,7 +403,7 @@ const std::vector<SummaryColumn<double>>& summary_double_columns() {
          [](SweepPointSummary& s) -> double& { return s.mean_crushing_strength_mpa; }},
         {"sd_crushing_strength_mpa", "MPa", "standard deviation of the crushing strength",
          [](SweepPointSummary& s) -> double& { return s.sd_crushing_strength_mpa; }},
-        {"lsq_weibull_modulus", "1", "Weibull modulus m, least squares (MODEL.md 5)",
+        {"lsq_weibull_modulus", "1", "Weibull modulus m, least squares (docs/model.md 5)",
          [](SweepPointSummary& s) -> double& { return s.lsq.weibull_modulus; }},
         {"lsq_characteristic_strength_mpa", "MPa", "characteristic strength sigma_c, least squares",
          [](SweepPointSummary& s) -> double& { return s.lsq.characteristic_strength; }},

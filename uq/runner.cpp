@@ -135,7 +135,7 @@ std::vector<char> encode_error(const std::string& message) {
     return out;
 }
 
-// Seed of a grid point's random streams: the study seed (paired comparison, MODEL.md 1.3
+// Seed of a grid point's random streams: the study seed (paired comparison, docs/model.md 1.3
 // and issue 5), or a hash of (seed, grid point) for independent streams.
 std::uint64_t stream_seed(const Study& s, int grid_point) {
     if (!s.monte_carlo.independent_streams) return s.study.seed;
@@ -261,7 +261,7 @@ std::vector<SweepPointSummary> summarize(const Study& study,
         }
         out.push_back(std::move(s));
     }
-    // Size effect per grid point (MODEL.md 5): ln sigma_c = a + b ln d over its sizes.
+    // Size effect per grid point (docs/model.md 5): ln sigma_c = a + b ln d over its sizes.
     const std::size_t n_sizes = study.specimen.diameters_mm.size();
     if (n_sizes >= 2) {
         for (std::size_t g = 0; g < points.size(); ++g) {

@@ -1,4 +1,4 @@
-// Running a study (MODEL.md 7): for each point of the sweep grid and each particle size,
+// Running a study (docs/model.md 7): for each point of the sweep grid and each particle size,
 // N realizations of draw-field, carve, assign, crush, record; then the statistics.
 #pragma once
 

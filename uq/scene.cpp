@@ -105,7 +105,7 @@ dem::BondProperties realization_properties(const Study& s, const dem::Specimen& 
         s.bond.friction_angle_deg * kDeg);
     summary = FieldSummary{};
     if (!has_field(s) || sampler == nullptr) {
-        // MODEL.md 4: COV = 0 is the homogeneous run; every coefficient is exactly 1.
+        // docs/model.md 4: COV = 0 is the homogeneous run; every coefficient is exactly 1.
         summary.weak_fraction = 1.0;
         summary.weak_count = specimen.ball_count();
         if (ball_coefficient) ball_coefficient->assign(specimen.ball_count(), 1.0);

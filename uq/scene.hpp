@@ -1,5 +1,5 @@
 // The one place where a study's numbers become dem/ and field/ inputs, and where a
-// random field becomes per-bond properties (MODEL.md 4).
+// random field becomes per-bond properties (docs/model.md 4).
 #pragma once
 
 #include <cstdint>
@@ -26,19 +26,19 @@ field::KernelSpec kernel_spec(const Study&);
 field::SamplerSettings sampler_settings(const Study&);
 std::filesystem::path cache_dir(const Study&);
 
-// Which bond properties vary (MODEL.md 4: E, sigma_c, c, phi), in that order.
+// Which bond properties vary (docs/model.md 4: E, sigma_c, c, phi), in that order.
 struct RandomProperties {
     bool modulus = false, tensile_strength = false, cohesion = false, friction_angle = false;
 };
 RandomProperties random_properties(const Study&);
 
-// The field is "off" when COV = 0 (MODEL.md 4: homogeneous, no field step).
+// The field is "off" when COV = 0 (docs/model.md 4: homogeneous, no field step).
 inline bool has_field(const Study& s) { return s.field.cov > 0; }
 
 // Per-bond properties of one realization of a specimen. `sampler` draws on the mother
 // cube's ball centres (null when has_field is false); `seed` and `realization` select
 // the random stream. Fills `summary` with the statistics of the specimen's ball
-// coefficients (MODEL.md 7.5) and the count of bounded friction angles. `ball_coefficient`
+// coefficients (docs/model.md 7.5) and the count of bounded friction angles. `ball_coefficient`
 // (optional) receives the per-ball coefficient of the specimen (for VTK).
 dem::BondProperties realization_properties(const Study&, const dem::Specimen&,
                                            const field::GaussianSampler* sampler,

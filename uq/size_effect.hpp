@@ -1,4 +1,4 @@
-// Size effect of the characteristic strength (MODEL.md 5): ln sigma_c = a + b ln d.
+// Size effect of the characteristic strength (docs/model.md 5): ln sigma_c = a + b ln d.
 // Weibull weakest-link scaling predicts b = -3/m for volume-controlled failure.
 #pragma once
 

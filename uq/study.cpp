@@ -232,7 +232,7 @@ const std::vector<Entry>& schema() {
             s.push_back(std::move(e));
         }
         s.push_back(text("field.kernel", [](Study& x) -> std::string& { return x.field.kernel; },
-                         "correlation kernel (MODEL.md 4; triangular_separable: the product form, positive definite in 3-D)",
+                         "correlation kernel (docs/model.md 4; triangular_separable: the product form, positive definite in 3-D)",
                          {"gaussian", "exponential", "triangular", "triangular_separable"}));
         s.push_back(text("field.method", [](Study& x) -> std::string& { return x.field.method; },
                          "field method (field/README.md): auto picks the cheapest that meets the error targets",

@@ -1,8 +1,8 @@
-// Study files: the TOML description of an RFT-DEM study (MODEL.md sections 1-7).
+// Study files: the TOML description of an RFT-DEM study (docs/model.md sections 1-7).
 //
 // One schema (study_schema()) drives parsing, validation, the README's key table
 // (`rftdem schema`) and writing a study back out in full (to_toml()), so the three never
-// disagree. Defaults are MODEL.md section 6, so a study file names only what differs.
+// disagree. Defaults are docs/model.md section 6, so a study file names only what differs.
 #pragma once
 
 #include <array>
@@ -39,7 +39,7 @@ struct StudySection {
     std::string base;
 };
 
-// MODEL.md 1: the mother cube and the particles carved from it.
+// docs/model.md 1: the mother cube and the particles carved from it.
 struct SpecimenSection {
     double side_mm = 2.0;
     std::int64_t ball_count = 28844;
@@ -51,7 +51,7 @@ struct SpecimenSection {
     std::string cache_dir;                 // empty: $XDG_CACHE_HOME/rftdem or ~/.cache/rftdem
 };
 
-// MODEL.md 2 and 6: linear contact between balls and with the plates.
+// docs/model.md 2 and 6: linear contact between balls and with the plates.
 struct ContactSection {
     double modulus_pa = 2.0e9;
     double stiffness_ratio = 1.0;
@@ -59,7 +59,7 @@ struct ContactSection {
     double density_kg_m3 = 2650.0;
 };
 
-// MODEL.md 2 and 6: parallel bonds (mean values; the random field multiplies them).
+// docs/model.md 2 and 6: parallel bonds (mean values; the random field multiplies them).
 struct BondSection {
     double modulus_pa = 7.0e8;
     double tensile_strength_pa = 4.5e7;
@@ -70,13 +70,13 @@ struct BondSection {
     double moment_contribution = 1.0;
 };
 
-// MODEL.md 3.
+// docs/model.md 3.
 struct MotionSection {
     double local_damping = 0.5;
     double time_step_safety = 0.8;
 };
 
-// MODEL.md 5: the crushing test.
+// docs/model.md 5: the crushing test.
 struct LoadingSection {
     double plate_velocity_m_per_s = 0.2;   // quasi-static: sigma changes 1.1 % when halved (dem/README.md)
     double failure_drop_fraction = 0.5;   // failure when F < fraction * running max
@@ -85,7 +85,7 @@ struct LoadingSection {
     std::int64_t curve_samples = 200;
 };
 
-// MODEL.md 4: the random field.
+// docs/model.md 4: the random field.
 struct FieldSection {
     double cov = 0.3;
     std::array<double, 3> sof_m{1e-3, 1e-3, 1e-3};
@@ -116,7 +116,7 @@ struct OutputSection {
     std::string vtk_dir;                   // empty: <output stem>-vtk beside the results
 };
 
-// Calibration (MODEL.md 7.1). Route "similarity": search the one listed variable that sets
+// Calibration (docs/model.md 7.1). Route "similarity": search the one listed variable that sets
 // the scatter (COV or SOF) until m matches, then scale every modulus and strength by one
 // factor (and the plate velocity by its square root) to match sigma_c. Route "strengths":
 // NLopt over the listed variables (a level variable tying the strengths, and the COV), moduli

@@ -37,7 +37,7 @@ WeibullFit least_squares_unchecked(std::vector<double>& strengths) {
     std::vector<double> x(n), y(n);
     for (std::size_t k = 0; k < n; ++k) {
         const double i = static_cast<double>(k + 1);
-        const double survival = 1.0 - i / (static_cast<double>(n) + 1.0);  // MODEL.md 5
+        const double survival = 1.0 - i / (static_cast<double>(n) + 1.0);  // docs/model.md 5
         x[k] = std::log(strengths[k]);
         y[k] = std::log(-std::log(survival));
         sum_x += x[k];

@@ -1,4 +1,4 @@
-// Weibull statistics of crushing strengths (MODEL.md 5).
+// Weibull statistics of crushing strengths (docs/model.md 5).
 //
 // Two-parameter Weibull law of survival: P_s(sigma) = exp(-(sigma / sigma_c)^m), where m is the
 // Weibull modulus and sigma_c the characteristic strength (the stress at P_s = 1/e ~ 37 %).
@@ -39,7 +39,7 @@ struct WeibullIntervals {
     ConfidenceInterval mle_weibull_modulus, mle_characteristic_strength;
 };
 
-// MODEL.md 5: sort the N strengths ascending, P_s,i = 1 - i/(N+1) for the i-th weakest, and fit
+// docs/model.md 5: sort the N strengths ascending, P_s,i = 1 - i/(N+1) for the i-th weakest, and fit
 // y = ln(ln(1/P_s)) = m ln(sigma) - m ln(sigma_c) by ordinary least squares in x = ln(sigma).
 // Throws std::invalid_argument for N < 2, a strength that is not finite and positive, or all
 // strengths equal.

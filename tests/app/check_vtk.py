@@ -53,7 +53,7 @@ def main(folder):
             fail(f"{balls_path}: {n} points, {balls.GetNumberOfVerts()} vertices")
         pd = balls.GetPointData()
         radius = array(pd, "radius", balls_path)
-        # MODEL.md 6 / the tiny study: radii uniform in [0.03, 0.04] mm
+        # docs/model.md 6 / the tiny study: radii uniform in [0.03, 0.04] mm
         lo, hi = radius.GetRange()
         if not (0.03e-3 * (1 - 1e-9) <= lo <= hi <= 0.04e-3 * (1 + 1e-9)):
             fail(f"{balls_path}: radius range {lo}..{hi} outside [0.03, 0.04] mm")

@@ -27,9 +27,9 @@ std::string error_of(const std::string& text) {
 
 }  // namespace
 
-TEST_CASE("an empty study file gives the parameters of MODEL.md section 6", "[study]") {
+TEST_CASE("an empty study file gives the parameters of docs/model.md section 6", "[study]") {
     const Study s = parse_study("", "defaults.toml");
-    // MODEL.md 6, exactly: these are inputs, not computed values, so equality is exact.
+    // docs/model.md 6, exactly: these are inputs, not computed values, so equality is exact.
     CHECK(s.bond.modulus_pa == 7.0e8);
     CHECK(s.bond.tensile_strength_pa == 4.5e7);
     CHECK(s.bond.cohesion_pa == 4.5e7);
@@ -43,7 +43,7 @@ TEST_CASE("an empty study file gives the parameters of MODEL.md section 6", "[st
     CHECK(s.field.cov == 0.3);
     CHECK(s.field.sof_m[0] == 0.001);
     CHECK(s.field.sof_m[2] == 0.001);
-    // MODEL.md 1: the mother cube.
+    // docs/model.md 1: the mother cube.
     CHECK(s.specimen.ball_count == 28844);
     CHECK(s.specimen.side_mm == 2.0);
     CHECK(s.specimen.radius_min_mm == 0.03);

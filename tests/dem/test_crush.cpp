@@ -1,4 +1,4 @@
-// The crushing test harness (MODEL.md 5): plate forces, displacement, strength units.
+// The crushing test harness (docs/model.md 5): plate forces, displacement, strength units.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -28,7 +28,7 @@ TEST_CASE("one ball between the plates: F = (k_wall/2) displacement", "[dem][cru
   // the final displacement (0.7 um); 1 % bounds it.
   CHECK(res.curve_force_n[last] == Approx(k * res.curve_displacement_m[last]).epsilon(1e-2));
   CHECK(res.peak_force_n == Approx(k * cs.max_displacement_ratio * sp.diameter_m).epsilon(1e-2));
-  // MODEL.md 5: sigma = F_p [N] / d [mm]^2
+  // docs/model.md 5: sigma = F_p [N] / d [mm]^2
   CHECK(res.crushing_strength_mpa == Approx(res.peak_force_n / std::pow(2 * r * 1e3, 2)).epsilon(1e-14));
 }
 

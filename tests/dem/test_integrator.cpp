@@ -1,4 +1,4 @@
-// MODEL.md 3: velocity Verlet with local non-viscous damping, against the analytic
+// docs/model.md 3: velocity Verlet with local non-viscous damping, against the analytic
 // decay of a damped linear oscillator.
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-// MODEL.md 1.1 acceptance on a small cube (the 28,844-ball cube is the bench's job):
+// docs/model.md 1.1 acceptance on a small cube (the 28,844-ball cube is the bench's job):
 // dense, small overlaps, at rest, seeded and reproducible, cached.
 #include <catch2/catch.hpp>
 

@@ -1,5 +1,5 @@
 // Verification 3 and the objectivity half of 5 (issue 3): the parallel bond of
-// MODEL.md 2 driven kinematically (both balls' motion prescribed), so every force
+// docs/model.md 2 driven kinematically (both balls' motion prescribed), so every force
 // comes from the law alone.
 #include <catch2/catch.hpp>
 
@@ -40,7 +40,7 @@ struct BondedPair {
 };
 }  // namespace
 
-TEST_CASE("bond stiffnesses follow MODEL.md 2 (k_n = E/L per unit area)", "[dem][bond]") {
+TEST_CASE("bond stiffnesses follow docs/model.md 2 (k_n = E/L per unit area)", "[dem][bond]") {
   BondedPair p;
   const double area = std::numbers::pi * kR * kR, L = 2 * kR;
   CHECK(p.params().normal_stiffness_n_per_m == Approx(7e8 / L * area).epsilon(1e-14));

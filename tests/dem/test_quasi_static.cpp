@@ -47,7 +47,7 @@ TEST_CASE("1.18 mm crush: halving the default plate velocity changes sigma by < 
 
   // (1) Loading is quasi-static: at the same plate displacement, from 20 % to 80 % of
   // the displacement at the peak, the force at v/2 is within 2 % of the force at v
-  // (MODEL.md 5's tolerance; inertia would show here as a velocity-dependent force).
+  // (docs/model.md 5's tolerance; inertia would show here as a velocity-dependent force).
   const CrushResult& a = fast.at_default;
   const CrushResult& b = slow.at_default;
   auto force_at = [](const CrushResult& r, double u) {  // linear interpolation in the recorded curve

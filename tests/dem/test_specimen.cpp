@@ -1,4 +1,4 @@
-// MODEL.md 1.2-1.3: bonding and carving, checked against brute force.
+// docs/model.md 1.2-1.3: bonding and carving, checked against brute force.
 #include <catch2/catch.hpp>
 
 #include <cmath>

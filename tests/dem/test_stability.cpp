@@ -63,7 +63,7 @@ TEST_CASE("the same inputs give bit-identical crush results", "[dem][stability]"
 }
 
 TEST_CASE("the time step follows the actual per-bond stiffness", "[dem][stability]") {
-  // MODEL.md 3: dt from the actual stiffnesses. A bonded pair with a 1 % gap (no linear
+  // docs/model.md 3: dt from the actual stiffnesses. A bonded pair with a 1 % gap (no linear
   // contact): K is linear in the bond modulus, so dt scales as 1/sqrt(E) exactly.
   auto pair_dt = [](double modulus) {
     Scene s;

@@ -8,7 +8,7 @@
 
 using namespace rftdem::field;
 
-TEST_CASE("Gaussian kernel is MODEL.md's formula with the pi, anisotropic and separable", "[field][kernel]") {
+TEST_CASE("Gaussian kernel is docs/model.md's formula with the pi, anisotropic and separable", "[field][kernel]") {
   KernelSpec spec{"gaussian", {1e-3, 2e-3, 4e-3}};
   const auto k = make_kernel(spec);
   CHECK(k->correlation(0, 0, 0) == 1.0);

@@ -17,7 +17,7 @@ std::vector<double> normals(std::size_t n, std::uint64_t seed) {
 }
 } // namespace
 
-TEST_CASE("MODEL.md 4 parameters: sigma_ln and mu_ln", "[field][lognormal]") {
+TEST_CASE("docs/model.md 4 parameters: sigma_ln and mu_ln", "[field][lognormal]") {
   LognormalParams p{2.0, 0.3};
   CHECK(p.sigma_ln() == Approx(std::sqrt(std::log(1.09))).epsilon(1e-14));
   CHECK(p.mu_ln() == Approx(std::log(2.0) - 0.5 * std::log(1.09)).epsilon(1e-14));

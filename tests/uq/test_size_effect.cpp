@@ -1,4 +1,4 @@
-// Size-effect fit ln sigma_c = a + b ln d (MODEL.md 5) and the Student t quantiles behind its
+// Size-effect fit ln sigma_c = a + b ln d (docs/model.md 5) and the Student t quantiles behind its
 // confidence interval.
 #include <array>
 #include <catch2/catch.hpp>
@@ -12,7 +12,7 @@ using Catch::Matchers::WithinAbs;
 using Catch::Matchers::WithinRel;
 
 TEST_CASE("an exact power law is recovered", "[size_effect]") {
-    // sigma_c = 46.37 MPa (d / 1.18 mm)^-1.2 at the four sizes of MODEL.md 7.2: the residuals
+    // sigma_c = 46.37 MPa (d / 1.18 mm)^-1.2 at the four sizes of docs/model.md 7.2: the residuals
     // are rounding only (~1e-16 in ln), so b to 1e-12 and a zero-width interval.
     const std::array<double, 4> d_m{1.0e-3, 1.2e-3, 1.5e-3, 1.8e-3};
     std::array<double, 4> sigma_c_mpa{};

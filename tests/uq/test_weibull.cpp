@@ -1,4 +1,4 @@
-// Weibull estimators (MODEL.md 5) against hand-computed values and against samples drawn from
+// Weibull estimators (docs/model.md 5) against hand-computed values and against samples drawn from
 // a known Weibull law.
 #include <array>
 #include <catch2/catch.hpp>
