@@ -105,7 +105,11 @@ int calibrate_command(const Options& opt) {
     const double search_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     int crushes = 0;
-    for (const auto& e : outcome.history) crushes += e.realizations;
+    double evaluation_seconds = 0;  // what the evaluations cost when they ran (replays included)
+    for (const auto& e : outcome.history) {
+        crushes += e.realizations;
+        evaluation_seconds += e.statistics.seconds;
+    }
 
     // The calibrated study: fresh seeds and the validation size, so that running it is the
     // validation (and `rftdem run` on it resumes the validation this command ran).
@@ -118,13 +122,15 @@ int calibrate_command(const Options& opt) {
     const auto& b = outcome.best.statistics;
     std::string header = fmt::format(
         "# Calibrated parameter set, written by `rftdem calibrate {}` ({}) on {}.\n"
-        "# Route '{}', {} evaluation(s), {} crushes of the {} mm particle in {:.0f} s; {}.\n"
+        "# Route '{}', {} evaluation(s), {} crushes of the {} mm particle, {:.0f} s of evaluations ({:.0f} s in "
+        "this invocation); {}.\n"
         "# Final evaluation (N = {}, seed {}): sigma_c = {} MPa (target {}), m = {} (target {}), ML m = {:.3g}.\n"
         "# Changed: {}.\n"
         "# Running this file is the validation on fresh seeds (seed {}, N = {}).\n"
         "# The history of every evaluation: {}\n",
         opt.study_path, opt.version, today(), c.route, outcome.history.size(), crushes,
-        study.specimen.diameters_mm.front(), search_seconds, outcome.stop_reason, outcome.best.realizations,
+        study.specimen.diameters_mm.front(), evaluation_seconds, search_seconds, outcome.stop_reason,
+        outcome.best.realizations,
         study.study.seed, interval_text(b.characteristic_strength_mpa, b.strength_interval), c.target_strength_mpa,
         interval_text(b.weibull_modulus, b.modulus_interval), c.target_weibull_modulus, b.mle_weibull_modulus,
         outcome.changes, calibrated.study.seed, calibrated.monte_carlo.realizations,

@@ -183,13 +183,14 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
                 }
             }
             (lm > lm_t ? below : above) = x;  // m above target: the root has a larger x
-            // A stage ends when the estimate of m is within one standard error of the target
-            // (from the width of its 95 % interval), not merely when the target is somewhere
-            // inside the interval: a point estimate at the edge of the interval would leave
-            // the calibrated m off by a standard error of the next, independent sample.
+            // An intermediate stage ends when the estimate of m is within one standard error of
+            // the target (from the width of its 95 % interval), not merely when the target is
+            // somewhere inside the interval: the next stage then starts close to the root. The
+            // last stage ends when both targets are inside its intervals (a match, by the
+            // definition of docs/model.md 7.1).
             const double se = std::log(st.modulus_interval.upper / st.modulus_interval.lower) / (2 * 1.96);
             const bool close = std::isfinite(se) ? std::fabs(lm - lm_t) <= se : e.modulus_inside;
-            stage_done = last ? (e.met && close) : close;
+            stage_done = last ? e.met : close;
             // Next point: the root of the local model, kept inside the bracket.
             double next = std::exp(std::log(x) + (lm_t - lm) / slope_m);
             if (next <= below || next >= above) next = std::sqrt(below * above);
@@ -211,8 +212,7 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
             scale = next_scale;
         }
     }
-    out.stop_reason = "m within one standard error of its target and both targets inside the final stage's "
-                      "intervals";
+    out.stop_reason = "both targets inside the final stage's intervals";
 }
 
 struct NloptContext {
