@@ -94,8 +94,8 @@ struct FieldSection {
     double variance_error = 0.01;
     double pointwise_variance_error = 0.05;
     // The strengths follow the field, the moduli stay uniform: a weak bond is then no softer
-    // than its neighbours, carries its share of the load and fails first, which gives the
-    // weakest-link size effect and a laboratory-like scatter (docs/model.md 4).
+    // than its neighbours, carries its share of the load and fails first, which gives a
+    // laboratory-like scatter (docs/model.md 4).
     std::vector<std::string> properties{"tensile_strength", "cohesion"};
     bool independent = false;               // one field per property instead of one shared
     std::string bond_averaging = "arithmetic";
