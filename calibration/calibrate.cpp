@@ -154,7 +154,9 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
     const int stages = static_cast<int>(c.stage_realizations.size());
     for (int stage = 0; stage < stages; ++stage) {
         const bool last = stage + 1 == stages;
-        std::vector<const Evaluation*> points;  // this stage's evaluations (common random numbers)
+        // This stage's evaluations (common random numbers), as indices: the history grows
+        // and moves its elements.
+        std::vector<std::size_t> points;
         double below = lo, above = hi;           // bracket of the root in x, from this stage
         bool stage_done = false;
         while (!stage_done) {
@@ -169,11 +171,11 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
                 throw std::runtime_error(fmt::format(
                     "evaluation {} gave no Weibull fit (sigma_c = {}, m = {}): check the study's failures",
                     search.history.size() - 1, st.characteristic_strength_mpa, st.weibull_modulus));
-            points.push_back(&search.history.back());
+            points.push_back(search.history.size() - 1);
             const double lm = std::log(st.weibull_modulus);
             const double ls = std::log(st.characteristic_strength_mpa / e.scale);  // at scale 1
             if (points.size() >= 2) {
-                const Evaluation& p = *points[points.size() - 2];
+                const Evaluation& p = search.history[points[points.size() - 2]];
                 const double dx = std::log(x) - std::log(p.variables.front());
                 if (std::fabs(dx) > 1e-9) {
                     const double sm = (lm - std::log(p.statistics.weibull_modulus)) / dx;
