@@ -120,24 +120,37 @@ int calibrate_command(const Options& opt) {
     calibrated.monte_carlo.realizations =
         c.validation_realizations > 0 ? c.validation_realizations : outcome.best.realizations;
     const auto& b = outcome.best.statistics;
+    std::string rescale_note;
+    if (outcome.best.rescaled_from >= 0) {
+        const auto& run_e = outcome.history.at(static_cast<std::size_t>(outcome.best.rescaled_from));
+        rescale_note = fmt::format(
+            " (evaluation {}, run at s = {:.5g} with sigma_c = {:.2f} MPa, carried by the similarity to s = {:.5g})",
+            outcome.best.rescaled_from, run_e.scale, run_e.statistics.characteristic_strength_mpa,
+            outcome.best.scale);
+    }
     std::string header = fmt::format(
         "# Calibrated parameter set, written by `rftdem calibrate {}` ({}) on {}.\n"
         "# Route '{}', {} evaluation(s), {} crushes of the {} mm particle, {:.0f} s of evaluations ({:.0f} s in "
         "this invocation); {}.\n"
-        "# Final evaluation (N = {}, seed {}): sigma_c = {} MPa (target {}), m = {} (target {}), ML m = {:.3g}.\n"
+        "# Final evaluation (N = {}, seed {}): sigma_c = {} MPa (target {}), m = {} (target {}), ML m = {:.3g}{}.\n"
         "# Changed: {}.\n"
         "# Running this file is the validation on fresh seeds (seed {}, N = {}).\n"
-        "# The history of every evaluation: {}\n",
+        "# The history of every evaluation: {} and {}\n",
         opt.study_path, opt.version, today(), c.route, outcome.history.size(), crushes,
         study.specimen.diameters_mm.front(), evaluation_seconds, search_seconds, outcome.stop_reason,
         outcome.best.realizations,
         study.study.seed, interval_text(b.characteristic_strength_mpa, b.strength_interval), c.target_strength_mpa,
         interval_text(b.weibull_modulus, b.modulus_interval), c.target_weibull_modulus, b.mle_weibull_modulus,
-        outcome.changes, calibrated.study.seed, calibrated.monte_carlo.realizations,
-        (work / "history.csv").string());
+        rescale_note, outcome.changes, calibrated.study.seed, calibrated.monte_carlo.realizations,
+        (work / "history.csv").string(), (work / "calibration.h5").string());
     if (root) {
         std::filesystem::create_directories(work);
-        write_text_atomically(work / "history.csv", calibration::history_csv(study, outcome.history));
+        auto rows = outcome.history;
+        rows.push_back(outcome.best);  // the result, last (rescaled_from >= 0: not run itself)
+        write_text_atomically(work / "history.csv", calibration::history_csv(study, rows));
+        auto table = calibration::history_table(study, outcome);
+        table.rftdem_version = opt.version;
+        uq::write_table_file(work / "calibration.h5", table);
         write_text_atomically(out_path, header + uq::to_toml(calibrated));
     }
     if (opt.transport) opt.transport->barrier();
@@ -167,6 +180,13 @@ int calibrate_command(const Options& opt) {
                      interval_text(st.weibull_modulus, st.modulus_interval).c_str(), st.mle_weibull_modulus,
                      st.seconds, e.met ? "  met" : "");
     }
+    if (outcome.best.rescaled_from >= 0)
+        std::fprintf(stdout, "%-4s %-5d %-4d  %-40s  %-22s  %-20s  %6.2f  %6s  (evaluation %d rescaled)\n", "=>",
+                     outcome.best.stage, outcome.best.realizations,
+                     fmt::format("scale={:.5g}", outcome.best.scale).c_str(),
+                     interval_text(b.characteristic_strength_mpa, b.strength_interval).c_str(),
+                     interval_text(b.weibull_modulus, b.modulus_interval).c_str(), b.mle_weibull_modulus, "",
+                     outcome.best.rescaled_from);
     std::fprintf(stdout, "\nstopped: %s; %s (%d crushes, %.0f s)\nchanged: %s\n", outcome.stop_reason.c_str(),
                  outcome.converged ? "both targets inside the final intervals" : "targets NOT met", crushes,
                  search_seconds, outcome.changes.c_str());
@@ -185,8 +205,8 @@ int calibrate_command(const Options& opt) {
                      interval_text(v.lsq.weibull_modulus, v.intervals.lsq_weibull_modulus).c_str(),
                      c.target_weibull_modulus, m_in ? ", inside" : ", OUTSIDE", v.mle.weibull_modulus);
     }
-    std::fprintf(stdout, "calibrated study written to %s; history in %s\n", out_path.string().c_str(),
-                 (work / "history.csv").string().c_str());
+    std::fprintf(stdout, "calibrated study written to %s; history in %s and %s\n", out_path.string().c_str(),
+                 (work / "history.csv").string().c_str(), (work / "calibration.h5").string().c_str());
     if (checked.summaries.empty())
         std::fprintf(stdout, "validate it on fresh seeds (%lld realizations): rftdem run %s\n",
                      static_cast<long long>(calibrated.monte_carlo.realizations), out_path.string().c_str());

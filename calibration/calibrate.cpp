@@ -1,5 +1,7 @@
 #include "calibration/calibrate.hpp"
 
+#include "uq/weibull.hpp"
+
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
@@ -69,6 +71,8 @@ class Search {
             st.mle_weibull_modulus, st.seconds, e.met ? ": targets met" : "");
     }
 
+    uq::Console* console() const { return console_; }
+
   private:
     const uq::Study& study_;
     const Simulator& simulate_;
@@ -76,6 +80,26 @@ class Search {
 };
 
 }  // namespace
+
+Evaluation rescaled(const Evaluation& e, const uq::CalibrationSection& c, int index) {
+    Evaluation out = e;
+    const double sc = e.statistics.characteristic_strength_mpa;
+    if (!(std::isfinite(sc) && sc > 0)) return out;
+    // Every force, hence every strength of every realization, is proportional to s with the
+    // motion unchanged: sigma_c, its interval and the ML sigma_c scale by f, m and its
+    // interval do not move.
+    const double f = c.target_strength_mpa / sc;
+    out.scale = e.scale * f;
+    auto& st = out.statistics;
+    st.characteristic_strength_mpa *= f;
+    st.strength_interval.lower *= f;
+    st.strength_interval.upper *= f;
+    st.mle_characteristic_strength_mpa *= f;
+    out.rescaled_from = index;
+    out.objective = objective(c, st);
+    judge(out, c);
+    return out;
+}
 
 const std::vector<std::string>& similarity_keys() {
     static const std::vector<std::string> keys{"contact.modulus_pa", "bond.modulus_pa", "bond.tensile_strength_pa",
@@ -150,10 +174,24 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
     // d ln m / d ln x: m falls about as 1/COV for a lognormal strength field (a first guess,
     // replaced by the secant as soon as two points exist); d ln sigma_c / d ln x starts at 0.
     double slope_m = -1.0, slope_s = 0.0;
-    const double lm_t = std::log(c.target_weibull_modulus), ls_t = std::log(c.target_strength_mpa);
+    const double ls_t = std::log(c.target_strength_mpa);
     const int stages = static_cast<int>(c.stage_realizations.size());
+    const int n_last = static_cast<int>(c.stage_realizations.back());
     for (int stage = 0; stage < stages; ++stage) {
         const bool last = stage + 1 == stages;
+        // The least-squares m of N strengths grows with N (uq::lsq_modulus_bias): an
+        // intermediate stage aims at the m its N would show where the last stage's N shows the
+        // target, so that the last stage starts at the root instead of a few per cent short.
+        const int n_stage = static_cast<int>(c.stage_realizations[static_cast<std::size_t>(stage)]);
+        const double lm_t = std::log(c.target_weibull_modulus) +
+                            (last || n_stage < 3 || n_last < 3
+                                 ? 0.0
+                                 : std::log(uq::lsq_modulus_bias(n_stage) / uq::lsq_modulus_bias(n_last)));
+        if (search.console() && !last)
+            search.console()->info(fmt::format("stage {} (N = {}) aims at m = {:.3f}: the least-squares m of {} "
+                                               "strengths where {} give the target {}",
+                                               stage, n_stage, std::exp(lm_t), n_stage, n_last,
+                                               c.target_weibull_modulus));
         // This stage's evaluations (common random numbers), as indices: the history grows
         // and moves its elements.
         std::vector<std::size_t> points;
@@ -186,13 +224,16 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
             }
             (lm > lm_t ? below : above) = x;  // m above target: the root has a larger x
             // An intermediate stage ends when the estimate of m is within one standard error of
-            // the target (from the width of its 95 % interval), not merely when the target is
+            // the stage's aim (from the width of its 95 % interval), not merely when the target is
             // somewhere inside the interval: the next stage then starts close to the root. The
-            // last stage ends when both targets are inside its intervals (a match, by the
-            // definition of docs/model.md 7.1).
+            // last stage ends when the target m is inside its interval (and within the
+            // tolerance): sigma_c is then put on its target by the similarity itself, exactly
+            // (see rescaled()), so the match of docs/model.md 7.1 needs no further evaluation.
             const double se = std::log(st.modulus_interval.upper / st.modulus_interval.lower) / (2 * 1.96);
             const bool close = std::isfinite(se) ? std::fabs(lm - lm_t) <= se : e.modulus_inside;
-            stage_done = last ? e.met : close;
+            const bool m_met =
+                e.modulus_inside && std::fabs(st.weibull_modulus / c.target_weibull_modulus - 1) <= c.tolerance;
+            stage_done = last ? m_met : close;
             // Next point: the root of the local model, kept inside the bracket.
             double next = std::exp(std::log(x) + (lm_t - lm) / slope_m);
             if (next <= below || next >= above) next = std::sqrt(below * above);
@@ -201,7 +242,7 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
             const bool pinned = (x == lo && next == lo) || (x == hi && next == hi);
             // At a bound with the target still inside the interval, the bound is as close as the
             // search may go: the stage ends there.
-            if (!stage_done && pinned && e.modulus_inside) stage_done = last ? e.met : true;
+            if (!stage_done && pinned && e.modulus_inside) stage_done = last ? m_met : true;
             if (!stage_done && pinned) {
                     out.stop_reason = fmt::format(
                         "target m = {} unreachable within [{}, {}] of {}: m = {:.3g} [{:.3g}, {:.3g}] at the "
@@ -317,6 +358,10 @@ CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate, 
         if (e.stage == reached && (!pick || (e.met && !pick->met) || (e.met == pick->met && e.objective < pick->objective)))
             pick = &e;
     out.best = *pick;
+    // Route similarity: sigma_c is put on its target by one last rescaling of the chosen
+    // evaluation (exact by the similarity); the search itself only had to match m.
+    if (c.route == "similarity")
+        out.best = rescaled(*pick, c, static_cast<int>(pick - out.history.data()));
     out.calibrated = apply_variables(study, out.best.variables, out.best.scale);
     out.converged = out.best.met && reached + 1 == static_cast<int>(c.stage_realizations.size());
     if (out.converged) out.stop_reason = "both targets inside the final stage's intervals";
@@ -340,19 +385,76 @@ std::string history_csv(const uq::Study& study, const std::vector<Evaluation>& h
     std::string out = "evaluation,stage,realizations";
     for (const auto& p : study.calibration.parameters) out += "," + p;
     out += ",scale,sigma_c_mpa,sigma_c_lower,sigma_c_upper,m,m_lower,m_upper,m_ml,sigma_c_ml_mpa,objective,"
-           "targets_met,seconds\n";
+           "targets_met,rescaled_from,seconds\n";
     for (std::size_t k = 0; k < history.size(); ++k) {
         const auto& e = history[k];
         const auto& s = e.statistics;
         out += fmt::format("{},{},{}", k, e.stage, e.realizations);
         for (double v : e.variables) out += fmt::format(",{:.8g}", v);
-        out += fmt::format(",{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{:.1f}\n",
+        out += fmt::format(",{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{:.1f}\n",
                            e.scale, s.characteristic_strength_mpa, s.strength_interval.lower,
                            s.strength_interval.upper, s.weibull_modulus, s.modulus_interval.lower,
                            s.modulus_interval.upper, s.mle_weibull_modulus, s.mle_characteristic_strength_mpa,
-                           e.objective, e.met ? 1 : 0, s.seconds);
+                           e.objective, e.met ? 1 : 0, e.rescaled_from, s.seconds);
     }
     return out;
+}
+
+}  // namespace rftdem::calibration
+
+namespace rftdem::calibration {
+
+uq::TableFile history_table(const uq::Study& study, const CalibrationOutcome& outcome) {
+    const auto& c = study.calibration;
+    uq::TableFile t;
+    t.kind = "calibration";
+    t.group = "history";
+    t.study_text = uq::to_toml(study);
+    auto rows = outcome.history;
+    rows.push_back(outcome.best);  // the result, last: rescaled_from says whether it was run
+    auto column = [&](std::string name, std::string unit, std::string description, auto get) {
+        uq::TableColumn col{std::move(name), std::move(unit), std::move(description), {}};
+        for (const auto& e : rows) col.values.push_back(get(e));
+        t.columns.push_back(std::move(col));
+    };
+    column("stage", "1", "index into calibration.stage_realizations", [](const Evaluation& e) { return e.stage; });
+    column("realizations", "1", "N, crushes of the evaluation", [](const Evaluation& e) { return e.realizations; });
+    for (std::size_t i = 0; i < c.parameters.size(); ++i)
+        column("variable_" + std::to_string(i), "as the study key", "calibration.parameters[" + std::to_string(i) +
+                                                                       "] = " + c.parameters[i],
+               [i](const Evaluation& e) { return e.variables.at(i); });
+    column("scale", "1", "similarity factor on moduli and strengths (plate velocity x sqrt)",
+           [](const Evaluation& e) { return e.scale; });
+    using S = Statistics;
+    auto stat = [&](const char* name, const char* unit, const char* description, double S::*m) {
+        column(name, unit, description, [m](const Evaluation& e) { return e.statistics.*m; });
+    };
+    stat("sigma_c_mpa", "MPa", "characteristic strength, least squares", &S::characteristic_strength_mpa);
+    column("sigma_c_lower_mpa", "MPa", "bootstrap interval of sigma_c, lower end",
+           [](const Evaluation& e) { return e.statistics.strength_interval.lower; });
+    column("sigma_c_upper_mpa", "MPa", "bootstrap interval of sigma_c, upper end",
+           [](const Evaluation& e) { return e.statistics.strength_interval.upper; });
+    stat("m", "1", "Weibull modulus, least squares", &S::weibull_modulus);
+    column("m_lower", "1", "bootstrap interval of m, lower end",
+           [](const Evaluation& e) { return e.statistics.modulus_interval.lower; });
+    column("m_upper", "1", "bootstrap interval of m, upper end",
+           [](const Evaluation& e) { return e.statistics.modulus_interval.upper; });
+    stat("m_ml", "1", "Weibull modulus, maximum likelihood", &S::mle_weibull_modulus);
+    stat("sigma_c_ml_mpa", "MPa", "characteristic strength, maximum likelihood",
+         &S::mle_characteristic_strength_mpa);
+    column("objective", "1", "(sigma_c/target - 1)^2 + (m/target - 1)^2", [](const Evaluation& e) { return e.objective; });
+    column("targets_met", "1", "1 = both targets inside the intervals and within the tolerance",
+           [](const Evaluation& e) { return e.met ? 1.0 : 0.0; });
+    column("rescaled_from", "1", "-1 = run; k = evaluation k carried by the similarity to sigma_c on target",
+           [](const Evaluation& e) { return e.rescaled_from; });
+    stat("seconds", "s", "wall time of the evaluation when it ran", &S::seconds);
+    t.attributes = {{"route", c.route},
+                    {"stop_reason", outcome.stop_reason},
+                    {"converged", outcome.converged ? "yes" : "no"},
+                    {"changes", outcome.changes},
+                    {"target_strength_mpa", fmt::format("{}", c.target_strength_mpa)},
+                    {"target_weibull_modulus", fmt::format("{}", c.target_weibull_modulus)}};
+    return t;
 }
 
 }  // namespace rftdem::calibration

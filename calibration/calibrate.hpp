@@ -8,8 +8,9 @@
 //   so multiplying all moduli and strengths by s multiplies every force by s and leaves the
 //   motion unchanged when the plate velocity is multiplied by sqrt(s): m does not depend on
 //   s, sigma_c is proportional to it. The search is then one-dimensional: the listed scatter
-//   variable (COV or SOF) is moved until m matches, and s is set after every evaluation so
-//   that sigma_c matches.
+//   variable (COV or SOF) is moved until m matches, s is set after every evaluation so that
+//   sigma_c follows, and the chosen evaluation is finally rescaled so that sigma_c is on its
+//   target exactly (the validation on fresh seeds then checks the result).
 // - "strengths". NLopt over every listed variable (typically a strength level tying the
 //   tensile strength and the cohesion, and the COV), moduli and plate velocity kept.
 #pragma once
@@ -24,6 +25,7 @@
 
 #include "uq/console.hpp"
 #include "uq/record.hpp"
+#include "uq/results_store.hpp"
 #include "uq/study.hpp"
 
 namespace rftdem::calibration {
@@ -54,11 +56,15 @@ struct Evaluation {
     bool strength_inside = false;    // target sigma_c inside its interval
     bool modulus_inside = false;     // target m inside its interval
     bool met = false;                // both inside and both misfits within calibration.tolerance
+    // >= 0: not run, but evaluation `rescaled_from` of the history with its scale multiplied so
+    // that sigma_c is on target (route similarity; see rescaled()).
+    int rescaled_from = -1;
 };
 
 struct CalibrationOutcome {
     std::vector<Evaluation> history;
-    Evaluation best;                 // the last evaluation of the last stage reached
+    Evaluation best;                 // the chosen evaluation of the last stage reached (route
+                                     // similarity: rescaled, see Evaluation::rescaled_from)
     uq::Study calibrated;            // the input study with the best parameters applied
     bool converged = false;          // `best` is in the last stage and meets both targets
     std::string stop_reason;
@@ -79,6 +85,12 @@ CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate,
 // plate velocity.
 uq::Study apply_variables(const uq::Study& base, const std::vector<double>& variables, double scale = 1);
 
+// Evaluation `e` (history index `index`) carried to the scale that puts sigma_c on its target:
+// by the similarity every strength is proportional to s with the motion unchanged, so sigma_c,
+// its interval and the ML sigma_c are multiplied by target / sigma_c and m is unchanged.
+// Judged anew against the targets.
+Evaluation rescaled(const Evaluation& e, const uq::CalibrationSection& c, int index);
+
 // The keys the similarity scaling multiplies by s (the plate velocity takes sqrt(s)).
 const std::vector<std::string>& similarity_keys();
 
@@ -89,7 +101,11 @@ double objective(const uq::CalibrationSection& target, const Statistics& s);
 double to_parameter(double u, double lower, double upper);
 double to_unit(double value, double lower, double upper);
 
-// One history row as text, and the history as CSV (a header line, one row per evaluation).
+// The history as CSV (a header line, one row per entry of `history`).
 std::string history_csv(const uq::Study& study, const std::vector<Evaluation>& history);
+
+// The history as an HDF5 table (uq::write_table_file): one row per evaluation, then the
+// result (`best`) as the last row; the route, stop reason and changes as attributes.
+uq::TableFile history_table(const uq::Study& study, const CalibrationOutcome& outcome);
 
 }  // namespace rftdem::calibration

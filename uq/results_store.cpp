@@ -637,6 +637,27 @@ void fsync_path(const std::filesystem::path& path, int flags) {
     if (rc != 0) throw system_error("cannot sync " + path.string());
 }
 
+// The crash-safe commit: write <path>.tmp, fsync, rename over <path>, fsync the folder. So
+// <path> is always either the previous complete file or the new one. Caller holds hdf5_mutex().
+template <class Writer>
+void commit_atomically(const std::filesystem::path& path, const Writer& write) {
+    const std::filesystem::path temporary = path.string() + ".tmp";
+    try {
+        write(temporary);
+    } catch (const H5::Exception& e) {
+        std::error_code ignored;
+        std::filesystem::remove(temporary, ignored);
+        throw hdf5_error(temporary, "cannot write the results file", e);
+    }
+    fsync_path(temporary, O_RDONLY);
+    if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+        throw system_error("cannot rename " + temporary.string() + " to " + path.string());
+    }
+    std::filesystem::path folder = path.parent_path();
+    if (folder.empty()) folder = ".";
+    fsync_path(folder, O_RDONLY | O_DIRECTORY);
+}
+
 bool record_key_less(const RealizationRecord& a, const RealizationRecord& b) {
     return std::tie(a.sweep_point, a.realization) < std::tie(b.sweep_point, b.realization);
 }
@@ -655,24 +676,9 @@ struct ResultsStore::Impl {
 
     std::filesystem::path temporary_path() const { return path.string() + ".tmp"; }
 
-    // The crash-safe commit: write <path>.tmp, fsync, rename over <path>, fsync the folder.
     // Caller holds hdf5_mutex().
     void commit() const {
-        const std::filesystem::path temporary = temporary_path();
-        try {
-            write_file(temporary, contents);
-        } catch (const H5::Exception& e) {
-            std::error_code ignored;
-            std::filesystem::remove(temporary, ignored);
-            throw hdf5_error(temporary, "cannot write the results file", e);
-        }
-        fsync_path(temporary, O_RDONLY);
-        if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-            throw system_error("cannot rename " + temporary.string() + " to " + path.string());
-        }
-        std::filesystem::path folder = path.parent_path();
-        if (folder.empty()) folder = ".";
-        fsync_path(folder, O_RDONLY | O_DIRECTORY);
+        commit_atomically(path, [this](const std::filesystem::path& t) { write_file(t, contents); });
     }
 
     std::vector<RealizationRecord>::const_iterator find(int sweep_point, int realization) const {
@@ -867,5 +873,77 @@ std::string ResultsStore::rftdem_version() const {
 }
 
 const std::filesystem::path& ResultsStore::path() const { return impl_->path; }
+
+}  // namespace rftdem::uq
+
+namespace rftdem::uq {
+
+void write_table_file(const std::filesystem::path& path, const TableFile& table) {
+    for (const auto& c : table.columns)
+        if (c.values.size() != table.rows())
+            throw std::invalid_argument("write_table_file: column " + c.name + " has " +
+                                        std::to_string(c.values.size()) + " rows, the first has " +
+                                        std::to_string(table.rows()));
+    std::lock_guard hdf5_lock(hdf5_mutex());
+    H5::Exception::dontPrint();
+    if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+    commit_atomically(path, [&](const std::filesystem::path& t) {
+        H5::H5File file(t.string(), H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, file_access());
+        write_scalar_attribute<int>(file, "schema_version", schema_version);
+        write_string_attribute(file, "kind", table.kind);
+        write_string_dataset(file, "study_text", table.study_text);
+        write_string_dataset(file, "rftdem_version", table.rftdem_version);
+        H5::Group group = file.createGroup(table.group);
+        write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(table.rows()));
+        for (const auto& [name, value] : table.attributes) write_string_attribute(group, name.c_str(), value);
+        for (const auto& c : table.columns)
+            write_column(group, dataset_name(c.name), c.values, c.unit.c_str(), c.description.c_str());
+        file.close();
+    });
+}
+
+TableFile read_table_file(const std::filesystem::path& path, const std::string& group_name) {
+    std::lock_guard hdf5_lock(hdf5_mutex());
+    H5::Exception::dontPrint();
+    try {
+        H5::H5File file(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, file_access());
+        if (!file.attrExists("kind") || !file.nameExists(group_name))
+            throw std::runtime_error(path.string() + " holds no table '" + group_name + "'");
+        TableFile table;
+        table.group = group_name;
+        H5::Attribute kind = file.openAttribute("kind");
+        kind.read(kind.getStrType(), table.kind);
+        table.study_text = read_string_dataset(file, "study_text");
+        table.rftdem_version = read_string_dataset(file, "rftdem_version");
+        H5::Group group = file.openGroup(group_name);
+        for (int i = 0; i < group.getNumAttrs(); ++i) {
+            H5::Attribute a = group.openAttribute(static_cast<unsigned>(i));
+            if (a.getTypeClass() != H5T_STRING) continue;
+            std::string value;
+            a.read(a.getStrType(), value);
+            table.attributes.emplace_back(a.getName(), value);
+        }
+        for (hsize_t i = 0; i < group.getNumObjs(); ++i) {
+            TableColumn c;
+            c.name = group.getObjnameByIdx(i);
+            H5::DataSet d = group.openDataSet(c.name);
+            auto text = [&](const char* name) {
+                std::string v;
+                if (d.attrExists(name)) {
+                    H5::Attribute a = d.openAttribute(name);
+                    a.read(a.getStrType(), v);
+                }
+                return v;
+            };
+            c.unit = text("unit");
+            c.description = text("description");
+            c.values = read_column<double>(group, c.name, std::numeric_limits<std::size_t>::max());
+            table.columns.push_back(std::move(c));
+        }
+        return table;
+    } catch (const H5::Exception& e) {
+        throw hdf5_error(path, "is not a readable rftdem table file", e);
+    }
+}
 
 }  // namespace rftdem::uq

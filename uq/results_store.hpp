@@ -80,6 +80,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "uq/record.hpp"
@@ -145,5 +146,33 @@ class ResultsStore {
     explicit ResultsStore(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };
+
+// A small self-describing table in its own HDF5 file (a calibration's history): the same
+// crash-safe write as the results store, the study text and version beside the table.
+//
+//   /                   attributes schema_version (int32), kind (string, e.g. "calibration")
+//   /study_text, /rftdem_version   scalar strings
+//   /<group>/           attribute count (int64) = rows, one string attribute per entry of
+//                       `attributes`; one float64 dataset per column with "unit" and
+//                       "description" attributes
+struct TableColumn {
+    std::string name, unit, description;
+    std::vector<double> values;
+};
+struct TableFile {
+    std::string kind;
+    std::string study_text;
+    std::string rftdem_version;
+    std::string group = "table";
+    std::vector<std::pair<std::string, std::string>> attributes;
+    std::vector<TableColumn> columns;
+    std::size_t rows() const { return columns.empty() ? 0 : columns.front().values.size(); }
+};
+
+// Writes atomically (<path>.tmp, fsync, rename). Throws std::invalid_argument for columns of
+// different lengths, std::runtime_error if the file cannot be written (the old file is kept).
+void write_table_file(const std::filesystem::path& path, const TableFile& table);
+// Reads one back (columns in the file's order, HDF5's: by name). Throws std::runtime_error.
+TableFile read_table_file(const std::filesystem::path& path, const std::string& group);
 
 }  // namespace rftdem::uq

@@ -179,6 +179,22 @@ WeibullFit fit_weibull_maximum_likelihood(std::span<const double> strengths) {
     return maximum_likelihood_unchecked(strengths);
 }
 
+double lsq_modulus_bias(int n, int replicates) {
+    if (n < 3) throw std::invalid_argument("lsq_modulus_bias: needs n >= 3, got " + std::to_string(n));
+    if (replicates < 10)
+        throw std::invalid_argument("lsq_modulus_bias: needs at least 10 replicates, got " +
+                                    std::to_string(replicates));
+    SplitMix64 generator(0x5eed0f1ab5ULL + static_cast<std::uint64_t>(n));
+    std::vector<double> sample(static_cast<std::size_t>(n));
+    double sum_log = 0;
+    for (int r = 0; r < replicates; ++r) {
+        // m = 1, sigma_c = 1: the strengths are unit exponentials.
+        for (auto& v : sample) v = -std::log(generator.uniform_open());
+        sum_log += std::log(least_squares_unchecked(sample).weibull_modulus);
+    }
+    return std::exp(sum_log / replicates);
+}
+
 WeibullIntervals bootstrap_weibull(std::span<const double> strengths, int resamples,
                                    double confidence, std::uint64_t seed) {
     check_strengths(strengths, "bootstrap_weibull");

@@ -53,6 +53,14 @@ WeibullFit fit_weibull_least_squares(std::span<const double> strengths);
 // reported uncorrected.
 WeibullFit fit_weibull_maximum_likelihood(std::span<const double> strengths);
 
+// The median-unbiasing factor of the least-squares modulus: exp(E[ln(m_hat / m)]) over samples
+// of n strengths drawn from a two-parameter Weibull law. The ratio m_hat / m does not depend
+// on m or sigma_c (ln sigma is a location-scale family), so one fixed-seed Monte Carlo of
+// `replicates` unit-exponential samples gives it for every law. It grows with n (0.83 at
+// n = 10, 0.90 at 30, 0.95 at 120): a modulus estimated from 30 strengths is read against one
+// from 120 by dividing the two factors. Throws std::invalid_argument for n < 3 or replicates < 10.
+double lsq_modulus_bias(int n, int replicates = 4000);
+
 // Percentile bootstrap: `resamples` resamples of size N drawn with replacement by a SplitMix64
 // stream started from `seed` (so the result depends only on the data and the seed), both
 // estimators fitted to each, and the (1-confidence)/2 and (1+confidence)/2 quantiles

@@ -4,10 +4,15 @@
 // interval has the width a real sample of that size would give.
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 #include <stdexcept>
+#include <string>
 
 #include "calibration/calibrate.hpp"
+#include "uq/results_store.hpp"
 #include "uq/study.hpp"
 
 using namespace rftdem;
@@ -192,4 +197,67 @@ TEST_CASE("the history is written as CSV, one row per evaluation", "[calibration
     for (char ch : csv) lines += ch == '\n';
     CHECK(lines == out.history.size() + 1);
     CHECK(csv.rfind("evaluation,stage,realizations,field.cov,scale,sigma_c_mpa", 0) == 0);
+}
+
+TEST_CASE("the similarity route puts sigma_c on target by rescaling the final evaluation", "[calibration]") {
+    const uq::Study study = calibration_study("");
+    const auto out = calibration::calibrate(study, standin);
+    REQUIRE(out.converged);
+    REQUIRE(out.best.rescaled_from >= 0);
+    const auto& run = out.history.at(static_cast<std::size_t>(out.best.rescaled_from));
+    CHECK(run.stage == out.best.stage);
+    // The stand-in's sigma_c is exactly proportional to s, so the rescaled estimate is what a
+    // run at the new scale would give, and it is the target to round-off; m does not move.
+    const double f = out.best.scale / run.scale;
+    CHECK(f == Approx(46.37 / run.statistics.characteristic_strength_mpa).epsilon(1e-12));
+    CHECK(out.best.statistics.characteristic_strength_mpa == Approx(46.37).epsilon(1e-12));
+    CHECK(out.best.statistics.strength_interval.lower == Approx(run.statistics.strength_interval.lower * f));
+    CHECK(out.best.statistics.weibull_modulus == run.statistics.weibull_modulus);
+    uq::Study at_scale = calibration::apply_variables(study, out.best.variables, out.best.scale);
+    at_scale.monte_carlo.realizations = out.best.realizations;
+    CHECK(standin(at_scale, 0).characteristic_strength_mpa == Approx(46.37).epsilon(1e-9));
+    // The strengths route runs what it reports.
+    const auto nl = calibration::calibrate(calibration_study(R"(route = "strengths"
+parameters = ["bond.tensile_strength_pa+bond.cohesion_pa", "field.cov"]
+lower = [1.0e7, 0.05]
+upper = [5.0e8, 2.0]
+max_evaluations = 200
+)"), standin);
+    CHECK(nl.best.rescaled_from == -1);
+}
+
+TEST_CASE("the history is written as an HDF5 table with the result as its last row", "[calibration]") {
+    const uq::Study study = calibration_study("");
+    const auto out = calibration::calibrate(study, standin);
+    const auto path = std::filesystem::temp_directory_path() /
+                      ("rftdem_test_history_" + std::to_string(::getpid()) + ".h5");
+    auto table = calibration::history_table(study, out);
+    table.rftdem_version = "test";
+    uq::write_table_file(path, table);
+    const auto back = uq::read_table_file(path, "history");
+    std::filesystem::remove(path);
+    CHECK(back.kind == "calibration");
+    CHECK(back.study_text == uq::to_toml(study));
+    REQUIRE(back.rows() == out.history.size() + 1);
+    auto col = [&](const std::string& name) -> const uq::TableColumn& {
+        for (const auto& c : back.columns)
+            if (c.name == name) return c;
+        FAIL("no column " << name);
+        return back.columns.front();
+    };
+    for (std::size_t k = 0; k < out.history.size(); ++k) {
+        CHECK(col("m").values[k] == out.history[k].statistics.weibull_modulus);
+        CHECK(col("realizations").values[k] == out.history[k].realizations);
+        CHECK(col("rescaled_from").values[k] == -1);
+    }
+    CHECK(col("sigma_c_mpa").values.back() == Approx(46.37).epsilon(1e-12));
+    CHECK(col("sigma_c_mpa").unit == "MPa");
+    CHECK(col("variable_0").description.find("field.cov") != std::string::npos);
+    bool route = false;
+    for (const auto& [k, v] : back.attributes) route = route || (k == "route" && v == "similarity");
+    CHECK(route);
+    // Columns of different lengths are refused before anything is written.
+    table.columns.front().values.pop_back();
+    CHECK_THROWS_AS(uq::write_table_file(path, table), std::invalid_argument);
+    CHECK_FALSE(std::filesystem::exists(path));
 }

@@ -1,8 +1,10 @@
 // Weibull estimators (docs/model.md 5) against hand-computed values and against samples drawn from
 // a known Weibull law.
+#include <algorithm>
 #include <array>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <random>
 #include <stdexcept>
 #include <vector>
 
@@ -209,4 +211,39 @@ TEST_CASE("SplitMix64 draws uniformly", "[weibull]") {
     std::array<int, 7> counts{};
     for (int k = 0; k < 70000; ++k) ++counts[generator.below(7)];
     for (int count : counts) CHECK(std::abs(count - 10000) < 5 * 93);
+}
+
+TEST_CASE("the least-squares bias factor matches an independent Monte Carlo", "[weibull]") {
+    // Independently: a different generator (mt19937_64), Weibull samples with m = 2.5 rather
+    // than unit exponentials, and the plot fitted here by the normal equations. The two
+    // estimates of E[ln(m_hat / m)] each have a standard error of sd / sqrt(replicates), sd
+    // about 0.3 at n = 10 and 0.1 at n = 120; with 4000 replicates each, their difference has an
+    // SE below 0.007 at n = 10, so 0.03 (4 SE) on the factor cannot fail by chance in practice.
+    std::mt19937_64 engine(20261215);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    auto independent = [&](int n) {
+        const int replicates = 4000;
+        double sum = 0;
+        std::vector<double> s(static_cast<std::size_t>(n));
+        for (int r = 0; r < replicates; ++r) {
+            for (auto& v : s) v = 46.0 * std::pow(-std::log(1.0 - uniform(engine)), 1 / true_modulus);
+            std::sort(s.begin(), s.end());
+            double sx = 0, sy = 0, sxx = 0, sxy = 0;
+            for (int i = 0; i < n; ++i) {
+                const double x = std::log(s[static_cast<std::size_t>(i)]);
+                const double y = std::log(-std::log(1.0 - (i + 1.0) / (n + 1.0)));
+                sx += x, sy += y, sxx += x * x, sxy += x * y;
+            }
+            sum += std::log((n * sxy - sx * sy) / (n * sxx - sx * sx) / true_modulus);
+        }
+        return std::exp(sum / replicates);
+    };
+    for (int n : {10, 30, 120}) {
+        INFO("n = " << n);
+        CHECK_THAT(lsq_modulus_bias(n), WithinAbs(independent(n), 0.03));
+    }
+    // The steering the calibration takes from it: the factor grows with n.
+    CHECK(lsq_modulus_bias(12) < lsq_modulus_bias(30));
+    CHECK(lsq_modulus_bias(30) < lsq_modulus_bias(120));
+    CHECK_THROWS_AS(lsq_modulus_bias(2), std::invalid_argument);
 }
