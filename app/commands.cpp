@@ -11,13 +11,14 @@
 #include "calibration/calibrate.hpp"
 #include "calibration/monte_carlo.hpp"
 #include "uq/field_export.hpp"
+#include "uq/report_format.hpp"
 #include "uq/results_store.hpp"
 #include "uq/runner.hpp"
 #include "uq/study.hpp"
 
 namespace rftdem::app {
 int check_command(const Options& opt) {
-    const uq::Study study = uq::load_study(opt.study_path);
+    const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     uq::Console console(opt.level);
     const auto points = uq::sweep_points(study);
     console.info(fmt::format("{}: valid study '{}': {} sweep point(s) x {} size(s) x {} realization(s)",
@@ -28,7 +29,7 @@ int check_command(const Options& opt) {
 }
 
 int run_command(const Options& opt) {
-    const uq::Study study = uq::load_study(opt.study_path);
+    const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     uq::Console console(opt.level);
     uq::RunOptions run;
     run.threads = opt.threads;
@@ -74,7 +75,7 @@ std::string interval_text(double value, const uq::ConfidenceInterval& ci) {
 }  // namespace
 
 int calibrate_command(const Options& opt) {
-    const uq::Study study = uq::load_study(opt.study_path);
+    const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     calibration::validate_calibration_study(study);
     const auto& c = study.calibration;
     uq::Console console(opt.level);
@@ -107,7 +108,7 @@ int calibrate_command(const Options& opt) {
     int crushes = 0;
     double evaluation_seconds = 0;  // what the evaluations cost when they ran (replays included)
     for (const auto& e : outcome.history) {
-        crushes += e.realizations;
+        crushes += e.realizations - e.statistics.extended_from;  // an extension ran only its new ones
         evaluation_seconds += e.statistics.seconds;
     }
 
@@ -214,7 +215,7 @@ int calibrate_command(const Options& opt) {
 }
 
 int field_command(const Options& opt) {
-    const uq::Study study = uq::load_study(opt.study_path);
+    const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     uq::Console console(opt.level);
     uq::FieldRunOptions fo;
     fo.draws = opt.draws;
@@ -245,11 +246,25 @@ int report_command(const Options& opt) {
                                      opt.study_path, file.rftdem_version, e.what()));
     }
     const auto summaries = file.summaries.empty() ? uq::summarize(study, file.records) : file.summaries;
+    if (opt.format != "text") {
+        uq::ReportInput in{opt.study_path, study.study.name, file.rftdem_version, &summaries, &file.records,
+                           &file.study_metrics};
+        const std::string text = opt.format == "json"       ? uq::report_json(in)
+                                 : opt.rows == "realizations" ? uq::report_csv_realizations(in)
+                                 : opt.rows == "breaks"       ? uq::report_csv_breaks(in)
+                                                              : uq::report_csv_cells(in);
+        std::fputs(text.c_str(), stdout);
+        return 0;
+    }
     std::fprintf(stdout, "%s: study '%s', %zu realization(s), written by %s\n\n", opt.study_path.c_str(),
                  study.study.name.c_str(), file.records.size(), file.rftdem_version.c_str());
     std::fputs(uq::summary_table(summaries).c_str(), stdout);
     std::fputs("\n", stdout);
     std::fputs(uq::error_table(summaries).c_str(), stdout);
+    if (const std::string cracks = uq::crack_table(file.records, summaries); !cracks.empty()) {
+        std::fputs("\n", stdout);
+        std::fputs(cracks.c_str(), stdout);
+    }
     for (const auto& m : file.study_metrics) std::fprintf(stdout, "%s = %g\n", m.name.c_str(), m.value);
     return 0;
 }

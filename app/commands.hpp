@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "uq/console.hpp"
 #include "uq/transport.hpp"
@@ -21,6 +22,9 @@ struct Options {
     std::string output;         // -o, empty: the study's own
     std::int64_t threads = -1;  // -j, -1: the study's own
     std::string version;
+    std::vector<std::string> overrides;  // --set section.key=value, applied to the study file
+    std::string format = "text";         // report: text, json, csv
+    std::string rows = "cells";          // report --format csv: cells, realizations or breaks
     int draws = 1;              // field: realizations per grid point
     bool no_vtk = false;        // field: skip the VTK files
     uq::Console::Level level = uq::Console::Level::normal;

@@ -64,11 +64,14 @@ class Search {
         if (study_.calibration.route == "similarity") vars += fmt::format(", scale = {:.4g}", e.scale);
         return fmt::format(
             "evaluation {} (stage {}, N = {}): {} -> sigma_c = {:.2f} [{:.2f}, {:.2f}] MPa{}, m = {:.2f} "
-            "[{:.2f}, {:.2f}]{} (ML {:.2f}), {:.0f} s{}",
+            "[{:.2f}, {:.2f}]{} (ML {:.2f}), {:.0f} s{}{}",
             k, e.stage, e.realizations, vars, st.characteristic_strength_mpa, st.strength_interval.lower,
             st.strength_interval.upper, e.strength_inside ? "" : " (target outside)", st.weibull_modulus,
             st.modulus_interval.lower, st.modulus_interval.upper, e.modulus_inside ? "" : " (target outside)",
-            st.mle_weibull_modulus, st.seconds, e.met ? ": targets met" : "");
+            st.mle_weibull_modulus, st.seconds,
+            st.extended_from > 0 ? fmt::format(" (the first {} realizations from the previous stage)", st.extended_from)
+                                 : "",
+            e.met ? ": targets met" : "");
     }
 
     uq::Console* console() const { return console_; }
@@ -251,6 +254,11 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
                     return;
                 }
             if (stage_done && last) break;
+            // A stage that ended here starts the next one at the same point: its realizations
+            // are the first of the next stage's (common random numbers), which then only adds
+            // the new ones (see monte_carlo_simulator). The next stage's aim is the target seen
+            // by its larger N, so the point is as close to it as it was to this stage's aim.
+            if (stage_done) continue;
             x = next;
             scale = next_scale;
         }
@@ -447,7 +455,9 @@ uq::TableFile history_table(const uq::Study& study, const CalibrationOutcome& ou
            [](const Evaluation& e) { return e.met ? 1.0 : 0.0; });
     column("rescaled_from", "1", "-1 = run; k = evaluation k carried by the similarity to sigma_c on target",
            [](const Evaluation& e) { return e.rescaled_from; });
-    stat("seconds", "s", "wall time of the evaluation when it ran", &S::seconds);
+    stat("seconds", "s", "wall time of the evaluation's own crushes when they ran", &S::seconds);
+    column("extended_from", "1", "realizations taken over from the same point's smaller evaluation",
+           [](const Evaluation& e) { return e.statistics.extended_from; });
     t.attributes = {{"route", c.route},
                     {"stop_reason", outcome.stop_reason},
                     {"converged", outcome.converged ? "yes" : "no"},

@@ -40,7 +40,8 @@ struct Statistics {
     double mle_weibull_modulus = nan;          // reported beside the least-squares m
     double mle_characteristic_strength_mpa = nan;
     int realizations = 0;
-    double seconds = 0;
+    double seconds = 0;    // what this evaluation's own crushes cost
+    int extended_from = 0; // realizations taken over from an earlier, smaller evaluation
 };
 
 // Runs one study and returns its statistics; `evaluation` numbers the calls from 0.

@@ -2,9 +2,12 @@
 
 #include <fmt/format.h>
 
+#include "uq/results_store.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <filesystem>
 
 namespace rftdem::calibration {
 
@@ -27,11 +30,40 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesy
         // evaluations it shares with an earlier one.
         uq::Study study = input;
         study.calibration = uq::CalibrationSection{};
-        const std::string text = uq::to_toml(study);
-        run.output = work_dir / fmt::format("eval-{:016x}.h5", stable_hash(text));
+        // The file of an evaluation is named by its study without the number of realizations
+        // and by that number: a larger evaluation of the same point (the next stage starting
+        // where the last one ended) starts from a copy of the largest smaller one and runs
+        // only the realizations beyond it (realization k is the same crush whatever N is).
+        const int n = static_cast<int>(study.monte_carlo.realizations);
+        uq::Study unsized = study;
+        unsized.monte_carlo.realizations = 1;
+        const std::string stem = fmt::format("eval-{:016x}", stable_hash(uq::to_toml(unsized)));
+        run.output = work_dir / fmt::format("{}-n{}.h5", stem, n);
+        Statistics s;
+        double earlier_seconds = 0;
+        const bool root = !options.transport || options.transport->rank() == 0;
+        std::error_code ec;
+        if (root && !std::filesystem::exists(run.output, ec)) {
+            int best = 0;
+            for (int m = n - 1; m >= 1 && best == 0; --m)
+                if (std::filesystem::is_regular_file(work_dir / fmt::format("{}-n{}.h5", stem, m), ec)) best = m;
+            if (best > 0) {
+                const auto from = work_dir / fmt::format("{}-n{}.h5", stem, best);
+                try {
+                    const auto file = uq::ResultsStore::read(from);
+                    if (static_cast<int>(file.records.size()) == best) {  // a finished evaluation
+                        for (const auto& m : file.study_metrics)
+                            if (m.name == "run.total_wall_seconds") earlier_seconds = m.value;
+                        std::filesystem::copy_file(from, run.output);
+                        s.extended_from = best;
+                    }
+                } catch (const std::exception&) {
+                    // unreadable: run this evaluation from scratch
+                }
+            }
+        }
         const auto start = std::chrono::steady_clock::now();
         const uq::StudyOutcome outcome = uq::run_study(study, run);
-        Statistics s;
         if (!outcome.summaries.empty()) {
             const auto& v = outcome.summaries.front();
             s.characteristic_strength_mpa = v.lsq.characteristic_strength;
@@ -42,11 +74,12 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesy
             s.mle_characteristic_strength_mpa = v.mle.characteristic_strength;
             s.realizations = v.realizations;
         }
-        // The evaluation's cost: the wall time of every run that worked on its file, so a
-        // replayed evaluation reports what it cost when it ran, not the 0 s of reading it.
+        // The evaluation's cost: the wall time of every run that worked on its file, less that
+        // of the evaluation it extended; so a replayed evaluation reports what it cost when it
+        // ran, not the 0 s of reading it.
         s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         for (const auto& m : outcome.metrics)
-            if (m.name == "run.total_wall_seconds") s.seconds = std::max(s.seconds, m.value);
+            if (m.name == "run.total_wall_seconds") s.seconds = std::max(s.seconds, m.value - earlier_seconds);
         if (options.transport && options.transport->size() > 1) {
             static_assert(std::is_trivially_copyable_v<Statistics>);
             std::vector<char> bytes(sizeof(Statistics));

@@ -164,7 +164,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
   const double d_mm = d * 1e3;
   r.crushing_strength_mpa = r.peak_force_n / (d_mm * d_mm);
   for (const BondEvent& e : scene.breaks) {
-    r.breaks.push_back({e.step, e.time_s, e.position.x, e.position.y, e.position.z, e.tension});
+    r.breaks.push_back({e.step, e.time_s, e.position.x, e.position.y, e.position.z, e.tension, e.bond});
     (e.tension ? r.bonds_broken_tension : r.bonds_broken_shear)++;
   }
   const auto& p = scene.profile();

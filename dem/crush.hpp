@@ -42,8 +42,9 @@ struct CrushSettings {
 struct BondBreak {
   std::int64_t step;
   double time_s;
-  double x, y, z;
+  double x, y, z;  // the bond's contact point, m, particle frame (centre at the origin)
   bool tension;
+  int bond;        // index into Specimen::bond_a / bond_b
 };
 
 struct CrushResult {

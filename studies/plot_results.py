@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
 """Plot an rftdem results file (HDF5; schema in uq/results_store.hpp).
 
-    plot_results.py results.h5 --out DIR
+    plot_results.py results.h5 --out DIR [--format png|pdf|svg]
 
-writes PNGs into DIR:
+writes figures (PNG at 150 dpi by default) into DIR:
   survival.png       survival probability P_s against crushing strength, with the fitted
                      Weibull laws (least squares and maximum likelihood)
   weibull_plot.png   ln(ln(1/P_s)) against ln(sigma) with the least-squares line (docs/model.md 5)
@@ -11,6 +11,9 @@ writes PNGs into DIR:
   trend_<key>.png    sigma_c and m against each other swept key, e.g. field.cov, field.sof_m
   curves.png         force-displacement curves
   coefficients.png   histograms of the random-field coefficient statistics per realization
+  cracks.png         the crack record of the first realization of each sweep point: where the
+                     bonds broke (x-z projection, tension and shear), and the broken bonds
+                     against plate travel with the force curve
 
 Given a field file of `rftdem field` instead (docs/model.md 7.5: /grid_points/p<k>/coefficient),
 it writes field_histograms.png: the coefficient of the balls of each particle size, per
@@ -81,6 +84,15 @@ def read_results(path):
         rows = f["realizations"]
         columns = {name: rows[name][()] for name in rows if isinstance(rows[name], h5py.Dataset)}
         version = text(f["rftdem_version"][()]) if "rftdem_version" in f else "?"
+        global STUDY_TITLE
+        try:
+            import tomllib
+            study = tomllib.loads(text(f["study_text"][()]))
+            s, fl = study.get("study", {}), study.get("field", {})
+            STUDY_TITLE = (f"study '{s.get('name', '?')}': COV {fl.get('cov', '?')}, "
+                           f"SOF {fl.get('sof_m', '?')} m")
+        except Exception:  # an older Python or an odd text: the generic title
+            pass
         points = {}
         sweep = columns["sweep_point"]
         offsets = columns["curve_offsets"]
@@ -148,7 +160,7 @@ def group_key(point):
 
 
 def group_title(key):
-    return ", ".join(f"{pretty(k)} = {v:g}" for k, v in key) or "all realizations"
+    return ", ".join(f"{pretty(k)} = {v:g}" for k, v in key) or STUDY_TITLE
 
 
 def groups_of(points):
@@ -186,10 +198,14 @@ def legend(ax, **kwargs):
         ax.legend(**kwargs)
 
 
+FORMAT = "png"
+STUDY_TITLE = "the study"  # set from the file's study text: its name and what it ran
+
+
 def save(fig, out, name, written):
-    path = os.path.join(out, name)
+    path = os.path.join(out, os.path.splitext(name)[0] + "." + FORMAT)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=150)
     plt.close(fig)
     written.append(path)
 
@@ -213,12 +229,21 @@ def plot_survival(points, out, written):
                 sc = p.get(f"{prefix}_characteristic_strength_mpa")
                 if math.isfinite(m) and math.isfinite(sc) and m > 0 and sc > 0:
                     ax.plot(grid, np.exp(-(grid / sc) ** m), style, color=c, lw=1)
+            # The band: the envelope of the laws at the corners of the least-squares intervals
+            # of m and sigma_c (the bootstrap's 95 % by default).
+            m_iv, sc_iv = interval(p, "lsq_weibull_modulus"), interval(p, "lsq_characteristic_strength_mpa")
+            if m_iv and sc_iv:
+                laws = [np.exp(-(grid / s_) ** m_) for m_ in m_iv for s_ in sc_iv]
+                ax.fill_between(grid, np.min(laws, axis=0), np.max(laws, axis=0), color=c, alpha=0.15,
+                                lw=0)
         ax.axhline(math.exp(-1), color="grey", lw=0.5, ls="--")
+        ax.text(ax.get_xlim()[1], math.exp(-1), " $P_s$ = 1/e: σ = σc", fontsize=6, color="grey",
+                va="bottom", ha="right")
         ax.set_xlabel("crushing strength σ [MPa]")
         ax.set_ylabel("survival probability $P_s$")
         ax.set_ylim(0, 1)
         ax.set_title(group_title(key), fontsize=9)
-        legend(ax, fontsize=7, title="— LSQ fit, ··· MLE fit", title_fontsize=7)
+        legend(ax, fontsize=7, title="— LSQ fit (band: its intervals), ··· ML fit", title_fontsize=7)
     save(fig, out, "survival.png", written)
 
 
@@ -237,11 +262,20 @@ def plot_weibull(points, out, written):
             sc = p.get("lsq_characteristic_strength_mpa")
             r2 = p.get("lsq_r_squared")
             label = f"d = {p.diameter_mm:g} mm"
+            line_x = np.array([x[0], x[-1]])
             if math.isfinite(m) and math.isfinite(sc):
                 label += f": m = {m:.2f}, σc = {sc:.1f} MPa, R² = {r2:.3f}"
-                line_x = np.array([x[0], x[-1]])
+                iv = interval(p, "lsq_weibull_modulus")
+                if iv:
+                    label += f" (m in [{iv[0]:.2f}, {iv[1]:.2f}])"
                 ax.plot(line_x, m * (line_x - math.log(sc)), "-", color=c, lw=1)
+            m_ml, sc_ml = p.get("mle_weibull_modulus"), p.get("mle_characteristic_strength_mpa")
+            if math.isfinite(m_ml) and math.isfinite(sc_ml) and sc_ml > 0:
+                ax.plot(line_x, m_ml * (line_x - math.log(sc_ml)), ":", color=c, lw=1,
+                        label=f"  ML: m = {m_ml:.2f}, σc = {sc_ml:.1f} MPa")
             ax.plot(x, y, "o", ms=3, color=c, label=label)
+        ax.axhline(0, color="grey", lw=0.5, ls="--")
+        ax.text(ax.get_xlim()[0], 0, " $P_s$ = 1/e", fontsize=6, color="grey", va="bottom")
         ax.set_xlabel("ln σ  (σ in MPa)")
         ax.set_ylabel("ln(ln(1/$P_s$))")
         ax.set_title(group_title(key), fontsize=9)
@@ -390,7 +424,8 @@ def plot_coefficients(points, columns, out, written):
         if finite.size == 0:
             ax.set_visible(False)
             continue
-        bins = np.histogram_bin_edges(finite, bins=30)
+        # About sqrt(N) bins: enough to show a shape, few enough to fill them.
+        bins = np.histogram_bin_edges(finite, bins=int(min(30, max(5, math.ceil(math.sqrt(finite.size))))))
         if bins[0] == bins[-1]:
             bins = 10
         for key in groups:
@@ -403,6 +438,52 @@ def plot_coefficients(points, columns, out, written):
         legend(axes[0], fontsize=6)
     fig.suptitle("random-field coefficient over each particle, per realization", fontsize=10)
     save(fig, out, "coefficients.png", written)
+
+
+def plot_cracks(points, columns, out, written):
+    """The crack record of the first stored realization of each sweep point (up to 6)."""
+    if "break_offsets" not in columns or len(columns.get("break_step", [])) == 0:
+        return
+    offsets = columns["break_offsets"]
+    sweep, realization = columns["sweep_point"], columns["realization"]
+    chosen = []
+    for p in points:
+        rows = [k for k in range(len(sweep)) if sweep[k] == p.index and offsets[k + 1] > offsets[k]]
+        if rows:
+            chosen.append((p, min(rows, key=lambda k: realization[k])))
+    chosen = chosen[:6]
+    if not chosen:
+        return
+    fig, axes = plt.subplots(len(chosen), 2, figsize=(8.4, 3.4 * len(chosen)), squeeze=False)
+    curve_offsets = columns["curve_offsets"]
+    for (p, k), (ax_xz, ax_t) in zip(chosen, axes):
+        b0, b1 = int(offsets[k]), int(offsets[k + 1])
+        x = columns["break_x_m"][b0:b1] * 1e3
+        z = columns["break_z_m"][b0:b1] * 1e3
+        tension = columns["break_tension"][b0:b1] == 1
+        travel = columns["break_plate_displacement_m"][b0:b1] * 1e6
+        r = 0.5 * p.diameter_mm
+        ax_xz.add_patch(plt.Circle((0, 0), r, fill=False, color="0.6", lw=0.6))
+        ax_xz.scatter(x[~tension], z[~tension], s=4, c="tab:blue", label=f"shear ({(~tension).sum()})")
+        ax_xz.scatter(x[tension], z[tension], s=4, c="tab:red", label=f"tension ({tension.sum()})")
+        ax_xz.set_aspect("equal")
+        ax_xz.set_xlim(-1.15 * r, 1.15 * r)
+        ax_xz.set_ylim(-1.15 * r, 1.15 * r)
+        ax_xz.set_xlabel("x [mm]")
+        ax_xz.set_ylabel("z [mm] (loading axis)")
+        ax_xz.set_title(f"{p.label}, realization {int(realization[k])}: broken bonds", fontsize=8)
+        legend(ax_xz, fontsize=6, loc="upper right")
+        ax_t.step(travel, np.arange(1, b1 - b0 + 1), where="post", color="k", lw=1, label="broken bonds")
+        ax_t.set_xlabel("plate displacement [µm]")
+        ax_t.set_ylabel("broken bonds (cumulative)")
+        c0, c1 = int(curve_offsets[k]), int(curve_offsets[k + 1])
+        if c1 > c0:
+            twin = ax_t.twinx()
+            twin.plot(columns["curve_displacement_m"][c0:c1] * 1e6, columns["curve_force_n"][c0:c1],
+                      color="tab:green", lw=0.8)
+            twin.set_ylabel("plate force [N]", color="tab:green")
+        ax_t.set_title("bond breaks against plate travel (force in green)", fontsize=8)
+    save(fig, out, "cracks.png", written)
 
 
 def plot_field_file(path, out, written):
@@ -446,8 +527,12 @@ def plot_field_file(path, out, written):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("results", help="results file written by `rftdem run`")
-    parser.add_argument("--out", default=".", help="folder for the PNGs (created if missing)")
+    parser.add_argument("--out", default=".", help="folder for the figures (created if missing)")
+    parser.add_argument("--format", default="png", choices=("png", "pdf", "svg"),
+                        help="figure format (PNG at 150 dpi; PDF and SVG are vector)")
     args = parser.parse_args()
+    global FORMAT
+    FORMAT = args.format
     with open_hdf5(args.results) as f:
         field_file = "grid_points" in f and "realizations" not in f
     if field_file:
@@ -468,6 +553,7 @@ def main():
     plot_trends(points, args.out, written)
     plot_curves(points, args.out, written)
     plot_coefficients(points, columns, args.out, written)
+    plot_cracks(points, columns, args.out, written)
     note = "" if has_summary else " (no /summary: run unfinished; fits computed here)"
     print(f"{args.results}: {len(columns['sweep_point'])} realizations, {len(points)} sweep "
           f"points, written by {version}{note}")

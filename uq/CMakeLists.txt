@@ -1,6 +1,7 @@
 # uq/: studies, Monte Carlo, statistics, results store. The only place field and dem meet.
 # HDF5 headers are confined to results_store.cpp and field_export.cpp, MPI to transport_mpi.cpp.
 add_library(uq
+  record.cpp
   study.cpp
   weibull.cpp
   size_effect.cpp
@@ -10,6 +11,7 @@ add_library(uq
   runner.cpp
   transport_mpi.cpp
   field_export.cpp
+  report_format.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

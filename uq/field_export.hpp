@@ -1,5 +1,5 @@
-// `rftdem field`: random fields on the mother cube's ball centres, without DEM
-// (issue 4). Writes the fields to HDF5 and VTK; HDF5 is confined to field_export.cpp.
+// `rftdem field`: random fields on the mother cube's ball centres, without DEM.
+// Writes the fields to HDF5 and VTK; HDF5 is confined to field_export.cpp.
 #pragma once
 
 #include <cstdint>

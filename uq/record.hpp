@@ -21,6 +21,16 @@ struct FieldSummary {
     std::uint64_t bounded_friction_bonds = 0;
 };
 
+// One broken bond of a crush (the crack record): when, where, how, and how strong the field made it.
+struct BreakRecord {
+    std::int64_t step = 0;
+    double time_s = 0;
+    double plate_displacement_m = 0;  // plate travel when it broke (velocity x time)
+    double x_m = 0, y_m = 0, z_m = 0;  // contact point, particle frame (centre at the origin, z up)
+    bool tension = false;              // false: shear
+    double coefficient = 1;            // the bond's field coefficient (1: homogeneous)
+};
+
 struct RealizationRecord {
     int sweep_point = 0;
     int realization = 0;
@@ -37,7 +47,46 @@ struct RealizationRecord {
     bool failed_by_drop = true;  // false: stopped by the displacement limit
     // Down-sampled force-displacement curve; both the same length (may be empty).
     std::vector<double> curve_displacement_m, curve_force_n;
+    // Every bond break, in order (empty when output.breaks is off).
+    std::vector<BreakRecord> breaks;
 };
+
+// The record's scalar fields, listed once: their names (the HDF5 column names and the keys of
+// the machine-readable reports), units, descriptions and access. The results store, the MPI
+// codec and the reports all go through these lists, so a field added here reaches all of
+// them. A column of type T reads and writes the field through `field`.
+template <class T, class Record>
+struct FieldColumn {
+    const char* name;
+    const char* unit;  // "1" for dimensionless
+    const char* description;
+    T& (*field)(Record&);
+    const T& get(const Record& r) const { return field(const_cast<Record&>(r)); }
+};
+
+template <class Record>
+struct FieldColumns {
+    std::vector<FieldColumn<int, Record>> i32;
+    std::vector<FieldColumn<std::uint64_t, Record>> u64;
+    std::vector<FieldColumn<std::int64_t, Record>> i64;
+    std::vector<FieldColumn<double, Record>> f64;
+    std::vector<FieldColumn<bool, Record>> flags;  // stored as uint8 (1 = true)
+
+    // Calls f(column) for every column, the lists in the order above.
+    template <class F>
+    void for_each(F&& f) const {
+        for (const auto& c : i32) f(c);
+        for (const auto& c : u64) f(c);
+        for (const auto& c : i64) f(c);
+        for (const auto& c : f64) f(c);
+        for (const auto& c : flags) f(c);
+    }
+};
+
+// The scalar fields of RealizationRecord (the curves and breaks are variable-length and kept
+// apart), and those of BreakRecord.
+const FieldColumns<RealizationRecord>& realization_columns();
+const FieldColumns<BreakRecord>& break_columns();
 
 // A named number: a sweep coordinate ("field.cov" = 0.3) or a metric ("kl.variance_error").
 struct NamedValue {

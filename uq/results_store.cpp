@@ -19,6 +19,7 @@
 #include <stdexcept>
 #include <system_error>
 #include <tuple>
+#include <type_traits>
 
 namespace rftdem::uq {
 namespace {
@@ -187,156 +188,99 @@ std::vector<T> read_column(const H5::Group& group, const std::string& name,
     return values;
 }
 
-// ---- the columns of /realizations, named once for writing and reading ----
-template <class T, class Record>
-struct Column {
-    const char* name;
-    const char* unit;
-    const char* description;
-    T& (*field)(Record&);
-};
-
-template <class T>
-using RealizationColumn = Column<T, RealizationRecord>;
-
-const std::vector<RealizationColumn<int>>& int_columns() {
-    static const std::vector<RealizationColumn<int>> columns{
-        {"sweep_point", "1", "index of the sweep point",
-         [](RealizationRecord& r) -> int& { return r.sweep_point; }},
-        {"realization", "1", "index of the realization within the study",
-         [](RealizationRecord& r) -> int& { return r.realization; }},
-        {"bonds_total", "1", "parallel bonds at the start",
-         [](RealizationRecord& r) -> int& { return r.bonds_total; }},
-        {"bonds_broken_tension", "1", "bonds broken in tension up to failure",
-         [](RealizationRecord& r) -> int& { return r.bonds_broken_tension; }},
-        {"bonds_broken_shear", "1", "bonds broken in shear up to failure",
-         [](RealizationRecord& r) -> int& { return r.bonds_broken_shear; }},
-    };
-    return columns;
+// ---- /realizations: the record's columns (uq/record.hpp lists them once) ----
+// HDF5 has no bool: flags are stored as uint8.
+template <class Record, class T>
+void write_field_column(const H5::Group& group, const std::vector<Record>& rows, const FieldColumn<T, Record>& c) {
+    using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
+    std::vector<Stored> values;
+    values.reserve(rows.size());
+    for (const auto& r : rows) values.push_back(static_cast<Stored>(c.get(r)));
+    write_column(group, c.name, values, c.unit, c.description);
 }
 
-const std::vector<RealizationColumn<std::uint64_t>>& uint64_columns() {
-    static const std::vector<RealizationColumn<std::uint64_t>> columns{
-        {"seed", "1", "seed of the realization's random stream",
-         [](RealizationRecord& r) -> std::uint64_t& { return r.seed; }},
-        {"field_weak_count", "1", "balls with random-field coefficient <= 1",
-         [](RealizationRecord& r) -> std::uint64_t& { return r.field.weak_count; }},
-        {"field_bounded_friction_bonds", "1",
-         "bonds whose scaled friction angle was capped at its maximum",
-         [](RealizationRecord& r) -> std::uint64_t& { return r.field.bounded_friction_bonds; }},
-    };
-    return columns;
-}
-
-const std::vector<RealizationColumn<std::int64_t>>& int64_columns() {
-    static const std::vector<RealizationColumn<std::int64_t>> columns{
-        {"steps", "1", "DEM time steps run",
-         [](RealizationRecord& r) -> std::int64_t& { return r.steps; }},
-    };
-    return columns;
-}
-
-const std::vector<RealizationColumn<double>>& double_columns() {
-    static const std::vector<RealizationColumn<double>> columns{
-        {"diameter_m", "m", "particle diameter d",
-         [](RealizationRecord& r) -> double& { return r.diameter_m; }},
-        {"crushing_force_n", "N", "crushing force F_p, peak plate force before failure",
-         [](RealizationRecord& r) -> double& { return r.crushing_force_n; }},
-        {"crushing_strength_mpa", "MPa", "crushing strength sigma = F_p / d^2",
-         [](RealizationRecord& r) -> double& { return r.crushing_strength_mpa; }},
-        {"displacement_at_peak_m", "m", "plate displacement at the peak force",
-         [](RealizationRecord& r) -> double& { return r.displacement_at_peak_m; }},
-        {"field_mean", "1", "mean of the random-field coefficient over the particle",
-         [](RealizationRecord& r) -> double& { return r.field.mean; }},
-        {"field_cov", "1", "coefficient of variation of the random-field coefficient",
-         [](RealizationRecord& r) -> double& { return r.field.cov; }},
-        {"field_min", "1", "minimum of the random-field coefficient",
-         [](RealizationRecord& r) -> double& { return r.field.min; }},
-        {"field_max", "1", "maximum of the random-field coefficient",
-         [](RealizationRecord& r) -> double& { return r.field.max; }},
-        {"field_weak_fraction", "1", "fraction of balls with coefficient <= 1",
-         [](RealizationRecord& r) -> double& { return r.field.weak_fraction; }},
-        {"time_step_s", "s", "DEM time step",
-         [](RealizationRecord& r) -> double& { return r.time_step_s; }},
-        {"wall_seconds", "s", "wall-clock time of the realization",
-         [](RealizationRecord& r) -> double& { return r.wall_seconds; }},
-    };
-    return columns;
-}
-
-// Writing reads the fields through the same accessors; they do not modify the record.
-template <class T>
-void write_record_columns(const H5::Group& group, const std::vector<RealizationRecord>& records,
-                          const std::vector<RealizationColumn<T>>& columns) {
-    std::vector<T> values(records.size());
-    for (const auto& column : columns) {
-        for (std::size_t k = 0; k < records.size(); ++k) {
-            values[k] = column.field(const_cast<RealizationRecord&>(records[k]));
-        }
-        write_column(group, column.name, values, column.unit, column.description);
+template <class Record, class T>
+void read_field_column(const H5::Group& group, std::vector<Record>& rows, const FieldColumn<T, Record>& c) {
+    using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
+    const std::vector<Stored> values = read_column<Stored>(group, c.name, rows.size());
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+        if constexpr (std::is_same_v<T, bool>)
+            c.field(rows[k]) = values[k] != 0;
+        else
+            c.field(rows[k]) = values[k];
     }
 }
 
-template <class T>
-void read_record_columns(const H5::Group& group, std::vector<RealizationRecord>& records,
-                         const std::vector<RealizationColumn<T>>& columns) {
-    for (const auto& column : columns) {
-        const std::vector<T> values = read_column<T>(group, column.name, records.size());
-        for (std::size_t k = 0; k < records.size(); ++k) column.field(records[k]) = values[k];
+// Row k's variable-length part is [offsets[k], offsets[k+1]) of the concatenated datasets.
+std::vector<std::uint64_t> read_offsets(const H5::Group& group, const char* name, std::size_t rows,
+                                        std::size_t total) {
+    const auto offsets = read_column<std::uint64_t>(group, name, rows + 1);
+    if (offsets.front() != 0 || offsets.back() != total || !std::is_sorted(offsets.begin(), offsets.end()))
+        throw std::runtime_error(std::string(name) + " do not index their datasets");
+    return offsets;
+}
+
+// The crack records: every break of every realization, concatenated, indexed like the curves.
+void write_breaks(const H5::Group& group, const std::vector<RealizationRecord>& records) {
+    std::vector<std::uint64_t> offsets(records.size() + 1, 0);
+    std::vector<BreakRecord> all;
+    for (std::size_t k = 0; k < records.size(); ++k) {
+        all.insert(all.end(), records[k].breaks.begin(), records[k].breaks.end());
+        offsets[k + 1] = all.size();
     }
+    write_column(group, "break_offsets", offsets, "1",
+                 "row k's bond breaks are [break_offsets[k], break_offsets[k+1]) of the break_ datasets");
+    break_columns().for_each([&](const auto& c) { write_field_column(group, all, c); });
+}
+
+// Files written before the crack records have none: their records read with no breaks.
+void read_breaks(const H5::Group& group, std::vector<RealizationRecord>& records) {
+    if (!group.nameExists("break_offsets")) return;
+    const std::size_t total = rank_one_length(group.openDataSet("break_step"), "break_step");
+    const auto offsets = read_offsets(group, "break_offsets", records.size(), total);
+    std::vector<BreakRecord> all(total);
+    break_columns().for_each([&](const auto& c) { read_field_column(group, all, c); });
+    for (std::size_t k = 0; k < records.size(); ++k)
+        records[k].breaks.assign(all.begin() + static_cast<std::ptrdiff_t>(offsets[k]),
+                                 all.begin() + static_cast<std::ptrdiff_t>(offsets[k + 1]));
 }
 
 void write_realizations(const H5::Group& group, const std::vector<RealizationRecord>& records) {
     write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(records.size()));
-    write_record_columns(group, records, int_columns());
-    write_record_columns(group, records, uint64_columns());
-    write_record_columns(group, records, int64_columns());
-    write_record_columns(group, records, double_columns());
-    std::vector<std::uint8_t> failed_by_drop(records.size());
+    realization_columns().for_each([&](const auto& c) { write_field_column(group, records, c); });
     std::vector<std::uint64_t> offsets(records.size() + 1, 0);
     std::vector<double> displacement, force;
     for (std::size_t k = 0; k < records.size(); ++k) {
-        failed_by_drop[k] = records[k].failed_by_drop ? 1 : 0;
         displacement.insert(displacement.end(), records[k].curve_displacement_m.begin(),
                             records[k].curve_displacement_m.end());
         force.insert(force.end(), records[k].curve_force_n.begin(), records[k].curve_force_n.end());
         offsets[k + 1] = displacement.size();
     }
-    write_column(group, "failed_by_drop", failed_by_drop, "1",
-                 "1: failure by a force drop; 0: stopped at the displacement limit");
     write_column(group, "curve_offsets", offsets, "1",
                  "row k's curve is [curve_offsets[k], curve_offsets[k+1]) of the curve_ datasets");
     write_column(group, "curve_displacement_m", displacement, "m",
                  "plate displacement of the down-sampled curves, concatenated");
     write_column(group, "curve_force_n", force, "N",
                  "plate force of the down-sampled curves, concatenated");
+    write_breaks(group, records);
 }
 
 std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
     const auto count = read_scalar_attribute<std::int64_t>(group, "count");
     if (count < 0) throw std::runtime_error("negative realization count");
     std::vector<RealizationRecord> records(static_cast<std::size_t>(count));
-    read_record_columns(group, records, int_columns());
-    read_record_columns(group, records, uint64_columns());
-    read_record_columns(group, records, int64_columns());
-    read_record_columns(group, records, double_columns());
-    const auto failed_by_drop = read_column<std::uint8_t>(group, "failed_by_drop", records.size());
-    const auto offsets = read_column<std::uint64_t>(group, "curve_offsets", records.size() + 1);
+    realization_columns().for_each([&](const auto& c) { read_field_column(group, records, c); });
     const auto displacement =
         read_column<double>(group, "curve_displacement_m", std::numeric_limits<std::size_t>::max());
     const auto force = read_column<double>(group, "curve_force_n", displacement.size());
-    if (offsets.front() != 0 || offsets.back() != displacement.size() ||
-        !std::is_sorted(offsets.begin(), offsets.end())) {
-        throw std::runtime_error("curve_offsets do not index the curves");
-    }
+    const auto offsets = read_offsets(group, "curve_offsets", records.size(), displacement.size());
     for (std::size_t k = 0; k < records.size(); ++k) {
-        records[k].failed_by_drop = failed_by_drop[k] != 0;
         const auto begin = static_cast<std::ptrdiff_t>(offsets[k]);
         const auto end = static_cast<std::ptrdiff_t>(offsets[k + 1]);
-        records[k].curve_displacement_m.assign(displacement.begin() + begin,
-                                               displacement.begin() + end);
+        records[k].curve_displacement_m.assign(displacement.begin() + begin, displacement.begin() + end);
         records[k].curve_force_n.assign(force.begin() + begin, force.begin() + end);
     }
+    read_breaks(group, records);
     return records;
 }
 
@@ -379,7 +323,7 @@ std::vector<std::vector<NamedValue>> read_named_columns(const H5::Group& group, 
 }
 
 template <class T>
-using SummaryColumn = Column<T, SweepPointSummary>;
+using SummaryColumn = FieldColumn<T, SweepPointSummary>;
 
 const std::vector<SummaryColumn<int>>& summary_int_columns() {
     static const std::vector<SummaryColumn<int>> columns{
@@ -696,7 +640,7 @@ ResultsStore& ResultsStore::operator=(ResultsStore&&) noexcept = default;
 ResultsStore::~ResultsStore() = default;
 
 ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::string& study_text,
-                                const std::string& rftdem_version) {
+                                const std::string& rftdem_version, const SameStudy& same_study) {
     std::lock_guard hdf5_lock(hdf5_mutex());
     H5::Exception::dontPrint();
     auto impl = std::make_unique<Impl>();
@@ -717,7 +661,7 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
         } catch (const std::runtime_error& e) {
             throw InputError(e.what());
         }
-        if (existing.study_text != study_text)
+        if (existing.study_text != study_text && !(same_study && same_study(existing.study_text)))
             throw InputError(path.string() + " holds results of a different study; use another output path or "
                                              "delete it");
         return existing;
@@ -756,10 +700,18 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
         std::error_code ignored;  // a stale <path>.tmp of a killed run; we hold the lock
         std::filesystem::remove(impl->temporary_path(), ignored);
         auto& versions = impl->contents.rftdem_versions;
+        bool changed = false;
         if (std::find(versions.begin(), versions.end(), rftdem_version) == versions.end()) {
             versions.push_back(rftdem_version);
-            impl->commit();
+            changed = true;
         }
+        if (impl->contents.study_text != study_text) {
+            // The same study in other words (see SameStudy): the file takes the new text.
+            impl->contents.study_text = study_text;
+            impl->contents.summaries.clear();  // they summarised the old text's runs
+            changed = true;
+        }
+        if (changed) impl->commit();
     } else {
         impl->contents.study_text = study_text;
         impl->contents.rftdem_version = rftdem_version;

@@ -1,4 +1,4 @@
-// The results store: one HDF5 file per study (issue 5), crash-safe and resumable.
+// The results store: one HDF5 file per study, crash-safe and resumable.
 //
 // Crash safety. The store keeps every record in memory. After each append it writes the whole
 // file to "<path>.tmp", fsyncs it, rename()s it over <path> (atomic on POSIX) and fsyncs the
@@ -43,6 +43,16 @@
 //                                                    is [curve_offsets[k], curve_offsets[k+1])
 //     curve_displacement_m                           float64 m, all curves concatenated
 //     curve_force_n                                  float64 N, all curves concatenated
+//     break_offsets                                  uint64, count + 1 entries: row k's bond
+//                                                    breaks (the crack record) are
+//                                                    [break_offsets[k], break_offsets[k+1])
+//     break_step                                     int64   time step of the break
+//     break_time_s, break_plate_displacement_m       float64 s, m
+//     break_x_m, break_y_m, break_z_m                float64 m, contact point, particle frame
+//                                                    (centre at the origin, z the loading axis)
+//     break_tension                                  uint8   1 = tension, 0 = shear
+//     break_coefficient                              float64 1, the bond's field coefficient
+//                                                    (files without break_offsets: no breaks)
 //   /summary/               present once write_summaries() was called and no realization was
 //                           appended since; one row per sweep point; attribute count (int64);
 //                           study-level metrics as float64 attributes named after them
@@ -78,6 +88,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -106,8 +117,14 @@ class ResultsStore {
     // study_text ("<path> holds results of a different study; use another output path or
     // delete it"), is not a readable rftdem results file, or is open for writing by another
     // process.
+    //
+    // `same_study`, when given, is asked about a stored text that differs from study_text: if
+    // it says the two describe the same runs (an older text without keys added since, at
+    // their defaults; a study extended to more realizations), the file is resumed and takes
+    // the new text (its summaries are dropped, to be rewritten at the end of the run).
+    using SameStudy = std::function<bool(const std::string& stored_text)>;
     static ResultsStore open(const std::filesystem::path& path, const std::string& study_text,
-                             const std::string& rftdem_version);
+                             const std::string& rftdem_version, const SameStudy& same_study = {});
 
     // Reads a results file without opening it for writing (no lock, no study check).
     // Throws std::runtime_error if it is missing or unreadable.

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <type_traits>
 #include <condition_variable>
 #include <cstring>
 #include <deque>
@@ -70,60 +71,58 @@ std::vector<double> take_vector(const std::vector<char>& in, std::size_t& pos) {
     return v;
 }
 
+// A message starts with a tag: the codec's version for a record (so that ranks built from
+// different sources refuse each other's messages instead of misreading them), -1 for an error.
+// The fields are those of uq/record.hpp's lists, in their order.
+constexpr int kCodecVersion = 2;
+
+template <class Record>
+void put_fields(std::vector<char>& out, const Record& r, const FieldColumns<Record>& columns) {
+    columns.for_each([&](const auto& c) {
+        using T = std::decay_t<decltype(c.get(r))>;
+        if constexpr (std::is_same_v<T, bool>)
+            put<std::uint8_t>(out, c.get(r) ? 1 : 0);
+        else
+            put<T>(out, c.get(r));
+    });
+}
+
+template <class Record>
+void take_fields(const std::vector<char>& in, std::size_t& pos, Record& r, const FieldColumns<Record>& columns) {
+    columns.for_each([&](const auto& c) {
+        using T = std::decay_t<decltype(c.get(r))>;
+        if constexpr (std::is_same_v<T, bool>)
+            c.field(r) = take<std::uint8_t>(in, pos) != 0;
+        else
+            c.field(r) = take<T>(in, pos);
+    });
+}
+
 std::vector<char> encode(const RealizationRecord& r) {
     std::vector<char> out;
-    put(out, r.sweep_point);
-    put(out, r.realization);
-    put(out, r.seed);
-    put(out, r.diameter_m);
-    put(out, r.crushing_force_n);
-    put(out, r.crushing_strength_mpa);
-    put(out, r.displacement_at_peak_m);
-    put(out, r.bonds_total);
-    put(out, r.bonds_broken_tension);
-    put(out, r.bonds_broken_shear);
-    put(out, r.field.mean);
-    put(out, r.field.cov);
-    put(out, r.field.min);
-    put(out, r.field.max);
-    put(out, r.field.weak_fraction);
-    put(out, r.field.weak_count);
-    put(out, r.field.bounded_friction_bonds);
-    put(out, r.time_step_s);
-    put(out, r.steps);
-    put(out, r.wall_seconds);
-    put<std::uint8_t>(out, r.failed_by_drop ? 1 : 0);
+    put<int>(out, kCodecVersion);
+    put_fields(out, r, realization_columns());
     put_vector(out, r.curve_displacement_m);
     put_vector(out, r.curve_force_n);
+    put<std::uint64_t>(out, r.breaks.size());
+    for (const auto& b : r.breaks) put_fields(out, b, break_columns());
     return out;
 }
 
 RealizationRecord decode(const std::vector<char>& in) {
     RealizationRecord r;
     std::size_t pos = 0;
-    r.sweep_point = take<int>(in, pos);
-    r.realization = take<int>(in, pos);
-    r.seed = take<std::uint64_t>(in, pos);
-    r.diameter_m = take<double>(in, pos);
-    r.crushing_force_n = take<double>(in, pos);
-    r.crushing_strength_mpa = take<double>(in, pos);
-    r.displacement_at_peak_m = take<double>(in, pos);
-    r.bonds_total = take<int>(in, pos);
-    r.bonds_broken_tension = take<int>(in, pos);
-    r.bonds_broken_shear = take<int>(in, pos);
-    r.field.mean = take<double>(in, pos);
-    r.field.cov = take<double>(in, pos);
-    r.field.min = take<double>(in, pos);
-    r.field.max = take<double>(in, pos);
-    r.field.weak_fraction = take<double>(in, pos);
-    r.field.weak_count = take<std::uint64_t>(in, pos);
-    r.field.bounded_friction_bonds = take<std::uint64_t>(in, pos);
-    r.time_step_s = take<double>(in, pos);
-    r.steps = take<std::int64_t>(in, pos);
-    r.wall_seconds = take<double>(in, pos);
-    r.failed_by_drop = take<std::uint8_t>(in, pos) != 0;
+    const int version = take<int>(in, pos);
+    if (version != kCodecVersion)
+        throw std::runtime_error(fmt::format("a realization message of codec version {}, this rftdem speaks {}: "
+                                             "every MPI rank must run the same build",
+                                             version, kCodecVersion));
+    take_fields(in, pos, r, realization_columns());
     r.curve_displacement_m = take_vector(in, pos);
     r.curve_force_n = take_vector(in, pos);
+    r.breaks.resize(take<std::uint64_t>(in, pos));
+    for (auto& b : r.breaks) take_fields(in, pos, b, break_columns());
+    if (pos != in.size()) throw std::runtime_error("a realization message longer than its fields");
     return r;
 }
 
@@ -135,8 +134,8 @@ std::vector<char> encode_error(const std::string& message) {
     return out;
 }
 
-// Seed of a grid point's random streams: the study seed (paired comparison, docs/model.md 1.3
-// and issue 5), or a hash of (seed, grid point) for independent streams.
+// Seed of a grid point's random streams: the study seed (paired comparison, docs/model.md 1.3),
+// or a hash of (seed, grid point) for independent streams.
 std::uint64_t stream_seed(const Study& s, int grid_point) {
     if (!s.monte_carlo.independent_streams) return s.study.seed;
     SplitMix64 mix(s.study.seed ^ (0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(grid_point + 1)));
@@ -144,7 +143,7 @@ std::uint64_t stream_seed(const Study& s, int grid_point) {
 }
 
 // A homogeneous point (COV = 0) is deterministic: every realization would be the same
-// crush, so it runs once (issue 5: leave out what a scene does not need).
+// crush, so it runs once.
 int realizations_of(const Study& s) {
     return has_field(s) ? static_cast<int>(s.monte_carlo.realizations) : 1;
 }
@@ -182,7 +181,8 @@ std::vector<Cell> study_cells(const Study& study) {
 }
 
 std::vector<SweepPointSummary> summarize(const Study& study,
-                                         const std::vector<RealizationRecord>& records) {
+                                         const std::vector<RealizationRecord>& records,
+                                         const std::vector<int>& caps) {
     const auto cells = study_cells(study);
     const auto points = sweep_points(study);
     std::vector<SweepPointSummary> out;
@@ -192,6 +192,9 @@ std::vector<SweepPointSummary> summarize(const Study& study,
     // displacement or step limit is censored (its peak is a lower bound of a strength it never
     // reached); the fits leave it out and the summary counts it.
     for (const auto& r : records) {
+        if (r.sweep_point >= 0 && static_cast<std::size_t>(r.sweep_point) < caps.size() &&
+            r.realization >= caps[static_cast<std::size_t>(r.sweep_point)])
+            continue;
         if (r.failed_by_drop) strengths[r.sweep_point].push_back(r.crushing_strength_mpa);
         by_cell[r.sweep_point].push_back(&r);
     }
@@ -385,7 +388,46 @@ std::string error_table(const std::vector<SweepPointSummary>& summaries) {
     return out;
 }
 
-StudyOutcome run_study(const Study& study, const RunOptions& options) {
+namespace {
+
+// Whether a results file's stored study text describes runs of `study` (text `text`): an
+// earlier rftdem's text without keys added since (at their defaults) is the same study, and
+// so is the same study with fewer realizations or other sequential targets (realization k is
+// the same crush whatever their number: its stream is (seed, k)), which this run then extends.
+// A fixed-N study that would keep fewer realizations than the file holds is not the same.
+bool same_runs(const std::string& stored, const Study& study, const std::string& text) {
+    try {
+        Study old = parse_study(stored, study.source);
+        auto most = [](const MonteCarloSection& m) { return std::max(m.realizations, m.max_realizations); };
+        if (study.monte_carlo.max_realizations == 0 && most(old.monte_carlo) > study.monte_carlo.realizations)
+            return false;
+        auto& o = old.monte_carlo;
+        const auto& n = study.monte_carlo;
+        o.realizations = n.realizations;
+        o.max_realizations = n.max_realizations;
+        o.target_strength_half_width = n.target_strength_half_width;
+        o.target_modulus_half_width = n.target_modulus_half_width;
+        return to_toml(old) == text;
+    } catch (const std::exception&) {
+        return false;  // unparsable: the store's own refusal says why
+    }
+}
+
+}  // namespace
+
+std::vector<int> checkpoints(const MonteCarloSection& mc) {
+    std::vector<int> out{static_cast<int>(mc.realizations)};
+    while (mc.max_realizations > out.back())
+        out.push_back(static_cast<int>(std::min<double>(static_cast<double>(mc.max_realizations),
+                                                        std::ceil(1.5 * out.back()))));
+    return out;
+}
+
+namespace {
+
+// One pass: runs what is missing of each cell below its cap (caps by cell; empty: the study's
+// own number), stores it, and summarises the capped records.
+StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::vector<int>& caps) {
     const auto t0 = Clock::now();
     Console quiet_console(Console::Level::quiet);
     Console& console = options.console ? *options.console : quiet_console;
@@ -416,7 +458,8 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
     std::vector<SweepPointSummary> prior_summaries;
     std::vector<NamedValue> prior_metrics;
     if (root) {
-        store.emplace(ResultsStore::open(outcome.results_path, study_text, options.version));
+        store.emplace(ResultsStore::open(outcome.results_path, study_text, options.version,
+                                         [&](const std::string& stored) { return same_runs(stored, study, study_text); }));
         prior_summaries = store->summaries();
         prior_metrics = store->study_metrics();
         for (const auto& r : store->records()) {
@@ -436,12 +479,15 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
     // Realization-major order: a run stopped early has every cell about equally advanced.
     std::vector<Unit> pending;
     int max_r = 0;
-    for (const auto& p : points) max_r = std::max(max_r, realizations_of(p.study));
+    auto cap_of = [&](const Cell& c) {
+        const Study& ps = points[static_cast<std::size_t>(c.grid_point)].study;
+        if (caps.empty() || !has_field(ps)) return realizations_of(ps);
+        return caps[static_cast<std::size_t>(c.index)];
+    };
+    for (const auto& c : cells) max_r = std::max(max_r, cap_of(c));
     for (int r = 0; r < max_r; ++r)
         for (const auto& c : cells)
-            if (r < realizations_of(points[static_cast<std::size_t>(c.grid_point)].study) &&
-                !done.count({c.index, r}))
-                pending.push_back({c.index, r});
+            if (r < cap_of(c) && !done.count({c.index, r})) pending.push_back({c.index, r});
     const int total = static_cast<int>(pending.size());
     if (root) {
         console.info(fmt::format("study '{}': {} sweep point(s) x {} size(s), {} realization(s) to run{}",
@@ -450,7 +496,7 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
                                                                  outcome.results_path.string())));
     }
 
-    // ---- the scene: built once per study (issue 5), not per realization ----
+    // ---- the scene: built once per study, not per realization ----
     std::optional<dem::Packing> packing;
     std::vector<dem::Specimen> specimens;
     std::map<std::string, std::unique_ptr<field::GaussianSampler>> samplers;
@@ -524,12 +570,17 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
                 rec.seed = stream_seed(ps, cell.grid_point);
                 rec.diameter_m = cell.diameter_m;
                 const dem::Specimen& base = specimens[static_cast<std::size_t>(cell.size_index)];
-                std::vector<double> coefficient;
+                std::vector<double> coefficient, bond_coefficient;
                 const bool vtk = ps.output.vtk && u.realization == 0;
                 const auto props = realization_properties(
                     ps, base, sampler_of_point[static_cast<std::size_t>(cell.grid_point)], rec.seed,
-                    static_cast<std::uint64_t>(u.realization), rec.field, vtk ? &coefficient : nullptr);
+                    static_cast<std::uint64_t>(u.realization), rec.field, vtk ? &coefficient : nullptr,
+                    ps.output.breaks ? &bond_coefficient : nullptr);
                 dem::CrushSettings settings = crush_settings(ps);
+                if (ps.loading.constant_strain_rate)
+                    settings.plate_velocity_m_per_s *= cell.diameter_m / (ps.loading.reference_diameter_mm * 1e-3);
+                if (options.time_step_safety_override > 0)
+                    settings.time_step_safety = options.time_step_safety_override;
                 dem::CrushResult result;
                 if (vtk) {
                     dem::Specimen with_coefficient = base;
@@ -558,6 +609,23 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
                 if (ps.output.curves) {
                     rec.curve_displacement_m = std::move(result.curve_displacement_m);
                     rec.curve_force_n = std::move(result.curve_force_n);
+                }
+                if (ps.output.breaks) {
+                    rec.breaks.reserve(result.breaks.size());
+                    for (const auto& b : result.breaks) {
+                        BreakRecord br;
+                        br.step = b.step;
+                        br.time_s = b.time_s;
+                        br.plate_displacement_m = settings.plate_velocity_m_per_s * b.time_s;
+                        br.x_m = b.x;
+                        br.y_m = b.y;
+                        br.z_m = b.z;
+                        br.tension = b.tension;
+                        br.coefficient = b.bond >= 0 && static_cast<std::size_t>(b.bond) < bond_coefficient.size()
+                                             ? bond_coefficient[static_cast<std::size_t>(b.bond)]
+                                             : std::nan("");
+                        rec.breaks.push_back(br);
+                    }
                 }
                 rec.wall_seconds = seconds_since(start);
                 message = encode(rec);
@@ -650,7 +718,7 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
     outcome.realizations_run = total;
 
     if (root) {
-        outcome.summaries = summarize(study, store->records());
+        outcome.summaries = summarize(study, store->records(), caps);
         // Field error estimates per grid point (the factor's, shared by its sizes).
         for (auto& s : outcome.summaries) {
             const auto* sampler = sampler_of_point[static_cast<std::size_t>(cells[static_cast<std::size_t>(s.sweep_point)].grid_point)];
@@ -689,6 +757,85 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
     }
     outcome.wall_seconds = seconds_since(t0);
     return outcome;
+}
+
+// Whether a cell's intervals meet the study's targets (a missing interval does not).
+bool meets_targets(const MonteCarloSection& mc, const SweepPointSummary& s) {
+    auto relative = [](const ConfidenceInterval& iv, double value) {
+        return std::isfinite(iv.lower) && std::isfinite(iv.upper) && value > 0 ? 0.5 * iv.width() / value : kNaN;
+    };
+    const double ws = relative(s.intervals.lsq_characteristic_strength, s.lsq.characteristic_strength);
+    const double wm = relative(s.intervals.lsq_weibull_modulus, s.lsq.weibull_modulus);
+    const bool strength_ok = mc.target_strength_half_width <= 0 || ws <= mc.target_strength_half_width;
+    const bool modulus_ok = mc.target_modulus_half_width <= 0 || wm <= mc.target_modulus_half_width;
+    return strength_ok && modulus_ok;
+}
+
+}  // namespace
+
+StudyOutcome run_study(const Study& study, const RunOptions& options) {
+    const auto& mc = study.monte_carlo;
+    if (mc.max_realizations <= 0) return run_pass(study, options, {});
+    // Sequential Monte Carlo. Every cell starts at the first checkpoint; after each pass the
+    // cells whose intervals miss a target move to the next checkpoint. A decision depends
+    // only on a cell's first N_k realizations (summarize caps them), so the result is the
+    // same for any thread or rank count, and a resumed run replays the same decisions from
+    // the records it finds (passes with nothing to run cost only the set-up).
+    Console quiet(Console::Level::quiet);
+    Console& console = options.console ? *options.console : quiet;
+    const bool root = !options.transport || options.transport->rank() == 0;
+    const auto steps = checkpoints(mc);
+    const auto cells = study_cells(study);
+    const auto grid = sweep_points(study);
+    std::vector<Study> points_of;  // each cell's study (its grid point's)
+    for (const auto& c : cells) points_of.push_back(grid[static_cast<std::size_t>(c.grid_point)].study);
+    std::vector<int> level(cells.size(), 0), caps(cells.size(), steps.front());
+    StudyOutcome total;
+    const auto t0 = Clock::now();
+    for (;;) {
+        StudyOutcome pass = run_pass(study, options, caps);
+        total.results_path = pass.results_path;
+        total.realizations_run += pass.realizations_run;
+        if (total.realizations_resumed == 0) total.realizations_resumed = pass.realizations_resumed;
+        // Rank 0 decides; the others learn the new caps.
+        std::vector<char> bytes;
+        if (root) {
+            std::vector<int> moved;
+            for (const auto& s : pass.summaries) {
+                const auto k = static_cast<std::size_t>(s.sweep_point);
+                // A homogeneous cell is one deterministic crush: nothing to grow.
+                if (!has_field(points_of[k])) continue;
+                if (!meets_targets(mc, s) && level[k] + 1 < static_cast<int>(steps.size())) moved.push_back(s.sweep_point);
+            }
+            for (int k : moved) caps[static_cast<std::size_t>(k)] = steps[static_cast<std::size_t>(++level[static_cast<std::size_t>(k)])];
+            if (!moved.empty())
+                console.info(fmt::format("checkpoint: {} of {} cell(s) miss their interval targets; they go on to "
+                                         "N = {}", moved.size(), cells.size(),
+                                         caps[static_cast<std::size_t>(moved.front())]));
+            for (int c : caps) put(bytes, c);
+            put<int>(bytes, moved.empty() ? 1 : 0);
+            total.summaries = pass.summaries;
+            total.metrics = pass.metrics;
+        }
+        if (options.transport) options.transport->broadcast(bytes);
+        std::size_t pos = 0;
+        for (auto& c : caps) c = take<int>(bytes, pos);
+        if (take<int>(bytes, pos) == 1) break;
+    }
+    if (root) {
+        // What stopped each cell: 1 its targets, 2 the largest N (targets missed), 0 nothing to
+        // grow (a homogeneous cell: one deterministic crush).
+        for (auto& s : total.summaries) {
+            const bool met = meets_targets(mc, s);
+            const bool field = has_field(points_of[static_cast<std::size_t>(s.sweep_point)]);
+            s.metrics.push_back({"mc.stop_rule", !field ? 0.0 : met ? 1.0 : 2.0});
+            s.metrics.push_back({"mc.checkpoint_realizations", static_cast<double>(caps[static_cast<std::size_t>(s.sweep_point)])});
+        }
+        ResultsStore::open(total.results_path, to_toml(study), options.version)
+            .write_summaries(total.summaries, total.metrics);
+    }
+    total.wall_seconds = seconds_since(t0);
+    return total;
 }
 
 }  // namespace rftdem::uq

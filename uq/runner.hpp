@@ -20,6 +20,10 @@ struct RunOptions {
     std::string version = "unknown";     // stored in the results file
     Console* console = nullptr;          // null: quiet
     Transport* transport = nullptr;      // null: serial
+    // > 0: the time-step safety factor instead of the study's motion.time_step_safety, beyond
+    // the schema's bound of 1. For verification only (a step above the stable limit must be
+    // caught as an instability); no study file can set it.
+    double time_step_safety_override = 0;
 };
 
 // One (sweep point, size) cell of the study.
@@ -49,8 +53,15 @@ std::vector<Cell> study_cells(const Study& study);
 
 // Statistics of each cell from its records (Weibull LSQ and MLE with bootstrap intervals,
 // size effect across the sizes of each grid point).
+// `caps` (indexed by cell, optional): only realizations below a cell's cap count, so that a
+// sequential run judges each checkpoint on the first N_k realizations whatever the file holds.
 std::vector<SweepPointSummary> summarize(const Study& study,
-                                         const std::vector<RealizationRecord>& records);
+                                         const std::vector<RealizationRecord>& records,
+                                         const std::vector<int>& caps = {});
+
+// The checkpoints of a sequential Monte Carlo (docs/model.md 5): N_0 = realizations, then
+// N_k+1 = min(max_realizations, ceil(1.5 N_k)); just N_0 when max_realizations is 0.
+std::vector<int> checkpoints(const MonteCarloSection& mc);
 
 // The summary table printed at the end of a run and by `rftdem report`.
 std::string summary_table(const std::vector<SweepPointSummary>& summaries);

@@ -98,7 +98,8 @@ dem::BondProperties realization_properties(const Study& s, const dem::Specimen& 
                                            const field::GaussianSampler* sampler,
                                            std::uint64_t seed, std::uint64_t realization,
                                            FieldSummary& summary,
-                                           std::vector<double>* ball_coefficient) {
+                                           std::vector<double>* ball_coefficient,
+                                           std::vector<double>* bond_coefficient) {
     const std::size_t bonds = specimen.bond_count();
     dem::BondProperties props = dem::BondProperties::uniform(
         bonds, s.bond.modulus_pa, s.bond.tensile_strength_pa, s.bond.cohesion_pa,
@@ -109,6 +110,7 @@ dem::BondProperties realization_properties(const Study& s, const dem::Specimen& 
         summary.weak_fraction = 1.0;
         summary.weak_count = specimen.ball_count();
         if (ball_coefficient) ball_coefficient->assign(specimen.ball_count(), 1.0);
+        if (bond_coefficient) bond_coefficient->assign(bonds, 1.0);
         return props;
     }
 
@@ -134,6 +136,7 @@ dem::BondProperties realization_properties(const Study& s, const dem::Specimen& 
             summary.weak_fraction = st.weak_fraction;
             summary.weak_count = st.weak_count;
             if (ball_coefficient) *ball_coefficient = ball_coef;
+            if (bond_coefficient) *bond_coefficient = bond_coef;
         }
     };
     auto scale = [&](std::vector<double>& values) {

@@ -39,12 +39,14 @@ inline bool has_field(const Study& s) { return s.field.cov > 0; }
 // cube's ball centres (null when has_field is false); `seed` and `realization` select
 // the random stream. Fills `summary` with the statistics of the specimen's ball
 // coefficients (docs/model.md 7.5) and the count of bounded friction angles. `ball_coefficient`
-// (optional) receives the per-ball coefficient of the specimen (for VTK).
+// (optional) receives the per-ball coefficient of the specimen (for VTK), `bond_coefficient`
+// (optional) the per-bond one (of the first property's field when they are independent).
 dem::BondProperties realization_properties(const Study&, const dem::Specimen&,
                                            const field::GaussianSampler* sampler,
                                            std::uint64_t seed, std::uint64_t realization,
                                            FieldSummary& summary,
-                                           std::vector<double>* ball_coefficient = nullptr);
+                                           std::vector<double>* ball_coefficient = nullptr,
+                                           std::vector<double>* bond_coefficient = nullptr);
 
 // Mother-cube ball centres as a field point set.
 field::PointSet cube_points(const dem::Packing&);

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -197,6 +198,14 @@ const std::vector<Entry>& schema() {
         s.push_back(real("loading.plate_velocity_m_per_s",
                          [](Study& x) -> double& { return x.loading.plate_velocity_m_per_s; },
                          "m/s", "top plate velocity (quasi-static check: halve it)", {0, 100, true, false}));
+        s.push_back(boolean("loading.constant_strain_rate",
+                            [](Study& x) -> bool& { return x.loading.constant_strain_rate; },
+                            "true: the plate speed of a particle of d is plate_velocity * d / reference_diameter_mm "
+                            "(the same strain rate at every size); false: the same speed"));
+        s.push_back(real("loading.reference_diameter_mm",
+                         [](Study& x) -> double& { return x.loading.reference_diameter_mm; }, "mm",
+                         "the size whose plate speed is plate_velocity_m_per_s under constant_strain_rate",
+                         positive));
         s.push_back(real("loading.failure_drop_fraction",
                          [](Study& x) -> double& { return x.loading.failure_drop_fraction; }, "-",
                          "failure when the force falls below this fraction of its running maximum",
@@ -259,7 +268,21 @@ const std::vector<Entry>& schema() {
         s.push_back(integer<std::int64_t>(
             "monte_carlo.realizations",
             [](Study& x) -> std::int64_t& { return x.monte_carlo.realizations; }, "-",
-            "realizations per sweep point and size", {1, 1.0e7}));
+            "realizations per sweep point and size (with max_realizations: the first checkpoint)", {1, 1.0e7}));
+        s.push_back(integer<std::int64_t>(
+            "monte_carlo.max_realizations",
+            [](Study& x) -> std::int64_t& { return x.monte_carlo.max_realizations; }, "-",
+            "0: exactly `realizations`; > 0: a cell grows through checkpoints (x1.5 each) up to this many "
+            "until its interval targets are met",
+            {0, 1.0e7}));
+        s.push_back(real("monte_carlo.target_strength_half_width",
+                         [](Study& x) -> double& { return x.monte_carlo.target_strength_half_width; }, "-",
+                         "stop a cell once its sigma_c interval's half-width / sigma_c is at most this (0: no target)",
+                         {0, 1, false, true}));
+        s.push_back(real("monte_carlo.target_modulus_half_width",
+                         [](Study& x) -> double& { return x.monte_carlo.target_modulus_half_width; }, "-",
+                         "stop a cell once its m interval's half-width / m is at most this (0: no target)",
+                         {0, 1, false, true}));
         s.push_back(boolean("monte_carlo.independent_streams",
                             [](Study& x) -> bool& { return x.monte_carlo.independent_streams; },
                             "fresh random streams per sweep point (default: paired)"));
@@ -276,6 +299,8 @@ const std::vector<Entry>& schema() {
         // [output]
         s.push_back(boolean("output.curves", [](Study& x) -> bool& { return x.output.curves; },
                             "store force-displacement curves"));
+        s.push_back(boolean("output.breaks", [](Study& x) -> bool& { return x.output.breaks; },
+                            "store every bond break (step, time, plate displacement, position, mode, coefficient)"));
         s.push_back(boolean("output.vtk", [](Study& x) -> bool& { return x.output.vtk; },
                             "write VTK files of particle and bonds for realization 0"));
         s.push_back(text("output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },
@@ -426,6 +451,8 @@ std::string format_value(const Value& v) {
 struct Context {
     std::string file;
     std::string where(const toml::source_region& src) const {
+        // A key from the command line is located by its assignment.
+        if (src.path && src.path->rfind("--set ", 0) == 0) return *src.path;
         if (src.begin.line > 0) return fmt::format("{}:{}", file, src.begin.line);
         return file;
     }
@@ -596,6 +623,23 @@ void set_numeric_at(Study& study, const std::string& key, double value, const st
 
 // Checks between keys. `line_of` gives the line of a key in the file (0: default).
 void validate_cross(const Study& s, const std::function<std::string(const std::string&)>& where) {
+    const auto& mc = s.monte_carlo;
+    const bool targets = mc.target_strength_half_width > 0 || mc.target_modulus_half_width > 0;
+    if (mc.max_realizations > 0 && mc.max_realizations < mc.realizations)
+        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations", std::to_string(mc.max_realizations),
+             fmt::format("below monte_carlo.realizations = {}, the first checkpoint", mc.realizations));
+    if (mc.max_realizations > 0 && !targets)
+        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations", std::to_string(mc.max_realizations),
+             "no target to stop at: set monte_carlo.target_strength_half_width and/or target_modulus_half_width");
+    if (targets && mc.max_realizations == 0)
+        fail(where(mc.target_strength_half_width > 0 ? "monte_carlo.target_strength_half_width"
+                                                     : "monte_carlo.target_modulus_half_width"),
+             mc.target_strength_half_width > 0 ? "monte_carlo.target_strength_half_width"
+                                               : "monte_carlo.target_modulus_half_width",
+             "", "a target needs monte_carlo.max_realizations > 0, the most a cell may run");
+    if (targets && mc.realizations < 5)
+        fail(where("monte_carlo.realizations"), "monte_carlo.realizations", std::to_string(mc.realizations),
+             "the first checkpoint needs at least 5 realizations: fewer failures have no interval to judge");
     const auto& sp = s.specimen;
     if (sp.radius_min_mm > sp.radius_max_mm)
         fail(where("specimen.radius_min_mm"), "specimen.radius_min_mm", format_real(sp.radius_min_mm),
@@ -741,17 +785,79 @@ std::optional<Study> load_base(const toml::table& root, const std::filesystem::p
 }  // namespace
 
 Study parse_study_in_chain(const std::string& text_in, const std::filesystem::path& path,
-                           std::vector<std::filesystem::path>& chain);
+                           std::vector<std::filesystem::path>& chain,
+                           const std::vector<std::string>& overrides = {});
 
-Study parse_study(const std::string& text_in, const std::filesystem::path& path) {
+Study parse_study(const std::string& text_in, const std::filesystem::path& path,
+                  const std::vector<std::string>& overrides) {
     std::vector<std::filesystem::path> chain;
     std::error_code ec;
     if (!path.empty()) chain.push_back(std::filesystem::weakly_canonical(path, ec));
-    return parse_study_in_chain(text_in, path, chain);
+    return parse_study_in_chain(text_in, path, chain, overrides);
 }
 
+namespace {
+bool is_bare_key(const std::string& k) {
+    return !k.empty() && k.size() <= 64 &&
+           std::all_of(k.begin(), k.end(), [](unsigned char c) { return std::isalnum(c) || c == '_'; });
+}
+
+// Applies "section.key=value" assignments to the parsed file. Each is parsed as a one-key
+// TOML document whose source is the assignment itself, so that every later message about the
+// key names it.
+// Returns, for each key set (and each section created), the assignment that set it: toml++
+// does not carry a source region through a moved value, so messages find it here.
+std::map<std::string, std::string> apply_overrides(toml::table& root, const std::vector<std::string>& overrides) {
+    std::map<std::string, std::string> where;
+    for (const auto& o : overrides) {
+        const std::string label = "--set " + (o.size() > 80 ? o.substr(0, 77) + "..." : o);
+        const auto eq = o.find('=');
+        auto trim = [](std::string t) {
+            const auto a = t.find_first_not_of(" \t"), b = t.find_last_not_of(" \t");
+            return a == std::string::npos ? std::string() : t.substr(a, b - a + 1);
+        };
+        const std::string key = eq == std::string::npos ? trim(o) : trim(o.substr(0, eq));
+        if (eq == std::string::npos || key.empty())
+            throw StudyError(label + ": expected section.key=value, e.g. --set field.cov=0.5");
+        const std::string value = trim(o.substr(eq + 1));
+        const auto dot = key.find('.');
+        const std::string section = dot == std::string::npos ? std::string() : key.substr(0, dot);
+        const std::string name = dot == std::string::npos ? std::string() : key.substr(dot + 1);
+        if (!is_bare_key(section) || !is_bare_key(name))
+            throw StudyError(fmt::format("{}: key '{}': expected section.key (letters, digits, '_'), e.g. field.cov",
+                                         label, shown_key(key)));
+        if (section == "sweep")
+            throw StudyError(label + ": sweeps are written in the study file ([[sweep]]), not set from the command line");
+        if (value.empty()) throw StudyError(fmt::format("{}: key '{}': no value after '='", label, key));
+        toml::table parsed;
+        try {
+            parsed = toml::parse("[" + section + "]\n" + name + " = " + value + "\n", label);
+        } catch (const toml::parse_error&) {
+            // A bare word is a string (--set field.kernel=kl); anything else must be TOML.
+            if (value.find_first_of("\"'[]{}=#\\\n") != std::string::npos)
+                throw StudyError(fmt::format("{}: key '{}' = {}: not a TOML value (strings in quotes, lists in [ ])",
+                                             label, key, value.size() > 80 ? value.substr(0, 77) + "..." : value));
+            parsed = toml::parse("[" + section + "]\n" + name + " = \"" + value + "\"\n", label);
+        }
+        toml::node* existing = root.get(section);
+        if (existing && !existing->is_table())
+            throw StudyError(fmt::format("{}: '{}' is not a section in the study file", label, section));
+        where[key] = label;
+        toml::table& section_table = *parsed.get(section)->as_table();
+        if (!existing) {
+            where[section] = label;
+            root.insert_or_assign(section, std::move(section_table));
+            continue;
+        }
+        toml::table& dest = *existing->as_table();
+        section_table.get(name)->visit([&](auto&& node) { dest.insert_or_assign(name, std::move(node)); });
+    }
+    return where;
+}
+}  // namespace
+
 Study parse_study_in_chain(const std::string& text_in, const std::filesystem::path& path,
-                           std::vector<std::filesystem::path>& chain) {
+                           std::vector<std::filesystem::path>& chain, const std::vector<std::string>& overrides) {
     Context ctx{path.string()};
     toml::table root;
     try {
@@ -760,6 +866,11 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
         throw StudyError(fmt::format("{}:{}: TOML syntax error: {}", path.string(),
                                      err.source().begin.line, err.description()));
     }
+    const auto overridden = apply_overrides(root, overrides);
+    auto override_or = [&](const std::string& key, const std::string& fallback) {
+        const auto it = overridden.find(key);
+        return it == overridden.end() ? fallback : it->second;
+    };
 
     Study study;
     if (auto base = load_base(root, path, ctx, chain)) {
@@ -783,7 +894,7 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
     const auto sections = section_names();
     for (const auto& [sec_key, sec_node] : root) {
         const std::string sec{sec_key.str()};
-        const std::string at = ctx.where(sec_node.source());
+        const std::string at = override_or(sec, ctx.where(sec_node.source()));
         if (sec == "sweep") continue;
         auto table = sec_node.as_table();
         if (!table) {
@@ -807,7 +918,7 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
             fail(at, sec, "", "unknown section" + did_you_mean(sec, sections));
         for (const auto& [key_name, node] : *table) {
             const std::string key = sec + "." + std::string(key_name.str());
-            const std::string here = ctx.where(node.source());
+            const std::string here = override_or(key, ctx.where(node.source()));
             const Entry* e = find_entry(key);
             if (!e) {
                 std::vector<std::string> in_section;
@@ -906,7 +1017,7 @@ Study load_study_chain(const std::filesystem::path& path, std::vector<std::files
 }
 }  // namespace
 
-Study load_study(const std::filesystem::path& path) {
+Study load_study(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec))
         throw StudyError(fmt::format("{}: study file not found", path.string()));
@@ -916,7 +1027,7 @@ Study load_study(const std::filesystem::path& path) {
     if (!in) throw StudyError(fmt::format("{}: cannot be read", path.string()));
     std::ostringstream ss;
     ss << in.rdbuf();
-    return parse_study(ss.str(), path);
+    return parse_study(ss.str(), path, overrides);
 }
 
 std::string to_toml(const Study& s) {

@@ -79,6 +79,10 @@ struct MotionSection {
 // docs/model.md 5: the crushing test.
 struct LoadingSection {
     double plate_velocity_m_per_s = 0.2;   // quasi-static: sigma changes 1.1 % when halved (dem/README.md)
+    // true: every size is loaded at the same strain rate, the plate speed being
+    // plate_velocity_m_per_s * d / reference_diameter_mm (the speed holds at that size).
+    bool constant_strain_rate = false;
+    double reference_diameter_mm = 1.18;
     double failure_drop_fraction = 0.5;   // failure when F < fraction * running max
     double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
     std::int64_t max_steps = 20'000'000;
@@ -103,7 +107,13 @@ struct FieldSection {
 };
 
 struct MonteCarloSection {
-    std::int64_t realizations = 30;
+    std::int64_t realizations = 30;        // per cell; with max_realizations, the first checkpoint
+    // Sequential Monte Carlo: when max_realizations > 0, a cell grows through the checkpoints
+    // N_0 = realizations, N_k+1 = min(max, ceil(1.5 N_k)) until the relative half-widths of its
+    // sigma_c and m intervals are at most the targets (0: no target for that one).
+    std::int64_t max_realizations = 0;
+    double target_strength_half_width = 0;
+    double target_modulus_half_width = 0;
     bool independent_streams = false;      // per sweep point, instead of paired comparisons
     std::int64_t threads = 0;              // 0: all cores
     std::int64_t bootstrap_resamples = 1000;
@@ -112,6 +122,7 @@ struct MonteCarloSection {
 
 struct OutputSection {
     bool curves = true;
+    bool breaks = true;                    // the crack record: every bond break
     bool vtk = false;
     std::string vtk_dir;                   // empty: <output stem>-vtk beside the results
 };
@@ -173,9 +184,14 @@ struct SweepPoint {
 };
 
 // Reads, parses and validates a study file. Throws StudyError.
-Study load_study(const std::filesystem::path& path);
+// `overrides` are "section.key=value" assignments (the command line's --set), applied to the
+// file's own keys before validation, so they are checked exactly like the file; a value is
+// TOML (0.5, [1.0, 1.2], "text"), and a bare word without quotes is taken as a string.
+// Messages about an override name it ("--set field.cov=-1: key 'field.cov' = -1: ...").
+Study load_study(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
 // Same, from text (path is used for messages and relative paths only).
-Study parse_study(const std::string& text, const std::filesystem::path& path);
+Study parse_study(const std::string& text, const std::filesystem::path& path,
+                  const std::vector<std::string>& overrides = {});
 
 // The study written back out in full, every default filled in, in schema order.
 // Parsing it gives the same study; equal studies give identical text.

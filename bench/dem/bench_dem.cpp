@@ -1,4 +1,4 @@
-// Benchmark of the DEM engine (issue 3): not a test. Prints, for each particle size,
+// Benchmark of the DEM engine: not a test. Prints, for each particle size,
 // balls, bonds, time step, steps to failure, ball-steps per CPU-second, crush time,
 // peak memory and where the time goes; optionally the quasi-static check (sigma at
 // the default plate velocity and at half of it).

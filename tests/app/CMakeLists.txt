@@ -58,3 +58,22 @@ foreach(target_case "folder;${CMAKE_CURRENT_BINARY_DIR}" "device;/dev/null" "stu
            "-DEXPECT_TEXT=${target}" -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
   set_tests_properties(cli:bad_output_${name} PROPERTIES LABELS "fast;app")
 endforeach()
+# The stability matrix (bench/stability): one crush per stiff or extreme input, each asserting
+# its outcome. The cases with ten times the steps (stiff springs, a slow plate) or the largest
+# particle are labelled slow.
+foreach(case base cov_0 cov_0.001 cov_1 cov_3 sof_5e-5 sof_5e-3 sof_0.05 bond_modulus_x0.01 stiffness_ratio_0.1
+        stiffness_ratio_10 velocity_x10 friction_beyond_bound d_0.3mm dt_above_limit)
+  add_test(NAME stability:${case} COMMAND stability_matrix --case ${case})
+  set_tests_properties(stability:${case} PROPERTIES LABELS "fast;stability" TIMEOUT 600)
+endforeach()
+foreach(case bond_modulus_x100 ball_modulus_x100 velocity_x0.1 d_1.8mm)
+  add_test(NAME stability:${case} COMMAND stability_matrix --case ${case})
+  set_tests_properties(stability:${case} PROPERTIES LABELS "slow;stability" TIMEOUT 1800)
+endforeach()
+# Machine-readable reports and command-line overrides, end to end.
+add_test(NAME run:report_formats COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_formats.sh
+         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/report_formats)
+set_tests_properties(run:report_formats PROPERTIES LABELS "fast;app" TIMEOUT 600)
+add_test(NAME run:sequential COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sequential.sh
+         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sequential)
+set_tests_properties(run:sequential PROPERTIES LABELS "fast;app" TIMEOUT 900)

@@ -266,3 +266,60 @@ TEST_CASE("a cube too large for its balls and a runaway key are refused with sho
     CHECK(message.size() < 300);
     CHECK_THAT(message, Catch::Contains("unknown key"));
 }
+
+namespace {
+std::string error_of_set(const std::vector<std::string>& sets) {
+    try {
+        parse_study("", "s.toml", sets);
+    } catch (const StudyError& e) {
+        return e.what();
+    }
+    FAIL("expected a StudyError");
+    return "";
+}
+}  // namespace
+
+TEST_CASE("command-line overrides are applied to the file and validated exactly like it", "[study][set]") {
+    auto with = [](const std::vector<std::string>& sets, const std::string& text = "[field]\ncov = 0.3\n") {
+        return parse_study(text, "s.toml", sets);
+    };
+    // A value in the file is replaced; a key the file lacks is added; a section too.
+    CHECK(with({"field.cov=0.5"}).field.cov == 0.5);
+    CHECK(with({"field.sof_m = 2e-3"}).field.sof_m[0] == 2e-3);
+    CHECK(with({"monte_carlo.realizations=7"}).monte_carlo.realizations == 7);
+    CHECK(with({"specimen.diameters_mm=[1.0, 1.5]"}).specimen.diameters_mm == std::vector<double>{1.0, 1.5});
+    // A bare word is a string, a quoted one too.
+    CHECK(with({"field.kernel=exponential"}).field.kernel == "exponential");
+    CHECK(with({"field.method=\"cholesky\""}).field.method == "cholesky");
+    CHECK_THAT(error_of_set({"field.kernel=matern"}), Catch::Contains("--set field.kernel=matern"));
+    // The later of two assignments wins, as a later line of a file would not (TOML refuses
+    // a key twice), so that a script can append to a list of overrides.
+    CHECK(with({"field.cov=0.5", "field.cov=0.7"}).field.cov == 0.7);
+
+    auto error = [&](const std::vector<std::string>& sets) {
+        try {
+            with(sets);
+        } catch (const StudyError& e) {
+            return std::string(e.what());
+        }
+        FAIL("expected a StudyError");
+        return std::string();
+    };
+    // Bad values are refused by the same checks as in the file, and the message names the
+    // assignment instead of a line of the file.
+    std::string msg = error({"field.cov=-1"});
+    CHECK_THAT(msg, Catch::Contains("--set field.cov=-1"));
+    CHECK_THAT(msg, Catch::Contains("field.cov"));
+    CHECK_THAT(error({"field.covv=1"}), Catch::Contains("did you mean 'field.cov'"));
+    CHECK_THAT(error({"field.cov=\"high\""}), Catch::Contains("expected a number"));
+    CHECK_THAT(error({"monte_carlo.realizations=2.5"}), Catch::Contains("expected an integer"));
+    // Malformed assignments.
+    CHECK_THAT(error({"field.cov"}), Catch::Contains("expected section.key=value"));
+    CHECK_THAT(error({"cov=0.3"}), Catch::Contains("expected section.key"));
+    CHECK_THAT(error({"field.cov="}), Catch::Contains("no value"));
+    CHECK_THAT(error({"field.cov=[1, "}), Catch::Contains("not a TOML value"));
+    CHECK_THAT(error({"a b.c=1"}), Catch::Contains("expected section.key"));
+    CHECK_THAT(error({"sweep.key=1"}), Catch::Contains("[[sweep]]"));
+    // A cross-key check sees the override: radius_min above radius_max.
+    CHECK_THAT(error({"specimen.radius_min_mm=0.05"}), Catch::Contains("radius"));
+}

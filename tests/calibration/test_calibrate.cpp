@@ -113,8 +113,15 @@ TEST_CASE("the Monte Carlo grows stage by stage and a stage ends once the target
     CHECK(out.history[0].stage == 0);
     CHECK(out.history[0].modulus_inside);
     CHECK(out.history[1].stage == 1);
-    // The scale is set after the first evaluation, so the second already aims at 46.37 MPa.
-    CHECK(out.history[1].statistics.characteristic_strength_mpa == Approx(46.37).epsilon(0.25));
+    // A stage starts where the last one ended (same variables and scale), so that the real
+    // simulator extends the earlier evaluation instead of repeating its crushes.
+    CHECK(out.history[1].variables == out.history[0].variables);
+    CHECK(out.history[1].scale == out.history[0].scale);
+    // Within a stage the scale follows sigma_c: every later evaluation aims at 46.37 MPa
+    // (the stand-in's noise at N = 12 is at most 0.3 * 0.6 / sqrt(12) = 5 %).
+    for (std::size_t k = 1; k < out.history.size(); ++k)
+        if (out.history[k].stage == out.history[k - 1].stage)
+            CHECK(out.history[k].statistics.characteristic_strength_mpa == Approx(46.37).epsilon(0.25));
 }
 
 TEST_CASE("a target m outside the reachable range is reported as unreachable", "[calibration]") {

@@ -1,4 +1,4 @@
-// Verification 4 (issue 3): a straight chain of bonded balls as a cantilever, tip
+// Verification 4: a straight chain of bonded balls as a cantilever, tip
 // deflection against Euler-Bernoulli beam theory for the bond's E and I.
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-// Verification 5, energy half (issue 3): an undamped bonded cluster conserves energy
+// Verification 5, energy half: an undamped bonded cluster conserves energy
 // over 1e5 steps.
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-// Verification 1 and 2 of issue 3: the linear contact law (docs/model.md 2).
+// Verifications 1 and 2: the linear contact law (docs/model.md 2).
 #include <catch2/catch.hpp>
 
 #include <cmath>

@@ -24,7 +24,7 @@ PackingParams small_cube(std::uint64_t seed) {
 TEST_CASE("packing: dense with small overlaps at rest and reproducible", "[dem][packing]") {
   const Packing a = build_packing(small_cube(3));
   REQUIRE(a.x.size() == 400);
-  // issue 3 acceptance: solid fraction >= 0.64, mean overlap <= 0.5 % of the mean radius
+  // the packing target: solid fraction >= 0.64, mean overlap <= 0.5 % of the mean radius
   CHECK(a.solid_fraction >= 0.64);
   CHECK(a.mean_overlap_ratio <= 0.005);
   CHECK(a.mean_overlap_ratio > 0);  // jammed, not a loose gas

@@ -1,4 +1,4 @@
-// Verification 3 and the objectivity half of 5 (issue 3): the parallel bond of
+// Verification 3 and the objectivity half of 5: the parallel bond of
 // docs/model.md 2 driven kinematically (both balls' motion prescribed), so every force
 // comes from the law alone.
 #include <catch2/catch.hpp>

@@ -1,4 +1,4 @@
-// Verification 7 (issue 3, slow): the homogeneous 1.18 mm crush is quasi-static at
+// Verification 7 (slow): the homogeneous 1.18 mm crush is quasi-static at
 // the default plate velocity: halving it changes sigma by less than 2 %.
 #include <catch2/catch.hpp>
 

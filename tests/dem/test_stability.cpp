@@ -1,4 +1,4 @@
-// Verification 6 (issue 3): a time step far above the stable limit is reported as
+// Verification 6: a time step far above the stable limit is reported as
 // unstable, never returned as a number; the same inputs give bit-identical results.
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-// VTK legacy output (issue 3): balls with radius, velocity, coefficient; bonds with state.
+// VTK legacy output: balls with radius, velocity, coefficient; bonds with state.
 #include <catch2/catch.hpp>
 
 #include <filesystem>

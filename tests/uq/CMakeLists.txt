@@ -5,6 +5,7 @@ rftdem_catch_test(test_uq LABELS "fast;uq"
     test_size_effect.cpp
     test_results_store.cpp
     test_summary.cpp
+    test_mapping.cpp
   LINK uq)
 
 # studies/plot_results.py on a synthetic study written by the hidden "[.synthetic]" case of

@@ -1,10 +1,11 @@
 // The HDF5 results store: round trip, resume, refusal of a different study, and crash safety
-// under SIGKILL (issue 5).
+// under SIGKILL.
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -67,6 +68,17 @@ RealizationRecord make_record(int sweep_point, int realization) {
         r.curve_displacement_m.push_back(1e-6 * k);
         r.curve_force_n.push_back(t + 0.5 * k);
     }
+    // 0 to 6 breaks, so that the break offsets are exercised like the curve offsets.
+    for (int k = 0; k < (realization + sweep_point) % 7; ++k) {
+        BreakRecord b;
+        b.step = 100 * k + realization;
+        b.time_s = 1e-7 * (k + 1) + 1e-9 * t;
+        b.plate_displacement_m = 0.2 * b.time_s;
+        b.x_m = 1e-5 * k, b.y_m = -2e-5 * k + 1e-8 * t, b.z_m = 3e-5;
+        b.tension = (k + realization) % 2 == 0;
+        b.coefficient = 0.5 + 0.1 * k + 1e-3 * t;
+        r.breaks.push_back(b);
+    }
     return r;
 }
 
@@ -83,7 +95,14 @@ bool same(const RealizationRecord& a, const RealizationRecord& b) {
            a.field.bounded_friction_bonds == b.field.bounded_friction_bonds &&
            a.time_step_s == b.time_step_s && a.steps == b.steps &&
            a.wall_seconds == b.wall_seconds && a.failed_by_drop == b.failed_by_drop &&
-           a.curve_displacement_m == b.curve_displacement_m && a.curve_force_n == b.curve_force_n;
+           a.curve_displacement_m == b.curve_displacement_m && a.curve_force_n == b.curve_force_n &&
+           std::equal(a.breaks.begin(), a.breaks.end(), b.breaks.begin(), b.breaks.end(),
+                      [](const BreakRecord& x, const BreakRecord& y) {
+                          return x.step == y.step && x.time_s == y.time_s &&
+                                 x.plate_displacement_m == y.plate_displacement_m && x.x_m == y.x_m &&
+                                 x.y_m == y.y_m && x.z_m == y.z_m && x.tension == y.tension &&
+                                 x.coefficient == y.coefficient;
+                      });
 }
 
 std::string file_bytes(const fs::path& path) {
@@ -249,6 +268,32 @@ TEST_CASE("a different study is refused and the file left untouched", "[results_
     CHECK(fs::last_write_time(path) == mtime_before);
     // The refusal released the lock: the right study still opens.
     CHECK(ResultsStore::open(path, study_text, "v").size() == 1);
+}
+
+TEST_CASE("a text the caller judges the same study resumes the file under the new text", "[results_store]") {
+    ScratchFolder scratch;
+    const fs::path path = scratch.path / "results.h5";
+    {
+        ResultsStore store = ResultsStore::open(path, study_text, "v");
+        store.append(make_record(0, 0));
+        store.write_summaries({make_summary(0, false)});
+    }
+    const std::string longer = study_text + "realizations = 31\n";
+    std::string asked;
+    {
+        ResultsStore store = ResultsStore::open(path, longer, "v", [&](const std::string& stored) {
+            asked = stored;
+            return true;
+        });
+        CHECK(asked == study_text);        // the predicate saw the stored text
+        CHECK(store.study_text() == longer);
+        CHECK(store.size() == 1);           // the records are kept
+        CHECK(store.summaries().empty());   // they summarised the old text's runs
+    }
+    CHECK(ResultsStore::read(path).study_text == longer);  // durable
+    // A predicate that says no is the plain refusal.
+    CHECK_THROWS_WITH(ResultsStore::open(path, study_text, "v", [](const std::string&) { return false; }),
+                      Catch::Contains("holds results of a different study"));
 }
 
 TEST_CASE("a file that is not a results file is refused and left untouched", "[results_store]") {

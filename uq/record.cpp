@@ -1,0 +1,86 @@
+#include "uq/record.hpp"
+
+namespace rftdem::uq {
+
+const FieldColumns<RealizationRecord>& realization_columns() {
+    using R = RealizationRecord;
+    static const FieldColumns<R> columns{
+        {
+            {"sweep_point", "1", "index of the sweep point", [](R& r) -> int& { return r.sweep_point; }},
+            {"realization", "1", "index of the realization within the study",
+             [](R& r) -> int& { return r.realization; }},
+            {"bonds_total", "1", "parallel bonds at the start", [](R& r) -> int& { return r.bonds_total; }},
+            {"bonds_broken_tension", "1", "bonds broken in tension up to failure",
+             [](R& r) -> int& { return r.bonds_broken_tension; }},
+            {"bonds_broken_shear", "1", "bonds broken in shear up to failure",
+             [](R& r) -> int& { return r.bonds_broken_shear; }},
+        },
+        {
+            {"seed", "1", "seed of the realization's random stream",
+             [](R& r) -> std::uint64_t& { return r.seed; }},
+            {"field_weak_count", "1", "balls with random-field coefficient <= 1",
+             [](R& r) -> std::uint64_t& { return r.field.weak_count; }},
+            {"field_bounded_friction_bonds", "1", "bonds whose scaled friction angle was capped at its maximum",
+             [](R& r) -> std::uint64_t& { return r.field.bounded_friction_bonds; }},
+        },
+        {
+            {"steps", "1", "DEM time steps run", [](R& r) -> std::int64_t& { return r.steps; }},
+        },
+        {
+            {"diameter_m", "m", "particle diameter d", [](R& r) -> double& { return r.diameter_m; }},
+            {"crushing_force_n", "N", "crushing force F_p, peak plate force before failure",
+             [](R& r) -> double& { return r.crushing_force_n; }},
+            {"crushing_strength_mpa", "MPa", "crushing strength sigma = F_p / d^2",
+             [](R& r) -> double& { return r.crushing_strength_mpa; }},
+            {"displacement_at_peak_m", "m", "plate displacement at the peak force",
+             [](R& r) -> double& { return r.displacement_at_peak_m; }},
+            {"field_mean", "1", "mean of the random-field coefficient over the particle",
+             [](R& r) -> double& { return r.field.mean; }},
+            {"field_cov", "1", "coefficient of variation of the random-field coefficient",
+             [](R& r) -> double& { return r.field.cov; }},
+            {"field_min", "1", "minimum of the random-field coefficient", [](R& r) -> double& { return r.field.min; }},
+            {"field_max", "1", "maximum of the random-field coefficient", [](R& r) -> double& { return r.field.max; }},
+            {"field_weak_fraction", "1", "fraction of balls with coefficient <= 1",
+             [](R& r) -> double& { return r.field.weak_fraction; }},
+            {"time_step_s", "s", "DEM time step (the smallest used)", [](R& r) -> double& { return r.time_step_s; }},
+            {"wall_seconds", "s", "wall-clock time of the realization", [](R& r) -> double& { return r.wall_seconds; }},
+        },
+        {
+            {"failed_by_drop", "1",
+             "1: a real failure by a force drop (docs/model.md 5); 0: stopped at the displacement or step limit",
+             [](R& r) -> bool& { return r.failed_by_drop; }},
+        },
+    };
+    return columns;
+}
+
+const FieldColumns<BreakRecord>& break_columns() {
+    using B = BreakRecord;
+    static const FieldColumns<B> columns{
+        {},
+        {},
+        {
+            {"break_step", "1", "time step of the break", [](B& b) -> std::int64_t& { return b.step; }},
+        },
+        {
+            {"break_time_s", "s", "simulated time of the break", [](B& b) -> double& { return b.time_s; }},
+            {"break_plate_displacement_m", "m", "plate travel when the bond broke (velocity x time)",
+             [](B& b) -> double& { return b.plate_displacement_m; }},
+            {"break_x_m", "m", "contact point of the broken bond, x, particle frame (centre at the origin)",
+             [](B& b) -> double& { return b.x_m; }},
+            {"break_y_m", "m", "contact point of the broken bond, y, particle frame",
+             [](B& b) -> double& { return b.y_m; }},
+            {"break_z_m", "m", "contact point of the broken bond, z (the loading axis, up), particle frame",
+             [](B& b) -> double& { return b.z_m; }},
+            {"break_coefficient", "1", "the broken bond's random-field coefficient (1: homogeneous)",
+             [](B& b) -> double& { return b.coefficient; }},
+        },
+        {
+            {"break_tension", "1", "1: broke in tension; 0: in shear (docs/model.md 2)",
+             [](B& b) -> bool& { return b.tension; }},
+        },
+    };
+    return columns;
+}
+
+}  // namespace rftdem::uq
