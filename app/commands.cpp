@@ -145,6 +145,29 @@ int calibrate_command(const Options& opt) {
         rescale_note, outcome.changes, calibrated.study.seed, calibrated.monte_carlo.realizations,
         (work / "history.csv").string(), (work / "calibration.h5").string());
     if (root) {
+        // The validation writes the calibrated study's results file. One left by an earlier
+        // calibration holds the validation of the set this one replaces: it is kept under
+        // another name, not mixed in and not in the way.
+        const auto validation_file = out_path.parent_path() / calibrated.study.output;
+        std::error_code ec;
+        if (std::filesystem::is_regular_file(validation_file, ec)) {
+            bool stale = true;
+            try {
+                stale = uq::ResultsStore::read(validation_file).study_text != uq::to_toml(calibrated);
+            } catch (const std::exception&) {
+            }
+            if (stale) {
+                auto kept = validation_file;
+                kept.replace_extension(".previous.h5");
+                std::filesystem::rename(validation_file, kept, ec);
+                if (ec)
+                    throw uq::InputError(fmt::format("{} holds the validation of an earlier calibrated set and cannot "
+                                                     "be moved to {}: {}", validation_file.string(), kept.string(),
+                                                     ec.message()));
+                console.warn(fmt::format("{} held the validation of the earlier calibrated set; kept as {}",
+                                         validation_file.string(), kept.string()));
+            }
+        }
         std::filesystem::create_directories(work);
         auto rows = outcome.history;
         rows.push_back(outcome.best);  // the result, last (rescaled_from >= 0: not run itself)

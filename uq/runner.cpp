@@ -425,6 +425,151 @@ std::vector<int> checkpoints(const MonteCarloSection& mc) {
 
 namespace {
 
+// The scene of a study: what every realization shares. Built once per pass.
+struct Scene {
+    explicit Scene(std::size_t points) : sampler_of_point(points, nullptr) {}
+    std::optional<dem::Packing> packing;
+    std::vector<dem::Specimen> specimens;  // one per size, in the study's order
+    std::map<std::string, std::unique_ptr<field::GaussianSampler>> samplers;  // by field_key
+    std::vector<const field::GaussianSampler*> sampler_of_point;  // null: no field (COV 0)
+};
+
+Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Transport& net, Console& console) {
+    const bool root = net.rank() == 0;
+    Scene scene(points.size());
+    const auto log = [&](const std::string& line) { if (root) console.detail(line); };
+    // Rank 0 builds (or loads) the cached packing first, so ranks never race on the cache.
+    if (root) scene.packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+    net.barrier();
+    if (!root) scene.packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+    const dem::Packing& packing = *scene.packing;
+    if (root)
+        console.info(fmt::format("mother cube: {} balls, solid fraction {:.3f}, coordination {:.2f}",
+                                 packing.x.size(), packing.solid_fraction, packing.coordination_number));
+    for (double d : study.specimen.diameters_mm) {
+        scene.specimens.push_back(dem::carve(packing, d * 1e-3, study.specimen.bond_gap_ratio));
+        if (root)
+            console.info(fmt::format("particle d = {} mm: {} balls, {} bonds", d,
+                                     scene.specimens.back().ball_count(), scene.specimens.back().bond_count()));
+    }
+    const field::PointSet cube = cube_points(packing);
+    for (const auto& p : points) {
+        if (!has_field(p.study)) continue;
+        const std::string key = field_key(p.study);
+        auto it = scene.samplers.find(key);
+        if (it == scene.samplers.end()) {
+            std::unique_ptr<field::GaussianSampler> sampler;
+            try {
+                sampler = field::make_sampler(cube, kernel_spec(p.study), sampler_settings(p.study));
+            } catch (const std::invalid_argument& e) {
+                throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}", study.source.string(), p.label(),
+                                             e.what()));
+            }
+            if (root) console.info(fmt::format("field ({}): {}", p.label(), sampler->report().summary()));
+            it = scene.samplers.emplace(key, std::move(sampler)).first;
+        }
+        scene.sampler_of_point[static_cast<std::size_t>(p.index)] = it->second.get();
+    }
+    return scene;
+}
+
+// One realization of one cell: its field, its bond properties, its crush, its record.
+RealizationRecord crush_realization(const Cell& cell, const Study& ps, int realization, const Scene& scene,
+                                    const RunOptions& options, const std::filesystem::path& results_path) {
+    const auto start = Clock::now();
+    RealizationRecord rec;
+    rec.sweep_point = cell.index;
+    rec.realization = realization;
+    rec.seed = stream_seed(ps, cell.grid_point);
+    rec.diameter_m = cell.diameter_m;
+    const dem::Specimen& base = scene.specimens[static_cast<std::size_t>(cell.size_index)];
+    std::vector<double> coefficient, bond_coefficient;
+    const bool vtk = ps.output.vtk && realization == 0;
+    const auto props = realization_properties(ps, base, scene.sampler_of_point[static_cast<std::size_t>(cell.grid_point)],
+                                              rec.seed, static_cast<std::uint64_t>(realization), rec.field,
+                                              vtk ? &coefficient : nullptr,
+                                              ps.output.breaks ? &bond_coefficient : nullptr);
+    dem::CrushSettings settings = crush_settings(ps);
+    if (ps.loading.constant_strain_rate)
+        settings.plate_velocity_m_per_s *= cell.diameter_m / (ps.loading.reference_diameter_mm * 1e-3);
+    if (options.time_step_safety_override > 0) settings.time_step_safety = options.time_step_safety_override;
+    dem::CrushResult result;
+    if (vtk) {
+        dem::Specimen with_coefficient = base;
+        with_coefficient.coefficient = coefficient;
+        std::filesystem::path dir = ps.output.vtk_dir.empty()
+                                        ? results_path.parent_path() / (results_path.stem().string() + "-vtk")
+                                        : std::filesystem::path(ps.output.vtk_dir);
+        dir /= fmt::format("cell{:03d}", cell.index);
+        std::filesystem::create_directories(dir);
+        settings.vtk_directory = dir.string();
+        settings.vtk_displacement_ratios = {0.0};
+        settings.vtk_at_stop = true;
+        result = dem::crush(with_coefficient, material(ps), props, settings);
+    } else {
+        result = dem::crush(base, material(ps), props, settings);
+    }
+    rec.crushing_force_n = result.peak_force_n;
+    rec.crushing_strength_mpa = result.crushing_strength_mpa;
+    rec.displacement_at_peak_m = result.displacement_at_peak_m;
+    rec.bonds_total = result.bonds_total;
+    rec.bonds_broken_tension = result.bonds_broken_tension;
+    rec.bonds_broken_shear = result.bonds_broken_shear;
+    rec.time_step_s = result.time_step_s;
+    rec.steps = result.steps;
+    rec.failed_by_drop = result.failed_by_drop;
+    if (ps.output.curves) {
+        rec.curve_displacement_m = std::move(result.curve_displacement_m);
+        rec.curve_force_n = std::move(result.curve_force_n);
+    }
+    if (ps.output.breaks) {
+        rec.breaks.reserve(result.breaks.size());
+        for (const auto& b : result.breaks) {
+            BreakRecord br;
+            br.step = b.step;
+            br.time_s = b.time_s;
+            br.plate_displacement_m = settings.plate_velocity_m_per_s * b.time_s;
+            br.x_m = b.x;
+            br.y_m = b.y;
+            br.z_m = b.z;
+            br.tension = b.tension;
+            br.coefficient = b.bond >= 0 && static_cast<std::size_t>(b.bond) < bond_coefficient.size()
+                                 ? bond_coefficient[static_cast<std::size_t>(b.bond)]
+                                 : std::nan("");
+            rec.breaks.push_back(br);
+        }
+    }
+    rec.wall_seconds = seconds_since(start);
+    return rec;
+}
+
+// Field error estimates per cell (its grid point's factor, shared by its sizes). A pass that
+// built no factor keeps what an earlier run recorded.
+void add_field_metrics(std::vector<SweepPointSummary>& summaries, const std::vector<Cell>& cells, const Scene& scene,
+                       const std::vector<SweepPointSummary>& prior) {
+    for (auto& s : summaries) {
+        const auto* sampler =
+            scene.sampler_of_point[static_cast<std::size_t>(cells[static_cast<std::size_t>(s.sweep_point)].grid_point)];
+        if (!sampler) {
+            for (const auto& p : prior)
+                if (p.sweep_point == s.sweep_point)
+                    for (const auto& m : p.metrics)
+                        if (m.name.rfind("field.", 0) == 0 &&
+                            std::none_of(s.metrics.begin(), s.metrics.end(),
+                                         [&](const NamedValue& x) { return x.name == m.name; }))
+                            s.metrics.push_back(m);
+            continue;
+        }
+        const auto& rep = sampler->report();
+        s.metrics.push_back({"field.mean_variance_error", rep.mean_variance_error});
+        s.metrics.push_back({"field.max_pointwise_variance_error", rep.max_pointwise_variance_error});
+        s.metrics.push_back({"field.max_correlation_error", rep.max_correlation_error});
+        s.metrics.push_back({"field.jitter", rep.jitter});
+        s.metrics.push_back({"field.modes", static_cast<double>(rep.modes)});
+        s.metrics.push_back({"field.setup_seconds", rep.setup_seconds});
+    }
+}
+
 // One pass: runs what is missing of each cell below its cap (caps by cell; empty: the study's
 // own number), stores it, and summarises the capped records.
 StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::vector<int>& caps) {
@@ -450,7 +595,7 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     const auto points = sweep_points(study);
     const std::size_t n_sizes = study.specimen.diameters_mm.size();
 
-    // ---- the results store (rank 0) and the list of pending realizations ----
+    // 1. Open the results store (rank 0) and learn what is already in it.
     std::optional<ResultsStore> store;
     std::vector<char> done_bytes;
     // What an earlier run recorded about its numerical error and time: a rerun or resume that
@@ -476,7 +621,8 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     }
     outcome.realizations_resumed = static_cast<int>(done.size());
 
-    // Realization-major order: a run stopped early has every cell about equally advanced.
+    // 2. What is left to run, realization-major: a run stopped early has every cell about
+    //    equally advanced.
     std::vector<Unit> pending;
     int max_r = 0;
     auto cap_of = [&](const Cell& c) {
@@ -496,47 +642,11 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
                                                                  outcome.results_path.string())));
     }
 
-    // ---- the scene: built once per study, not per realization ----
-    std::optional<dem::Packing> packing;
-    std::vector<dem::Specimen> specimens;
-    std::map<std::string, std::unique_ptr<field::GaussianSampler>> samplers;
-    std::vector<const field::GaussianSampler*> sampler_of_point(points.size(), nullptr);
-    if (total > 0) {
-        const auto log = [&](const std::string& line) { if (root) console.detail(line); };
-        // Rank 0 builds (or loads) the cached packing first, so ranks never race on the cache.
-        if (root) packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
-        net.barrier();
-        if (!root) packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
-        if (root)
-            console.info(fmt::format("mother cube: {} balls, solid fraction {:.3f}, coordination {:.2f}",
-                                     packing->x.size(), packing->solid_fraction, packing->coordination_number));
-        for (double d : study.specimen.diameters_mm) {
-            specimens.push_back(dem::carve(*packing, d * 1e-3, study.specimen.bond_gap_ratio));
-            if (root)
-                console.info(fmt::format("particle d = {} mm: {} balls, {} bonds", d,
-                                         specimens.back().ball_count(), specimens.back().bond_count()));
-        }
-        const field::PointSet cube = cube_points(*packing);
-        for (const auto& p : points) {
-            if (!has_field(p.study)) continue;
-            const std::string key = field_key(p.study);
-            auto it = samplers.find(key);
-            if (it == samplers.end()) {
-                std::unique_ptr<field::GaussianSampler> sampler;
-                try {
-                    sampler = field::make_sampler(cube, kernel_spec(p.study), sampler_settings(p.study));
-                } catch (const std::invalid_argument& e) {
-                    throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}",
-                                                 study.source.string(), p.label(), e.what()));
-                }
-                if (root) console.info(fmt::format("field ({}): {}", p.label(), sampler->report().summary()));
-                it = samplers.emplace(key, std::move(sampler)).first;
-            }
-            sampler_of_point[static_cast<std::size_t>(p.index)] = it->second.get();
-        }
-    }
+    // 3. The scene, once per study: the mother cube, the particles, a field factor per kernel
+    //    and SOF.
+    const Scene scene = total > 0 ? build_scene(study, points, net, console) : Scene(points.size());
 
-    // ---- this rank's share: pending[k] for k = rank, rank + size, ... ----
+    // 4. This rank's share (pending[k] for k = rank, rank + size, ...) and its threads.
     std::vector<Unit> mine;
     for (int k = net.rank(); k < total; k += net.size()) mine.push_back(pending[static_cast<std::size_t>(k)]);
 
@@ -554,80 +664,19 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     std::atomic<bool> stop{false};
     std::atomic<int> workers_left{mine.empty() ? 0 : static_cast<int>(threads)};
 
+    // 5. Workers crush; rank 0 stores every record as it arrives (durable before the next),
+    //    other ranks forward theirs.
     const auto work = [&]() {
         while (!stop.load()) {
             const std::size_t k = next.fetch_add(1);
             if (k >= mine.size()) break;
             const Unit u = mine[k];
             const Cell& cell = cells[static_cast<std::size_t>(u.cell)];
-            const auto& ps = points[static_cast<std::size_t>(cell.grid_point)].study;
             std::vector<char> message;
             try {
-                const auto start = Clock::now();
-                RealizationRecord rec;
-                rec.sweep_point = cell.index;
-                rec.realization = u.realization;
-                rec.seed = stream_seed(ps, cell.grid_point);
-                rec.diameter_m = cell.diameter_m;
-                const dem::Specimen& base = specimens[static_cast<std::size_t>(cell.size_index)];
-                std::vector<double> coefficient, bond_coefficient;
-                const bool vtk = ps.output.vtk && u.realization == 0;
-                const auto props = realization_properties(
-                    ps, base, sampler_of_point[static_cast<std::size_t>(cell.grid_point)], rec.seed,
-                    static_cast<std::uint64_t>(u.realization), rec.field, vtk ? &coefficient : nullptr,
-                    ps.output.breaks ? &bond_coefficient : nullptr);
-                dem::CrushSettings settings = crush_settings(ps);
-                if (ps.loading.constant_strain_rate)
-                    settings.plate_velocity_m_per_s *= cell.diameter_m / (ps.loading.reference_diameter_mm * 1e-3);
-                if (options.time_step_safety_override > 0)
-                    settings.time_step_safety = options.time_step_safety_override;
-                dem::CrushResult result;
-                if (vtk) {
-                    dem::Specimen with_coefficient = base;
-                    with_coefficient.coefficient = coefficient;
-                    std::filesystem::path dir = ps.output.vtk_dir.empty()
-                        ? outcome.results_path.parent_path() / (outcome.results_path.stem().string() + "-vtk")
-                        : std::filesystem::path(ps.output.vtk_dir);
-                    dir /= fmt::format("cell{:03d}", cell.index);
-                    std::filesystem::create_directories(dir);
-                    settings.vtk_directory = dir.string();
-                    settings.vtk_displacement_ratios = {0.0};
-                    settings.vtk_at_stop = true;
-                    result = dem::crush(with_coefficient, material(ps), props, settings);
-                } else {
-                    result = dem::crush(base, material(ps), props, settings);
-                }
-                rec.crushing_force_n = result.peak_force_n;
-                rec.crushing_strength_mpa = result.crushing_strength_mpa;
-                rec.displacement_at_peak_m = result.displacement_at_peak_m;
-                rec.bonds_total = result.bonds_total;
-                rec.bonds_broken_tension = result.bonds_broken_tension;
-                rec.bonds_broken_shear = result.bonds_broken_shear;
-                rec.time_step_s = result.time_step_s;
-                rec.steps = result.steps;
-                rec.failed_by_drop = result.failed_by_drop;
-                if (ps.output.curves) {
-                    rec.curve_displacement_m = std::move(result.curve_displacement_m);
-                    rec.curve_force_n = std::move(result.curve_force_n);
-                }
-                if (ps.output.breaks) {
-                    rec.breaks.reserve(result.breaks.size());
-                    for (const auto& b : result.breaks) {
-                        BreakRecord br;
-                        br.step = b.step;
-                        br.time_s = b.time_s;
-                        br.plate_displacement_m = settings.plate_velocity_m_per_s * b.time_s;
-                        br.x_m = b.x;
-                        br.y_m = b.y;
-                        br.z_m = b.z;
-                        br.tension = b.tension;
-                        br.coefficient = b.bond >= 0 && static_cast<std::size_t>(b.bond) < bond_coefficient.size()
-                                             ? bond_coefficient[static_cast<std::size_t>(b.bond)]
-                                             : std::nan("");
-                        rec.breaks.push_back(br);
-                    }
-                }
-                rec.wall_seconds = seconds_since(start);
+                const RealizationRecord rec = crush_realization(
+                    cell, points[static_cast<std::size_t>(cell.grid_point)].study, u.realization, scene, options,
+                    outcome.results_path);
                 message = encode(rec);
             } catch (const std::exception& e) {
                 message = encode_error(fmt::format("realization {} of '{}' failed: {}", u.realization,
@@ -648,7 +697,7 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     if (!mine.empty())
         for (std::int64_t t = 0; t < threads; ++t) pool.emplace_back(work);
 
-    // ---- the coordinator: rank 0 stores, other ranks forward ----
+    // The coordinator.
     int stored = 0;
     std::string first_error;
     const auto handle = [&](const std::vector<char>& message) {
@@ -717,29 +766,10 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     net.barrier();
     outcome.realizations_run = total;
 
+    // 6. Summaries: the fits of each cell, its numerical errors, the run's time.
     if (root) {
         outcome.summaries = summarize(study, store->records(), caps);
-        // Field error estimates per grid point (the factor's, shared by its sizes).
-        for (auto& s : outcome.summaries) {
-            const auto* sampler = sampler_of_point[static_cast<std::size_t>(cells[static_cast<std::size_t>(s.sweep_point)].grid_point)];
-            if (!sampler) {
-                for (const auto& p : prior_summaries)
-                    if (p.sweep_point == s.sweep_point)
-                        for (const auto& m : p.metrics)
-                            if (m.name.rfind("field.", 0) == 0 &&
-                                std::none_of(s.metrics.begin(), s.metrics.end(),
-                                             [&](const NamedValue& x) { return x.name == m.name; }))
-                                s.metrics.push_back(m);
-                continue;
-            }
-            const auto& rep = sampler->report();
-            s.metrics.push_back({"field.mean_variance_error", rep.mean_variance_error});
-            s.metrics.push_back({"field.max_pointwise_variance_error", rep.max_pointwise_variance_error});
-            s.metrics.push_back({"field.max_correlation_error", rep.max_correlation_error});
-            s.metrics.push_back({"field.jitter", rep.jitter});
-            s.metrics.push_back({"field.modes", static_cast<double>(rep.modes)});
-            s.metrics.push_back({"field.setup_seconds", rep.setup_seconds});
-        }
+        add_field_metrics(outcome.summaries, cells, scene, prior_summaries);
         outcome.wall_seconds = seconds_since(t0);
         // The total over every invocation that worked on this file (a resumed run adds its own
         // time); run.wall_seconds is this invocation's.

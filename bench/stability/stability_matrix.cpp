@@ -31,6 +31,9 @@
 using namespace rftdem;
 namespace fs = std::filesystem;
 
+// The case table names only the fields a case needs; the rest keep their defaults.
+#pragma GCC diagnostic ignored "-Wmissing-field-initializers"
+
 namespace {
 
 // failure: a real failure (docs/model.md 5); no_failure: the crush ends at the displacement
@@ -48,6 +51,8 @@ struct Case {
     std::function<std::string(const struct Outcome&)> check;
     bool needs_homogeneous = false;  // the check compares with the cov_0 case's strength
     double diameter_mm = 1.0;
+    // A change relative to the calibrated set (x100 a modulus, say), applied after parsing.
+    std::function<void(uq::Study&)> scale;
 };
 
 struct Outcome {
@@ -88,6 +93,7 @@ Outcome run_case(const Case& c, double safety_override, const std::function<void
     const auto start = std::chrono::steady_clock::now();
     try {
         uq::Study study = make_study(c);
+        if (c.scale) c.scale(study);
         if (edit) edit(study);
         fs::remove(study.output_path());
         uq::RunOptions options;
@@ -165,16 +171,17 @@ std::vector<Case> cases() {
         {"sof_5e-5", "[field]\nsof_m = 5e-5\n", Expect::failure, 0, "SOF below the ball spacing: a real failure", {}},
         {"sof_5e-3", "[field]\nsof_m = 5e-3\n", Expect::failure, 0, "SOF above the particle: a real failure", {}},
         {"sof_0.05", "[field]\nsof_m = 0.05\n", Expect::failure, 0, "SOF 50 d: a real failure", {}},
-        {"bond_modulus_x0.01", "[bond]\nmodulus_pa = 2.2870810072612863e+07\n", Expect::no_failure, 0,
+        {"bond_modulus_x0.01", "", Expect::no_failure, 0,
          "soft bonds carry 1/100 of the load at the same strain: no bond reaches its strength by 30 % of d, "
          "so no failure and no strength; a longer step (K falls, by at most 100)",
          [](const Outcome& o) {
              return ratio_within(o.first_time_step_s / o.reference_time_step_s, 1.0, 10.0, "dt / dt_base");
-         }},
-        {"bond_modulus_x100", "[bond]\nmodulus_pa = 2.2870810072612863e+11\n", Expect::failure, 0,
-         "stiff bonds: a real failure, dt / dt_base in [0.1, 1/3]", stiffer_by_100},
-        {"ball_modulus_x100", "[contact]\nmodulus_pa = 6.534517163603675e+11\n", Expect::failure, 0,
-         "stiff balls: a real failure, dt / dt_base in [0.1, 1/3]", stiffer_by_100},
+         },
+         false, 1.0, [](uq::Study& s) { s.bond.modulus_pa *= 0.01; }},
+        {"bond_modulus_x100", "", Expect::failure, 0, "stiff bonds: a real failure, dt / dt_base in [0.1, 1/3]",
+         stiffer_by_100, false, 1.0, [](uq::Study& s) { s.bond.modulus_pa *= 100; }},
+        {"ball_modulus_x100", "", Expect::failure, 0, "stiff balls: a real failure, dt / dt_base in [0.1, 1/3]",
+         stiffer_by_100, false, 1.0, [](uq::Study& s) { s.contact.modulus_pa *= 100; }},
         {"stiffness_ratio_0.1", "[contact]\nstiffness_ratio = 0.1\n[bond]\nstiffness_ratio = 0.1\n", Expect::failure,
          0, "shear springs 10 x the normal: a real failure, a shorter step",
          [](const Outcome& o) {
@@ -185,10 +192,10 @@ std::vector<Case> cases() {
          [](const Outcome& o) {
              return ratio_within(o.first_time_step_s / o.reference_time_step_s, 1.0, 10.0, "dt / dt_base");
          }},
-        {"velocity_x0.1", "[loading]\nplate_velocity_m_per_s = 0.03615111938406244\n", Expect::failure, 0,
-         "slow plate: a real failure, the base's step", same_step},
-        {"velocity_x10", "[loading]\nplate_velocity_m_per_s = 3.615111938406244\n", Expect::failure, 0,
-         "fast plate: a real failure, the base's step", same_step},
+        {"velocity_x0.1", "", Expect::failure, 0, "slow plate: a real failure, the base's step", same_step, false,
+         1.0, [](uq::Study& s) { s.loading.plate_velocity_m_per_s *= 0.1; }},
+        {"velocity_x10", "", Expect::failure, 0, "fast plate: a real failure, the base's step", same_step, false,
+         1.0, [](uq::Study& s) { s.loading.plate_velocity_m_per_s *= 10; }},
         {"friction_beyond_bound",
          "[bond]\nfriction_angle_deg = 70.0\n[field]\ncov = 1.0\nproperties = [\"tensile_strength\", \"cohesion\", "
          "\"friction_angle\"]\n",
