@@ -89,8 +89,9 @@ def read_results(path):
             import tomllib
             study = tomllib.loads(text(f["study_text"][()]))
             s, fl = study.get("study", {}), study.get("field", {})
-            STUDY_TITLE = (f"study '{s.get('name', '?')}': COV {fl.get('cov', '?')}, "
-                           f"SOF {fl.get('sof_m', '?')} m")
+            sof = fl.get("sof_m", math.nan)
+            sof_text = "/".join(f"{v:.3g}" for v in sof) if isinstance(sof, list) else f"{sof:.3g}"
+            STUDY_TITLE = (f"study '{s.get('name', '?')}': COV {fl.get('cov', math.nan):.3g}, SOF {sof_text} m")
         except Exception:  # an older Python or an odd text: the generic title
             pass
         points = {}
@@ -279,7 +280,7 @@ def plot_weibull(points, out, written):
         ax.set_xlabel("ln σ  (σ in MPa)")
         ax.set_ylabel("ln(ln(1/$P_s$))")
         ax.set_title(group_title(key), fontsize=9)
-        legend(ax, fontsize=7)
+        legend(ax, fontsize=6, loc="lower right")
     save(fig, out, "weibull_plot.png", written)
 
 
