@@ -294,6 +294,45 @@ std::string dataset_name(const std::string& name) {
 }
 
 // Columns of named values: union of the names over all rows, NaN where a row lacks one.
+// Units and descriptions of the coordinates and metrics rftdem writes; a sweep coordinate
+// named after a study key takes the key's unit (from its name's suffix) and the key itself.
+std::pair<std::string, std::string> unit_and_description(const std::string& name, const char* fallback) {
+    static const std::map<std::string, std::pair<std::string, std::string>> known{
+        {"diameter_mm", {"mm", "particle diameter d"}},
+        {"field.cov", {"1", "coefficient of variation of the random field (sweep coordinate)"}},
+        {"field.sof_m", {"m", "scale of fluctuation of the random field (sweep coordinate)"}},
+        {"dem.mean_wall_seconds", {"s", "mean wall time of a crush"}},
+        {"dem.mean_steps", {"1", "mean DEM steps of a crush"}},
+        {"dem.min_time_step_s", {"s", "smallest DEM time step used"}},
+        {"dem.unfailed_crushes", {"1", "crushes without a real failure (left out of the fits)"}},
+        {"field.mean_weak_fraction", {"1", "mean fraction of balls with coefficient <= 1"}},
+        {"field.min_coefficient", {"1", "smallest ball coefficient over the realizations"}},
+        {"field.max_coefficient", {"1", "largest ball coefficient over the realizations"}},
+        {"field.bounded_friction_bonds", {"1", "bonds whose friction angle was capped, summed over the realizations"}},
+        {"field.mean_variance_error", {"1", "field factor: mean relative variance error over the points"}},
+        {"field.max_pointwise_variance_error", {"1", "field factor: worst relative variance error at a point"}},
+        {"field.max_correlation_error", {"1", "field factor: worst absolute correlation error"}},
+        {"field.jitter", {"1", "field factor: diagonal added to the Cholesky factorisation"}},
+        {"field.modes", {"1", "field factor: Karhunen-Loeve modes kept"}},
+        {"field.setup_seconds", {"s", "field factor: set-up wall time"}},
+        {"mc.stop_rule", {"1", "sequential Monte Carlo: 1 targets met, 2 largest N reached, 0 nothing to grow"}},
+        {"mc.checkpoint_realizations", {"1", "sequential Monte Carlo: the checkpoint N the cell stopped at"}},
+    };
+    if (auto it = known.find(name); it != known.end()) return it->second;
+    auto ends = [&](const char* suffix) {
+        const std::string s(suffix);
+        return name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
+    };
+    const std::string what = std::string(fallback) + " " + name;
+    if (ends("_m")) return {"m", what};
+    if (ends("_mm")) return {"mm", what};
+    if (ends("_pa")) return {"Pa", what};
+    if (ends("_m_per_s")) return {"m/s", what};
+    if (ends("_s") || ends("_seconds")) return {"s", what};
+    if (ends("_deg")) return {"deg", what};
+    return {"1", what};
+}
+
 void write_named_columns(const H5::Group& group, const std::vector<std::vector<NamedValue>>& rows,
                          const char* description) {
     std::map<std::string, std::vector<double>> columns;
@@ -305,7 +344,8 @@ void write_named_columns(const H5::Group& group, const std::vector<std::vector<N
         }
     }
     for (const auto& [name, values] : columns) {
-        write_column(group, name, values, "", description);
+        const auto [unit, text] = unit_and_description(name, description);
+        write_column(group, name, values, unit.c_str(), text.c_str());
     }
 }
 

@@ -82,7 +82,9 @@
 //     coordinates/<name>                             float64, one per row, NaN where the row
 //                                                    lacks the coordinate (e.g. field.cov,
 //                                                    field.sof_m, diameter_mm)
-//     metrics/<name>                                 float64, likewise (e.g. error estimates)
+//     metrics/<name>                                 float64, likewise (e.g. error estimates);
+//                                                    every coordinate and metric has its unit
+//                                                    and a description
 //
 // In h5py: f["realizations/crushing_strength_mpa"][:], f["study_text"].asstr()[()].
 #pragma once

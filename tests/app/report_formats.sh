@@ -23,6 +23,21 @@ set -e
 "$BIN" report six.h5 > report.txt
 grep -q "crack record" report.txt || { echo "report prints no crack record"; cat report.txt; exit 1; }
 "$PY" "$SRC/check_report.py" report.json cells.csv realizations.csv breaks.csv
+# Every summary coordinate and metric says its unit and what it is.
+"$PY" - <<'PY'
+import h5py
+with h5py.File("six.h5", "r") as f:
+    n = 0
+    for group in ("summary/coordinates", "summary/metrics"):
+        for name, d in f[group].items():
+            unit, text = d.attrs["unit"], d.attrs["description"]
+            unit = unit.decode() if isinstance(unit, bytes) else unit
+            assert unit and text, f"{group}/{name}: unit {unit!r}, description {text!r}"
+            n += 1
+    assert f["summary/metrics/dem.mean_wall_seconds"].attrs["unit"] in ("s", b"s")
+    assert f["summary/coordinates/diameter_mm"].attrs["unit"] in ("mm", b"mm")
+    print(f"{n} summary columns, each with a unit and a description")
+PY
 # A bad override is an input error: exit 2, the assignment named, nothing run.
 set +e
 "$BIN" run tiny.toml --set field.cov=-1 -o never.h5 > bad.txt 2>&1
