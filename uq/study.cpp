@@ -451,8 +451,6 @@ std::string format_value(const Value& v) {
 struct Context {
     std::string file;
     std::string where(const toml::source_region& src) const {
-        // A key from the command line is located by its assignment.
-        if (src.path && src.path->rfind("--set ", 0) == 0) return *src.path;
         if (src.begin.line > 0) return fmt::format("{}:{}", file, src.begin.line);
         return file;
     }
