@@ -44,6 +44,8 @@ int run_command(const Options& opt) {
     std::fputs(uq::summary_table(outcome.summaries).c_str(), stdout);
     std::fputs("\n", stdout);
     std::fputs(uq::error_table(outcome.summaries).c_str(), stdout);
+    if (const std::string cv = uq::control_variate_table(outcome.summaries); !cv.empty())
+        std::fputs(("\n" + cv).c_str(), stdout);
     std::fprintf(stdout, "\n%d realization(s) run, %d resumed, %.1f s; results in %s\n",
                  outcome.realizations_run, outcome.realizations_resumed, outcome.wall_seconds,
                  outcome.results_path.string().c_str());
@@ -268,7 +270,8 @@ int report_command(const Options& opt) {
         throw UsageError(fmt::format("{}: the stored study text does not parse with this rftdem ({}): {}",
                                      opt.study_path, file.rftdem_version, e.what()));
     }
-    const auto summaries = file.summaries.empty() ? uq::summarize(study, file.records) : file.summaries;
+    const auto summaries =
+        file.summaries.empty() ? uq::summarize(study, file.records, {}, file.field_draws) : file.summaries;
     if (opt.format != "text") {
         uq::ReportInput in{opt.study_path, study.study.name, file.rftdem_version, &summaries, &file.records,
                            &file.study_metrics};
@@ -284,6 +287,7 @@ int report_command(const Options& opt) {
     std::fputs(uq::summary_table(summaries).c_str(), stdout);
     std::fputs("\n", stdout);
     std::fputs(uq::error_table(summaries).c_str(), stdout);
+    if (const std::string cv = uq::control_variate_table(summaries); !cv.empty()) std::fputs(("\n" + cv).c_str(), stdout);
     if (const std::string cracks = uq::crack_table(file.records, summaries); !cracks.empty()) {
         std::fputs("\n", stdout);
         std::fputs(cracks.c_str(), stdout);

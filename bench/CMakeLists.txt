@@ -2,3 +2,4 @@
 add_subdirectory(dem)
 add_subdirectory(field)
 add_subdirectory(stability)
+add_subdirectory(uq)

@@ -12,6 +12,7 @@ add_library(uq
   transport_mpi.cpp
   field_export.cpp
   report_format.cpp
+  control_variate.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -83,4 +83,27 @@ const FieldColumns<BreakRecord>& break_columns() {
     return columns;
 }
 
+const FieldColumns<FieldDrawRecord>& field_draw_columns() {
+    using D = FieldDrawRecord;
+    static const FieldColumns<D> columns{
+        {
+            {"sweep_point", "1", "index of the sweep point (the cell)", [](D& d) -> int& { return d.sweep_point; }},
+            {"realization", "1", "index of the realization whose field was drawn",
+             [](D& d) -> int& { return d.realization; }},
+        },
+        {},
+        {},
+        {
+            {"mean", "1", "mean ball coefficient of the particle", [](D& d) -> double& { return d.mean; }},
+            {"min", "1", "smallest ball coefficient of the particle", [](D& d) -> double& { return d.min; }},
+            {"low_mean", "1", "mean coefficient of the particle's weakest 5 % of balls",
+             [](D& d) -> double& { return d.low_mean; }},
+            {"cap_mean", "1", "mean coefficient of the balls with |z| >= d/4 (the caps under the plates)",
+             [](D& d) -> double& { return d.cap_mean; }},
+        },
+        {},
+    };
+    return columns;
+}
+
 }  // namespace rftdem::uq

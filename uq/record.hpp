@@ -51,6 +51,16 @@ struct RealizationRecord {
     std::vector<BreakRecord> breaks;
 };
 
+// One field draw of one cell for the control-variate estimator (uq/control_variate.hpp): the
+// cheap statistics of the particle's field in realization `realization`, with no crush. A
+// crushed realization has its draw too (the same stream gives the same field).
+struct FieldDrawRecord {
+    int sweep_point = 0;
+    int realization = 0;
+    double mean = 1, min = 1, low_mean = 1, cap_mean = 1;  // see control_statistic_names()
+    std::vector<double> statistics() const { return {mean, min, low_mean, cap_mean}; }
+};
+
 // The record's scalar fields, listed once: their names (the HDF5 column names and the keys of
 // the machine-readable reports), units, descriptions and access. The results store, the MPI
 // codec and the reports all go through these lists, so a field added here reaches all of
@@ -87,6 +97,7 @@ struct FieldColumns {
 // apart), and those of BreakRecord.
 const FieldColumns<RealizationRecord>& realization_columns();
 const FieldColumns<BreakRecord>& break_columns();
+const FieldColumns<FieldDrawRecord>& field_draw_columns();
 
 // A named number: a sweep coordinate ("field.cov" = 0.3) or a metric ("kl.variance_error").
 struct NamedValue {

@@ -1,5 +1,6 @@
 // The only translation unit that sees HDF5 (DESIGN.md: heavy headers confined to one .cpp).
 #include "uq/results_store.hpp"
+#include "uq/control_variate.hpp"
 
 #include "uq/study.hpp"
 
@@ -319,6 +320,8 @@ std::pair<std::string, std::string> unit_and_description(const std::string& name
         {"mc.checkpoint_realizations", {"1", "sequential Monte Carlo: the checkpoint N the cell stopped at"}},
     };
     if (auto it = known.find(name); it != known.end()) return it->second;
+    for (const auto& d : control_variate_metric_docs())
+        if (dataset_name(d.name) == name || d.name == name) return {d.unit, d.description};
     auto ends = [&](const char* suffix) {
         const std::string s(suffix);
         return name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
@@ -572,6 +575,11 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
     if (!contents.summaries.empty() || !contents.study_metrics.empty()) {
         write_summary(file.createGroup("summary"), contents.summaries, contents.study_metrics);
     }
+    if (!contents.field_draws.empty()) {
+        const H5::Group group = file.createGroup("field_draws");
+        write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(contents.field_draws.size()));
+        field_draw_columns().for_each([&](const auto& c) { write_field_column(group, contents.field_draws, c); });
+    }
     file.close();
 }
 
@@ -594,6 +602,13 @@ ResultsFile read_file(const std::filesystem::path& path) {
     contents.records = read_realizations(file.openGroup("realizations"));
     if (file.nameExists("summary")) {
         contents.summaries = read_summary(file.openGroup("summary"), contents.study_metrics);
+    }
+    if (file.nameExists("field_draws")) {
+        const H5::Group group = file.openGroup("field_draws");
+        const auto count = read_scalar_attribute<std::int64_t>(group, "count");
+        if (count < 0) throw std::runtime_error("negative field draw count");
+        contents.field_draws.resize(static_cast<std::size_t>(count));
+        field_draw_columns().for_each([&](const auto& c) { read_field_column(group, contents.field_draws, c); });
     }
     file.close();
     return contents;
@@ -811,6 +826,32 @@ void ResultsStore::append(const RealizationRecord& record) {
         impl_->contents.study_metrics = std::move(saved_metrics);
         throw;
     }
+}
+
+void ResultsStore::append_field_draws(const std::vector<FieldDrawRecord>& draws) {
+    if (draws.empty()) return;
+    std::lock_guard hdf5_lock(hdf5_mutex());
+    std::lock_guard lock(impl_->mutex);
+    auto& all = impl_->contents.field_draws;
+    const auto key = [](const FieldDrawRecord& d) { return std::pair{d.sweep_point, d.realization}; };
+    auto merged = all;
+    merged.insert(merged.end(), draws.begin(), draws.end());
+    std::stable_sort(merged.begin(), merged.end(), [&](const auto& a, const auto& b) { return key(a) < key(b); });
+    if (std::adjacent_find(merged.begin(), merged.end(), [&](const auto& a, const auto& b) { return key(a) == key(b); }) !=
+        merged.end())
+        throw std::invalid_argument("ResultsStore::append_field_draws: a (sweep point, realization) is already stored");
+    std::swap(all, merged);
+    try {
+        impl_->commit();
+    } catch (...) {
+        std::swap(all, merged);
+        throw;
+    }
+}
+
+std::vector<FieldDrawRecord> ResultsStore::field_draws() const {
+    std::lock_guard lock(impl_->mutex);
+    return impl_->contents.field_draws;
 }
 
 std::vector<RealizationRecord> ResultsStore::records() const {

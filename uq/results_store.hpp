@@ -53,6 +53,12 @@
 //     break_tension                                  uint8   1 = tension, 0 = shear
 //     break_coefficient                              float64 1, the bond's field coefficient
 //                                                    (files without break_offsets: no breaks)
+//   /field_draws/           present when the study's estimator is control_variate: one row per
+//                           field draw of a cell (no crush), sorted by (sweep_point,
+//                           realization); attribute count (int64)
+//     sweep_point, realization                       int32
+//     mean, min, low_mean, cap_mean                  float64 1  statistics of the particle's
+//                                                    ball coefficients (uq/control_variate.hpp)
 //   /summary/               present once write_summaries() was called and no realization was
 //                           appended since; one row per sweep point; attribute count (int64);
 //                           study-level metrics as float64 attributes named after them
@@ -108,6 +114,7 @@ struct ResultsFile {
     std::vector<RealizationRecord> records;    // sorted by (sweep_point, realization)
     std::vector<SweepPointSummary> summaries;  // empty if none were written since the last append
     std::vector<NamedValue> study_metrics;
+    std::vector<FieldDrawRecord> field_draws;  // sorted by (sweep_point, realization)
 };
 
 // Not copyable; movable. All member functions may be called from several threads (they are
@@ -148,6 +155,12 @@ class ResultsStore {
 
     // Sorted by (sweep_point, realization).
     std::vector<RealizationRecord> records() const;
+
+    // Adds field draws (the control variate's cheap statistics) in one durable write. They do
+    // not discard the summaries. Throws std::invalid_argument for a (sweep_point, realization)
+    // already stored, std::runtime_error if the file cannot be written (nothing is added).
+    void append_field_draws(const std::vector<FieldDrawRecord>& draws);
+    std::vector<FieldDrawRecord> field_draws() const;  // sorted by (sweep_point, realization)
 
     // Replaces the per-sweep-point summaries (and study-level metrics, stored as attributes of
     // /summary) and makes them durable. Names may not be empty; '/' in a name becomes '_'.

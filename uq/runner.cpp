@@ -20,6 +20,7 @@
 #include "dem/packing.hpp"
 #include "dem/specimen.hpp"
 #include "field/sampler.hpp"
+#include "uq/control_variate.hpp"
 #include "uq/results_store.hpp"
 #include "uq/scene.hpp"
 #include "uq/size_effect.hpp"
@@ -182,7 +183,8 @@ std::vector<Cell> study_cells(const Study& study) {
 
 std::vector<SweepPointSummary> summarize(const Study& study,
                                          const std::vector<RealizationRecord>& records,
-                                         const std::vector<int>& caps) {
+                                         const std::vector<int>& caps,
+                                         const std::vector<FieldDrawRecord>& draws) {
     const auto cells = study_cells(study);
     const auto points = sweep_points(study);
     std::vector<SweepPointSummary> out;
@@ -235,6 +237,39 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 // a Weibull modulus is undefined.
                 s.lsq.characteristic_strength = mean;
                 s.mle.characteristic_strength = mean;
+            }
+        }
+        const Study& ps = points[static_cast<std::size_t>(c.grid_point)].study;
+        if (ps.monte_carlo.estimator == "control_variate" && has_field(ps) && v.size() >= 3) {
+            // docs/model.md 5.3: the crushed realizations' strengths against their field
+            // statistics, and the cell's draws.
+            std::map<int, std::vector<double>> stats_of;
+            std::vector<std::vector<double>> all;
+            for (const auto& d : draws) {
+                if (d.sweep_point != c.index || d.realization >= ps.monte_carlo.field_draws) continue;
+                stats_of[d.realization] = d.statistics();
+                all.push_back(d.statistics());
+            }
+            std::vector<double> y;
+            std::vector<std::vector<double>> x;
+            for (const auto* r : by_cell[c.index]) {
+                auto it = stats_of.find(r->realization);
+                if (!r->failed_by_drop || it == stats_of.end()) continue;
+                y.push_back(r->crushing_strength_mpa);
+                x.push_back(it->second);
+            }
+            if (y.size() >= 3) {
+                ControlVariateSettings cv;
+                for (const auto& name : ps.monte_carlo.controls) {
+                    const auto& names = control_statistic_names();
+                    cv.controls.push_back(static_cast<int>(std::find(names.begin(), names.end(), name) - names.begin()));
+                }
+                cv.min_r_squared = ps.monte_carlo.control_min_r2;
+                cv.resamples = static_cast<int>(ps.monte_carlo.bootstrap_resamples);
+                cv.confidence = ps.monte_carlo.confidence;
+                cv.seed = study.study.seed + 7919 * static_cast<std::uint64_t>(c.index + 1);
+                const auto fit = fit_control_variate(y, x, all, cv);
+                for (auto& m : control_variate_metrics(fit)) s.metrics.push_back(std::move(m));
             }
         }
         if (!by_cell[c.index].empty()) {
@@ -359,6 +394,40 @@ std::vector<std::string> cells_without_fit(const Study& study, const std::vector
     return out;
 }
 
+std::string control_variate_table(const std::vector<SweepPointSummary>& summaries) {
+    auto num = [](double v, const char* f = "{:.2f}") {
+        return std::isfinite(v) ? fmt::format(fmt::runtime(f), v) : std::string("-");
+    };
+    auto with_ci = [&](double v, const ConfidenceInterval& iv) {
+        return fmt::format("{} [{}, {}]", num(v), num(iv.lower), num(iv.upper));
+    };
+    std::size_t w = 10;
+    bool any = false;
+    for (const auto& s : summaries) {
+        w = std::max(w, s.label.size());
+        any = any || control_variate_from_metrics(s.metrics).has_value();
+    }
+    if (!any) return "";
+    std::string out = fmt::format("{:<{}}  {:>22}  {:>4}  {:>6}  {:>6}  {:>22}  {:>18}  {:>22}  {:>18}  {:>12}\n",
+                                  "control variate", w, "estimator", "N", "draws", "adj R2", "sigma_c cv [CI] MPa",
+                                  "m cv [CI]", "sigma_c moments [CI]", "m moments [CI]", "worth s / m");
+    for (const auto& s : summaries) {
+        const auto cv = control_variate_from_metrics(s.metrics);
+        if (!cv) continue;
+        const std::string estimator = cv->used ? "control variate" : "plain (" + cv->reason + ")";
+        out += fmt::format("{:<{}}  {:>22}  {:>4}  {:>6}  {:>6}  {:>22}  {:>18}  {:>22}  {:>18}  {:>12}\n", s.label, w,
+                           estimator, cv->crushes, cv->draws, num(cv->adjusted_r_squared),
+                           with_ci(cv->controlled.characteristic_strength, cv->controlled.characteristic_strength_interval),
+                           with_ci(cv->controlled.weibull_modulus, cv->controlled.weibull_modulus_interval),
+                           with_ci(cv->plain.characteristic_strength, cv->plain.characteristic_strength_interval),
+                           with_ci(cv->plain.weibull_modulus, cv->plain.weibull_modulus_interval),
+                           num(cv->strength_equivalent_crushes, "{:.1f}") + " / " +
+                               num(cv->modulus_equivalent_crushes, "{:.1f}"));
+    }
+    return out + "(moments: sigma_c and m from the mean and sd of ln(sigma); worth: plain crushes one controlled crush "
+                 "is worth, (plain width / cv width)^2)\n";
+}
+
 std::string error_table(const std::vector<SweepPointSummary>& summaries) {
     auto metric = [](const SweepPointSummary& s, const std::string& name) {
         for (const auto& m : s.metrics)
@@ -392,8 +461,9 @@ namespace {
 
 // Whether a results file's stored study text describes runs of `study` (text `text`): an
 // earlier rftdem's text without keys added since (at their defaults) is the same study, and
-// so is the same study with fewer realizations or other sequential targets (realization k is
-// the same crush whatever their number: its stream is (seed, k)), which this run then extends.
+// so is the same study with fewer realizations, other sequential targets or another estimator
+// (realization k is the same crush whatever their number: its stream is (seed, k)), which this
+// run then extends.
 // A fixed-N study that would keep fewer realizations than the file holds is not the same.
 bool same_runs(const std::string& stored, const Study& study, const std::string& text) {
     try {
@@ -407,6 +477,11 @@ bool same_runs(const std::string& stored, const Study& study, const std::string&
         o.max_realizations = n.max_realizations;
         o.target_strength_half_width = n.target_strength_half_width;
         o.target_modulus_half_width = n.target_modulus_half_width;
+        // The estimator reads the same crushes (and adds field draws, which cost no crush).
+        o.estimator = n.estimator;
+        o.field_draws = n.field_draws;
+        o.controls = n.controls;
+        o.control_min_r2 = n.control_min_r2;
         return to_toml(old) == text;
     } catch (const std::exception&) {
         return false;  // unparsable: the store's own refusal says why
@@ -543,6 +618,70 @@ RealizationRecord crush_realization(const Cell& cell, const Study& ps, int reali
     return rec;
 }
 
+// The control variate's field draws still missing (docs/model.md 5.3): (grid point,
+// realization) for realizations [0, field_draws) of each grid point whose study asks for them
+// and has a field, where some size of that grid point lacks the draw.
+std::vector<std::pair<int, int>> missing_draws(const std::vector<Cell>& cells, const std::vector<SweepPoint>& points,
+                                               const std::set<std::pair<int, int>>& have) {
+    std::set<std::pair<int, int>> out;
+    for (const auto& c : cells) {
+        const Study& ps = points[static_cast<std::size_t>(c.grid_point)].study;
+        if (ps.monte_carlo.estimator != "control_variate" || !has_field(ps)) continue;
+        for (int i = 0; i < ps.monte_carlo.field_draws; ++i)
+            if (!have.count({c.index, i})) out.insert({c.grid_point, i});
+    }
+    return {out.begin(), out.end()};
+}
+
+// Draws the fields of `todo` (one cube draw serves every size of its grid point) and returns
+// each size's statistics, in `threads` threads. Deterministic: a draw depends only on its
+// stream, whatever thread computes it.
+std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<Cell>& cells,
+                                         const std::vector<SweepPoint>& points, const Scene& scene,
+                                         const std::vector<std::pair<int, int>>& todo,
+                                         const std::set<std::pair<int, int>>& have, std::int64_t threads) {
+    const std::size_t n_sizes = study.specimen.diameters_mm.size();
+    std::vector<std::vector<FieldDrawRecord>> per_thread(static_cast<std::size_t>(threads));
+    std::atomic<std::size_t> next{0};
+    std::atomic<bool> failed{false};
+    std::string error;
+    std::mutex error_mutex;
+    auto work = [&](std::size_t t) {
+        std::vector<double> normal, cube, balls;
+        try {
+            for (std::size_t k; !failed.load() && (k = next.fetch_add(1)) < todo.size();) {
+                const auto [g, i] = todo[k];
+                const Study& ps = points[static_cast<std::size_t>(g)].study;
+                const auto* sampler = scene.sampler_of_point[static_cast<std::size_t>(g)];
+                if (!sampler) continue;
+                cube_coefficients(ps, *sampler, stream_seed(ps, g), static_cast<std::uint64_t>(i), summary_stream(ps),
+                                  normal, cube);
+                for (std::size_t sz = 0; sz < n_sizes; ++sz) {
+                    const Cell& c = cells[static_cast<std::size_t>(g) * n_sizes + sz];
+                    if (have.count({c.index, i})) continue;
+                    const dem::Specimen& sp = scene.specimens[sz];
+                    balls.resize(sp.ball_count());
+                    for (std::size_t b = 0; b < balls.size(); ++b)
+                        balls[b] = cube[static_cast<std::size_t>(sp.mother_index[b])];
+                    const auto st = control_statistics(balls, sp.z, c.diameter_m);
+                    per_thread[t].push_back({c.index, i, st[0], st[1], st[2], st[3]});
+                }
+            }
+        } catch (const std::exception& e) {
+            std::lock_guard lock(error_mutex);
+            if (error.empty()) error = e.what();
+            failed.store(true);
+        }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t t = 0; t < per_thread.size(); ++t) pool.emplace_back(work, t);
+    for (auto& t : pool) t.join();
+    if (!error.empty()) throw std::runtime_error("field draws for the control variate failed: " + error);
+    std::vector<FieldDrawRecord> out;
+    for (auto& v : per_thread) out.insert(out.end(), v.begin(), v.end());
+    return out;
+}
+
 // Field error estimates per cell (its grid point's factor, shared by its sizes). A pass that
 // built no factor keeps what an earlier run recorded.
 void add_field_metrics(std::vector<SweepPointSummary>& summaries, const std::vector<Cell>& cells, const Scene& scene,
@@ -602,6 +741,8 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     // does not rebuild a field factor keeps these instead of losing them.
     std::vector<SweepPointSummary> prior_summaries;
     std::vector<NamedValue> prior_metrics;
+    std::set<std::pair<int, int>> drawn;           // (cell, realization) with a field draw
+    std::vector<std::pair<int, int>> draws_to_do;  // (grid point, realization), rank 0
     if (root) {
         store.emplace(ResultsStore::open(outcome.results_path, study_text, options.version,
                                          [&](const std::string& stored) { return same_runs(stored, study, study_text); }));
@@ -611,7 +752,15 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
             put(done_bytes, r.sweep_point);
             put(done_bytes, r.realization);
         }
+        for (const auto& d : store->field_draws()) drawn.insert({d.sweep_point, d.realization});
+        draws_to_do = missing_draws(cells, points, drawn);
     }
+    // Whether rank 0 has field draws to make (every rank builds the scene with it).
+    std::vector<char> draw_flag;
+    if (root) put<int>(draw_flag, draws_to_do.empty() ? 0 : 1);
+    net.broadcast(draw_flag);
+    std::size_t flag_pos = 0;
+    const bool need_draws = take<int>(draw_flag, flag_pos) == 1;
     net.broadcast(done_bytes);
     std::set<std::pair<int, int>> done;
     for (std::size_t pos = 0; pos < done_bytes.size();) {
@@ -644,7 +793,7 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
 
     // 3. The scene, once per study: the mother cube, the particles, a field factor per kernel
     //    and SOF.
-    const Scene scene = total > 0 ? build_scene(study, points, net, console) : Scene(points.size());
+    const Scene scene = total > 0 || need_draws ? build_scene(study, points, net, console) : Scene(points.size());
 
     // 4. This rank's share (pending[k] for k = rank, rank + size, ...) and its threads.
     std::vector<Unit> mine;
@@ -655,6 +804,7 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
         const int hw = std::max(1u, std::thread::hardware_concurrency());
         threads = net.size() > 1 ? 1 : hw;
     }
+    const std::int64_t draw_threads = threads;
     threads = std::max<std::int64_t>(1, std::min<std::int64_t>(threads, static_cast<std::int64_t>(mine.size())));
 
     std::mutex queue_mutex;
@@ -763,12 +913,22 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
         throw std::runtime_error(first_error + fmt::format("; {} finished realization(s) are kept in {}",
                                                            store->size(), outcome.results_path.string()));
     }
-    net.barrier();
     outcome.realizations_run = total;
+
+    // 5b. The control variate's field draws: rank 0, after the crushes (cheap: a field draw
+    //     each, no crush), stored in one write.
+    if (root && !draws_to_do.empty()) {
+        const auto td = Clock::now();
+        const auto new_draws = draw_fields(study, cells, points, scene, draws_to_do, drawn, draw_threads);
+        store->append_field_draws(new_draws);
+        console.info(fmt::format("field draws for the control variate: {} statistics rows in {:.1f} s", new_draws.size(),
+                                 seconds_since(td)));
+    }
+    net.barrier();
 
     // 6. Summaries: the fits of each cell, its numerical errors, the run's time.
     if (root) {
-        outcome.summaries = summarize(study, store->records(), caps);
+        outcome.summaries = summarize(study, store->records(), caps, store->field_draws());
         add_field_metrics(outcome.summaries, cells, scene, prior_summaries);
         outcome.wall_seconds = seconds_since(t0);
         // The total over every invocation that worked on this file (a resumed run adds its own
@@ -794,8 +954,13 @@ bool meets_targets(const MonteCarloSection& mc, const SweepPointSummary& s) {
     auto relative = [](const ConfidenceInterval& iv, double value) {
         return std::isfinite(iv.lower) && std::isfinite(iv.upper) && value > 0 ? 0.5 * iv.width() / value : kNaN;
     };
-    const double ws = relative(s.intervals.lsq_characteristic_strength, s.lsq.characteristic_strength);
-    const double wm = relative(s.intervals.lsq_weibull_modulus, s.lsq.weibull_modulus);
+    double ws = relative(s.intervals.lsq_characteristic_strength, s.lsq.characteristic_strength);
+    double wm = relative(s.intervals.lsq_weibull_modulus, s.lsq.weibull_modulus);
+    // With the control variate in use, its intervals are the cell's (docs/model.md 5.3).
+    if (const auto cv = control_variate_from_metrics(s.metrics); cv && cv->used) {
+        ws = relative(cv->controlled.characteristic_strength_interval, cv->controlled.characteristic_strength);
+        wm = relative(cv->controlled.weibull_modulus_interval, cv->controlled.weibull_modulus);
+    }
     const bool strength_ok = mc.target_strength_half_width <= 0 || ws <= mc.target_strength_half_width;
     const bool modulus_ok = mc.target_modulus_half_width <= 0 || wm <= mc.target_modulus_half_width;
     return strength_ok && modulus_ok;

@@ -55,9 +55,12 @@ std::vector<Cell> study_cells(const Study& study);
 // size effect across the sizes of each grid point).
 // `caps` (indexed by cell, optional): only realizations below a cell's cap count, so that a
 // sequential run judges each checkpoint on the first N_k realizations whatever the file holds.
+// `draws`: the field draws of the control-variate estimator (used where the cell's study asks
+// for it; its summary then carries the cv.* and moments.* metrics).
 std::vector<SweepPointSummary> summarize(const Study& study,
                                          const std::vector<RealizationRecord>& records,
-                                         const std::vector<int>& caps = {});
+                                         const std::vector<int>& caps = {},
+                                         const std::vector<FieldDrawRecord>& draws = {});
 
 // The checkpoints of a sequential Monte Carlo (docs/model.md 5): N_0 = realizations, then
 // N_k+1 = min(max_realizations, ceil(1.5 N_k)); just N_0 when max_realizations is 0.
@@ -69,6 +72,9 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries);
 std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& summaries);
 // The cells whose real failures are too few for a Weibull fit (or, homogeneous, for a strength).
 std::vector<std::string> cells_without_fit(const Study& study, const std::vector<SweepPointSummary>& summaries);
+
+// The control-variate estimates beside the plain moments, per cell that has them ("" if none).
+std::string control_variate_table(const std::vector<SweepPointSummary>& summaries);
 
 // Error against run time per sweep point: field truncation or jitter, Monte Carlo interval
 // widths, DEM steps and seconds per realization.

@@ -94,6 +94,24 @@ field::PointSet cube_points(const dem::Packing& packing) {
     return p;
 }
 
+std::uint64_t summary_stream(const Study& s) {
+    if (!s.field.independent) return 0;
+    const RandomProperties w = random_properties(s);
+    const bool which[] = {w.modulus, w.tensile_strength, w.cohesion, w.friction_angle};
+    for (std::uint64_t k = 0; k < 4; ++k)
+        if (which[k]) return k;
+    return 0;
+}
+
+void cube_coefficients(const Study& s, const field::GaussianSampler& sampler, std::uint64_t seed,
+                       std::uint64_t realization, std::uint64_t stream, std::vector<double>& normal,
+                       std::vector<double>& cube) {
+    normal.resize(sampler.report().n);
+    cube.resize(sampler.report().n);
+    sampler.draw(seed, realization, stream, normal);
+    field::to_coefficient(s.field.cov, normal, cube);
+}
+
 dem::BondProperties realization_properties(const Study& s, const dem::Specimen& specimen,
                                            const field::GaussianSampler* sampler,
                                            std::uint64_t seed, std::uint64_t realization,
@@ -122,8 +140,7 @@ dem::BondProperties realization_properties(const Study& s, const dem::Specimen& 
 
     // One shared field (property stream 0) or one per property (streams 0..3).
     auto draw_bond_coefficients = [&](std::uint64_t property, bool keep_summary) {
-        sampler->draw(seed, realization, property, normal);
-        field::to_coefficient(s.field.cov, normal, cube_coef);
+        cube_coefficients(s, *sampler, seed, realization, property, normal, cube_coef);
         for (std::size_t i = 0; i < ball_coef.size(); ++i)
             ball_coef[i] = cube_coef[static_cast<std::size_t>(specimen.mother_index[i])];
         field::bond_coefficients(ball_coef, specimen.bond_a, specimen.bond_b, averaging, bond_coef);

@@ -1,5 +1,6 @@
 // Study-file parsing and validation. toml++ is confined to this translation unit.
 #include "uq/study.hpp"
+#include "uq/control_variate.hpp"
 
 #include <fmt/format.h>
 
@@ -296,6 +297,21 @@ const std::vector<Entry>& schema() {
         s.push_back(real("monte_carlo.confidence",
                          [](Study& x) -> double& { return x.monte_carlo.confidence; }, "-",
                          "confidence level of the intervals", fraction_open));
+        s.push_back(text("monte_carlo.estimator", [](Study& x) -> std::string& { return x.monte_carlo.estimator; },
+                         "plain: Weibull fits of the crushes; control_variate: also the moment estimate by regression "
+                         "on field statistics of many cheap field draws (docs/model.md 5.3)",
+                         {"plain", "control_variate"}));
+        s.push_back(integer<std::int64_t>(
+            "monte_carlo.field_draws", [](Study& x) -> std::int64_t& { return x.monte_carlo.field_draws; }, "-",
+            "field draws per cell for the control variate (statistics only, no crush)", {10, 1.0e7}));
+        s.push_back(text_list("monte_carlo.controls",
+                              [](Study& x) -> std::vector<std::string>& { return x.monte_carlo.controls; },
+                              "field statistics the control variate regresses ln(sigma) on",
+                              control_statistic_names(), 1));
+        s.push_back(real("monte_carlo.control_min_r2",
+                         [](Study& x) -> double& { return x.monte_carlo.control_min_r2; }, "-",
+                         "adjusted R^2 below which the control variate falls back to the plain estimate",
+                         {0, 1, false, true}));
         // [output]
         s.push_back(boolean("output.curves", [](Study& x) -> bool& { return x.output.curves; },
                             "store force-displacement curves"));
@@ -638,6 +654,11 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
     if (targets && mc.realizations < 5)
         fail(where("monte_carlo.realizations"), "monte_carlo.realizations", std::to_string(mc.realizations),
              "the first checkpoint needs at least 5 realizations: fewer failures have no interval to judge");
+    for (std::size_t i = 0; i < mc.controls.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+            if (mc.controls[i] == mc.controls[j])
+                fail(where("monte_carlo.controls"), "monte_carlo.controls", "\"" + mc.controls[i] + "\"",
+                     "listed twice: a statistic regressed on twice explains nothing more");
     const auto& sp = s.specimen;
     if (sp.radius_min_mm > sp.radius_max_mm)
         fail(where("specimen.radius_min_mm"), "specimen.radius_min_mm", format_real(sp.radius_min_mm),

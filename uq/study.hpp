@@ -118,6 +118,14 @@ struct MonteCarloSection {
     std::int64_t threads = 0;              // 0: all cores
     std::int64_t bootstrap_resamples = 1000;
     double confidence = 0.95;
+    // The estimator of sigma_c and m (docs/model.md 5.3). "plain": the Weibull fits of the
+    // crushes alone. "control_variate": besides, the moments of ln(sigma) by regression on cheap
+    // statistics of each particle's field over field_draws draws per cell; it falls back to the
+    // plain moments where the statistics explain less than control_min_r2 of the scatter.
+    std::string estimator = "plain";
+    std::int64_t field_draws = 2000;
+    std::vector<std::string> controls{"mean", "low_mean"};
+    double control_min_r2 = 0.3;
 };
 
 struct OutputSection {

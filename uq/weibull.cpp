@@ -136,13 +136,13 @@ double quantile_sorted(const std::vector<double>& sorted, double p) {
     return sorted[below] + fraction * (sorted[above] - sorted[below]);
 }
 
+}  // namespace
+
 ConfidenceInterval percentile_interval(std::vector<double>& values, double confidence) {
     std::sort(values.begin(), values.end());
     return {quantile_sorted(values, 0.5 * (1.0 - confidence)),
             quantile_sorted(values, 0.5 * (1.0 + confidence))};
 }
-
-}  // namespace
 
 std::uint64_t SplitMix64::below(std::uint64_t n) {
     // Lemire (2019), "Fast random integer generation in an interval".

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <vector>
 
 namespace rftdem::uq {
 
@@ -71,6 +72,10 @@ double lsq_modulus_bias(int n, int replicates = 4000);
 // refuse.
 WeibullIntervals bootstrap_weibull(std::span<const double> strengths, int resamples,
                                    double confidence, std::uint64_t seed);
+
+// The percentile interval of a bootstrap distribution: its (1-confidence)/2 and (1+confidence)/2
+// quantiles, linear interpolation between order statistics. Sorts `values`.
+ConfidenceInterval percentile_interval(std::vector<double>& values, double confidence);
 
 // SplitMix64 (Steele, Lea and Flood 2014): a tiny, fast, deterministic 64-bit generator whose
 // output depends only on the seed, on every platform and compiler.

@@ -16,6 +16,10 @@ def load(path):
         for c in COLUMNS:
             v = g[c][:]
             out[c] = v if c.startswith("curve") else v[key]
+        # the control variate's field draws, where the study has them (stored sorted)
+        if "field_draws" in f:
+            for c in f["field_draws"]:
+                out["draw_" + c] = f["field_draws"][c][:]
         return out
 
 ref = load(sys.argv[1])
@@ -23,7 +27,9 @@ if ref["key"].shape[1] == 0:
     sys.exit(f"{sys.argv[1]}: no realizations")
 for other in sys.argv[2:]:
     o = load(other)
-    for c in ["key"] + COLUMNS:
+    for c in sorted(set(["key"] + COLUMNS) | set(ref) | set(o)):
+        if c not in ref or c not in o:
+            sys.exit(f"{other} and {sys.argv[1]}: only one has '{c}'")
         if ref[c].shape != o[c].shape or not np.array_equal(ref[c], o[c]):
             sys.exit(f"{other} differs from {sys.argv[1]} in '{c}'")
 print(f"{len(sys.argv) - 1} files identical over {ref['key'].shape[1]} realizations")

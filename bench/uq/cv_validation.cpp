@@ -1,0 +1,192 @@
+// The control-variate estimator against plain Monte Carlo on a large reference (docs/model.md
+// 5.3). For each cell of a results file that holds field draws and many crushes (the
+// reference, N of them), the crushes are cut into disjoint blocks of n consecutive
+// realizations; each block is estimated twice, plain moments of its n crushes and the control
+// variate (its n crushes and all the cell's draws), and compared with the plain moments of all
+// N crushes. Printed as a Markdown table per block size:
+//   - the mean and the spread (sd over blocks) of each estimate of sigma_c and m;
+//   - how often a block's 95 % interval holds the reference value, and how often the
+//     block's control-variate estimate lies inside the reference's own interval;
+//   - "worth": the mean over blocks of (plain width / cv width)^2, the plain crushes one
+//     controlled crush replaces.
+//
+//   cv_validation RESULTS.h5 [--controls mean,low_mean] [--blocks 10,20,30,60] [--resamples 1000]
+//                 [--subsets 200]
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "uq/control_variate.hpp"
+#include "uq/results_store.hpp"
+#include "uq/study.hpp"
+
+using namespace rftdem::uq;
+
+namespace {
+
+std::vector<std::string> split(const std::string& s) {
+    std::vector<std::string> out;
+    std::stringstream in(s);
+    for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+    return out;
+}
+
+struct Spread {
+    double sum = 0, sum2 = 0;
+    int n = 0;
+    void add(double v) {
+        sum += v;
+        sum2 += v * v;
+        ++n;
+    }
+    double mean() const { return sum / n; }
+    double sd() const { return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : NAN; }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    if (argc < 2) {
+        std::fprintf(stderr, "usage: cv_validation RESULTS.h5 [--controls a,b] [--blocks 10,20] [--resamples N]\n");
+        return 2;
+    }
+    std::vector<std::string> controls{"mean", "low_mean"};
+    std::vector<int> blocks{10, 15, 20, 30, 40, 60};
+    int resamples = 1000, subsets = 200;
+    for (int i = 2; i + 1 < argc; i += 2) {
+        const std::string flag = argv[i], value = argv[i + 1];
+        if (flag == "--controls") controls = split(value);
+        else if (flag == "--blocks") {
+            blocks.clear();
+            for (const auto& b : split(value)) blocks.push_back(std::stoi(b));
+        } else if (flag == "--resamples") resamples = std::stoi(value);
+        else if (flag == "--subsets") subsets = std::stoi(value);
+        else {
+            std::fprintf(stderr, "cv_validation: unknown option %s\n", flag.c_str());
+            return 2;
+        }
+    }
+    const ResultsFile file = ResultsStore::read(argv[1]);
+    if (file.field_draws.empty()) {
+        std::fprintf(stderr, "cv_validation: %s holds no field draws (run it with monte_carlo.estimator = "
+                             "\"control_variate\")\n", argv[1]);
+        return 1;
+    }
+    ControlVariateSettings settings;
+    const auto& names = control_statistic_names();
+    for (const auto& c : controls) {
+        const auto it = std::find(names.begin(), names.end(), c);
+        if (it == names.end()) {
+            std::fprintf(stderr, "cv_validation: unknown control '%s'\n", c.c_str());
+            return 2;
+        }
+        settings.controls.push_back(static_cast<int>(it - names.begin()));
+    }
+    settings.resamples = resamples;
+    settings.min_r_squared = -1;  // always use it: the point is to measure it
+
+    std::map<int, std::vector<const RealizationRecord*>> crushes;
+    for (const auto& r : file.records)
+        if (r.failed_by_drop) crushes[r.sweep_point].push_back(&r);
+    std::map<int, std::map<int, std::vector<double>>> stats;
+    for (const auto& d : file.field_draws) stats[d.sweep_point][d.realization] = d.statistics();
+
+    std::printf("%s: controls %s, %d bootstrap resamples\n\n", argv[1], fmt::format("{}", fmt::join(controls, "+")).c_str(),
+                resamples);
+    for (const auto& [cell, recs] : crushes) {
+        std::vector<double> y;
+        std::vector<std::vector<double>> x, draws;
+        for (const auto* r : recs) {
+            const auto it = stats[cell].find(r->realization);
+            if (it == stats[cell].end()) continue;
+            y.push_back(r->crushing_strength_mpa);
+            x.push_back(it->second);
+        }
+        for (const auto& [i, s] : stats[cell]) draws.push_back(s);
+        if (y.size() < 20) continue;
+        settings.seed = 17 + static_cast<std::uint64_t>(cell);
+        const ControlVariateFit ref = fit_control_variate(y, x, draws, settings);
+        std::printf("cell %d: reference N = %zu crushes, %zu draws; plain moments sigma_c = %.2f [%.2f, %.2f] MPa, "
+                    "m = %.2f [%.2f, %.2f]; with the control variate on all N: sigma_c = %.2f, m = %.2f, R^2 = %.2f\n\n",
+                    cell, y.size(), draws.size(), ref.plain.characteristic_strength,
+                    ref.plain.characteristic_strength_interval.lower, ref.plain.characteristic_strength_interval.upper,
+                    ref.plain.weibull_modulus, ref.plain.weibull_modulus_interval.lower,
+                    ref.plain.weibull_modulus_interval.upper, ref.controlled.characteristic_strength,
+                    ref.controlled.weibull_modulus, ref.r_squared);
+        std::printf("| n | blocks | R^2 (mean) | sigma_c plain: mean (sd) | sigma_c cv: mean (sd) | m plain: mean (sd) | "
+                    "m cv: mean (sd) | cv interval holds ref. sigma_c / m | cv estimate in ref. interval sigma_c / m | "
+                    "worth sigma_c / m |\n|---|---|---|---|---|---|---|---|---|---|\n");
+        for (int n : blocks) {
+            const int count = static_cast<int>(y.size()) / n;
+            if (count < 2) continue;
+            Spread r2, ps, cs, pm, cm, ws, wm;
+            int hold_s = 0, hold_m = 0, in_s = 0, in_m = 0;
+            for (int b = 0; b < count; ++b) {
+                const auto begin = static_cast<std::size_t>(b * n);
+                std::vector<double> yb(y.begin() + static_cast<std::ptrdiff_t>(begin),
+                                       y.begin() + static_cast<std::ptrdiff_t>(begin + static_cast<std::size_t>(n)));
+                std::vector<std::vector<double>> xb(x.begin() + static_cast<std::ptrdiff_t>(begin),
+                                                    x.begin() + static_cast<std::ptrdiff_t>(begin + static_cast<std::size_t>(n)));
+                settings.seed = 1000 + static_cast<std::uint64_t>(b);
+                const auto f = fit_control_variate(yb, xb, draws, settings);
+                r2.add(f.r_squared);
+                ps.add(f.plain.characteristic_strength);
+                cs.add(f.controlled.characteristic_strength);
+                pm.add(f.plain.weibull_modulus);
+                cm.add(f.controlled.weibull_modulus);
+                ws.add(f.strength_equivalent_crushes);
+                wm.add(f.modulus_equivalent_crushes);
+                hold_s += f.controlled.characteristic_strength_interval.contains(ref.plain.characteristic_strength);
+                hold_m += f.controlled.weibull_modulus_interval.contains(ref.plain.weibull_modulus);
+                in_s += ref.plain.characteristic_strength_interval.contains(f.controlled.characteristic_strength);
+                in_m += ref.plain.weibull_modulus_interval.contains(f.controlled.weibull_modulus);
+            }
+            std::printf("| %d | %d | %.2f | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %d/%d / %d/%d | "
+                        "%d/%d / %d/%d | %.1f / %.1f |\n",
+                        n, count, r2.mean(), ps.mean(), ps.sd(), cs.mean(), cs.sd(), pm.mean(), pm.sd(), cm.mean(),
+                        cm.sd(), hold_s, count, hold_m, count, in_s, count, in_m, count, ws.mean(), wm.mean());
+        }
+        // Random subsets (without replacement) of the N crushes: many more than the disjoint
+        // blocks, so the spread of each estimator is measured well. Their spreads carry the
+        // same finite-population factor (1 - n/N), which cancels in the ratio: the measured
+        // worth (plain variance / cv variance) against the one the bootstrap intervals claim.
+        std::printf("\n| n | random subsets | sd of ln sigma_c plain / cv | measured worth sigma_c | claimed worth sigma_c | "
+                    "sd of m plain / cv | measured worth m | claimed worth m |\n|---|---|---|---|---|---|---|---|\n");
+        SplitMix64 pick(99 + static_cast<std::uint64_t>(cell));
+        for (int n : blocks) {
+            if (2 * n > static_cast<int>(y.size())) continue;
+            Spread ps, cs, pm, cm, ws, wm;
+            std::vector<std::size_t> order(y.size());
+            for (int k = 0; k < subsets; ++k) {
+                for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+                for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i)
+                    std::swap(order[i], order[i + pick.below(order.size() - i)]);
+                std::vector<double> yb;
+                std::vector<std::vector<double>> xb;
+                for (int i = 0; i < n; ++i) {
+                    yb.push_back(y[order[static_cast<std::size_t>(i)]]);
+                    xb.push_back(x[order[static_cast<std::size_t>(i)]]);
+                }
+                settings.seed = 5000 + static_cast<std::uint64_t>(k);
+                const auto f = fit_control_variate(yb, xb, draws, settings);
+                ps.add(std::log(f.plain.characteristic_strength));
+                cs.add(std::log(f.controlled.characteristic_strength));
+                pm.add(f.plain.weibull_modulus);
+                cm.add(f.controlled.weibull_modulus);
+                ws.add(f.strength_equivalent_crushes);
+                wm.add(f.modulus_equivalent_crushes);
+            }
+            std::printf("| %d | %d | %.4f / %.4f | %.1f | %.1f | %.3f / %.3f | %.1f | %.1f |\n", n, subsets, ps.sd(), cs.sd(),
+                        ps.sd() * ps.sd() / (cs.sd() * cs.sd()), ws.mean(), pm.sd(), cm.sd(),
+                        pm.sd() * pm.sd() / (cm.sd() * cm.sd()), wm.mean());
+        }
+        std::printf("\n");
+    }
+    return 0;
+}

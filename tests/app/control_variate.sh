@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The control-variate estimator end to end (docs/model.md 5.3): field draws are stored beside
+# the crushes, bit-identical for 1 and 2 threads; a crushed realization's draw is its own
+# field (the same statistics as its record); an existing plain file gains the estimator
+# without a crush; and with a field too weak to matter (COV 1e-5, where round-off sets the
+# scatter: m is about 500) the estimator falls back to plain by itself and says so. (At COV
+# 0.001 the field still explains about half of a 1 % scatter here: it does not fall back.)
+set -euo pipefail
+BIN="$1"; SRC="$2"; WORK="$3"
+PY=/usr/bin/python3; [ -x "$PY" ] || PY=python3
+rm -rf "$WORK"; mkdir -p "$WORK"; cp "$SRC/studies/tiny.toml" "$WORK/"
+cd "$WORK"
+SET=(--set monte_carlo.realizations=12 --set monte_carlo.estimator=control_variate
+     --set monte_carlo.field_draws=400)
+"$BIN" run tiny.toml -j 1 "${SET[@]}" -o one.h5 > one.txt
+grep -q "^control variate" one.txt || { echo "no control-variate table"; cat one.txt; exit 1; }
+"$BIN" -q run tiny.toml -j 2 "${SET[@]}" -o two.h5 > /dev/null
+"$PY" "$SRC/compare_results.py" one.h5 two.h5
+# A plain file of the same crushes: switching the estimator on adds draws, not crushes.
+"$BIN" -q run tiny.toml -j 2 --set monte_carlo.realizations=12 -o later.h5 > /dev/null
+"$BIN" run tiny.toml -j 2 "${SET[@]}" -o later.h5 > later.txt
+grep -q "0 realization(s) run, 12 resumed" later.txt || { echo "the estimator switch re-ran crushes"; cat later.txt; exit 1; }
+"$PY" "$SRC/compare_results.py" one.h5 later.h5
+"$BIN" -q run tiny.toml -j 2 "${SET[@]}" --set field.cov=1e-5 -o weak.h5 > /dev/null
+"$BIN" report weak.h5 > weak.txt
+grep -q "plain (weak correlation)" weak.txt || { echo "no fallback reported"; cat weak.txt; exit 1; }
+"$PY" - <<'PY'
+import h5py, numpy as np
+for name in ("one.h5", "weak.h5"):
+    with h5py.File(name, "r") as f:
+        r, d = f["realizations"], f["field_draws"]
+        assert d.attrs["count"] == 400, d.attrs["count"]
+        draws = {(int(s), int(i)): k for k, (s, i) in enumerate(zip(d["sweep_point"][:], d["realization"][:]))}
+        for k in range(r.attrs["count"]):
+            j = draws[(int(r["sweep_point"][k]), int(r["realization"][k]))]
+            # the same stream, the same field, the same arithmetic: equal to the last bit
+            assert d["mean"][j] == r["field_mean"][k] and d["min"][j] == r["field_min"][k], (name, k)
+        for col in ("mean", "min", "low_mean", "cap_mean"):
+            v = d[col][:]
+            assert d[col].attrs["unit"] == "1" and d[col].attrs["description"], col
+            assert np.all(v > 0), col
+        # smoothed minimum between the minimum and the mean, draw by draw
+        assert np.all(d["min"][:] <= d["low_mean"][:]) and np.all(d["low_mean"][:] <= d["mean"][:])
+        m = f["summary/metrics"]
+        for col in ("cv.used", "cv.adjusted_r_squared", "cv.characteristic_strength_mpa", "moments.weibull_modulus"):
+            assert col in m and m[col].attrs["description"], (name, col)
+        used, why = m["cv.used"][0], m["cv.fallback"][0]
+        if name == "weak.h5":
+            assert used == 0 and why == 1, (used, why)
+        print(f"{name}: used {used:.0f}, adjusted R^2 {m['cv.adjusted_r_squared'][0]:.2f}, "
+              f"sigma_c cv {m['cv.characteristic_strength_mpa'][0]:.2f} MPa, "
+              f"moments {m['moments.characteristic_strength_mpa'][0]:.2f} MPa")
+PY
+echo "control variate: draws stored and reproducible, consistent with the crushes, falls back by itself"
