@@ -272,6 +272,14 @@ int report_command(const Options& opt) {
     }
     const auto summaries =
         file.summaries.empty() ? uq::summarize(study, file.records, {}, file.field_draws) : file.summaries;
+    std::string cost;  // computed first: a bad --reference fails before any output
+    if (opt.cost) {
+        try {
+            cost = uq::cost_table(study, file.records, opt.reference);
+        } catch (const std::invalid_argument& e) {
+            throw UsageError(fmt::format("{}: {}", opt.study_path, e.what()));
+        }
+    }
     if (opt.format != "text") {
         uq::ReportInput in{opt.study_path, study.study.name, file.rftdem_version, &summaries, &file.records,
                            &file.study_metrics};
@@ -293,6 +301,7 @@ int report_command(const Options& opt) {
         std::fputs(cracks.c_str(), stdout);
     }
     for (const auto& m : file.study_metrics) std::fprintf(stdout, "%s = %g\n", m.name.c_str(), m.value);
+    if (!cost.empty()) std::fputs(("\n" + cost).c_str(), stdout);
     return 0;
 }
 

@@ -25,6 +25,8 @@ struct Options {
     std::vector<std::string> overrides;  // --set section.key=value, applied to the study file
     std::string format = "text";         // report: text, json, csv
     std::string rows = "cells";          // report --format csv: cells, realizations or breaks
+    bool cost = false;                   // report: the paired cost table
+    int reference = 0;                   // report --cost: the reference sweep point
     int draws = 1;              // field: realizations per grid point
     bool no_vtk = false;        // field: skip the VTK files
     uq::Console::Level level = uq::Console::Level::normal;

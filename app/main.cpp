@@ -61,6 +61,11 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"text", "json", "csv"}));
     report->add_option("--rows", opt.rows, "with --format csv: one row per cell, realization or bond break")
         ->check(CLI::IsMember({"cells", "realizations", "breaks"}));
+    report->add_flag("--cost", opt.cost,
+                     "also the paired table: each sweep point against a reference point on the same realizations "
+                     "(strength ratio with its interval, seconds per crush)");
+    report->add_option("--reference", opt.reference, "with --cost: the reference sweep point (default 0)")
+        ->check(CLI::NonNegativeNumber);
 
     auto* check = app.add_subcommand("check", "validate a study file and print it in full");
     check->add_option("study", opt.study_path, "study file (TOML)")->required();

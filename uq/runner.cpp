@@ -428,6 +428,62 @@ std::string control_variate_table(const std::vector<SweepPointSummary>& summarie
                  "is worth, (plain width / cv width)^2)\n";
 }
 
+std::string cost_table(const Study& study, const std::vector<RealizationRecord>& records, int reference) {
+    const auto cells = study_cells(study);
+    const auto points = sweep_points(study);
+    const std::size_t n_sizes = study.specimen.diameters_mm.size();
+    if (reference < 0 || static_cast<std::size_t>(reference) >= points.size())
+        throw std::invalid_argument(fmt::format("--reference {}: the study has sweep points 0 to {}", reference,
+                                                points.size() - 1));
+    std::map<std::pair<int, int>, const RealizationRecord*> by;
+    for (const auto& r : records) by[{r.sweep_point, r.realization}] = &r;
+    auto num = [](double v, const char* f = "{:.3f}") {
+        return std::isfinite(v) ? fmt::format(fmt::runtime(f), v) : std::string("-");
+    };
+    std::size_t w = 10;
+    for (const auto& c : cells) w = std::max(w, c.label.size());
+    std::string out = fmt::format(
+        "paired against sweep point {} ({}): the same realizations (fields) at each point\n"
+        "{:<{}}  {:>5}  {:>22}  {:>10}  {:>10}  {:>12}  {:>10}\n",
+        reference, points[static_cast<std::size_t>(reference)].label(), "sweep point", w, "pairs",
+        "sigma ratio [95 % CI]", "max |dev|", "s/crush", "time ratio", "steps");
+    for (const auto& c : cells) {
+        const Cell& ref = cells[static_cast<std::size_t>(reference) * n_sizes + static_cast<std::size_t>(c.size_index)];
+        std::vector<double> logs;
+        double wall = 0, ref_wall = 0, steps = 0, worst = 0;
+        int timed = 0;
+        for (const auto& [key, r] : by) {
+            if (key.first != c.index) continue;
+            wall += r->wall_seconds;
+            steps += static_cast<double>(r->steps);
+            ++timed;
+            const auto it = by.find({ref.index, key.second});
+            if (it == by.end()) continue;
+            ref_wall += it->second->wall_seconds;
+            if (!r->failed_by_drop || !it->second->failed_by_drop) continue;
+            const double l = std::log(r->crushing_strength_mpa / it->second->crushing_strength_mpa);
+            logs.push_back(l);
+            worst = std::max(worst, std::abs(std::expm1(l)));
+        }
+        std::string ratio = logs.size() == 1 ? num(std::exp(logs[0])) : "-";
+        if (logs.size() >= 2) {
+            double mean = 0, ss = 0;
+            for (double l : logs) mean += l;
+            mean /= static_cast<double>(logs.size());
+            for (double l : logs) ss += (l - mean) * (l - mean);
+            const double se = std::sqrt(ss / static_cast<double>(logs.size() - 1) / static_cast<double>(logs.size()));
+            const double t = student_t_quantile(0.975, static_cast<int>(logs.size()) - 1);
+            ratio = fmt::format("{} [{}, {}]", num(std::exp(mean)), num(std::exp(mean - t * se)), num(std::exp(mean + t * se)));
+        }
+        out += fmt::format("{:<{}}  {:>5}  {:>22}  {:>10}  {:>10}  {:>12}  {:>10}\n", c.label, w, logs.size(), ratio,
+                           logs.empty() ? "-" : num(100 * worst, "{:.1f} %"), timed ? num(wall / timed, "{:.1f}") : "-",
+                           ref_wall > 0 ? num(wall / ref_wall, "{:.2f}") : "-", timed ? num(steps / timed, "{:.0f}") : "-");
+    }
+    return out + "(sigma ratio: geometric mean of sigma / sigma at the reference over the pairs, t interval; max |dev|: "
+                 "the largest single-pair deviation; time ratio: total crush seconds over the reference's on the same "
+                 "realizations)\n";
+}
+
 std::string error_table(const std::vector<SweepPointSummary>& summaries) {
     auto metric = [](const SweepPointSummary& s, const std::string& name) {
         for (const auto& m : s.metrics)

@@ -76,6 +76,12 @@ std::vector<std::string> cells_without_fit(const Study& study, const std::vector
 // The control-variate estimates beside the plain moments, per cell that has them ("" if none).
 std::string control_variate_table(const std::vector<SweepPointSummary>& summaries);
 
+// Each sweep point against a reference sweep point on the same realizations (paired streams):
+// the geometric-mean strength ratio with its t interval, the largest single deviation, the
+// seconds and steps per crush. What a knob (plate velocity, time step, stopping rule) costs
+// and what bias it buys. Throws std::invalid_argument for a reference out of range.
+std::string cost_table(const Study& study, const std::vector<RealizationRecord>& records, int reference = 0);
+
 // Error against run time per sweep point: field truncation or jitter, Monte Carlo interval
 // widths, DEM steps and seconds per realization.
 std::string error_table(const std::vector<SweepPointSummary>& summaries);

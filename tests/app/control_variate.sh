@@ -51,4 +51,33 @@ for name in ("one.h5", "weak.h5"):
               f"sigma_c cv {m['cv.characteristic_strength_mpa'][0]:.2f} MPa, "
               f"moments {m['moments.characteristic_strength_mpa'][0]:.2f} MPa")
 PY
+# The paired cost table: two plate velocities over the same 6 fields. Against itself the
+# reference's ratio is exactly 1 (the same crushes); the other point's interval is finite and
+# its crushes at twice the speed take fewer steps.
+cat > pair.toml <<'TOML'
+[study]
+base = "tiny.toml"
+[monte_carlo]
+realizations = 6
+[[sweep]]
+key = "loading.plate_velocity_m_per_s"
+values = [0.2, 0.4]
+TOML
+"$BIN" -q run pair.toml -j 2 > /dev/null
+"$BIN" report pair.h5 --cost > cost.txt
+"$PY" - <<'PY'
+lines = open("cost.txt").read().split("paired against", 1)[1].splitlines()
+rows = [l.split("d=0.4mm", 1)[1].split() for l in lines if l.startswith("loading.plate_velocity")]
+assert len(rows) == 2, rows
+ref, fast = rows
+assert ref[0] == "6" and ref[1:4] == ["1.000", "[1.000,", "1.000]"], ref
+lo, hi = float(fast[2].strip("[,")), float(fast[3].strip("]"))
+assert lo <= float(fast[1]) <= hi and hi - lo < 1, fast
+assert float(fast[-1]) < float(ref[-1]), (fast, ref)  # fewer steps at twice the speed
+print("cost table:", " ".join(fast))
+PY
+set +e
+"$BIN" report pair.h5 --cost --reference 2 > bad.txt 2>&1; code=$?
+set -e
+[ "$code" = 2 ] && grep -q "sweep points 0 to 1" bad.txt || { echo "a bad --reference was not refused ($code)"; cat bad.txt; exit 1; }
 echo "control variate: draws stored and reproducible, consistent with the crushes, falls back by itself"
