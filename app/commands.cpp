@@ -243,6 +243,7 @@ int field_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     uq::Console console(opt.level);
     uq::FieldRunOptions fo;
+    fo.version = opt.version;
     fo.draws = opt.draws;
     if (!opt.output.empty()) fo.output = opt.output;
     fo.vtk = !opt.no_vtk;

@@ -19,30 +19,48 @@
 namespace rftdem::uq {
 namespace {
 
-void write_doubles(H5::Group& group, const std::string& name, const std::vector<double>& values,
-                   std::size_t rows = 1) {
-    hsize_t dims[2] = {rows, rows ? values.size() / rows : 0};
-    H5::DataSpace space(rows > 1 ? 2 : 1, rows > 1 ? dims : &dims[1]);
-    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_DOUBLE, space);
-    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_DOUBLE);
-}
+// Version of the layout documented in field_export.hpp: 1 before the file described itself
+// (no units, the sampler as one string), 2 since.
+constexpr int kFieldSchemaVersion = 2;
 
-void write_ints(H5::Group& group, const std::string& name, const std::vector<int>& values) {
-    hsize_t n = values.size();
-    H5::DataSpace space(1, &n);
-    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_INT, space);
-    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_INT);
-}
-
+// Variable-length UTF-8, as in the results store: h5py reads them as str.
 void write_string_attribute(H5::H5Object& obj, const std::string& name, const std::string& value) {
-    H5::StrType type(H5::PredType::C_S1, std::max<std::size_t>(1, value.size()));
+    H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+    type.setCset(H5T_CSET_UTF8);
     H5::Attribute a = obj.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
-    a.write(type, value.c_str());
+    a.write(type, value);
 }
 
 void write_double_attribute(H5::H5Object& obj, const std::string& name, double value) {
     H5::Attribute a = obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
     a.write(H5::PredType::NATIVE_DOUBLE, &value);
+}
+
+void write_int_attribute(H5::H5Object& obj, const std::string& name, std::int64_t value) {
+    H5::Attribute a = obj.createAttribute(name, H5::PredType::NATIVE_INT64, H5::DataSpace(H5S_SCALAR));
+    a.write(H5::PredType::NATIVE_INT64, &value);
+}
+
+void describe(H5::H5Object& obj, const std::string& unit, const std::string& description) {
+    write_string_attribute(obj, "unit", unit);
+    write_string_attribute(obj, "description", description);
+}
+
+void write_doubles(H5::Group& group, const std::string& name, const std::vector<double>& values, const std::string& unit,
+                   const std::string& description, std::size_t rows = 1) {
+    hsize_t dims[2] = {rows, rows ? values.size() / rows : 0};
+    H5::DataSpace space(rows > 1 ? 2 : 1, rows > 1 ? dims : &dims[1]);
+    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_DOUBLE, space);
+    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_DOUBLE);
+    describe(ds, unit, description);
+}
+
+void write_ints(H5::Group& group, const std::string& name, const std::vector<int>& values, const std::string& description) {
+    hsize_t n = values.size();
+    H5::DataSpace space(1, &n);
+    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_INT, space);
+    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_INT);
+    describe(ds, "1", description);
 }
 
 }  // namespace
@@ -89,17 +107,23 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
     H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
     {
         H5::Group root = file.openGroup("/");
+        write_int_attribute(root, "schema_version", kFieldSchemaVersion);
+        write_string_attribute(root, "kind", "rftdem field draws");
+        write_string_attribute(root, "rftdem_version", options.version);
         write_string_attribute(root, "study_text", to_toml(study));
+        write_int_attribute(root, "draws", options.draws);
         H5::Group cube_group = file.createGroup("/cube");
-        write_doubles(cube_group, "x_m", packing.x);
-        write_doubles(cube_group, "y_m", packing.y);
-        write_doubles(cube_group, "z_m", packing.z);
-        write_doubles(cube_group, "radius_m", packing.radius);
+        write_string_attribute(cube_group, "description", "the mother cube's balls, the points the fields are drawn on");
+        write_doubles(cube_group, "x_m", packing.x, "m", "ball centre x");
+        write_doubles(cube_group, "y_m", packing.y, "m", "ball centre y");
+        write_doubles(cube_group, "z_m", packing.z, "m", "ball centre z (the loading axis)");
+        write_doubles(cube_group, "radius_m", packing.radius, "m", "ball radius");
         H5::Group particles = file.createGroup("/particles");
         for (std::size_t k = 0; k < specimens.size(); ++k) {
             H5::Group g = particles.createGroup(fmt::format("d{}", k));
             write_double_attribute(g, "diameter_mm", study.specimen.diameters_mm[k]);
-            write_ints(g, "mother_index", specimens[k].mother_index);
+            write_ints(g, "mother_index", specimens[k].mother_index,
+                       "index into /cube of each of the particle's balls");
         }
     }
     H5::Group grid = file.createGroup("/grid_points");
@@ -131,10 +155,25 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
         H5::Group g = grid.createGroup(fmt::format("p{}", p.index));
         write_string_attribute(g, "label", p.label());
         write_string_attribute(g, "sampler", rep.summary());
+        write_string_attribute(g, "method", rep.method);
+        write_string_attribute(g, "kernel", s.field.kernel);
         write_double_attribute(g, "cov", s.field.cov);
+        write_double_attribute(g, "sof_x_m", s.field.sof_m[0]);
+        write_double_attribute(g, "sof_y_m", s.field.sof_m[1]);
+        write_double_attribute(g, "sof_z_m", s.field.sof_m[2]);
+        write_int_attribute(g, "modes", rep.modes);
+        write_int_attribute(g, "neighbours", rep.neighbours);
+        write_double_attribute(g, "jitter", rep.jitter);
+        write_double_attribute(g, "captured_variance", rep.captured_variance);
         write_double_attribute(g, "mean_variance_error", rep.mean_variance_error);
         write_double_attribute(g, "max_pointwise_variance_error", rep.max_pointwise_variance_error);
-        write_doubles(g, "coefficient", coefficient, static_cast<std::size_t>(options.draws));
+        write_double_attribute(g, "max_correlation_error", rep.max_correlation_error);
+        write_double_attribute(g, "setup_seconds", rep.setup_seconds);
+        write_double_attribute(g, "draw_seconds", per_draw);
+        write_int_attribute(g, "memory_bytes", static_cast<std::int64_t>(rep.memory_bytes));
+        write_doubles(g, "coefficient", coefficient, "1",
+                      "lognormal field coefficient (mean 1, COV field.cov) at each /cube ball, one row per draw",
+                      static_cast<std::size_t>(options.draws));
 
         for (std::size_t k = 0; k < specimens.size(); ++k) {
             const auto& sp = specimens[k];

@@ -80,3 +80,6 @@ set_tests_properties(run:sequential PROPERTIES LABELS "fast;app" TIMEOUT 900)
 add_test(NAME run:control_variate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/control_variate.sh
          $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/control_variate)
 set_tests_properties(run:control_variate PROPERTIES LABELS "fast;app" TIMEOUT 600)
+add_test(NAME run:field_file COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/field_file.sh
+         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/field_file)
+set_tests_properties(run:field_file PROPERTIES LABELS "fast;app" TIMEOUT 300)
