@@ -563,6 +563,38 @@ H5::FileAccPropList file_access() {
     return access;
 }
 
+// The sweep coordinates of each realization row (its sweep point's key values and its
+// diameter), so that a partial file maps onto the grid without rebuilding it. From the stored
+// study text; none when it is not a study (the store's own tests write placeholder texts).
+void write_row_coordinates(const H5::Group& realizations, const ResultsFile& contents) {
+    std::vector<SweepPoint> points;
+    std::size_t sizes = 0;
+    try {
+        const Study study = parse_study(contents.study_text, "results.toml");
+        points = sweep_points(study);
+        sizes = study.specimen.diameters_mm.size();
+    } catch (const std::exception&) {
+        return;
+    }
+    if (points.empty() || sizes == 0) return;
+    std::map<std::string, std::vector<double>> columns;
+    for (const auto& [key, value] : points.front().assignments) columns[key].assign(contents.records.size(), not_a_number);
+    for (std::size_t k = 0; k < contents.records.size(); ++k) {
+        const auto g = static_cast<std::size_t>(contents.records[k].sweep_point) / sizes;
+        if (g >= points.size()) continue;
+        for (const auto& [key, value] : points[g].assignments) columns[key][k] = value;
+    }
+    std::vector<double> diameter_mm;
+    for (const auto& r : contents.records) diameter_mm.push_back(r.diameter_m * 1e3);
+    const H5::Group group = realizations.createGroup("coordinates");
+    write_column(group, "diameter_mm", diameter_mm, "mm", "particle diameter d of the row");
+    for (const auto& [key, values] : columns) {
+        const auto [unit, description] = unit_and_description(key, "sweep coordinate");
+        const std::string text = description + " of the row's sweep point";
+        write_column(group, dataset_name(key), values, unit.c_str(), text.c_str());
+    }
+}
+
 void write_file(const std::filesystem::path& path, const ResultsFile& contents) {
     const H5::FileAccPropList access = file_access();
     H5::H5File file(path.string(), H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
@@ -571,7 +603,11 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
     write_string_dataset(file, "rftdem_version", contents.rftdem_version);
     write_string_column(file, "rftdem_versions", contents.rftdem_versions,
                         "rftdem versions that wrote into this file, in order of first use");
-    write_realizations(file.createGroup("realizations"), contents.records);
+    {
+        const H5::Group realizations = file.createGroup("realizations");
+        write_realizations(realizations, contents.records);
+        write_row_coordinates(realizations, contents);
+    }
     if (!contents.summaries.empty() || !contents.study_metrics.empty()) {
         write_summary(file.createGroup("summary"), contents.summaries, contents.study_metrics);
     }

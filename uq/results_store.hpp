@@ -39,6 +39,9 @@
 //     steps                                          int64
 //     wall_seconds                                   float64 s
 //     failed_by_drop                                 uint8   1 = force drop, 0 = displ. limit
+//     coordinates/diameter_mm, coordinates/<key>     float64 per row: the row's diameter and
+//                                                    its sweep point's value of each [[sweep]]
+//                                                    key (e.g. coordinates/field.cov)
 //     curve_offsets                                  uint64, count + 1 entries: row k's curve
 //                                                    is [curve_offsets[k], curve_offsets[k+1])
 //     curve_displacement_m                           float64 m, all curves concatenated

@@ -75,6 +75,14 @@ lo, hi = float(fast[2].strip("[,")), float(fast[3].strip("]"))
 assert lo <= float(fast[1]) <= hi and hi - lo < 1, fast
 assert float(fast[-1]) < float(ref[-1]), (fast, ref)  # fewer steps at twice the speed
 print("cost table:", " ".join(fast))
+# Every realization row carries its sweep coordinates: point 0 ran at 0.2 m/s, point 1 at 0.4.
+import h5py, numpy as np
+with h5py.File("pair.h5", "r") as f:
+    r = f["realizations"]
+    v = r["coordinates/loading.plate_velocity_m_per_s"][:]
+    assert r["coordinates/loading.plate_velocity_m_per_s"].attrs["unit"] == "m/s"
+    assert np.array_equal(v, np.where(r["sweep_point"][:] == 0, 0.2, 0.4)), v
+    assert np.allclose(r["coordinates/diameter_mm"][:], 1e3 * r["diameter_m"][:])
 PY
 set +e
 "$BIN" report pair.h5 --cost --reference 2 > bad.txt 2>&1; code=$?
