@@ -1,5 +1,7 @@
 // rftdem: the command. Exit codes: 0 success, 1 a run failed, 2 bad usage or bad input.
 #include <CLI/CLI.hpp>
+#include <cstdlib>
+
 #include <fmt/format.h>
 
 #include <cstdio>
@@ -18,6 +20,14 @@ std::string version_text() {
 }
 
 }  // namespace
+
+// The rank an MPI launcher gave this process (Open MPI, MPICH/Hydra, PMIx, Slurm), 0 when none.
+static int launcher_rank() {
+    for (const char* name : {"OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK", "SLURM_PROCID"}) {
+        if (const char* v = std::getenv(name); v && *v) return std::atoi(v);
+    }
+    return 0;
+}
 
 int main(int argc, char** argv) {
     using rftdem::app::Options;
@@ -101,6 +111,10 @@ int main(int argc, char** argv) {
             // Only rank 0 talks; the others print warnings and errors only.
             if (transport->rank() != 0) opt.level = rftdem::uq::Console::Level::quiet;
         }
+        // The commands that do not use MPI (check, report, field, schema), started by mpirun or
+        // srun, would print (and field write) once per process: only the launcher's rank 0
+        // does the work; the others leave at once (rank 0's exit status is the job's).
+        if (!transport && launcher_rank() > 0) return 0;
         if (run->parsed()) return rftdem::app::run_command(opt);
         if (calibrate->parsed()) return rftdem::app::calibrate_command(opt);
         if (field->parsed()) return rftdem::app::field_command(opt);
