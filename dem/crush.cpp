@@ -126,6 +126,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
         stride *= 2;
       }
     }
+    if (cs.progress && scene.steps_done() % cs.progress_stride == 0) cs.progress(disp / d, f, running_max);
     if (vtk)
       while (next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d)
         write_vtk(std::to_string(next_vtk++));

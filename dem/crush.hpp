@@ -1,6 +1,7 @@
 #pragma once
 // docs/model.md 5: the single-particle crushing test between two rigid plates.
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,11 @@ struct CrushSettings {
   std::vector<double> vtk_displacement_ratios;
   bool vtk_at_stop = false;
   bool profile = false;  // time the phases of the step (CrushResult::profile_*)
+  // Optional: called every progress_stride steps with the plate travel / d, the plate force
+  // and its running maximum (N), for progress displays. Must be cheap; it runs on the
+  // crushing thread.
+  std::function<void(double displacement_ratio, double force_n, double max_force_n)> progress;
+  std::int64_t progress_stride = 4096;
 };
 
 struct BondBreak {

@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <functional>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -606,7 +607,8 @@ Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Tra
 
 // One realization of one cell: its field, its bond properties, its crush, its record.
 RealizationRecord crush_realization(const Cell& cell, const Study& ps, int realization, const Scene& scene,
-                                    const RunOptions& options, const std::filesystem::path& results_path) {
+                                    const RunOptions& options, const std::filesystem::path& results_path,
+                                    const std::function<void(double, double, double)>& progress = {}) {
     const auto start = Clock::now();
     RealizationRecord rec;
     rec.sweep_point = cell.index;
@@ -624,6 +626,7 @@ RealizationRecord crush_realization(const Cell& cell, const Study& ps, int reali
     if (ps.loading.constant_strain_rate)
         settings.plate_velocity_m_per_s *= cell.diameter_m / (ps.loading.reference_diameter_mm * 1e-3);
     if (options.time_step_safety_override > 0) settings.time_step_safety = options.time_step_safety_override;
+    settings.progress = progress;
     dem::CrushResult result;
     if (vtk) {
         dem::Specimen with_coefficient = base;
@@ -872,17 +875,31 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
 
     // 5. Workers crush; rank 0 stores every record as it arrives (durable before the next),
     //    other ranks forward theirs.
+    // On a terminal, each worker's crush in progress (plate travel, force against its running
+    // maximum) joins the progress line, so a long crush is not minutes of silence.
+    const bool live = root && console.is_terminal() && console.level() != Console::Level::quiet;
+    std::mutex status_mutex;
+    std::vector<std::string> status(static_cast<std::size_t>(threads));
+    std::atomic<std::size_t> next_slot{0};
     const auto work = [&]() {
+        const std::size_t slot = next_slot.fetch_add(1);
         while (!stop.load()) {
             const std::size_t k = next.fetch_add(1);
             if (k >= mine.size()) break;
             const Unit u = mine[k];
             const Cell& cell = cells[static_cast<std::size_t>(u.cell)];
+            std::function<void(double, double, double)> report;
+            if (live)
+                report = [&, slot, u](double ratio, double f, double fmax) {
+                    std::lock_guard lock(status_mutex);
+                    status[slot] = fmt::format("{} r{} at {:.1f} % of d, F/Fmax {:.2f}", cells[static_cast<std::size_t>(u.cell)].label,
+                                               u.realization, 100 * ratio, fmax > 0 ? f / fmax : 0.0);
+                };
             std::vector<char> message;
             try {
                 const RealizationRecord rec = crush_realization(
                     cell, points[static_cast<std::size_t>(cell.grid_point)].study, u.realization, scene, options,
-                    outcome.results_path);
+                    outcome.results_path, report);
                 message = encode(rec);
             } catch (const std::exception& e) {
                 message = encode_error(fmt::format("realization {} of '{}' failed: {}", u.realization,
@@ -905,6 +922,14 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
 
     // The coordinator.
     int stored = 0;
+    std::string last_line = fmt::format("[0/{}]", total);
+    // Elapsed time, rate and ETA of the run so far.
+    const auto pace = [&]() {
+        const double elapsed = seconds_since(t0);
+        const double eta = stored > 0 ? elapsed / stored * (total - stored) : kNaN;
+        return fmt::format("elapsed {}, {:.0f}/h, ETA {}", format_duration(elapsed),
+                           elapsed > 0 ? 3600.0 * stored / elapsed : 0.0, format_duration(eta));
+    };
     std::string first_error;
     const auto handle = [&](const std::vector<char>& message) {
         if (message.size() >= sizeof(int)) {
@@ -919,13 +944,10 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
         RealizationRecord rec = decode(message);
         store->append(rec);  // durable before the next is taken (crash-safe resume)
         ++stored;
-        const double elapsed = seconds_since(t0);
-        const double eta = stored > 0 ? elapsed / stored * (total - stored) : kNaN;
-        console.progress(fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)  ETA {}", stored, total,
-                                     cells[static_cast<std::size_t>(rec.sweep_point)].label,
-                                     rec.realization, rec.crushing_strength_mpa, rec.wall_seconds,
-                                     format_duration(eta)),
-                         stored == total);
+        last_line = fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored, total,
+                                cells[static_cast<std::size_t>(rec.sweep_point)].label, rec.realization,
+                                rec.crushing_strength_mpa, rec.wall_seconds);
+        console.progress(last_line + "  " + pace(), stored == total);
     };
 
     bool aborting = false;
@@ -947,6 +969,13 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
         if (root) {
             std::vector<char> incoming;
             while (net.try_receive(incoming)) handle(incoming);
+        }
+        if (live && batch.empty() && stored < total) {
+            std::string line = last_line + "  " + pace();
+            std::lock_guard lock(status_mutex);
+            for (const auto& st : status)
+                if (!st.empty()) line += " | " + st;
+            console.progress(line);
         }
         if (!first_error.empty() && !aborting) {
             aborting = true;
