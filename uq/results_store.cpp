@@ -316,6 +316,10 @@ std::pair<std::string, std::string> unit_and_description(const std::string& name
         {"field.jitter", {"1", "field factor: diagonal added to the Cholesky factorisation"}},
         {"field.modes", {"1", "field factor: Karhunen-Loeve modes kept"}},
         {"field.setup_seconds", {"s", "field factor: set-up wall time"}},
+        {"size_effect.paired_slope", {"1", "paired size-effect slope: mean over realizations of each one's slope of ln sigma on ln d across the sizes"}},
+        {"size_effect.paired_slope_lower", {"1", "paired size-effect slope, lower end of its t interval"}},
+        {"size_effect.paired_slope_upper", {"1", "paired size-effect slope, upper end of its t interval"}},
+        {"size_effect.paired_realizations", {"1", "realizations with a failure at every size (the paired slope's sample)"}},
         {"mc.stop_rule", {"1", "sequential Monte Carlo: 1 targets met, 2 largest N reached, 0 nothing to grow"}},
         {"mc.checkpoint_realizations", {"1", "sequential Monte Carlo: the checkpoint N the cell stopped at"}},
     };

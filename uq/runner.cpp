@@ -317,6 +317,49 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             const auto fit = fit_size_effect(d, sc, study.monte_carlo.confidence);
             for (std::size_t k = 0; k < n_sizes; ++k) out[g * n_sizes + k].size_effect = fit;
         }
+        // The paired slope (docs/model.md 5): with paired streams every size of realization i
+        // is carved from the same field, so each realization has its own slope b_i of ln sigma
+        // on ln d; their mean, with a t interval over the realizations, resolves b far better
+        // than the t interval over a handful of sizes.
+        for (std::size_t g = 0; g < points.size(); ++g) {
+            std::map<int, std::vector<std::pair<double, double>>> by_realization;  // (ln d, ln sigma)
+            for (std::size_t k = 0; k < n_sizes; ++k)
+                for (const auto* r : by_cell[static_cast<int>(g * n_sizes + k)])
+                    if (r->failed_by_drop && r->crushing_strength_mpa > 0)
+                        by_realization[r->realization].push_back({std::log(r->diameter_m * 1e3),
+                                                                  std::log(r->crushing_strength_mpa)});
+            std::vector<double> slopes;
+            for (const auto& [i, xy] : by_realization) {
+                if (xy.size() != n_sizes) continue;  // every size, or the slopes are not comparable
+                double mx = 0, my = 0;
+                for (const auto& [x, y] : xy) {
+                    mx += x;
+                    my += y;
+                }
+                mx /= static_cast<double>(xy.size());
+                my /= static_cast<double>(xy.size());
+                double sxy = 0, sxx = 0;
+                for (const auto& [x, y] : xy) {
+                    sxy += (x - mx) * (y - my);
+                    sxx += (x - mx) * (x - mx);
+                }
+                if (sxx > 0) slopes.push_back(sxy / sxx);
+            }
+            if (slopes.size() < 3 || study.monte_carlo.independent_streams) continue;
+            double mean = 0, ss = 0;
+            for (double b : slopes) mean += b;
+            mean /= static_cast<double>(slopes.size());
+            for (double b : slopes) ss += (b - mean) * (b - mean);
+            const double se = std::sqrt(ss / static_cast<double>(slopes.size() - 1) / static_cast<double>(slopes.size()));
+            const double t = student_t_quantile(0.5 * (1 + study.monte_carlo.confidence), static_cast<int>(slopes.size()) - 1);
+            for (std::size_t k = 0; k < n_sizes; ++k) {
+                auto& m = out[g * n_sizes + k].metrics;
+                m.push_back({"size_effect.paired_slope", mean});
+                m.push_back({"size_effect.paired_slope_lower", mean - t * se});
+                m.push_back({"size_effect.paired_slope_upper", mean + t * se});
+                m.push_back({"size_effect.paired_realizations", static_cast<double>(slopes.size())});
+            }
+        }
     }
     return out;
 }
@@ -330,9 +373,10 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
     };
     std::size_t w = 10;
     for (const auto& s : summaries) w = std::max(w, s.label.size());
-    std::string out = fmt::format("{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>16}\n",
+    std::string out = fmt::format("{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>36}\n",
                                   "sweep point", w, "N", "sigma mean(sd)", "sigma_c LSQ [CI] MPa",
                                   "m LSQ [CI]", "R2", "sigma_c ML", "m ML", "size slope b");
+    bool paired = false;
     for (const auto& s : summaries) {
         std::string b = "-";
         if (s.size_effect) {
@@ -340,8 +384,18 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
             if (std::isfinite(s.size_effect->slope_interval.lower))
                 b += fmt::format(" +-{:.3f}", 0.5 * s.size_effect->slope_interval.width());
         }
+        double pb = kNaN, lo = kNaN, hi = kNaN;
+        for (const auto& m : s.metrics) {
+            if (m.name == "size_effect.paired_slope") pb = m.value;
+            if (m.name == "size_effect.paired_slope_lower") lo = m.value;
+            if (m.name == "size_effect.paired_slope_upper") hi = m.value;
+        }
+        if (std::isfinite(pb)) {
+            b += fmt::format(", paired {:.3f} +-{:.3f}", pb, 0.5 * (hi - lo));
+            paired = true;
+        }
         out += fmt::format(
-            "{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>16}\n", s.label, w,
+            "{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>36}\n", s.label, w,
             s.realizations,
             fmt::format("{:.2f}({:.2f})", s.mean_crushing_strength_mpa, s.sd_crushing_strength_mpa),
             num(s.lsq.characteristic_strength) + " " + ci(s.intervals.lsq_characteristic_strength),
@@ -349,6 +403,9 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
             num(s.lsq.r_squared, "{:.3f}"), num(s.mle.characteristic_strength),
             num(s.mle.weibull_modulus), b);
     }
+    if (paired)
+        out += "(size slope b: over the sizes' sigma_c, t interval; paired: the mean of each realization's own slope "
+               "across the sizes, t interval over the realizations)\n";
     const auto notes = summary_notes(summaries);
     if (!notes.empty()) out += "\n";
     for (const auto& n : notes) out += "note: " + n + "\n";

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "uq/runner.hpp"
+#include "uq/size_effect.hpp"
 #include "uq/weibull.hpp"
 
 using namespace rftdem::uq;
@@ -82,4 +83,38 @@ TEST_CASE("a cell where nothing failed has no strength and is reported", "[summa
     const auto missing = cells_without_fit(one_cell(4), none);
     REQUIRE(missing.size() == 1);
     CHECK_THAT(missing[0], Catch::Contains("0 real failure(s)"));
+}
+
+TEST_CASE("paired size-effect slope: each realization's own slope across the sizes") {
+    // Three sizes, 8 realizations: sigma_i(d) = c_i d^(b + e_i) with a realization-level
+    // level c_i (the field's) and slope deviations e_i of mean 0. The paired slope is the mean
+    // of the b + e_i exactly (each realization's points lie on a line), and its t interval
+    // the one of those 8 values; c_i, however large, does not enter.
+    Study s = parse_study("[specimen]\ndiameters_mm = [1.0, 1.2, 1.5]\n[monte_carlo]\nrealizations = 8\n", "s.toml");
+    const double b = -0.3;
+    const double dev[8] = {0.05, -0.05, 0.1, -0.1, 0.02, -0.02, 0.0, 0.0};
+    std::vector<RealizationRecord> recs;
+    for (int k = 0; k < 3; ++k) {
+        const double d = s.specimen.diameters_mm[static_cast<std::size_t>(k)];
+        for (int i = 0; i < 8; ++i) {
+            RealizationRecord r;
+            r.sweep_point = k;
+            r.realization = i;
+            r.diameter_m = d * 1e-3;
+            r.crushing_strength_mpa = (10.0 + 5.0 * i) * std::pow(d, b + dev[i]);
+            r.failed_by_drop = true;
+            recs.push_back(r);
+        }
+    }
+    const auto out = summarize(s, recs);
+    REQUIRE(out.size() == 3);
+    double sd = 0;
+    for (double e : dev) sd += e * e;
+    sd = std::sqrt(sd / 7);
+    const double half = student_t_quantile(0.975, 7) * sd / std::sqrt(8.0);
+    for (const auto& c : out) {
+        CHECK(metric(c, "size_effect.paired_slope") == Approx(b).margin(1e-12));
+        CHECK(metric(c, "size_effect.paired_slope_upper") - b == Approx(half).epsilon(1e-9));
+        CHECK(metric(c, "size_effect.paired_realizations") == 8);
+    }
 }
