@@ -157,11 +157,12 @@ int main(int argc, char** argv) {
         // same finite-population factor (1 - n/N), which cancels in the ratio: the measured
         // worth (plain variance / cv variance) against the one the bootstrap intervals claim.
         std::printf("\n| n | random subsets | sd of ln sigma_c plain / cv | measured worth sigma_c | claimed worth sigma_c | "
-                    "sd of m plain / cv | measured worth m | claimed worth m |\n|---|---|---|---|---|---|---|---|\n");
+                    "sd of m plain / cv | measured worth m | claimed worth m | 95 %% half-width sigma_c plain / cv | "
+                    "95 %% half-width m plain / cv |\n|---|---|---|---|---|---|---|---|---|---|\n");
         SplitMix64 pick(99 + static_cast<std::uint64_t>(cell));
         for (int n : blocks) {
             if (2 * n > static_cast<int>(y.size())) continue;
-            Spread ps, cs, pm, cm, ws, wm;
+            Spread ps, cs, pm, cm, ws, wm, hps, hcs, hpm, hcm;
             std::vector<std::size_t> order(y.size());
             for (int k = 0; k < subsets; ++k) {
                 for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -181,10 +182,16 @@ int main(int argc, char** argv) {
                 cm.add(f.controlled.weibull_modulus);
                 ws.add(f.strength_equivalent_crushes);
                 wm.add(f.modulus_equivalent_crushes);
+                auto rel = [](const ConfidenceInterval& iv, double v) { return 0.5 * iv.width() / v; };
+                hps.add(rel(f.plain.characteristic_strength_interval, f.plain.characteristic_strength));
+                hcs.add(rel(f.controlled.characteristic_strength_interval, f.controlled.characteristic_strength));
+                hpm.add(rel(f.plain.weibull_modulus_interval, f.plain.weibull_modulus));
+                hcm.add(rel(f.controlled.weibull_modulus_interval, f.controlled.weibull_modulus));
             }
-            std::printf("| %d | %d | %.4f / %.4f | %.1f | %.1f | %.3f / %.3f | %.1f | %.1f |\n", n, subsets, ps.sd(), cs.sd(),
-                        ps.sd() * ps.sd() / (cs.sd() * cs.sd()), ws.mean(), pm.sd(), cm.sd(),
-                        pm.sd() * pm.sd() / (cm.sd() * cm.sd()), wm.mean());
+            std::printf("| %d | %d | %.4f / %.4f | %.1f | %.1f | %.3f / %.3f | %.1f | %.1f | %.1f %% / %.1f %% | %.1f %% / %.1f %% |\n",
+                        n, subsets, ps.sd(), cs.sd(), ps.sd() * ps.sd() / (cs.sd() * cs.sd()), ws.mean(), pm.sd(), cm.sd(),
+                        pm.sd() * pm.sd() / (cm.sd() * cm.sd()), wm.mean(), 100 * hps.mean(), 100 * hcs.mean(),
+                        100 * hpm.mean(), 100 * hcm.mean());
         }
         std::printf("\n");
     }
