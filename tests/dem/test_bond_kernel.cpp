@@ -1,0 +1,140 @@
+// The vectorised bond kernel (ParallelBond::update_all, five passes over blocks of 128 bonds,
+// branch-free) against the scalar statement of the same law (ParallelBond::update, failure):
+// random bonded pairs in random motion, one step each, every state component, failure mode,
+// force and torque compared. The scalar law is the readable reference; the kernel must be
+// the same arithmetic up to round-off.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+#include "dem/parallel_bond.hpp"
+
+using namespace rftdem::dem;
+
+namespace {
+
+struct Rng {  // SplitMix64: deterministic, platform-independent
+    std::uint64_t s;
+    double uniform(double lo, double hi) {
+        std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+        z ^= z >> 31;
+        return lo + (hi - lo) * (static_cast<double>(z >> 11) * 0x1.0p-53);
+    }
+    Vec3 vec(double scale) { return {uniform(-scale, scale), uniform(-scale, scale), uniform(-scale, scale)}; }
+};
+
+Vec3 tangential(const Vec3& v, const Vec3& n) { return v - n * dot(v, n); }
+
+double rel(const Vec3& a, const Vec3& b, double scale) { return std::sqrt(norm2(a - b)) / scale; }
+
+}  // namespace
+
+TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
+    // 300 pairs (three blocks, the last partial), each with its own balls so the scatter of
+    // one pair does not touch another's. Radii 30-40 um, centres at the rest distance
+    // stretched or compressed by up to 3e-3, velocities 0.1 m/s, spins 3000 rad/s, a random
+    // stored state (shear force, moments) and strengths spread so that some bonds break in
+    // tension, some in shear and most hold.
+    constexpr int kPairs = 300;
+    constexpr double dt = 2e-8;
+    Rng rng{12345};
+    ParallelBond::Batch batch;
+    std::vector<double> pos(6 * kPairs), vel(6 * kPairs), spin(6 * kPairs);
+    std::vector<ParallelBond::Params> params;
+    std::vector<ParallelBond::State> states;
+    std::vector<double> ra(kPairs), rb(kPairs);
+    const LinearContact::Params contact{1e5, 1e5, 0.5};
+    for (int k = 0; k < kPairs; ++k) {
+        ra[k] = rng.uniform(30e-6, 40e-6);
+        rb[k] = rng.uniform(30e-6, 40e-6);
+        const double rest = 1.02 * (ra[k] + rb[k]);  // a small gap: the pair's contact does not touch
+        Vec3 n = rng.vec(1.0);
+        n = n * (1.0 / std::sqrt(norm2(n)));
+        const Vec3 xa = rng.vec(1e-3), xb = xa + n * (rest * (1 + rng.uniform(-3e-3, 3e-3)));
+        const Vec3 va = rng.vec(0.1), vb = rng.vec(0.1), wa = rng.vec(3000), wb = rng.vec(3000);
+        for (int c = 0; c < 3; ++c) {
+            const double xa_c[3] = {xa.x, xa.y, xa.z}, xb_c[3] = {xb.x, xb.y, xb.z};
+            const double va_c[3] = {va.x, va.y, va.z}, vb_c[3] = {vb.x, vb.y, vb.z};
+            const double wa_c[3] = {wa.x, wa.y, wa.z}, wb_c[3] = {wb.x, wb.y, wb.z};
+            pos[6 * k + c] = xa_c[c];
+            pos[6 * k + 3 + c] = xb_c[c];
+            vel[6 * k + c] = va_c[c];
+            vel[6 * k + 3 + c] = vb_c[c];
+            spin[6 * k + c] = wa_c[c];
+            spin[6 * k + 3 + c] = wb_c[c];
+        }
+        const auto p = ParallelBond::make(ra[k], rb[k], rest, 2.3e9, 1.0, 1.0, 1.0, rng.uniform(5e6, 1e8),
+                                          rng.uniform(5e6, 1e8), rng.uniform(0, 0.7));
+        // the stored state: the normal of the last step slightly off the current one
+        ParallelBond::State s;
+        Vec3 n_old = n + rng.vec(1e-3);
+        n_old = n_old * (1.0 / std::sqrt(norm2(n_old)));
+        s.normal = n_old;
+        s.shear_force = tangential(rng.vec(0.05), n_old);
+        s.bending_moment = tangential(rng.vec(2e-7), n_old);
+        s.twist_moment_nm = rng.uniform(-1e-7, 1e-7);
+        batch.push(2 * k, 2 * k + 1, k, ra[k], rb[k], p, s, contact);
+        params.push_back(p);
+        states.push_back(s);
+    }
+    std::vector<double> force(6 * kPairs, 0.0), torque(6 * kPairs, 0.0);
+    const int failures = ParallelBond::update_all(batch, pos.data(), vel.data(), spin.data(), dt, force.data(),
+                                                  torque.data());
+
+    int tension = 0, shear = 0;
+    for (int k = 0; k < kPairs; ++k) {
+        auto at = [&](const std::vector<double>& v, int ball) {
+            return Vec3{v[3 * ball], v[3 * ball + 1], v[3 * ball + 2]};
+        };
+        const Vec3 xa = at(pos, 2 * k), xb = at(pos, 2 * k + 1);
+        const Vec3 va = at(vel, 2 * k), vb = at(vel, 2 * k + 1), wa = at(spin, 2 * k), wb = at(spin, 2 * k + 1);
+        // The scalar law's inputs, from their definitions (docs/model.md 2): the contact point
+        // midway in the gap, arms la and lb along the normal.
+        const Vec3 d = xb - xa;
+        const double dist = std::sqrt(norm2(d));
+        const Vec3 n = d * (1 / dist);
+        const double la = 0.5 * dist + 0.5 * (ra[k] - rb[k]), lb = 0.5 * dist - 0.5 * (ra[k] - rb[k]);
+        const Vec3 vrel = vb + cross(wb, n * -lb) - va - cross(wa, n * la);
+        const Vec3 shear_increment = tangential(vrel, n) * dt;
+        ParallelBond::State s = states[k];
+        ParallelBond::update(params[k], s, n, dist, shear_increment, (wb - wa) * dt, 0.5 * dot(wa + wb, n) * dt);
+        const auto mode = ParallelBond::failure(params[k], s);
+        const int expected = mode == ParallelBond::Failure::tension ? 1 : mode == ParallelBond::Failure::shear ? 2 : 0;
+        REQUIRE(static_cast<int>(batch.failure[k]) == expected);
+        tension += expected == 1;
+        shear += expected == 2;
+
+        // The carried and updated state, to round-off of its own magnitude.
+        const auto got = batch.state(static_cast<std::size_t>(k), dist);
+        CHECK(got.normal_force_n == Approx(s.normal_force_n).epsilon(1e-12));
+        CHECK(rel(got.shear_force, s.shear_force, std::sqrt(norm2(s.shear_force)) + 1e-30) < 1e-10);
+        CHECK(rel(got.bending_moment, s.bending_moment, std::sqrt(norm2(s.bending_moment)) + 1e-30) < 1e-10);
+        CHECK(got.twist_moment_nm == Approx(s.twist_moment_nm).epsilon(1e-12));
+        CHECK(rel(got.normal, n, 1.0) < 1e-14);
+
+        // Forces and torques: an intact bond pushes B with F_s - F_n n and turns it by its
+        // moments plus the lever of F_s; A gets the opposite force. A broken one applies
+        // nothing (its pair's contact does not touch here).
+        const double on = expected == 0 ? 1.0 : 0.0;
+        const Vec3 fb = (s.shear_force - n * s.normal_force_n) * on;
+        const Vec3 moment = (s.bending_moment + n * s.twist_moment_nm) * on;
+        const Vec3 tb = moment + cross(n * -lb, s.shear_force * on);
+        const Vec3 ta = moment * -1.0 - cross(n * la, s.shear_force * on);
+        const double fscale = std::abs(s.normal_force_n) + std::sqrt(norm2(s.shear_force)) + 1e-30;
+        const double tscale = std::sqrt(norm2(s.bending_moment)) + std::abs(s.twist_moment_nm) +
+                              dist * std::sqrt(norm2(s.shear_force)) + 1e-30;
+        CHECK(rel(at(force, 2 * k + 1), fb, fscale) < 1e-10);
+        CHECK(rel(at(force, 2 * k), fb * -1.0, fscale) < 1e-10);
+        CHECK(rel(at(torque, 2 * k + 1), tb, tscale) < 1e-10);
+        CHECK(rel(at(torque, 2 * k), ta, tscale) < 1e-10);
+    }
+    CHECK(failures == tension + shear);
+    // The draw must exercise every branch of the law.
+    CHECK(tension > 0);
+    CHECK(shear > 0);
+    CHECK(tension + shear < kPairs / 2);
+}
