@@ -160,26 +160,14 @@ const std::vector<MetricDoc>& control_variate_metric_docs() {
 }
 
 std::vector<NamedValue> control_variate_metrics(const ControlVariateFit& f) {
-    const double v[] = {f.used ? 1.0 : 0.0,
-                        static_cast<double>(fallback_of(f)),
-                        static_cast<double>(f.crushes),
-                        static_cast<double>(f.draws),
-                        f.r_squared,
-                        f.adjusted_r_squared,
-                        f.controlled.characteristic_strength,
-                        f.controlled.characteristic_strength_interval.lower,
-                        f.controlled.characteristic_strength_interval.upper,
-                        f.controlled.weibull_modulus,
-                        f.controlled.weibull_modulus_interval.lower,
-                        f.controlled.weibull_modulus_interval.upper,
-                        f.plain.characteristic_strength,
-                        f.plain.characteristic_strength_interval.lower,
-                        f.plain.characteristic_strength_interval.upper,
-                        f.plain.weibull_modulus,
-                        f.plain.weibull_modulus_interval.lower,
-                        f.plain.weibull_modulus_interval.upper,
-                        f.strength_equivalent_crushes,
-                        f.modulus_equivalent_crushes};
+    std::vector<double> v{f.used ? 1.0 : 0.0,          static_cast<double>(fallback_of(f)),
+                          static_cast<double>(f.crushes), static_cast<double>(f.draws),
+                          f.r_squared,                   f.adjusted_r_squared};
+    for (const MomentWeibull* w : {&f.controlled, &f.plain})  // in the order of the docs
+        v.insert(v.end(), {w->characteristic_strength, w->characteristic_strength_interval.lower,
+                           w->characteristic_strength_interval.upper, w->weibull_modulus,
+                           w->weibull_modulus_interval.lower, w->weibull_modulus_interval.upper});
+    v.insert(v.end(), {f.strength_equivalent_crushes, f.modulus_equivalent_crushes});
     const auto& docs = control_variate_metric_docs();
     std::vector<NamedValue> out;
     for (std::size_t k = 0; k < docs.size(); ++k) out.push_back({docs[k].name, v[k]});
@@ -202,16 +190,16 @@ std::optional<ControlVariateFit> control_variate_from_metrics(const std::vector<
     f.draws = static_cast<int>(get("cv.field_draws"));
     f.r_squared = get("cv.r_squared");
     f.adjusted_r_squared = get("cv.adjusted_r_squared");
-    f.controlled.characteristic_strength = get("cv.characteristic_strength_mpa");
-    f.controlled.characteristic_strength_interval = {get("cv.characteristic_strength_mpa_lower"),
-                                                     get("cv.characteristic_strength_mpa_upper")};
-    f.controlled.weibull_modulus = get("cv.weibull_modulus");
-    f.controlled.weibull_modulus_interval = {get("cv.weibull_modulus_lower"), get("cv.weibull_modulus_upper")};
-    f.plain.characteristic_strength = get("moments.characteristic_strength_mpa");
-    f.plain.characteristic_strength_interval = {get("moments.characteristic_strength_mpa_lower"),
-                                                get("moments.characteristic_strength_mpa_upper")};
-    f.plain.weibull_modulus = get("moments.weibull_modulus");
-    f.plain.weibull_modulus_interval = {get("moments.weibull_modulus_lower"), get("moments.weibull_modulus_upper")};
+    auto read = [&](const std::string& prefix, MomentWeibull& w) {
+        w.characteristic_strength = get((prefix + "characteristic_strength_mpa").c_str());
+        w.characteristic_strength_interval = {get((prefix + "characteristic_strength_mpa_lower").c_str()),
+                                              get((prefix + "characteristic_strength_mpa_upper").c_str())};
+        w.weibull_modulus = get((prefix + "weibull_modulus").c_str());
+        w.weibull_modulus_interval = {get((prefix + "weibull_modulus_lower").c_str()),
+                                      get((prefix + "weibull_modulus_upper").c_str())};
+    };
+    read("cv.", f.controlled);
+    read("moments.", f.plain);
     f.strength_equivalent_crushes = get("cv.strength_equivalent_crushes");
     f.modulus_equivalent_crushes = get("cv.modulus_equivalent_crushes");
     return f;

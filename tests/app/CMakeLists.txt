@@ -26,17 +26,19 @@ add_test(NAME cli:unknown_option COMMAND ${CMAKE_COMMAND} -DBIN=${RFTDEM_BIN}
          -P ${CMAKE_CURRENT_SOURCE_DIR}/expect_exit.cmake)
 set_tests_properties(cli:missing_file cli:unknown_subcommand cli:unknown_option PROPERTIES LABELS "fast;app")
 
+# rftdem_script_test(<name> <script> <labels> <timeout>): tests/app/<script>.sh with the rftdem
+# binary, this folder and a work folder of its own under the build tree.
+function(rftdem_script_test name script labels timeout)
+  add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh
+           $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${script})
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout})
+endfunction()
+
 # End to end: the whole pipeline on a tiny study.
-add_test(NAME run:determinism COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/determinism.sh
-         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/determinism)
-set_tests_properties(run:determinism PROPERTIES LABELS "mpi;app" TIMEOUT 900)
-add_test(NAME run:resume_after_kill COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume.sh
-         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/resume)
-set_tests_properties(run:resume_after_kill PROPERTIES LABELS "fast;app" TIMEOUT 900)
+rftdem_script_test(run:determinism determinism "mpi;app" 900)
+rftdem_script_test(run:resume_after_kill resume "fast;app" 900)
 # The VTK output reads back through VTK's legacy reader (ParaView's), arrays and all.
-add_test(NAME run:vtk_readback COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/vtk_readback.sh
-         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/vtk_readback)
-set_tests_properties(run:vtk_readback PROPERTIES LABELS "fast;app" TIMEOUT 600)
+rftdem_script_test(run:vtk_readback vtk_readback "fast;app" 600)
 # The README's schema table is what `rftdem schema` prints.
 add_test(NAME readme:schema COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:rftdem>
          -DREADME=${PROJECT_SOURCE_DIR}/README.md -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_schema.cmake)
@@ -71,15 +73,7 @@ foreach(case bond_modulus_x100 ball_modulus_x100 velocity_x0.1 d_1.8mm)
   set_tests_properties(stability:${case} PROPERTIES LABELS "slow;stability" TIMEOUT 1800)
 endforeach()
 # Machine-readable reports and command-line overrides, end to end.
-add_test(NAME run:report_formats COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_formats.sh
-         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/report_formats)
-set_tests_properties(run:report_formats PROPERTIES LABELS "fast;app" TIMEOUT 600)
-add_test(NAME run:sequential COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sequential.sh
-         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sequential)
-set_tests_properties(run:sequential PROPERTIES LABELS "fast;app" TIMEOUT 900)
-add_test(NAME run:control_variate COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/control_variate.sh
-         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/control_variate)
-set_tests_properties(run:control_variate PROPERTIES LABELS "fast;app" TIMEOUT 600)
-add_test(NAME run:field_file COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/field_file.sh
-         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/field_file)
-set_tests_properties(run:field_file PROPERTIES LABELS "fast;app" TIMEOUT 300)
+rftdem_script_test(run:report_formats report_formats "fast;app" 600)
+rftdem_script_test(run:sequential sequential "fast;app" 900)
+rftdem_script_test(run:control_variate control_variate "fast;app" 600)
+rftdem_script_test(run:field_file field_file "fast;app" 300)
