@@ -13,5 +13,7 @@ cmake --build build-asan -j 2 --target rftdem test_study test_uq test_calibratio
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 # run:sequential crushes about 120 tiny particles, minutes under the sanitizers; the code it
 # adds over run:report_formats (the checkpoint loop) is covered by the fast pass.
+# run:science_regression crushes four full-size particles (a quarter of an hour under the
+# sanitizers) through code the other runs cover.
 ctest --test-dir build-asan --output-on-failure -j 2 -L "app|uq|calibration|dem" -LE "slow|mpi|plot" \
-  -E "^studies:|^run:sequential$"
+  -E "^studies:|^run:sequential$|^run:science_regression$"
