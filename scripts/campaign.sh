@@ -18,6 +18,9 @@ start=$(date +%s)
 for s in size_effect cov_sweep sof_sweep; do
   "$BIN" run "studies/$s.toml" "${THREADS[@]}"   # each writes results/<study>.h5
 done
-"$BIN" -q field studies/field_statistics.toml -n 30 --no-vtk -o results/field_statistics.h5
+# The field statistics per size (30 draws per SOF): the table is kept, the 35 MB of draws
+# behind it are not committed (17 s to make again).
+"$BIN" -q field studies/field_statistics.toml -n 30 --no-vtk -o results/field_statistics.h5 \
+  > results/field_statistics.txt
 /usr/bin/python3 scripts/campaign_report.py results
 echo "campaign: $(( $(date +%s) - start )) s of wall time in this invocation"

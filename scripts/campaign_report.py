@@ -9,7 +9,7 @@ holds) and writes, between the markers of results/README.md (the prose around th
   - sigma_c and m (least squares, and the control variate where the study uses it) with 95 %
     intervals per cell, the size-effect slope b over the sizes and paired, and N;
   - each study's numerical error (field truncation) and its wall time;
-  - the field statistics per size of results/field_statistics.h5;
+  - the field statistics per size (results/field_statistics.txt, from `rftdem field`);
 and the figures of studies/plot_results.py under results/figures/<study>/.
 """
 import json
@@ -47,8 +47,7 @@ def study_section(name, title, r):
     m0 = r["study_metrics"]
     lines = [f"### {title}", "",
              f"`results/{name}.h5`: {len(r['realizations'])} crushes; wall time "
-             f"{fmt(m0.get('run.total_wall_seconds'), '{:.0f}')} s over every run that wrote the file "
-             f"({fmt(m0.get('run.threads_per_rank'), '{:.0f}')} threads).", ""]
+             f"{fmt(m0.get('run.total_wall_seconds'), '{:.0f}')} s over every run that wrote the file.", ""]
     cv = any("cv.used" in c["metrics"] for c in r["cells"])
     head = "| cell | N | sigma_c LSQ [95 %] MPa | m LSQ [95 %] | m ML |"
     rule = "|---|---|---|---|---|"
@@ -82,23 +81,13 @@ def study_section(name, title, r):
 
 
 def field_section(path):
-    import h5py  # Debian's python3-h5py (scripts/setup.sh)
-    import numpy as np
     lines = ["### Field statistics per size", "",
-             f"`results/field_statistics.h5` (`rftdem field`): ball coefficients of each particle over the draws.", "",
-             "| sweep point | d (mm) | draws | mean | COV | min | max | weak fraction | weak balls per draw |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    with h5py.File(path, "r") as f:
-        sizes = sorted((float(g.attrs["diameter_mm"]), g["mother_index"][()]) for g in f["particles"].values())
-        for name in sorted(f["grid_points"], key=lambda n: int(n[1:])):
-            g = f["grid_points"][name]
-            c = np.atleast_2d(g["coefficient"][()])
-            for d, idx in sizes:
-                v = c[:, idx]
-                weak = (v <= 1).mean(axis=1)
-                lines.append(f"| {g.attrs['label']} | {d:.2f} | {c.shape[0]} | {v.mean():.3f} | {v.std() / v.mean():.3f} "
-                             f"| {v.min():.3f} | {v.max():.3f} | {weak.mean():.3f} | {(v <= 1).sum(axis=1).mean():.0f} |")
-    return lines + [""]
+             "`results/field_statistics.txt`: `rftdem field studies/field_statistics.toml -n 30` (COV 0.3, "
+             "the SOF sweep; per size the ball coefficients of the particle over 30 draws: mean, COV, min, max, "
+             "weak fraction and weak balls per draw, with the field method's set-up and per-draw seconds).", "",
+             "```"]
+    lines += [l.rstrip() for l in open(path) if l.strip()]
+    return lines + ["```", ""]
 
 
 def main():
@@ -115,7 +104,7 @@ def main():
                        check=True, capture_output=True)
         pngs = sorted(p for p in os.listdir(figures) if p.endswith(".png"))
         body += ["Figures: " + ", ".join(f"[{p[:-4]}](figures/{name}/{p})" for p in pngs), ""]
-    field = os.path.join(folder, "field_statistics.h5")
+    field = os.path.join(folder, "field_statistics.txt")
     body += field_section(field) if os.path.exists(field) else ["### Field statistics per size", "", "not run yet.", ""]
     readme = os.path.join(folder, "README.md")
     text = open(readme).read() if os.path.exists(readme) else f"# Results\n\n{BEGIN}\n{END}\n"
