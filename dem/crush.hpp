@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "dem/defaults.hpp"
 #include "dem/instability.hpp"
 #include "dem/material.hpp"
 #include "dem/specimen.hpp"
@@ -17,8 +18,8 @@ struct CrushSettings {
   // 0.75/0.8/0.85 (single runs scatter by 2-5 % from round-off-level bifurcations):
   // 0.2 m/s 15.00 +- 0.22 MPa, 0.1 m/s 15.05 +- 0.41 (0.3 %); the pre-peak loading
   // branch agrees to 0.7 %; 0.4 m/s is ~7 % above 0.2. tests/dem/test_quasi_static.cpp.
-  double plate_velocity_m_per_s = 0.2;
-  double failure_drop_fraction = 0.5;  // failure: force below this fraction of its running maximum
+  double plate_velocity_m_per_s = defaults::plate_velocity_m_per_s;
+  double failure_drop_fraction = defaults::failure_drop_fraction;  // failure: force below this fraction of its running maximum
   // The drop criterion is armed once the plate has moved this fraction of d, so the
   // first touch of single balls (forces of a few mN) cannot count as failure.
   double failure_arm_displacement_ratio = 0.002;
@@ -27,11 +28,11 @@ struct CrushSettings {
   // 10-17 % by the drop; start-up transients of stiff plate contacts drop with none or a
   // handful (0.1 %). A drop without breaks is not a failure and the loading goes on.
   double failure_min_broken_fraction = 0.01;
-  double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
-  double time_step_safety = 0.8;        // dt = safety * min sqrt(m/K) (docs/model.md 3)
+  double max_displacement_ratio = defaults::max_displacement_ratio;  // stop at this plate displacement / d
+  double time_step_safety = defaults::time_step_safety;  // dt = safety * min sqrt(m/K) (docs/model.md 3)
   double fixed_time_step_s = 0;         // > 0 overrides the stiffness-based time step
-  int curve_samples = 200;              // the recorded curve has at most this many points
-  std::int64_t max_steps = 20'000'000;
+  int curve_samples = defaults::curve_samples;  // the recorded curve has at most this many points
+  std::int64_t max_steps = defaults::max_steps;
   // Optional VTK output (legacy .vtk, one file per moment) into vtk_directory:
   // at each listed plate displacement / d, and at the peak and at the stop if asked.
   std::string vtk_directory;

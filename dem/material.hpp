@@ -1,28 +1,32 @@
 #pragma once
-// docs/model.md 6: the calibrated parameter set. Per-bond properties arrive as arrays
+// The material of a crush (defaults: docs/model.md 6, dem/defaults.hpp). Per-bond properties arrive as arrays
 // (one entry per bond of the specimen), so a random field is just other numbers.
 #include <cstddef>
 #include <numbers>
 #include <vector>
 
+#include "dem/defaults.hpp"
+
 namespace rftdem::dem {
 
 struct Material {
-  double ball_modulus_pa = 2e9;
-  double ball_stiffness_ratio = 1;
-  double friction_coefficient = 0.577;
-  double density_kg_m3 = 2650;
-  double local_damping = 0.5;
-  double bond_stiffness_ratio = 1;
-  double bond_radius_multiplier = 1;
-  double moment_contribution_factor = 1;
+  double ball_modulus_pa = defaults::ball_modulus_pa;
+  double ball_stiffness_ratio = defaults::ball_stiffness_ratio;
+  double friction_coefficient = defaults::friction_coefficient;
+  double density_kg_m3 = defaults::density_kg_m3;
+  double local_damping = defaults::local_damping;
+  double bond_stiffness_ratio = defaults::bond_stiffness_ratio;
+  double bond_radius_multiplier = defaults::bond_radius_multiplier;
+  double moment_contribution_factor = defaults::moment_contribution;
 };
 
 struct BondProperties {
   std::vector<double> modulus_pa, tensile_strength_pa, cohesion_pa, friction_angle_rad;
 
-  static BondProperties uniform(std::size_t bond_count, double modulus_pa = 7e8, double tensile_strength_pa = 4.5e7,
-                                double cohesion_pa = 4.5e7, double friction_angle_rad = std::numbers::pi / 6.0) {
+  static BondProperties uniform(std::size_t bond_count, double modulus_pa = defaults::bond_modulus_pa,
+                                double tensile_strength_pa = defaults::bond_tensile_strength_pa,
+                                double cohesion_pa = defaults::bond_cohesion_pa,
+                                double friction_angle_rad = defaults::bond_friction_angle_rad) {
     BondProperties p;
     p.modulus_pa.assign(bond_count, modulus_pa);
     p.tensile_strength_pa.assign(bond_count, tensile_strength_pa);

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "dem/defaults.hpp"
 #include "dem/linear_contact.hpp"
 #include "dem/parallel_bond.hpp"
 #include "dem/vec3.hpp"
@@ -13,16 +14,18 @@
 namespace rftdem::dem {
 
 struct ContactSettings {
-  double ball_modulus_pa = 2e9;
-  double ball_stiffness_ratio = 1;
-  double friction_coefficient = 0.577;
-  double local_damping = 0.5;  // docs/model.md 3: beta
+  double ball_modulus_pa = defaults::ball_modulus_pa;
+  double ball_stiffness_ratio = defaults::ball_stiffness_ratio;
+  double friction_coefficient = defaults::friction_coefficient;
+  double local_damping = defaults::local_damping;  // docs/model.md 3: beta
 };
 
 // What a bond needs beyond its two balls (one entry of the per-bond arrays).
 struct BondSpec {
-  double modulus_pa = 7e8, stiffness_ratio = 1, radius_multiplier = 1, moment_factor = 1;
-  double tensile_strength_pa = 4.5e7, cohesion_pa = 4.5e7, friction_angle_rad = 0.5235987755982988;
+  double modulus_pa = defaults::bond_modulus_pa, stiffness_ratio = defaults::bond_stiffness_ratio;
+  double radius_multiplier = defaults::bond_radius_multiplier, moment_factor = defaults::moment_contribution;
+  double tensile_strength_pa = defaults::bond_tensile_strength_pa, cohesion_pa = defaults::bond_cohesion_pa;
+  double friction_angle_rad = defaults::bond_friction_angle_rad;
 };
 
 // Fixed: the velocity (or spin) is prescribed and forces do not change it.

@@ -14,6 +14,8 @@
 #include <variant>
 #include <vector>
 
+#include "dem/defaults.hpp"
+
 namespace rftdem::uq {
 
 // Thrown for bad input found at run time rather than in the study file: an output path
@@ -53,40 +55,40 @@ struct SpecimenSection {
 
 // docs/model.md 2 and 6: linear contact between balls and with the plates.
 struct ContactSection {
-    double modulus_pa = 2.0e9;
-    double stiffness_ratio = 1.0;
-    double friction_coefficient = 0.577;
-    double density_kg_m3 = 2650.0;
+    double modulus_pa = dem::defaults::ball_modulus_pa;
+    double stiffness_ratio = dem::defaults::ball_stiffness_ratio;
+    double friction_coefficient = dem::defaults::friction_coefficient;
+    double density_kg_m3 = dem::defaults::density_kg_m3;
 };
 
 // docs/model.md 2 and 6: parallel bonds (mean values; the random field multiplies them).
 struct BondSection {
-    double modulus_pa = 7.0e8;
-    double tensile_strength_pa = 4.5e7;
-    double cohesion_pa = 4.5e7;
-    double friction_angle_deg = 30.0;
-    double stiffness_ratio = 1.0;
-    double radius_multiplier = 1.0;
-    double moment_contribution = 1.0;
+    double modulus_pa = dem::defaults::bond_modulus_pa;
+    double tensile_strength_pa = dem::defaults::bond_tensile_strength_pa;
+    double cohesion_pa = dem::defaults::bond_cohesion_pa;
+    double friction_angle_deg = dem::defaults::bond_friction_angle_deg;
+    double stiffness_ratio = dem::defaults::bond_stiffness_ratio;
+    double radius_multiplier = dem::defaults::bond_radius_multiplier;
+    double moment_contribution = dem::defaults::moment_contribution;
 };
 
 // docs/model.md 3.
 struct MotionSection {
-    double local_damping = 0.5;
-    double time_step_safety = 0.8;
+    double local_damping = dem::defaults::local_damping;
+    double time_step_safety = dem::defaults::time_step_safety;
 };
 
 // docs/model.md 5: the crushing test.
 struct LoadingSection {
-    double plate_velocity_m_per_s = 0.2;   // quasi-static: sigma changes 1.1 % when halved (dem/README.md)
+    double plate_velocity_m_per_s = dem::defaults::plate_velocity_m_per_s;  // quasi-static check: dem/README.md
     // true: every size is loaded at the same strain rate, the plate speed being
     // plate_velocity_m_per_s * d / reference_diameter_mm (the speed holds at that size).
     bool constant_strain_rate = false;
     double reference_diameter_mm = 1.18;
-    double failure_drop_fraction = 0.5;   // failure when F < fraction * running max
-    double max_displacement_ratio = 0.3;  // stop at this plate displacement / d
-    std::int64_t max_steps = 20'000'000;
-    std::int64_t curve_samples = 200;
+    double failure_drop_fraction = dem::defaults::failure_drop_fraction;  // failure when F < fraction * running max
+    double max_displacement_ratio = dem::defaults::max_displacement_ratio;  // stop at this plate displacement / d
+    std::int64_t max_steps = dem::defaults::max_steps;
+    std::int64_t curve_samples = dem::defaults::curve_samples;
 };
 
 // docs/model.md 4: the random field.
