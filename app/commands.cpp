@@ -21,9 +21,10 @@ int check_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     uq::Console console(opt.level);
     const auto points = uq::sweep_points(study);
-    console.info(fmt::format("{}: valid study '{}': {} sweep point(s) x {} size(s) x {} realization(s)",
-                             opt.study_path, study.study.name, points.size(),
-                             study.specimen.diameters_mm.size(), study.monte_carlo.realizations));
+    console.info(
+        fmt::format("{}: valid study '{}': {} sweep point(s) x {} size(s) x {} realization(s)",
+                    opt.study_path, study.study.name, points.size(),
+                    study.specimen.diameters_mm.size(), study.monte_carlo.realizations));
     std::fputs(uq::to_toml(study).c_str(), stdout);
     return 0;
 }
@@ -85,8 +86,9 @@ int calibrate_command(const Options& opt) {
     const std::filesystem::path source = opt.study_path;
     const std::filesystem::path stem = source.parent_path() / source.stem();
     std::filesystem::path out_path = stem.string() + "-calibrated.toml";
-    if (!c.output.empty()) out_path = std::filesystem::path(c.output).is_relative() ? source.parent_path() / c.output
-                                                                                     : std::filesystem::path(c.output);
+    if (!c.output.empty())
+        out_path = std::filesystem::path(c.output).is_relative() ? source.parent_path() / c.output
+                                                                 : std::filesystem::path(c.output);
     if (!opt.output.empty()) out_path = opt.output;
     const std::filesystem::path work = stem.string() + "-calibration";
 
@@ -97,20 +99,24 @@ int calibrate_command(const Options& opt) {
     uq::Console inner(uq::Console::Level::quiet);
     run.console = opt.level == uq::Console::Level::verbose ? &console : &inner;
     std::string stages;
-    for (double n : c.stage_realizations) stages += (stages.empty() ? "" : ", ") + fmt::format("{}", n);
-    console.info(fmt::format("calibrating '{}' ({} route, varying {}) to sigma_c = {} MPa, m = {} at d = {} mm; "
-                             "realizations per stage [{}], at most {} evaluations; runs kept in {}",
-                             study.study.name, c.route, fmt::join(c.parameters, ", "), c.target_strength_mpa,
-                             c.target_weibull_modulus, study.specimen.diameters_mm.front(), stages,
-                             c.max_evaluations, work.string()));
+    for (double n : c.stage_realizations)
+        stages += (stages.empty() ? "" : ", ") + fmt::format("{}", n);
+    console.info(fmt::format(
+        "calibrating '{}' ({} route, varying {}) to sigma_c = {} MPa, m = {} at d = {} mm; "
+        "realizations per stage [{}], at most {} evaluations; runs kept in {}",
+        study.study.name, c.route, fmt::join(c.parameters, ", "), c.target_strength_mpa,
+        c.target_weibull_modulus, study.specimen.diameters_mm.front(), stages, c.max_evaluations,
+        work.string()));
     const auto started = std::chrono::steady_clock::now();
-    const auto outcome = calibration::calibrate(study, calibration::monte_carlo_simulator(run, work), &console);
+    const auto outcome =
+        calibration::calibrate(study, calibration::monte_carlo_simulator(run, work), &console);
     const double search_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     int crushes = 0;
     double evaluation_seconds = 0;  // what the evaluations cost when they ran (replays included)
     for (const auto& e : outcome.history) {
-        crushes += e.realizations - e.statistics.extended_from;  // an extension ran only its new ones
+        crushes +=
+            e.realizations - e.statistics.extended_from;  // an extension ran only its new ones
         evaluation_seconds += e.statistics.seconds;
     }
 
@@ -125,27 +131,32 @@ int calibrate_command(const Options& opt) {
     const auto& b = outcome.best.statistics;
     std::string rescale_note;
     if (outcome.best.rescaled_from >= 0) {
-        const auto& run_e = outcome.history.at(static_cast<std::size_t>(outcome.best.rescaled_from));
+        const auto& run_e =
+            outcome.history.at(static_cast<std::size_t>(outcome.best.rescaled_from));
         rescale_note = fmt::format(
-            " (evaluation {}, run at s = {:.5g} with sigma_c = {:.2f} MPa, carried by the similarity to s = {:.5g})",
+            " (evaluation {}, run at s = {:.5g} with sigma_c = {:.2f} MPa, carried by the "
+            "similarity to s = {:.5g})",
             outcome.best.rescaled_from, run_e.scale, run_e.statistics.characteristic_strength_mpa,
             outcome.best.scale);
     }
     std::string header = fmt::format(
         "# Calibrated parameter set, written by `rftdem calibrate {}` ({}) on {}.\n"
-        "# Route '{}', {} evaluation(s), {} crushes of the {} mm particle, {:.0f} s of evaluations ({:.0f} s in "
+        "# Route '{}', {} evaluation(s), {} crushes of the {} mm particle, {:.0f} s of evaluations "
+        "({:.0f} s in "
         "this invocation); {}.\n"
-        "# Final evaluation (N = {}, seed {}): sigma_c = {} MPa (target {}), m = {} (target {}), ML m = {:.3g}{}.\n"
+        "# Final evaluation (N = {}, seed {}): sigma_c = {} MPa (target {}), m = {} (target {}), "
+        "ML m = {:.3g}{}.\n"
         "# Changed: {}.\n"
         "# Running this file is the validation on fresh seeds (seed {}, N = {}).\n"
         "# The history of every evaluation: {} and {}\n",
         opt.study_path, opt.version, today(), c.route, outcome.history.size(), crushes,
-        study.specimen.diameters_mm.front(), evaluation_seconds, search_seconds, outcome.stop_reason,
-        outcome.best.realizations,
-        study.study.seed, interval_text(b.characteristic_strength_mpa, b.strength_interval), c.target_strength_mpa,
-        interval_text(b.weibull_modulus, b.modulus_interval), c.target_weibull_modulus, b.mle_weibull_modulus,
-        rescale_note, outcome.changes, calibrated.study.seed, calibrated.monte_carlo.realizations,
-        (work / "history.csv").string(), (work / "calibration.h5").string());
+        study.specimen.diameters_mm.front(), evaluation_seconds, search_seconds,
+        outcome.stop_reason, outcome.best.realizations, study.study.seed,
+        interval_text(b.characteristic_strength_mpa, b.strength_interval), c.target_strength_mpa,
+        interval_text(b.weibull_modulus, b.modulus_interval), c.target_weibull_modulus,
+        b.mle_weibull_modulus, rescale_note, outcome.changes, calibrated.study.seed,
+        calibrated.monte_carlo.realizations, (work / "history.csv").string(),
+        (work / "calibration.h5").string());
     if (root) {
         // The validation writes the calibrated study's results file. One left by an earlier
         // calibration holds the validation of the set this one replaces: it is kept under
@@ -155,7 +166,8 @@ int calibrate_command(const Options& opt) {
         if (std::filesystem::is_regular_file(validation_file, ec)) {
             bool stale = true;
             try {
-                stale = uq::ResultsStore::read(validation_file).study_text != uq::to_toml(calibrated);
+                stale =
+                    uq::ResultsStore::read(validation_file).study_text != uq::to_toml(calibrated);
             } catch (const std::exception&) {
             }
             if (stale) {
@@ -163,11 +175,13 @@ int calibrate_command(const Options& opt) {
                 kept.replace_extension(".previous.h5");
                 std::filesystem::rename(validation_file, kept, ec);
                 if (ec)
-                    throw uq::InputError(fmt::format("{} holds the validation of an earlier calibrated set and cannot "
-                                                     "be moved to {}: {}", validation_file.string(), kept.string(),
-                                                     ec.message()));
-                console.warn(fmt::format("{} held the validation of the earlier calibrated set; kept as {}",
-                                         validation_file.string(), kept.string()));
+                    throw uq::InputError(fmt::format(
+                        "{} holds the validation of an earlier calibrated set and cannot "
+                        "be moved to {}: {}",
+                        validation_file.string(), kept.string(), ec.message()));
+                console.warn(
+                    fmt::format("{} held the validation of the earlier calibrated set; kept as {}",
+                                validation_file.string(), kept.string()));
             }
         }
         std::filesystem::create_directories(work);
@@ -183,8 +197,8 @@ int calibrate_command(const Options& opt) {
 
     uq::StudyOutcome checked;
     if (c.validation_realizations > 0) {
-        console.info(fmt::format("validating on fresh seeds: {} realizations of {}", calibrated.monte_carlo.realizations,
-                                 out_path.string()));
+        console.info(fmt::format("validating on fresh seeds: {} realizations of {}",
+                                 calibrated.monte_carlo.realizations, out_path.string()));
         const uq::Study reread = uq::load_study(out_path);
         run.output.clear();
         checked = uq::run_study(reread, run);
@@ -192,8 +206,8 @@ int calibrate_command(const Options& opt) {
     if (!root) return 0;
 
     std::fputs("\n", stdout);
-    std::fprintf(stdout, "%-4s %-5s %-4s  %-40s  %-22s  %-20s  %6s  %6s\n", "eval", "stage", "N", "variables",
-                 "sigma_c MPa [95 %]", "m [95 %]", "ML m", "s");
+    std::fprintf(stdout, "%-4s %-5s %-4s  %-40s  %-22s  %-20s  %6s  %6s\n", "eval", "stage", "N",
+                 "variables", "sigma_c MPa [95 %]", "m [95 %]", "ML m", "s");
     for (std::size_t k = 0; k < outcome.history.size(); ++k) {
         const auto& e = outcome.history[k];
         std::string p;
@@ -201,41 +215,48 @@ int calibrate_command(const Options& opt) {
             p += fmt::format("{}{}={:.4g}", i ? " " : "", c.parameters[i], e.variables[i]);
         if (c.route == "similarity") p += fmt::format(" scale={:.4g}", e.scale);
         const auto& st = e.statistics;
-        std::fprintf(stdout, "%-4zu %-5d %-4d  %-40s  %-22s  %-20s  %6.2f  %6.0f%s\n", k, e.stage, e.realizations,
-                     p.c_str(), interval_text(st.characteristic_strength_mpa, st.strength_interval).c_str(),
-                     interval_text(st.weibull_modulus, st.modulus_interval).c_str(), st.mle_weibull_modulus,
-                     st.seconds, e.met ? "  met" : "");
+        std::fprintf(stdout, "%-4zu %-5d %-4d  %-40s  %-22s  %-20s  %6.2f  %6.0f%s\n", k, e.stage,
+                     e.realizations, p.c_str(),
+                     interval_text(st.characteristic_strength_mpa, st.strength_interval).c_str(),
+                     interval_text(st.weibull_modulus, st.modulus_interval).c_str(),
+                     st.mle_weibull_modulus, st.seconds, e.met ? "  met" : "");
     }
     if (outcome.best.rescaled_from >= 0)
-        std::fprintf(stdout, "%-4s %-5d %-4d  %-40s  %-22s  %-20s  %6.2f  %6s  (evaluation %d rescaled)\n", "=>",
-                     outcome.best.stage, outcome.best.realizations,
+        std::fprintf(stdout,
+                     "%-4s %-5d %-4d  %-40s  %-22s  %-20s  %6.2f  %6s  (evaluation %d rescaled)\n",
+                     "=>", outcome.best.stage, outcome.best.realizations,
                      fmt::format("scale={:.5g}", outcome.best.scale).c_str(),
                      interval_text(b.characteristic_strength_mpa, b.strength_interval).c_str(),
-                     interval_text(b.weibull_modulus, b.modulus_interval).c_str(), b.mle_weibull_modulus, "",
-                     outcome.best.rescaled_from);
-    std::fprintf(stdout, "\nstopped: %s; %s (%d crushes, %.0f s)\nchanged: %s\n", outcome.stop_reason.c_str(),
-                 outcome.converged ? "both targets inside the final intervals" : "targets NOT met", crushes,
-                 search_seconds, outcome.changes.c_str());
+                     interval_text(b.weibull_modulus, b.modulus_interval).c_str(),
+                     b.mle_weibull_modulus, "", outcome.best.rescaled_from);
+    std::fprintf(stdout, "\nstopped: %s; %s (%d crushes, %.0f s)\nchanged: %s\n",
+                 outcome.stop_reason.c_str(),
+                 outcome.converged ? "both targets inside the final intervals" : "targets NOT met",
+                 crushes, search_seconds, outcome.changes.c_str());
     bool validated = true;
     if (!checked.summaries.empty()) {
         const auto& v = checked.summaries.front();
         const bool s_in = v.intervals.lsq_characteristic_strength.contains(c.target_strength_mpa);
         const bool m_in = v.intervals.lsq_weibull_modulus.contains(c.target_weibull_modulus);
         validated = s_in && m_in;
-        std::fprintf(stdout,
-                     "validation on fresh seeds (%d realizations): sigma_c = %s MPa (target %.2f%s), m = %s "
-                     "(target %.2f%s), ML m = %.2f\n",
-                     v.realizations,
-                     interval_text(v.lsq.characteristic_strength, v.intervals.lsq_characteristic_strength).c_str(),
-                     c.target_strength_mpa, s_in ? ", inside" : ", OUTSIDE",
-                     interval_text(v.lsq.weibull_modulus, v.intervals.lsq_weibull_modulus).c_str(),
-                     c.target_weibull_modulus, m_in ? ", inside" : ", OUTSIDE", v.mle.weibull_modulus);
+        std::fprintf(
+            stdout,
+            "validation on fresh seeds (%d realizations): sigma_c = %s MPa (target %.2f%s), m = %s "
+            "(target %.2f%s), ML m = %.2f\n",
+            v.realizations,
+            interval_text(v.lsq.characteristic_strength, v.intervals.lsq_characteristic_strength)
+                .c_str(),
+            c.target_strength_mpa, s_in ? ", inside" : ", OUTSIDE",
+            interval_text(v.lsq.weibull_modulus, v.intervals.lsq_weibull_modulus).c_str(),
+            c.target_weibull_modulus, m_in ? ", inside" : ", OUTSIDE", v.mle.weibull_modulus);
     }
-    std::fprintf(stdout, "calibrated study written to %s; history in %s and %s\n", out_path.string().c_str(),
-                 (work / "history.csv").string().c_str(), (work / "calibration.h5").string().c_str());
+    std::fprintf(stdout, "calibrated study written to %s; history in %s and %s\n",
+                 out_path.string().c_str(), (work / "history.csv").string().c_str(),
+                 (work / "calibration.h5").string().c_str());
     if (checked.summaries.empty())
         std::fprintf(stdout, "validate it on fresh seeds (%lld realizations): rftdem run %s\n",
-                     static_cast<long long>(calibrated.monte_carlo.realizations), out_path.string().c_str());
+                     static_cast<long long>(calibrated.monte_carlo.realizations),
+                     out_path.string().c_str());
     return outcome.converged && validated ? 0 : 1;
 }
 
@@ -268,11 +289,13 @@ int report_command(const Options& opt) {
     try {
         study = uq::parse_study(file.study_text, opt.study_path);
     } catch (const uq::StudyError& e) {
-        throw UsageError(fmt::format("{}: the stored study text does not parse with this rftdem ({}): {}",
-                                     opt.study_path, file.rftdem_version, e.what()));
+        throw UsageError(
+            fmt::format("{}: the stored study text does not parse with this rftdem ({}): {}",
+                        opt.study_path, file.rftdem_version, e.what()));
     }
-    const auto summaries =
-        file.summaries.empty() ? uq::summarize(study, file.records, {}, file.field_draws) : file.summaries;
+    const auto summaries = file.summaries.empty()
+                               ? uq::summarize(study, file.records, {}, file.field_draws)
+                               : file.summaries;
     std::string cost;  // computed first: a bad --reference fails before any output
     if (opt.cost) {
         try {
@@ -282,26 +305,29 @@ int report_command(const Options& opt) {
         }
     }
     if (opt.format != "text") {
-        uq::ReportInput in{opt.study_path, study.study.name, file.rftdem_version, &summaries, &file.records,
-                           &file.study_metrics};
-        const std::string text = opt.format == "json"       ? uq::report_json(in)
+        uq::ReportInput in{opt.study_path, study.study.name, file.rftdem_version,
+                           &summaries,     &file.records,    &file.study_metrics};
+        const std::string text = opt.format == "json"         ? uq::report_json(in)
                                  : opt.rows == "realizations" ? uq::report_csv_realizations(in)
                                  : opt.rows == "breaks"       ? uq::report_csv_breaks(in)
                                                               : uq::report_csv_cells(in);
         std::fputs(text.c_str(), stdout);
         return 0;
     }
-    std::fprintf(stdout, "%s: study '%s', %zu realization(s), written by %s\n\n", opt.study_path.c_str(),
-                 study.study.name.c_str(), file.records.size(), file.rftdem_version.c_str());
+    std::fprintf(stdout, "%s: study '%s', %zu realization(s), written by %s\n\n",
+                 opt.study_path.c_str(), study.study.name.c_str(), file.records.size(),
+                 file.rftdem_version.c_str());
     std::fputs(uq::summary_table(summaries).c_str(), stdout);
     std::fputs("\n", stdout);
     std::fputs(uq::error_table(summaries).c_str(), stdout);
-    if (const std::string cv = uq::control_variate_table(summaries); !cv.empty()) std::fputs(("\n" + cv).c_str(), stdout);
+    if (const std::string cv = uq::control_variate_table(summaries); !cv.empty())
+        std::fputs(("\n" + cv).c_str(), stdout);
     if (const std::string cracks = uq::crack_table(file.records, summaries); !cracks.empty()) {
         std::fputs("\n", stdout);
         std::fputs(cracks.c_str(), stdout);
     }
-    for (const auto& m : file.study_metrics) std::fprintf(stdout, "%s = %g\n", m.name.c_str(), m.value);
+    for (const auto& m : file.study_metrics)
+        std::fprintf(stdout, "%s = %g\n", m.name.c_str(), m.value);
     if (!cost.empty()) std::fputs(("\n" + cost).c_str(), stdout);
     return 0;
 }

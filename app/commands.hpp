@@ -13,7 +13,7 @@ namespace rftdem::app {
 
 // Bad usage that CLI11 cannot see (an input file of the wrong kind, say): exit code 2.
 class UsageError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
@@ -27,8 +27,8 @@ struct Options {
     std::string rows = "cells";          // report --format csv: cells, realizations or breaks
     bool cost = false;                   // report: the paired cost table
     int reference = 0;                   // report --cost: the reference sweep point
-    int draws = 1;              // field: realizations per grid point
-    bool no_vtk = false;        // field: skip the VTK files
+    int draws = 1;                       // field: realizations per grid point
+    bool no_vtk = false;                 // field: skip the VTK files
     uq::Console::Level level = uq::Console::Level::normal;
     uq::Transport* transport = nullptr;  // run and calibrate: MPI under mpirun, else serial
 };

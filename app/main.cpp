@@ -45,7 +45,8 @@ int main(int argc, char** argv) {
 
     auto* run = app.add_subcommand("run", "run a study: Monte Carlo crushing over its sweep grid");
     run->add_option("study", opt.study_path, "study file (TOML)")->required();
-    run->add_option("--set", opt.overrides, "override a key of the study file: section.key=value (repeatable)")
+    run->add_option("--set", opt.overrides,
+                    "override a key of the study file: section.key=value (repeatable)")
         ->allow_extra_args(false);
     run->add_option("-j,--threads", opt.threads, "worker threads (overrides monte_carlo.threads)");
     run->add_option("-o,--output", opt.output, "results file (overrides study.output)");
@@ -53,33 +54,47 @@ int main(int argc, char** argv) {
     auto* calibrate = app.add_subcommand(
         "calibrate", "calibrate mean bond parameters to a target sigma_c and m (NLopt)");
     calibrate->add_option("study", opt.study_path, "calibration study file (TOML)")->required();
-    calibrate->add_option("--set", opt.overrides, "override a key of the study file: section.key=value (repeatable)")
+    calibrate
+        ->add_option("--set", opt.overrides,
+                     "override a key of the study file: section.key=value (repeatable)")
         ->allow_extra_args(false);
     calibrate->add_option("-o,--output", opt.output, "calibrated study file to write");
 
     auto* field = app.add_subcommand("field", "draw random fields on the study's ball centres");
     field->add_option("study", opt.study_path, "study file (TOML)")->required();
-    field->add_option("--set", opt.overrides, "override a key of the study file: section.key=value (repeatable)")
+    field
+        ->add_option("--set", opt.overrides,
+                     "override a key of the study file: section.key=value (repeatable)")
         ->allow_extra_args(false);
-    field->add_option("-o,--output", opt.output, "HDF5 file for the fields (default: <study>-field.h5)");
-    field->add_option("-n,--draws", opt.draws, "realizations per sweep point")->check(CLI::Range(1, 100000));
+    field->add_option("-o,--output", opt.output,
+                      "HDF5 file for the fields (default: <study>-field.h5)");
+    field->add_option("-n,--draws", opt.draws, "realizations per sweep point")
+        ->check(CLI::Range(1, 100000));
     field->add_flag("--no-vtk", opt.no_vtk, "do not write VTK files");
 
     auto* report = app.add_subcommand("report", "print the tables of a results file");
     report->add_option("results", opt.study_path, "results file (HDF5)")->required();
-    report->add_option("--format", opt.format, "text (tables), json (cells and realizations) or csv")
+    report
+        ->add_option("--format", opt.format, "text (tables), json (cells and realizations) or csv")
         ->check(CLI::IsMember({"text", "json", "csv"}));
-    report->add_option("--rows", opt.rows, "with --format csv: one row per cell, realization or bond break")
+    report
+        ->add_option("--rows", opt.rows,
+                     "with --format csv: one row per cell, realization or bond break")
         ->check(CLI::IsMember({"cells", "realizations", "breaks"}));
     report->add_flag("--cost", opt.cost,
-                     "also the paired table: each sweep point against a reference point on the same realizations "
+                     "also the paired table: each sweep point against a reference point on the "
+                     "same realizations "
                      "(strength ratio with its interval, seconds per crush)");
-    report->add_option("--reference", opt.reference, "with --cost: the reference sweep point (default 0)")
+    report
+        ->add_option("--reference", opt.reference,
+                     "with --cost: the reference sweep point (default 0)")
         ->check(CLI::NonNegativeNumber);
 
     auto* check = app.add_subcommand("check", "validate a study file and print it in full");
     check->add_option("study", opt.study_path, "study file (TOML)")->required();
-    check->add_option("--set", opt.overrides, "override a key of the study file: section.key=value (repeatable)")
+    check
+        ->add_option("--set", opt.overrides,
+                     "override a key of the study file: section.key=value (repeatable)")
         ->allow_extra_args(false);
 
     auto* schema = app.add_subcommand("schema", "print the study-file schema (Markdown)");

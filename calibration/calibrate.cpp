@@ -52,7 +52,8 @@ class Search {
         e.objective = objective(c, st);
         judge(e, c);
         history.push_back(e);
-        if (console_) console_->info(describe(history.back(), static_cast<int>(history.size()) - 1));
+        if (console_)
+            console_->info(describe(history.back(), static_cast<int>(history.size()) - 1));
         return history.back();
     }
 
@@ -60,17 +61,23 @@ class Search {
         const auto& st = e.statistics;
         std::string vars;
         for (std::size_t i = 0; i < e.variables.size(); ++i)
-            vars += fmt::format("{}{} = {:.4g}", i ? ", " : "", study_.calibration.parameters[i], e.variables[i]);
-        if (study_.calibration.route == "similarity") vars += fmt::format(", scale = {:.4g}", e.scale);
+            vars += fmt::format("{}{} = {:.4g}", i ? ", " : "", study_.calibration.parameters[i],
+                                e.variables[i]);
+        if (study_.calibration.route == "similarity")
+            vars += fmt::format(", scale = {:.4g}", e.scale);
         return fmt::format(
-            "evaluation {} (stage {}, N = {}): {} -> sigma_c = {:.2f} [{:.2f}, {:.2f}] MPa{}, m = {:.2f} "
+            "evaluation {} (stage {}, N = {}): {} -> sigma_c = {:.2f} [{:.2f}, {:.2f}] MPa{}, m = "
+            "{:.2f} "
             "[{:.2f}, {:.2f}]{} (ML {:.2f}), {:.0f} s{}{}",
-            k, e.stage, e.realizations, vars, st.characteristic_strength_mpa, st.strength_interval.lower,
-            st.strength_interval.upper, e.strength_inside ? "" : " (target outside)", st.weibull_modulus,
-            st.modulus_interval.lower, st.modulus_interval.upper, e.modulus_inside ? "" : " (target outside)",
-            st.mle_weibull_modulus, st.seconds,
-            st.extended_from > 0 ? fmt::format(" (the first {} realizations from the previous stage)", st.extended_from)
-                                 : "",
+            k, e.stage, e.realizations, vars, st.characteristic_strength_mpa,
+            st.strength_interval.lower, st.strength_interval.upper,
+            e.strength_inside ? "" : " (target outside)", st.weibull_modulus,
+            st.modulus_interval.lower, st.modulus_interval.upper,
+            e.modulus_inside ? "" : " (target outside)", st.mle_weibull_modulus, st.seconds,
+            st.extended_from > 0
+                ? fmt::format(" (the first {} realizations from the previous stage)",
+                              st.extended_from)
+                : "",
             e.met ? ": targets met" : "");
     }
 
@@ -105,12 +112,13 @@ Evaluation rescaled(const Evaluation& e, const uq::CalibrationSection& c, int in
 }
 
 const std::vector<std::string>& similarity_keys() {
-    static const std::vector<std::string> keys{"contact.modulus_pa", "bond.modulus_pa", "bond.tensile_strength_pa",
-                                               "bond.cohesion_pa"};
+    static const std::vector<std::string> keys{"contact.modulus_pa", "bond.modulus_pa",
+                                               "bond.tensile_strength_pa", "bond.cohesion_pa"};
     return keys;
 }
 
-uq::Study apply_variables(const uq::Study& base, const std::vector<double>& variables, double scale) {
+uq::Study apply_variables(const uq::Study& base, const std::vector<double>& variables,
+                          double scale) {
     uq::Study s = base;
     const auto& c = base.calibration;
     for (std::size_t i = 0; i < variables.size() && i < c.parameters.size(); ++i) {
@@ -121,7 +129,8 @@ uq::Study apply_variables(const uq::Study& base, const std::vector<double>& vari
             uq::set_numeric(s, keys[k], uq::get_numeric(base, keys[k]) * (variables[i] / first));
     }
     if (scale != 1) {
-        for (const auto& key : similarity_keys()) uq::set_numeric(s, key, uq::get_numeric(s, key) * scale);
+        for (const auto& key : similarity_keys())
+            uq::set_numeric(s, key, uq::get_numeric(s, key) * scale);
         s.loading.plate_velocity_m_per_s *= std::sqrt(scale);
     }
     return s;
@@ -134,7 +143,8 @@ double to_parameter(double u, double lower, double upper) {
 }
 
 double to_unit(double value, double lower, double upper) {
-    if (lower > 0 && upper > 0 && value > 0) return std::log(value / lower) / std::log(upper / lower);
+    if (lower > 0 && upper > 0 && value > 0)
+        return std::log(value / lower) / std::log(upper / lower);
     return (value - lower) / (upper - lower);
 }
 
@@ -142,26 +152,34 @@ double objective(const uq::CalibrationSection& target, const Statistics& s) {
     if (!std::isfinite(s.characteristic_strength_mpa) || s.characteristic_strength_mpa <= 0)
         return 1e6;  // a failed or meaningless simulation: far from any target
     const double es = s.characteristic_strength_mpa / target.target_strength_mpa - 1;
-    const double em = std::isfinite(s.weibull_modulus) ? s.weibull_modulus / target.target_weibull_modulus - 1 : 1e3;
+    const double em = std::isfinite(s.weibull_modulus)
+                          ? s.weibull_modulus / target.target_weibull_modulus - 1
+                          : 1e3;
     return es * es + em * em;
 }
 
 void validate_calibration_study(const uq::Study& study) {
     const std::string file = file_of(study);
     if (!study.sweeps.empty())
-        throw uq::StudyError(fmt::format("{}: key 'sweep': a calibration study takes no [[sweep]] (it varies "
-                                         "calibration.parameters itself)", file));
+        throw uq::StudyError(
+            fmt::format("{}: key 'sweep': a calibration study takes no [[sweep]] (it varies "
+                        "calibration.parameters itself)",
+                        file));
     if (study.specimen.diameters_mm.size() != 1)
-        throw uq::StudyError(fmt::format("{}: key 'specimen.diameters_mm': a calibration study needs exactly one "
-                                         "particle size (docs/model.md 7.1: 1.18 mm)", file));
+        throw uq::StudyError(
+            fmt::format("{}: key 'specimen.diameters_mm': a calibration study needs exactly one "
+                        "particle size (docs/model.md 7.1: 1.18 mm)",
+                        file));
     const auto& c = study.calibration;
     bool varies_field = false;
     for (const auto& p : c.parameters)
         for (const auto& key : uq::split_tied_keys(p))
             if (key == "field.cov") varies_field = true;
     if (study.field.cov <= 0 && !varies_field)
-        throw uq::StudyError(fmt::format("{}: key 'field.cov' = 0: a homogeneous particle has no Weibull "
-                                         "modulus to calibrate; give a COV > 0", file));
+        throw uq::StudyError(
+            fmt::format("{}: key 'field.cov' = 0: a homogeneous particle has no Weibull "
+                        "modulus to calibrate; give a COV > 0",
+                        file));
 }
 
 namespace {
@@ -186,19 +204,20 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
         // intermediate stage aims at the m its N would show where the last stage's N shows the
         // target, so that the last stage starts at the root instead of a few per cent short.
         const int n_stage = static_cast<int>(c.stage_realizations[static_cast<std::size_t>(stage)]);
-        const double lm_t = std::log(c.target_weibull_modulus) +
-                            (last || n_stage < 3 || n_last < 3
-                                 ? 0.0
-                                 : std::log(uq::lsq_modulus_bias(n_stage) / uq::lsq_modulus_bias(n_last)));
+        const double lm_t =
+            std::log(c.target_weibull_modulus) +
+            (last || n_stage < 3 || n_last < 3
+                 ? 0.0
+                 : std::log(uq::lsq_modulus_bias(n_stage) / uq::lsq_modulus_bias(n_last)));
         if (search.console() && !last)
-            search.console()->info(fmt::format("stage {} (N = {}) aims at m = {:.3f}: the least-squares m of {} "
-                                               "strengths where {} give the target {}",
-                                               stage, n_stage, std::exp(lm_t), n_stage, n_last,
-                                               c.target_weibull_modulus));
+            search.console()->info(fmt::format(
+                "stage {} (N = {}) aims at m = {:.3f}: the least-squares m of {} "
+                "strengths where {} give the target {}",
+                stage, n_stage, std::exp(lm_t), n_stage, n_last, c.target_weibull_modulus));
         // This stage's evaluations (common random numbers), as indices: the history grows
         // and moves its elements.
         std::vector<std::size_t> points;
-        double below = lo, above = hi;           // bracket of the root in x, from this stage
+        double below = lo, above = hi;  // bracket of the root in x, from this stage
         bool stage_done = false;
         while (!stage_done) {
             if (!search.budget_left()) {
@@ -207,10 +226,12 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
             }
             const Evaluation& e = search.evaluate({x}, scale, stage);
             const auto& st = e.statistics;
-            if (!std::isfinite(st.weibull_modulus) || !std::isfinite(st.characteristic_strength_mpa) ||
+            if (!std::isfinite(st.weibull_modulus) ||
+                !std::isfinite(st.characteristic_strength_mpa) ||
                 st.characteristic_strength_mpa <= 0)
                 throw std::runtime_error(fmt::format(
-                    "evaluation {} gave no Weibull fit (sigma_c = {}, m = {}): check the study's failures",
+                    "evaluation {} gave no Weibull fit (sigma_c = {}, m = {}): check the study's "
+                    "failures",
                     search.history.size() - 1, st.characteristic_strength_mpa, st.weibull_modulus));
             points.push_back(search.history.size() - 1);
             const double lm = std::log(st.weibull_modulus);
@@ -222,7 +243,8 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
                     const double sm = (lm - std::log(p.statistics.weibull_modulus)) / dx;
                     // Only a falling m is physical here; a secant that says otherwise is noise.
                     if (sm < -0.05) slope_m = sm;
-                    slope_s = (ls - std::log(p.statistics.characteristic_strength_mpa / p.scale)) / dx;
+                    slope_s =
+                        (ls - std::log(p.statistics.characteristic_strength_mpa / p.scale)) / dx;
                 }
             }
             (lm > lm_t ? below : above) = x;  // m above target: the root has a larger x
@@ -232,27 +254,32 @@ void similarity_search(const uq::Study& study, Search& search, CalibrationOutcom
             // last stage ends when the target m is inside its interval (and within the
             // tolerance): sigma_c is then put on its target by the similarity itself, exactly
             // (see rescaled()), so the match of docs/model.md 7.1 needs no further evaluation.
-            const double se = std::log(st.modulus_interval.upper / st.modulus_interval.lower) / (2 * 1.96);
+            const double se =
+                std::log(st.modulus_interval.upper / st.modulus_interval.lower) / (2 * 1.96);
             const bool close = std::isfinite(se) ? std::fabs(lm - lm_t) <= se : e.modulus_inside;
             const bool m_met =
-                e.modulus_inside && std::fabs(st.weibull_modulus / c.target_weibull_modulus - 1) <= c.tolerance;
+                e.modulus_inside &&
+                std::fabs(st.weibull_modulus / c.target_weibull_modulus - 1) <= c.tolerance;
             stage_done = last ? m_met : close;
             // Next point: the root of the local model, kept inside the bracket.
             double next = std::exp(std::log(x) + (lm_t - lm) / slope_m);
             if (next <= below || next >= above) next = std::sqrt(below * above);
             next = std::clamp(next, lo, hi);
-            const double next_scale = std::exp(ls_t - (ls + slope_s * (std::log(next) - std::log(x))));
+            const double next_scale =
+                std::exp(ls_t - (ls + slope_s * (std::log(next) - std::log(x))));
             const bool pinned = (x == lo && next == lo) || (x == hi && next == hi);
             // At a bound with the target still inside the interval, the bound is as close as the
             // search may go: the stage ends there.
             if (!stage_done && pinned && e.modulus_inside) stage_done = last ? m_met : true;
             if (!stage_done && pinned) {
-                    out.stop_reason = fmt::format(
-                        "target m = {} unreachable within [{}, {}] of {}: m = {:.3g} [{:.3g}, {:.3g}] at the "
-                        "bound", c.target_weibull_modulus, lo, hi, c.parameters.front(), st.weibull_modulus,
-                        st.modulus_interval.lower, st.modulus_interval.upper);
-                    return;
-                }
+                out.stop_reason = fmt::format(
+                    "target m = {} unreachable within [{}, {}] of {}: m = {:.3g} [{:.3g}, {:.3g}] "
+                    "at the "
+                    "bound",
+                    c.target_weibull_modulus, lo, hi, c.parameters.front(), st.weibull_modulus,
+                    st.modulus_interval.lower, st.modulus_interval.upper);
+                return;
+            }
             if (stage_done && last) break;
             // A stage that ended here starts the next one at the same point: its realizations
             // are the first of the next stage's (common random numbers), which then only adds
@@ -280,7 +307,8 @@ double nlopt_objective(const std::vector<double>& u, std::vector<double>& grad, 
     try {
         if (!ctx.search->budget_left()) throw nlopt::forced_stop();
         std::vector<double> v;
-        for (std::size_t i = 0; i < u.size(); ++i) v.push_back(to_parameter(u[i], c.lower[i], c.upper[i]));
+        for (std::size_t i = 0; i < u.size(); ++i)
+            v.push_back(to_parameter(u[i], c.lower[i], c.upper[i]));
         const Evaluation& e = ctx.search->evaluate(v, 1, ctx.stage);
         const bool last = ctx.stage + 1 == static_cast<int>(c.stage_realizations.size());
         if (last ? e.met : (e.strength_inside && e.modulus_inside)) throw nlopt::forced_stop();
@@ -300,9 +328,10 @@ void optimizer_search(const uq::Study& study, Search& search, CalibrationOutcome
     const std::size_t n = c.parameters.size();
     std::vector<double> u(n);
     for (std::size_t i = 0; i < n; ++i)
-        u[i] = std::clamp(to_unit(uq::get_numeric(study, uq::split_tied_keys(c.parameters[i]).front()), c.lower[i],
-                                  c.upper[i]),
-                          0.0, 1.0);
+        u[i] =
+            std::clamp(to_unit(uq::get_numeric(study, uq::split_tied_keys(c.parameters[i]).front()),
+                               c.lower[i], c.upper[i]),
+                       0.0, 1.0);
     const int stages = static_cast<int>(c.stage_realizations.size());
     for (int stage = 0; stage < stages; ++stage) {
         NloptContext ctx{&study, &search, stage, nullptr};
@@ -331,7 +360,8 @@ void optimizer_search(const uq::Study& study, Search& search, CalibrationOutcome
         for (const auto& e : search.history)
             if (e.stage == stage && (!best_e || e.objective < best_e->objective)) best_e = &e;
         if (best_e)
-            for (std::size_t i = 0; i < n; ++i) u[i] = to_unit(best_e->variables[i], c.lower[i], c.upper[i]);
+            for (std::size_t i = 0; i < n; ++i)
+                u[i] = to_unit(best_e->variables[i], c.lower[i], c.upper[i]);
         if (!search.budget_left()) {
             out.stop_reason = "calibration.max_evaluations reached";
             return;
@@ -347,7 +377,8 @@ void optimizer_search(const uq::Study& study, Search& search, CalibrationOutcome
 
 }  // namespace
 
-CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate, uq::Console* console) {
+CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate,
+                             uq::Console* console) {
     validate_calibration_study(study);
     const auto& c = study.calibration;
     CalibrationOutcome out;
@@ -363,7 +394,8 @@ CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate, 
     const int reached = out.history.back().stage;
     const Evaluation* pick = nullptr;
     for (const auto& e : out.history)
-        if (e.stage == reached && (!pick || (e.met && !pick->met) || (e.met == pick->met && e.objective < pick->objective)))
+        if (e.stage == reached && (!pick || (e.met && !pick->met) ||
+                                   (e.met == pick->met && e.objective < pick->objective)))
             pick = &e;
     out.best = *pick;
     // Route similarity: sigma_c is put on its target by one last rescaling of the chosen
@@ -375,16 +407,18 @@ CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate, 
     if (out.converged) out.stop_reason = "both targets inside the final stage's intervals";
     for (std::size_t i = 0; i < c.parameters.size(); ++i)
         for (const auto& key : uq::split_tied_keys(c.parameters[i]))
-            out.changes += fmt::format("{}{}: {:.6g} -> {:.6g}", out.changes.empty() ? "" : "; ", key,
-                                       uq::get_numeric(study, key), uq::get_numeric(out.calibrated, key));
+            out.changes +=
+                fmt::format("{}{}: {:.6g} -> {:.6g}", out.changes.empty() ? "" : "; ", key,
+                            uq::get_numeric(study, key), uq::get_numeric(out.calibrated, key));
     if (c.route == "similarity") {
         for (const auto& key : similarity_keys())
             out.changes += fmt::format("; {}: {:.6g} -> {:.6g}", key, uq::get_numeric(study, key),
                                        uq::get_numeric(out.calibrated, key));
-        out.changes += fmt::format("; loading.plate_velocity_m_per_s: {:.6g} -> {:.6g} (similarity scale s = {:.5g}, "
-                                   "velocity x sqrt(s))",
-                                   study.loading.plate_velocity_m_per_s,
-                                   out.calibrated.loading.plate_velocity_m_per_s, out.best.scale);
+        out.changes += fmt::format(
+            "; loading.plate_velocity_m_per_s: {:.6g} -> {:.6g} (similarity scale s = {:.5g}, "
+            "velocity x sqrt(s))",
+            study.loading.plate_velocity_m_per_s, out.calibrated.loading.plate_velocity_m_per_s,
+            out.best.scale);
     }
     return out;
 }
@@ -392,18 +426,21 @@ CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate, 
 std::string history_csv(const uq::Study& study, const std::vector<Evaluation>& history) {
     std::string out = "evaluation,stage,realizations";
     for (const auto& p : study.calibration.parameters) out += "," + p;
-    out += ",scale,sigma_c_mpa,sigma_c_lower,sigma_c_upper,m,m_lower,m_upper,m_ml,sigma_c_ml_mpa,objective,"
-           "targets_met,rescaled_from,seconds\n";
+    out +=
+        ",scale,sigma_c_mpa,sigma_c_lower,sigma_c_upper,m,m_lower,m_upper,m_ml,sigma_c_ml_mpa,"
+        "objective,"
+        "targets_met,rescaled_from,seconds\n";
     for (std::size_t k = 0; k < history.size(); ++k) {
         const auto& e = history[k];
         const auto& s = e.statistics;
         out += fmt::format("{},{},{}", k, e.stage, e.realizations);
         for (double v : e.variables) out += fmt::format(",{:.8g}", v);
-        out += fmt::format(",{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{:.1f}\n",
-                           e.scale, s.characteristic_strength_mpa, s.strength_interval.lower,
-                           s.strength_interval.upper, s.weibull_modulus, s.modulus_interval.lower,
-                           s.modulus_interval.upper, s.mle_weibull_modulus, s.mle_characteristic_strength_mpa,
-                           e.objective, e.met ? 1 : 0, e.rescaled_from, s.seconds);
+        out += fmt::format(
+            ",{:.8g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{:.6g},{},{},{:.1f}\n",
+            e.scale, s.characteristic_strength_mpa, s.strength_interval.lower,
+            s.strength_interval.upper, s.weibull_modulus, s.modulus_interval.lower,
+            s.modulus_interval.upper, s.mle_weibull_modulus, s.mle_characteristic_strength_mpa,
+            e.objective, e.met ? 1 : 0, e.rescaled_from, s.seconds);
     }
     return out;
 }
@@ -425,11 +462,13 @@ uq::TableFile history_table(const uq::Study& study, const CalibrationOutcome& ou
         for (const auto& e : rows) col.values.push_back(get(e));
         t.columns.push_back(std::move(col));
     };
-    column("stage", "1", "index into calibration.stage_realizations", [](const Evaluation& e) { return e.stage; });
-    column("realizations", "1", "N, crushes of the evaluation", [](const Evaluation& e) { return e.realizations; });
+    column("stage", "1", "index into calibration.stage_realizations",
+           [](const Evaluation& e) { return e.stage; });
+    column("realizations", "1", "N, crushes of the evaluation",
+           [](const Evaluation& e) { return e.realizations; });
     for (std::size_t i = 0; i < c.parameters.size(); ++i)
-        column("variable_" + std::to_string(i), "as the study key", "calibration.parameters[" + std::to_string(i) +
-                                                                       "] = " + c.parameters[i],
+        column("variable_" + std::to_string(i), "as the study key",
+               "calibration.parameters[" + std::to_string(i) + "] = " + c.parameters[i],
                [i](const Evaluation& e) { return e.variables.at(i); });
     column("scale", "1", "similarity factor on moduli and strengths (plate velocity x sqrt)",
            [](const Evaluation& e) { return e.scale; });
@@ -437,7 +476,8 @@ uq::TableFile history_table(const uq::Study& study, const CalibrationOutcome& ou
     auto stat = [&](const char* name, const char* unit, const char* description, double S::*m) {
         column(name, unit, description, [m](const Evaluation& e) { return e.statistics.*m; });
     };
-    stat("sigma_c_mpa", "MPa", "characteristic strength, least squares", &S::characteristic_strength_mpa);
+    stat("sigma_c_mpa", "MPa", "characteristic strength, least squares",
+         &S::characteristic_strength_mpa);
     column("sigma_c_lower_mpa", "MPa", "bootstrap interval of sigma_c, lower end",
            [](const Evaluation& e) { return e.statistics.strength_interval.lower; });
     column("sigma_c_upper_mpa", "MPa", "bootstrap interval of sigma_c, upper end",
@@ -450,10 +490,12 @@ uq::TableFile history_table(const uq::Study& study, const CalibrationOutcome& ou
     stat("m_ml", "1", "Weibull modulus, maximum likelihood", &S::mle_weibull_modulus);
     stat("sigma_c_ml_mpa", "MPa", "characteristic strength, maximum likelihood",
          &S::mle_characteristic_strength_mpa);
-    column("objective", "1", "(sigma_c/target - 1)^2 + (m/target - 1)^2", [](const Evaluation& e) { return e.objective; });
+    column("objective", "1", "(sigma_c/target - 1)^2 + (m/target - 1)^2",
+           [](const Evaluation& e) { return e.objective; });
     column("targets_met", "1", "1 = both targets inside the intervals and within the tolerance",
            [](const Evaluation& e) { return e.met ? 1.0 : 0.0; });
-    column("rescaled_from", "1", "-1 = run; k = evaluation k carried by the similarity to sigma_c on target",
+    column("rescaled_from", "1",
+           "-1 = run; k = evaluation k carried by the similarity to sigma_c on target",
            [](const Evaluation& e) { return e.rescaled_from; });
     stat("seconds", "s", "wall time of the evaluation's own crushes when they ran", &S::seconds);
     column("extended_from", "1", "realizations taken over from the same point's smaller evaluation",

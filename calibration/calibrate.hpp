@@ -37,26 +37,26 @@ struct Statistics {
     double weibull_modulus = nan;              // m, least squares
     uq::ConfidenceInterval strength_interval;  // bootstrap, the study's confidence level
     uq::ConfidenceInterval modulus_interval;
-    double mle_weibull_modulus = nan;          // reported beside the least-squares m
+    double mle_weibull_modulus = nan;  // reported beside the least-squares m
     double mle_characteristic_strength_mpa = nan;
     int realizations = 0;
-    double seconds = 0;    // what this evaluation's own crushes cost
-    int extended_from = 0; // realizations taken over from an earlier, smaller evaluation
+    double seconds = 0;     // what this evaluation's own crushes cost
+    int extended_from = 0;  // realizations taken over from an earlier, smaller evaluation
 };
 
 // Runs one study and returns its statistics; `evaluation` numbers the calls from 0.
 using Simulator = std::function<Statistics(const uq::Study& study, int evaluation)>;
 
 struct Evaluation {
-    int stage = 0;                   // index into calibration.stage_realizations
+    int stage = 0;  // index into calibration.stage_realizations
     int realizations = 0;
-    std::vector<double> variables;   // calibration.parameters, in the unit of each first key
-    double scale = 1;                // similarity factor on moduli and strengths (1: route strengths)
+    std::vector<double> variables;  // calibration.parameters, in the unit of each first key
+    double scale = 1;  // similarity factor on moduli and strengths (1: route strengths)
     Statistics statistics;
-    double objective = 0;            // (sigma_c/target - 1)^2 + (m/target - 1)^2
-    bool strength_inside = false;    // target sigma_c inside its interval
-    bool modulus_inside = false;     // target m inside its interval
-    bool met = false;                // both inside and both misfits within calibration.tolerance
+    double objective = 0;          // (sigma_c/target - 1)^2 + (m/target - 1)^2
+    bool strength_inside = false;  // target sigma_c inside its interval
+    bool modulus_inside = false;   // target m inside its interval
+    bool met = false;              // both inside and both misfits within calibration.tolerance
     // >= 0: not run, but evaluation `rescaled_from` of the history with its scale multiplied so
     // that sigma_c is on target (route similarity; see rescaled()).
     int rescaled_from = -1;
@@ -64,12 +64,12 @@ struct Evaluation {
 
 struct CalibrationOutcome {
     std::vector<Evaluation> history;
-    Evaluation best;                 // the chosen evaluation of the last stage reached (route
-                                     // similarity: rescaled, see Evaluation::rescaled_from)
-    uq::Study calibrated;            // the input study with the best parameters applied
-    bool converged = false;          // `best` is in the last stage and meets both targets
+    Evaluation best;         // the chosen evaluation of the last stage reached (route
+                             // similarity: rescaled, see Evaluation::rescaled_from)
+    uq::Study calibrated;    // the input study with the best parameters applied
+    bool converged = false;  // `best` is in the last stage and meets both targets
     std::string stop_reason;
-    std::string changes;             // what the route changed, key by key
+    std::string changes;  // what the route changed, key by key
 };
 
 // Checks that a study can be calibrated (no sweeps, one particle size, a field when m is a
@@ -84,7 +84,8 @@ CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate,
 // The study with calibration variable values applied (tied keys follow the first key's
 // relative change) and, for scale != 1, the similarity scaling of moduli, strengths and
 // plate velocity.
-uq::Study apply_variables(const uq::Study& base, const std::vector<double>& variables, double scale = 1);
+uq::Study apply_variables(const uq::Study& base, const std::vector<double>& variables,
+                          double scale = 1);
 
 // Evaluation `e` (history index `index`) carried to the scale that puts sigma_c on its target:
 // by the similarity every strength is proportional to s with the motion unchanged, so sigma_c,

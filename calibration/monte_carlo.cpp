@@ -22,7 +22,8 @@ std::uint64_t stable_hash(const std::string& text) {
     return h;
 }
 
-Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesystem::path& work_dir) {
+Simulator monte_carlo_simulator(const uq::RunOptions& options,
+                                const std::filesystem::path& work_dir) {
     return [options, work_dir](const uq::Study& input, int) {
         uq::RunOptions run = options;
         // The calibration settings do not change a run: an evaluation is stored with the
@@ -46,7 +47,9 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesy
         if (root && !std::filesystem::exists(run.output, ec)) {
             int best = 0;
             for (int m = n - 1; m >= 1 && best == 0; --m)
-                if (std::filesystem::is_regular_file(work_dir / fmt::format("{}-n{}.h5", stem, m), ec)) best = m;
+                if (std::filesystem::is_regular_file(work_dir / fmt::format("{}-n{}.h5", stem, m),
+                                                     ec))
+                    best = m;
             if (best > 0) {
                 const auto from = work_dir / fmt::format("{}-n{}.h5", stem, best);
                 try {
@@ -79,7 +82,8 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesy
         // ran, not the 0 s of reading it.
         s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         for (const auto& m : outcome.metrics)
-            if (m.name == "run.total_wall_seconds") s.seconds = std::max(s.seconds, m.value - earlier_seconds);
+            if (m.name == "run.total_wall_seconds")
+                s.seconds = std::max(s.seconds, m.value - earlier_seconds);
         if (options.transport && options.transport->size() > 1) {
             static_assert(std::is_trivially_copyable_v<Statistics>);
             std::vector<char> bytes(sizeof(Statistics));

@@ -17,6 +17,7 @@ std::uint64_t stable_hash(const std::string& text);
 // interrupted calibration re-run with the same inputs resumes every finished evaluation
 // (the optimiser's path is deterministic given the same objective values). Under MPI every
 // rank gets the statistics, so all ranks follow the same optimiser path.
-Simulator monte_carlo_simulator(const uq::RunOptions& options, const std::filesystem::path& work_dir);
+Simulator monte_carlo_simulator(const uq::RunOptions& options,
+                                const std::filesystem::path& work_dir);
 
 }  // namespace rftdem::calibration

@@ -14,168 +14,183 @@ namespace rftdem::dem {
 
 namespace {
 void check_settings(const Specimen& sp, const BondProperties& bp, const CrushSettings& cs) {
-  const std::size_t nb = sp.bond_count();
-  if (bp.modulus_pa.size() != nb || bp.tensile_strength_pa.size() != nb || bp.cohesion_pa.size() != nb ||
-      bp.friction_angle_rad.size() != nb)
-    throw std::invalid_argument("crush: bond property arrays must have one entry per bond (" + std::to_string(nb) + ")");
-  if (sp.ball_count() == 0) throw std::invalid_argument("crush: empty specimen");
-  if (!(cs.plate_velocity_m_per_s > 0)) throw std::invalid_argument("crush: plate velocity must be > 0");
-  if (!(cs.failure_drop_fraction > 0 && cs.failure_drop_fraction < 1))
-    throw std::invalid_argument("crush: failure drop fraction must be in (0,1)");
-  if (!(cs.max_displacement_ratio > 0 && cs.max_displacement_ratio < 1))
-    throw std::invalid_argument("crush: max displacement ratio must be in (0,1)");
-  if (!(cs.time_step_safety > 0) && !(cs.fixed_time_step_s > 0))
-    throw std::invalid_argument("crush: time step safety must be > 0");
-  if (cs.curve_samples < 2) throw std::invalid_argument("crush: curve_samples must be >= 2");
+    const std::size_t nb = sp.bond_count();
+    if (bp.modulus_pa.size() != nb || bp.tensile_strength_pa.size() != nb ||
+        bp.cohesion_pa.size() != nb || bp.friction_angle_rad.size() != nb)
+        throw std::invalid_argument("crush: bond property arrays must have one entry per bond (" +
+                                    std::to_string(nb) + ")");
+    if (sp.ball_count() == 0) throw std::invalid_argument("crush: empty specimen");
+    if (!(cs.plate_velocity_m_per_s > 0))
+        throw std::invalid_argument("crush: plate velocity must be > 0");
+    if (!(cs.failure_drop_fraction > 0 && cs.failure_drop_fraction < 1))
+        throw std::invalid_argument("crush: failure drop fraction must be in (0,1)");
+    if (!(cs.max_displacement_ratio > 0 && cs.max_displacement_ratio < 1))
+        throw std::invalid_argument("crush: max displacement ratio must be in (0,1)");
+    if (!(cs.time_step_safety > 0) && !(cs.fixed_time_step_s > 0))
+        throw std::invalid_argument("crush: time step safety must be > 0");
+    if (cs.curve_samples < 2) throw std::invalid_argument("crush: curve_samples must be >= 2");
 }
 }  // namespace
 
-CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties& bp, const CrushSettings& cs) {
-  check_settings(sp, bp, cs);
-  const auto t_start = std::chrono::steady_clock::now();
-  ContactSettings contact;
-  contact.ball_modulus_pa = mat.ball_modulus_pa;
-  contact.ball_stiffness_ratio = mat.ball_stiffness_ratio;
-  contact.friction_coefficient = mat.friction_coefficient;
-  contact.local_damping = mat.local_damping;
-  Scene scene(contact);
-  double zmin = 1e300, zmax = -1e300;
-  for (std::size_t i = 0; i < sp.ball_count(); ++i) {
-    scene.add_ball({sp.x[i], sp.y[i], sp.z[i]}, sp.radius[i], mat.density_kg_m3);
-    zmin = std::min(zmin, sp.z[i] - sp.radius[i]);
-    zmax = std::max(zmax, sp.z[i] + sp.radius[i]);
-  }
-  for (std::size_t k = 0; k < sp.bond_count(); ++k) {
-    BondSpec b;
-    b.modulus_pa = bp.modulus_pa[k];
-    b.stiffness_ratio = mat.bond_stiffness_ratio;
-    b.radius_multiplier = mat.bond_radius_multiplier;
-    b.moment_factor = mat.moment_contribution_factor;
-    b.tensile_strength_pa = bp.tensile_strength_pa[k];
-    b.cohesion_pa = bp.cohesion_pa[k];
-    b.friction_angle_rad = bp.friction_angle_rad[k];
-    scene.add_bond(sp.bond_a[k], sp.bond_b[k], b);
-  }
-  const double v = cs.plate_velocity_m_per_s, d = sp.diameter_m;
-  scene.add_wall({0, 0, zmin}, {0, 0, 1});                 // bottom plate, fixed
-  const int top = scene.add_wall({0, 0, zmax}, {0, 0, -1}, {0, 0, -v});  // top plate, moving down
-  scene.set_time_step_safety(cs.time_step_safety);
-  scene.set_fixed_time_step(cs.fixed_time_step_s);
-  scene.set_profiling(cs.profile);
-  scene.initialize();
-
-  CrushResult r;
-  r.ball_count = static_cast<int>(sp.ball_count());
-  r.bonds_total = static_cast<int>(sp.bond_count());
-  r.time_step_s = scene.time_step();
-  const double initial_energy = scene.kinetic_energy() + scene.strain_energy();
-  double plate_work = 0, running_max = 0;
-  std::int64_t stride = 1;
-  std::vector<double> cd, cf;
-  const std::size_t capacity = static_cast<std::size_t>(cs.curve_samples);
-  cd.reserve(capacity + 1);
-  cf.reserve(capacity + 1);
-  std::vector<double> vtk_marks = cs.vtk_displacement_ratios;
-  std::sort(vtk_marks.begin(), vtk_marks.end());
-  std::size_t next_vtk = 0;
-  const bool vtk = !cs.vtk_directory.empty();
-  if (vtk) std::filesystem::create_directories(cs.vtk_directory);
-  auto write_vtk = [&](const std::string& tag) {
-    write_vtk_balls(scene, std::filesystem::path(cs.vtk_directory) / (std::string("balls_").append(tag).append(".vtk")), sp.coefficient);
-    write_vtk_bonds(scene, std::filesystem::path(cs.vtk_directory) / (std::string("bonds_").append(tag).append(".vtk")));
-  };
-
-  const double max_disp = cs.max_displacement_ratio * d, arm_disp = cs.failure_arm_displacement_ratio * d;
-  const double min_breaks = std::max(1.0, cs.failure_min_broken_fraction * static_cast<double>(sp.bond_count()));
-  auto unstable = [&](const char* what, double energy, double budget) {
-    char msg[200];
-    std::snprintf(msg, sizeof msg, "%s %.3e J exceeds 1.5 x (initial energy + plate work) = %.3e J (time step %.3e s)", what,
-                  energy, budget, scene.time_step());
-    throw InstabilityError(scene.steps_done(), msg);
-  };
-  auto check_total = [&](double budget) {
-    const double e = scene.last_kinetic_energy() + scene.strain_energy();
-    if (!(e <= budget)) unstable("kinetic + strain energy", e, budget);
-  };
-  while (true) {
-    const double dt = scene.time_step();
-    scene.step();
-    r.time_step_s = std::min(r.time_step_s, scene.time_step());
-    // Plate force: what the balls push on the top plate (upwards positive).
-    const double f = scene.walls[top].force_on_wall.z;
-    for (const Wall& w : scene.walls) plate_work -= dot(w.force_on_wall, w.velocity) * dt;
-    const double disp = v * scene.time_s();
-    // The peak is the particle's once the plate has moved the arming distance: a start-up
-    // spike of the first plate contacts (stiff contacts, a few nm of travel) is not a peak.
-    if (disp > arm_disp && f > running_max) {
-      running_max = f;
-      r.peak_force_n = f;
-      r.displacement_at_peak_m = disp;
+CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties& bp,
+                  const CrushSettings& cs) {
+    check_settings(sp, bp, cs);
+    const auto t_start = std::chrono::steady_clock::now();
+    ContactSettings contact;
+    contact.ball_modulus_pa = mat.ball_modulus_pa;
+    contact.ball_stiffness_ratio = mat.ball_stiffness_ratio;
+    contact.friction_coefficient = mat.friction_coefficient;
+    contact.local_damping = mat.local_damping;
+    Scene scene(contact);
+    double zmin = 1e300, zmax = -1e300;
+    for (std::size_t i = 0; i < sp.ball_count(); ++i) {
+        scene.add_ball({sp.x[i], sp.y[i], sp.z[i]}, sp.radius[i], mat.density_kg_m3);
+        zmin = std::min(zmin, sp.z[i] - sp.radius[i]);
+        zmax = std::max(zmax, sp.z[i] + sp.radius[i]);
     }
-    if (scene.steps_done() % stride == 0) {
-      cd.push_back(disp);
-      cf.push_back(f);
-      if (cd.size() >= capacity) {  // keep every other sample, double the stride
-        std::size_t k = 0;
-        for (std::size_t i = 0; i < cd.size(); i += 2, ++k) {
-          cd[k] = cd[i];
-          cf[k] = cf[i];
+    for (std::size_t k = 0; k < sp.bond_count(); ++k) {
+        BondSpec b;
+        b.modulus_pa = bp.modulus_pa[k];
+        b.stiffness_ratio = mat.bond_stiffness_ratio;
+        b.radius_multiplier = mat.bond_radius_multiplier;
+        b.moment_factor = mat.moment_contribution_factor;
+        b.tensile_strength_pa = bp.tensile_strength_pa[k];
+        b.cohesion_pa = bp.cohesion_pa[k];
+        b.friction_angle_rad = bp.friction_angle_rad[k];
+        scene.add_bond(sp.bond_a[k], sp.bond_b[k], b);
+    }
+    const double v = cs.plate_velocity_m_per_s, d = sp.diameter_m;
+    scene.add_wall({0, 0, zmin}, {0, 0, 1});                               // bottom plate, fixed
+    const int top = scene.add_wall({0, 0, zmax}, {0, 0, -1}, {0, 0, -v});  // top plate, moving down
+    scene.set_time_step_safety(cs.time_step_safety);
+    scene.set_fixed_time_step(cs.fixed_time_step_s);
+    scene.set_profiling(cs.profile);
+    scene.initialize();
+
+    CrushResult r;
+    r.ball_count = static_cast<int>(sp.ball_count());
+    r.bonds_total = static_cast<int>(sp.bond_count());
+    r.time_step_s = scene.time_step();
+    const double initial_energy = scene.kinetic_energy() + scene.strain_energy();
+    double plate_work = 0, running_max = 0;
+    std::int64_t stride = 1;
+    std::vector<double> cd, cf;
+    const std::size_t capacity = static_cast<std::size_t>(cs.curve_samples);
+    cd.reserve(capacity + 1);
+    cf.reserve(capacity + 1);
+    std::vector<double> vtk_marks = cs.vtk_displacement_ratios;
+    std::sort(vtk_marks.begin(), vtk_marks.end());
+    std::size_t next_vtk = 0;
+    const bool vtk = !cs.vtk_directory.empty();
+    if (vtk) std::filesystem::create_directories(cs.vtk_directory);
+    auto write_vtk = [&](const std::string& tag) {
+        write_vtk_balls(scene,
+                        std::filesystem::path(cs.vtk_directory) /
+                            (std::string("balls_").append(tag).append(".vtk")),
+                        sp.coefficient);
+        write_vtk_bonds(scene, std::filesystem::path(cs.vtk_directory) /
+                                   (std::string("bonds_").append(tag).append(".vtk")));
+    };
+
+    const double max_disp = cs.max_displacement_ratio * d,
+                 arm_disp = cs.failure_arm_displacement_ratio * d;
+    const double min_breaks =
+        std::max(1.0, cs.failure_min_broken_fraction * static_cast<double>(sp.bond_count()));
+    auto unstable = [&](const char* what, double energy, double budget) {
+        char msg[200];
+        std::snprintf(
+            msg, sizeof msg,
+            "%s %.3e J exceeds 1.5 x (initial energy + plate work) = %.3e J (time step %.3e s)",
+            what, energy, budget, scene.time_step());
+        throw InstabilityError(scene.steps_done(), msg);
+    };
+    auto check_total = [&](double budget) {
+        const double e = scene.last_kinetic_energy() + scene.strain_energy();
+        if (!(e <= budget)) unstable("kinetic + strain energy", e, budget);
+    };
+    while (true) {
+        const double dt = scene.time_step();
+        scene.step();
+        r.time_step_s = std::min(r.time_step_s, scene.time_step());
+        // Plate force: what the balls push on the top plate (upwards positive).
+        const double f = scene.walls[top].force_on_wall.z;
+        for (const Wall& w : scene.walls) plate_work -= dot(w.force_on_wall, w.velocity) * dt;
+        const double disp = v * scene.time_s();
+        // The peak is the particle's once the plate has moved the arming distance: a start-up
+        // spike of the first plate contacts (stiff contacts, a few nm of travel) is not a peak.
+        if (disp > arm_disp && f > running_max) {
+            running_max = f;
+            r.peak_force_n = f;
+            r.displacement_at_peak_m = disp;
         }
-        cd.resize(k);
-        cf.resize(k);
-        stride *= 2;
-      }
+        if (scene.steps_done() % stride == 0) {
+            cd.push_back(disp);
+            cf.push_back(f);
+            if (cd.size() >= capacity) {  // keep every other sample, double the stride
+                std::size_t k = 0;
+                for (std::size_t i = 0; i < cd.size(); i += 2, ++k) {
+                    cd[k] = cd[i];
+                    cf[k] = cf[i];
+                }
+                cd.resize(k);
+                cf.resize(k);
+                stride *= 2;
+            }
+        }
+        if (cs.progress && scene.steps_done() % cs.progress_stride == 0)
+            cs.progress(disp / d, f, running_max);
+        if (vtk)
+            while (next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d)
+                write_vtk(std::to_string(next_vtk++));
+        // docs/model.md 3: no silent number from an unstable run. The plates are the only
+        // source of energy: kinetic (checked every step, it comes free with the step) and
+        // kinetic + strain energy (every 128 steps and at the stop) can never exceed the
+        // initial energy plus the plate work. An unstable mode breaks this by orders of
+        // magnitude within a few steps; a stable run stays below it by the dissipation.
+        const double budget = 1.5 * (initial_energy + plate_work) + 1e-15;
+        if (!(scene.last_kinetic_energy() <= budget))
+            unstable("kinetic energy", scene.last_kinetic_energy(), budget);
+        if (scene.steps_done() % 128 == 0) check_total(budget);
+        if (disp > arm_disp && f < cs.failure_drop_fraction * running_max) {
+            if (static_cast<double>(scene.breaks.size()) >= min_breaks) {
+                r.failed_by_drop = true;
+                r.stop_reason = "force drop";
+                break;
+            }
+            // Not a fracture: count it once and keep loading from the new level.
+            ++r.drops_without_breaks;
+            running_max = f;
+        }
+        if (disp >= max_disp) {
+            r.stop_reason = "displacement limit";
+            break;
+        }
+        if (scene.steps_done() >= cs.max_steps) {
+            r.stop_reason = "step limit";
+            break;
+        }
     }
-    if (cs.progress && scene.steps_done() % cs.progress_stride == 0) cs.progress(disp / d, f, running_max);
-    if (vtk)
-      while (next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d)
-        write_vtk(std::to_string(next_vtk++));
-    // docs/model.md 3: no silent number from an unstable run. The plates are the only
-    // source of energy: kinetic (checked every step, it comes free with the step) and
-    // kinetic + strain energy (every 128 steps and at the stop) can never exceed the
-    // initial energy plus the plate work. An unstable mode breaks this by orders of
-    // magnitude within a few steps; a stable run stays below it by the dissipation.
-    const double budget = 1.5 * (initial_energy + plate_work) + 1e-15;
-    if (!(scene.last_kinetic_energy() <= budget)) unstable("kinetic energy", scene.last_kinetic_energy(), budget);
-    if (scene.steps_done() % 128 == 0) check_total(budget);
-    if (disp > arm_disp && f < cs.failure_drop_fraction * running_max) {
-      if (static_cast<double>(scene.breaks.size()) >= min_breaks) {
-        r.failed_by_drop = true;
-        r.stop_reason = "force drop";
-        break;
-      }
-      // Not a fracture: count it once and keep loading from the new level.
-      ++r.drops_without_breaks;
-      running_max = f;
+    check_total(1.5 * (initial_energy + plate_work) + 1e-15);
+    if (vtk && cs.vtk_at_stop) write_vtk("stop");
+    r.steps = scene.steps_done();
+    r.curve_displacement_m = std::move(cd);
+    r.curve_force_n = std::move(cf);
+    const double d_mm = d * 1e3;
+    r.crushing_strength_mpa = r.peak_force_n / (d_mm * d_mm);
+    for (const BondEvent& e : scene.breaks) {
+        r.breaks.push_back(
+            {e.step, e.time_s, e.position.x, e.position.y, e.position.z, e.tension, e.bond});
+        (e.tension ? r.bonds_broken_tension : r.bonds_broken_shear)++;
     }
-    if (disp >= max_disp) {
-      r.stop_reason = "displacement limit";
-      break;
-    }
-    if (scene.steps_done() >= cs.max_steps) {
-      r.stop_reason = "step limit";
-      break;
-    }
-  }
-  check_total(1.5 * (initial_energy + plate_work) + 1e-15);
-  if (vtk && cs.vtk_at_stop) write_vtk("stop");
-  r.steps = scene.steps_done();
-  r.curve_displacement_m = std::move(cd);
-  r.curve_force_n = std::move(cf);
-  const double d_mm = d * 1e3;
-  r.crushing_strength_mpa = r.peak_force_n / (d_mm * d_mm);
-  for (const BondEvent& e : scene.breaks) {
-    r.breaks.push_back({e.step, e.time_s, e.position.x, e.position.y, e.position.z, e.tension, e.bond});
-    (e.tension ? r.bonds_broken_tension : r.bonds_broken_shear)++;
-  }
-  const auto& p = scene.profile();
-  r.profile_bonds_s = p.bonds;
-  r.profile_contacts_s = p.contacts;
-  r.profile_walls_s = p.walls;
-  r.profile_search_s = p.search;
-  r.profile_integration_s = p.integration;
-  r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  return r;
+    const auto& p = scene.profile();
+    r.profile_bonds_s = p.bonds;
+    r.profile_contacts_s = p.contacts;
+    r.profile_walls_s = p.walls;
+    r.profile_search_s = p.search;
+    r.profile_integration_s = p.integration;
+    r.wall_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+    return r;
 }
 
 }  // namespace rftdem::dem

@@ -6,24 +6,24 @@
 
 namespace rftdem::dem::defaults {
 
-inline constexpr double ball_modulus_pa = 2e9;          // E
-inline constexpr double ball_stiffness_ratio = 1;       // k_r
-inline constexpr double friction_coefficient = 0.577;   // mu
+inline constexpr double ball_modulus_pa = 2e9;         // E
+inline constexpr double ball_stiffness_ratio = 1;      // k_r
+inline constexpr double friction_coefficient = 0.577;  // mu
 inline constexpr double density_kg_m3 = 2650;
-inline constexpr double local_damping = 0.5;            // docs/model.md 3: beta
-inline constexpr double bond_modulus_pa = 7e8;          // E_bar
+inline constexpr double local_damping = 0.5;               // docs/model.md 3: beta
+inline constexpr double bond_modulus_pa = 7e8;             // E_bar
 inline constexpr double bond_tensile_strength_pa = 4.5e7;  // sigma_c_bar
-inline constexpr double bond_cohesion_pa = 4.5e7;       // c_bar
-inline constexpr double bond_friction_angle_deg = 30;   // phi_bar
+inline constexpr double bond_cohesion_pa = 4.5e7;          // c_bar
+inline constexpr double bond_friction_angle_deg = 30;      // phi_bar
 inline constexpr double bond_friction_angle_rad = bond_friction_angle_deg * std::numbers::pi / 180;
 inline constexpr double bond_stiffness_ratio = 1;
-inline constexpr double bond_radius_multiplier = 1;     // lambda_bar
-inline constexpr double moment_contribution = 1;        // beta_bar
+inline constexpr double bond_radius_multiplier = 1;  // lambda_bar
+inline constexpr double moment_contribution = 1;     // beta_bar
 // docs/model.md 3 and 5: the integration and the crushing test.
-inline constexpr double time_step_safety = 0.8;         // dt = safety x the critical estimate
+inline constexpr double time_step_safety = 0.8;  // dt = safety x the critical estimate
 inline constexpr double plate_velocity_m_per_s = 0.2;
-inline constexpr double failure_drop_fraction = 0.5;    // failure: F below this x its maximum
-inline constexpr double max_displacement_ratio = 0.3;   // stop at this plate travel / d
+inline constexpr double failure_drop_fraction = 0.5;   // failure: F below this x its maximum
+inline constexpr double max_displacement_ratio = 0.3;  // stop at this plate travel / d
 inline constexpr long long max_steps = 20'000'000;
 inline constexpr int curve_samples = 200;
 

@@ -10,22 +10,24 @@
 namespace rftdem::dem {
 
 struct PackingParams {
-  double side_m = 2e-3;
-  int ball_count = 28844;
-  double radius_min_m = 3e-5;
-  double radius_max_m = 4e-5;
-  std::uint64_t seed = 1;
+    double side_m = 2e-3;
+    int ball_count = 28844;
+    double radius_min_m = 3e-5;
+    double radius_max_m = 4e-5;
+    std::uint64_t seed = 1;
 };
 
 struct Packing {
-  std::vector<double> x, y, z, radius;  // centres in [0, cell_side_m)^3
-  PackingParams params;
-  double cell_side_m = 0;  // side of the (periodic) cell the balls fill; the cube centre is cell_side_m/2
-  double solid_fraction = 0, mean_overlap_ratio = 0, unbalanced_force_ratio = 0, coordination_number = 0,
-         build_seconds = 0;
+    std::vector<double> x, y, z, radius;  // centres in [0, cell_side_m)^3
+    PackingParams params;
+    double cell_side_m =
+        0;  // side of the (periodic) cell the balls fill; the cube centre is cell_side_m/2
+    double solid_fraction = 0, mean_overlap_ratio = 0, unbalanced_force_ratio = 0,
+           coordination_number = 0, build_seconds = 0;
 };
 
-Packing build_packing(const PackingParams&, const std::function<void(const std::string&)>& log = {});
+Packing build_packing(const PackingParams&,
+                      const std::function<void(const std::string&)>& log = {});
 // Cached under cache_dir as packing-<hash of all params>.bin; rebuilt if absent or unreadable.
 Packing load_or_build_packing(const PackingParams&, const std::filesystem::path& cache_dir,
                               const std::function<void(const std::string&)>& log = {});

@@ -1,5 +1,5 @@
-// The vectorised step-loop kernel of the ParallelBond law (see parallel_bond.hpp for the equations).
-// GCC auto-vectorises the loop (AVX2/AVX-512 gathers with -march=native); `omp simd`
+// The vectorised step-loop kernel of the ParallelBond law (see parallel_bond.hpp for the
+// equations). GCC auto-vectorises the loop (AVX2/AVX-512 gathers with -march=native); `omp simd`
 // would privatise the Vec3 temporaries into per-lane arrays and block it.
 #include "dem/parallel_bond.hpp"
 
@@ -8,180 +8,229 @@
 namespace rftdem::dem {
 
 int ParallelBond::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
-                      const double* __restrict spin, double dt, double* __restrict force,
-                              double* __restrict torque) {
-  const int n = static_cast<int>(B.size());
-  const std::int64_t* __restrict ia3 = B.a3.data();
-  const std::int64_t* __restrict ib3 = B.b3.data();
-  std::uint8_t* __restrict fail = B.failure.data();
-  const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
-  int failures = 0;
-  // Five passes per block of bonds, so each loop keeps few enough values live to stay
-  // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
-  // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
-  // The block's fields and temporaries stay in L1/L2.
-  constexpr int kBlock = Batch::kBlock;
-  // The block's temporaries: the outputs (force on B, torques on A and B, scattered at
-  // the block's end) and the kinematics of pass (1). Rows kStride apart, like the
-  // fields, so that they do not compete for the same L1 sets.
-  constexpr int kTemporaries = 21;
-  alignas(64) double scratch[kTemporaries][Batch::kStride];
-  double* __restrict ofx = scratch[0];
-  double* __restrict ofy = scratch[1];
-  double* __restrict ofz = scratch[2];
-  double* __restrict otax = scratch[3];
-  double* __restrict otay = scratch[4];
-  double* __restrict otaz = scratch[5];
-  double* __restrict otbx = scratch[6];
-  double* __restrict otby = scratch[7];
-  double* __restrict otbz = scratch[8];
-  double* __restrict t_nx = scratch[9];
-  double* __restrict t_ny = scratch[10];
-  double* __restrict t_nz = scratch[11];
-  double* __restrict t_dist = scratch[12];
-  double* __restrict t_sx = scratch[13];
-  double* __restrict t_sy = scratch[14];
-  double* __restrict t_sz = scratch[15];
-  double* __restrict t_rx = scratch[16];
-  double* __restrict t_ry = scratch[17];
-  double* __restrict t_rz = scratch[18];
-  double* __restrict t_tw = scratch[19];
-  double* __restrict t_fc = scratch[20];
-  for (int base = 0; base < n; base += kBlock) {
-    const int m = std::min(kBlock, n - base);
-    // this block's fields, contiguous (Batch's block-major layout)
-    double* const blk = B.block(static_cast<std::size_t>(base));
-    double* __restrict kn = blk + Batch::kKn * Batch::kStride;
-    double* __restrict ks = blk + Batch::kKs * Batch::kStride;
-    double* __restrict quarter_r2 = blk + Batch::kQuarterR2 * Batch::kStride;
-    double* __restrict rest = blk + Batch::kRest * Batch::kStride;
-    double* __restrict hrd = blk + Batch::kHalfRadiusDifference * Batch::kStride;
-    double* __restrict inv_area = blk + Batch::kInvArea * Batch::kStride;
-    double* __restrict bend_stress = blk + Batch::kBendStress * Batch::kStride;
-    double* __restrict tensile = blk + Batch::kTensile * Batch::kStride;
-    double* __restrict cohesion = blk + Batch::kCohesion * Batch::kStride;
-    double* __restrict tan_phi = blk + Batch::kTanPhi * Batch::kStride;
-    double* __restrict fsx = blk + Batch::kFsx * Batch::kStride;
-    double* __restrict fsy = blk + Batch::kFsy * Batch::kStride;
-    double* __restrict fsz = blk + Batch::kFsz * Batch::kStride;
-    double* __restrict mt = blk + Batch::kMt * Batch::kStride;
-    double* __restrict mbx = blk + Batch::kMbx * Batch::kStride;
-    double* __restrict mby = blk + Batch::kMby * Batch::kStride;
-    double* __restrict mbz = blk + Batch::kMbz * Batch::kStride;
-    double* __restrict nx = blk + Batch::kNx * Batch::kStride;
-    double* __restrict ny = blk + Batch::kNy * Batch::kStride;
-    double* __restrict nz = blk + Batch::kNz * Batch::kStride;
-    double* __restrict ckn = blk + Batch::kCkn * Batch::kStride;
-    double* __restrict csum = blk + Batch::kCsum * Batch::kStride;
-    double* __restrict cfsx = blk + Batch::kCfsx * Batch::kStride;
-    double* __restrict cfsy = blk + Batch::kCfsy * Batch::kStride;
-    double* __restrict cfsz = blk + Batch::kCfsz * Batch::kStride;
+                             const double* __restrict spin, double dt, double* __restrict force,
+                             double* __restrict torque) {
+    const int n = static_cast<int>(B.size());
+    const std::int64_t* __restrict ia3 = B.a3.data();
+    const std::int64_t* __restrict ib3 = B.b3.data();
+    std::uint8_t* __restrict fail = B.failure.data();
+    const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
+    int failures = 0;
+    // Five passes per block of bonds, so each loop keeps few enough values live to stay
+    // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
+    // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
+    // The block's fields and temporaries stay in L1/L2.
+    constexpr int kBlock = Batch::kBlock;
+    // The block's temporaries: the outputs (force on B, torques on A and B, scattered at
+    // the block's end) and the kinematics of pass (1). Rows kStride apart, like the
+    // fields, so that they do not compete for the same L1 sets.
+    constexpr int kTemporaries = 21;
+    alignas(64) double scratch[kTemporaries][Batch::kStride];
+    double* __restrict ofx = scratch[0];
+    double* __restrict ofy = scratch[1];
+    double* __restrict ofz = scratch[2];
+    double* __restrict otax = scratch[3];
+    double* __restrict otay = scratch[4];
+    double* __restrict otaz = scratch[5];
+    double* __restrict otbx = scratch[6];
+    double* __restrict otby = scratch[7];
+    double* __restrict otbz = scratch[8];
+    double* __restrict t_nx = scratch[9];
+    double* __restrict t_ny = scratch[10];
+    double* __restrict t_nz = scratch[11];
+    double* __restrict t_dist = scratch[12];
+    double* __restrict t_sx = scratch[13];
+    double* __restrict t_sy = scratch[14];
+    double* __restrict t_sz = scratch[15];
+    double* __restrict t_rx = scratch[16];
+    double* __restrict t_ry = scratch[17];
+    double* __restrict t_rz = scratch[18];
+    double* __restrict t_tw = scratch[19];
+    double* __restrict t_fc = scratch[20];
+    for (int base = 0; base < n; base += kBlock) {
+        const int m = std::min(kBlock, n - base);
+        // this block's fields, contiguous (Batch's block-major layout)
+        double* const blk = B.block(static_cast<std::size_t>(base));
+        double* __restrict kn = blk + Batch::kKn * Batch::kStride;
+        double* __restrict ks = blk + Batch::kKs * Batch::kStride;
+        double* __restrict quarter_r2 = blk + Batch::kQuarterR2 * Batch::kStride;
+        double* __restrict rest = blk + Batch::kRest * Batch::kStride;
+        double* __restrict hrd = blk + Batch::kHalfRadiusDifference * Batch::kStride;
+        double* __restrict inv_area = blk + Batch::kInvArea * Batch::kStride;
+        double* __restrict bend_stress = blk + Batch::kBendStress * Batch::kStride;
+        double* __restrict tensile = blk + Batch::kTensile * Batch::kStride;
+        double* __restrict cohesion = blk + Batch::kCohesion * Batch::kStride;
+        double* __restrict tan_phi = blk + Batch::kTanPhi * Batch::kStride;
+        double* __restrict fsx = blk + Batch::kFsx * Batch::kStride;
+        double* __restrict fsy = blk + Batch::kFsy * Batch::kStride;
+        double* __restrict fsz = blk + Batch::kFsz * Batch::kStride;
+        double* __restrict mt = blk + Batch::kMt * Batch::kStride;
+        double* __restrict mbx = blk + Batch::kMbx * Batch::kStride;
+        double* __restrict mby = blk + Batch::kMby * Batch::kStride;
+        double* __restrict mbz = blk + Batch::kMbz * Batch::kStride;
+        double* __restrict nx = blk + Batch::kNx * Batch::kStride;
+        double* __restrict ny = blk + Batch::kNy * Batch::kStride;
+        double* __restrict nz = blk + Batch::kNz * Batch::kStride;
+        double* __restrict ckn = blk + Batch::kCkn * Batch::kStride;
+        double* __restrict csum = blk + Batch::kCsum * Batch::kStride;
+        double* __restrict cfsx = blk + Batch::kCfsx * Batch::kStride;
+        double* __restrict cfsy = blk + Batch::kCfsy * Batch::kStride;
+        double* __restrict cfsz = blk + Batch::kCfsz * Batch::kStride;
 #pragma GCC ivdep
-    for (int j = 0; j < m; ++j) {
-      const int k = base + j;
-      const std::int64_t a3 = ia3[k], b3 = ib3[k];
-      const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
-      const double dist = std::sqrt(dot(d, d));
-      const Vec3 nrm = d * (1.0 / dist);
-      // contact point in the middle of the gap: arms la n from A and -lb n from B
-      const double la = 0.5 * dist + hrd[j], lb = 0.5 * dist - hrd[j];
-      const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]}, wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
-      const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
-      // v_B + w_B x (-lb n) - v_A - w_A x (la n)
-      const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
-      const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
-      const Vec3 rotation_increment = (wb - wa) * dt;
-      t_nx[j] = nrm.x; t_ny[j] = nrm.y; t_nz[j] = nrm.z;
-      t_dist[j] = dist;
-      t_sx[j] = shear_increment.x; t_sy[j] = shear_increment.y; t_sz[j] = shear_increment.z;
-      t_rx[j] = rotation_increment.x; t_ry[j] = rotation_increment.y; t_rz[j] = rotation_increment.z;
-      t_tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
-    }
-    // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
-    // contact shear force) carried into the new contact plane by one shared rotation
+        for (int j = 0; j < m; ++j) {
+            const int k = base + j;
+            const std::int64_t a3 = ia3[k], b3 = ib3[k];
+            const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
+            const double dist = std::sqrt(dot(d, d));
+            const Vec3 nrm = d * (1.0 / dist);
+            // contact point in the middle of the gap: arms la n from A and -lb n from B
+            const double la = 0.5 * dist + hrd[j], lb = 0.5 * dist - hrd[j];
+            const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]},
+                wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
+            const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
+            // v_B + w_B x (-lb n) - v_A - w_A x (la n)
+            const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
+            const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
+            const Vec3 rotation_increment = (wb - wa) * dt;
+            t_nx[j] = nrm.x;
+            t_ny[j] = nrm.y;
+            t_nz[j] = nrm.z;
+            t_dist[j] = dist;
+            t_sx[j] = shear_increment.x;
+            t_sy[j] = shear_increment.y;
+            t_sz[j] = shear_increment.z;
+            t_rx[j] = rotation_increment.x;
+            t_ry[j] = rotation_increment.y;
+            t_rz[j] = rotation_increment.z;
+            t_tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
+        }
+        // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
+        // contact shear force) carried into the new contact plane by one shared rotation
 #pragma GCC ivdep
-    for (int j = 0; j < m; ++j) {
-      const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
-      const CarryRotation r(Vec3{nx[j], ny[j], nz[j]}, nrm, t_tw[j]);
-      const Vec3 fs = r.apply(Vec3{fsx[j], fsy[j], fsz[j]}, nrm);
-      const Vec3 mb = r.apply(Vec3{mbx[j], mby[j], mbz[j]}, nrm);
-      const Vec3 cfs = r.apply(Vec3{cfsx[j], cfsy[j], cfsz[j]}, nrm);
-      fsx[j] = fs.x; fsy[j] = fs.y; fsz[j] = fs.z;
-      mbx[j] = mb.x; mby[j] = mb.y; mbz[j] = mb.z;
-      cfsx[j] = cfs.x; cfsy[j] = cfs.y; cfsz[j] = cfs.z;
-      nx[j] = nrm.x; ny[j] = nrm.y; nz[j] = nrm.z;
-    }
-    // (3) the pair's linear contact (compression only), on the same kinematics; it
-    // also acts in the step its bond fails. Its shear force goes back to the state, its
-    // normal force to t_fc; pass (4) adds both to the bond's.
+        for (int j = 0; j < m; ++j) {
+            const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
+            const CarryRotation r(Vec3{nx[j], ny[j], nz[j]}, nrm, t_tw[j]);
+            const Vec3 fs = r.apply(Vec3{fsx[j], fsy[j], fsz[j]}, nrm);
+            const Vec3 mb = r.apply(Vec3{mbx[j], mby[j], mbz[j]}, nrm);
+            const Vec3 cfs = r.apply(Vec3{cfsx[j], cfsy[j], cfsz[j]}, nrm);
+            fsx[j] = fs.x;
+            fsy[j] = fs.y;
+            fsz[j] = fs.z;
+            mbx[j] = mb.x;
+            mby[j] = mb.y;
+            mbz[j] = mb.z;
+            cfsx[j] = cfs.x;
+            cfsy[j] = cfs.y;
+            cfsz[j] = cfs.z;
+            nx[j] = nrm.x;
+            ny[j] = nrm.y;
+            nz[j] = nrm.z;
+        }
+        // (3) the pair's linear contact (compression only), on the same kinematics; it
+        // also acts in the step its bond fails. Its shear force goes back to the state, its
+        // normal force to t_fc; pass (4) adds both to the bond's.
 #pragma GCC ivdep
-    for (int j = 0; j < m; ++j) {
-      Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};  // carried in pass (2)
-      bool slide;
-      // was_touching = 1: the stored shear force is already zero if the pair did not touch
-      t_fc[j] = LinearContact::apply(ckn[j], ckn[j] * shear_per_normal, friction, csum[j] - t_dist[j], 1.0, Vec3{t_sx[j], t_sy[j], t_sz[j]},
-                                     cfs, slide);
-      cfsx[j] = cfs.x; cfsy[j] = cfs.y; cfsz[j] = cfs.z;
-    }
-    // (4) the bond law; the outputs sum the bond and its pair's contact
+        for (int j = 0; j < m; ++j) {
+            Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};  // carried in pass (2)
+            bool slide;
+            // was_touching = 1: the stored shear force is already zero if the pair did not touch
+            t_fc[j] = LinearContact::apply(ckn[j], ckn[j] * shear_per_normal, friction,
+                                           csum[j] - t_dist[j], 1.0,
+                                           Vec3{t_sx[j], t_sy[j], t_sz[j]}, cfs, slide);
+            cfsx[j] = cfs.x;
+            cfsy[j] = cfs.y;
+            cfsz[j] = cfs.z;
+        }
+        // (4) the bond law; the outputs sum the bond and its pair's contact
 #pragma GCC ivdep
-    for (int j = 0; j < m; ++j) {
-      const int k = base + j;
-      const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
-      const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]}, rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
-      Vec3 fs{fsx[j], fsy[j], fsz[j]}, mb{mbx[j], mby[j], mbz[j]};  // carried in pass (2)
-      const double f_normal = kn[j] * (t_dist[j] - rest[j]);
-      fs -= shear_increment * ks[j];
-      const double twist_increment = dot(rotation_increment, nrm);
-      const double m_twist = mt[j] - ks[j] * (2.0 * quarter_r2[j]) * twist_increment;  // k_s J
-      mb -= (rotation_increment - nrm * twist_increment) * (kn[j] * quarter_r2[j]);   // k_n I
-      // docs/model.md 2 stresses and failure
-      const double sigma = f_normal * inv_area[j] + bend_stress[j] * std::sqrt(dot(mb, mb));
-      const double tau = std::sqrt(dot(fs, fs)) * inv_area[j] + 0.5 * bend_stress[j] * std::abs(m_twist);
-      // (arithmetic rather than || so that the loop stays branch-free and vectorises)
-      const double tension = sigma > tensile[j] ? 1.0 : 0.0;
-      const double shear = (1.0 - tension) * (tau > cohesion[j] - sigma * tan_phi[j] ? 1.0 : 0.0);
-      fail[k] = static_cast<std::uint8_t>(tension + 2.0 * shear);
-      failures += static_cast<int>(tension + shear);
-      const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
-      fsx[j] = fs.x; fsy[j] = fs.y; fsz[j] = fs.z;
-      mt[j] = m_twist;
-      mbx[j] = mb.x; mby[j] = mb.y; mbz[j] = mb.z;
-      // on B: tangential T = bond shear + contact shear, normal (F_c - F_n) n
-      const Vec3 tangential = fs * bond_on + Vec3{cfsx[j], cfsy[j], cfsz[j]};
-      const Vec3 fb = tangential + nrm * (t_fc[j] - f_normal * bond_on);
-      const Vec3 moment = (mb + nrm * m_twist) * bond_on;  // on B
-      const Vec3 n_cross_t = cross(nrm, tangential);
-      const double la = 0.5 * t_dist[j] + hrd[j], lb = 0.5 * t_dist[j] - hrd[j];  // arms, as in pass (1)
-      const Vec3 tb = moment - n_cross_t * lb;   // + (-lb n) x T
-      const Vec3 ta = -moment - n_cross_t * la;  // - (la n) x T
-      ofx[j] = fb.x; ofy[j] = fb.y; ofz[j] = fb.z;
-      otax[j] = ta.x; otay[j] = ta.y; otaz[j] = ta.z;
-      otbx[j] = tb.x; otby[j] = tb.y; otbz[j] = tb.z;
+        for (int j = 0; j < m; ++j) {
+            const int k = base + j;
+            const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
+            const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]},
+                rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
+            Vec3 fs{fsx[j], fsy[j], fsz[j]}, mb{mbx[j], mby[j], mbz[j]};  // carried in pass (2)
+            const double f_normal = kn[j] * (t_dist[j] - rest[j]);
+            fs -= shear_increment * ks[j];
+            const double twist_increment = dot(rotation_increment, nrm);
+            const double m_twist =
+                mt[j] - ks[j] * (2.0 * quarter_r2[j]) * twist_increment;                   // k_s J
+            mb -= (rotation_increment - nrm * twist_increment) * (kn[j] * quarter_r2[j]);  // k_n I
+            // docs/model.md 2 stresses and failure
+            const double sigma = f_normal * inv_area[j] + bend_stress[j] * std::sqrt(dot(mb, mb));
+            const double tau =
+                std::sqrt(dot(fs, fs)) * inv_area[j] + 0.5 * bend_stress[j] * std::abs(m_twist);
+            // (arithmetic rather than || so that the loop stays branch-free and vectorises)
+            const double tension = sigma > tensile[j] ? 1.0 : 0.0;
+            const double shear =
+                (1.0 - tension) * (tau > cohesion[j] - sigma * tan_phi[j] ? 1.0 : 0.0);
+            fail[k] = static_cast<std::uint8_t>(tension + 2.0 * shear);
+            failures += static_cast<int>(tension + shear);
+            const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
+            fsx[j] = fs.x;
+            fsy[j] = fs.y;
+            fsz[j] = fs.z;
+            mt[j] = m_twist;
+            mbx[j] = mb.x;
+            mby[j] = mb.y;
+            mbz[j] = mb.z;
+            // on B: tangential T = bond shear + contact shear, normal (F_c - F_n) n
+            const Vec3 tangential = fs * bond_on + Vec3{cfsx[j], cfsy[j], cfsz[j]};
+            const Vec3 fb = tangential + nrm * (t_fc[j] - f_normal * bond_on);
+            const Vec3 moment = (mb + nrm * m_twist) * bond_on;  // on B
+            const Vec3 n_cross_t = cross(nrm, tangential);
+            const double la = 0.5 * t_dist[j] + hrd[j],
+                         lb = 0.5 * t_dist[j] - hrd[j];  // arms, as in pass (1)
+            const Vec3 tb = moment - n_cross_t * lb;     // + (-lb n) x T
+            const Vec3 ta = -moment - n_cross_t * la;    // - (la n) x T
+            ofx[j] = fb.x;
+            ofy[j] = fb.y;
+            ofz[j] = fb.z;
+            otax[j] = ta.x;
+            otay[j] = ta.y;
+            otaz[j] = ta.z;
+            otbx[j] = tb.x;
+            otby[j] = tb.y;
+            otbz[j] = tb.z;
+        }
+        // scatter (not vectorisable: balls repeat). Carving lists each bond under its
+        // smaller ball, so runs of slots share ball a: its sums stay in registers for the
+        // run instead of a load-add-store chain through memory per slot.
+        std::int64_t run_a = ia3[base];
+        double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
+        for (int j = 0; j < m; ++j) {
+            const int k = base + j;
+            const std::int64_t a3 = ia3[k], b3 = ib3[k];
+            if (a3 != run_a) {
+                force[run_a] += sfx;
+                force[run_a + 1] += sfy;
+                force[run_a + 2] += sfz;
+                torque[run_a] += stx;
+                torque[run_a + 1] += sty;
+                torque[run_a + 2] += stz;
+                run_a = a3;
+                sfx = sfy = sfz = stx = sty = stz = 0;
+            }
+            sfx -= ofx[j];
+            sfy -= ofy[j];
+            sfz -= ofz[j];
+            stx += otax[j];
+            sty += otay[j];
+            stz += otaz[j];
+            force[b3] += ofx[j];
+            force[b3 + 1] += ofy[j];
+            force[b3 + 2] += ofz[j];
+            torque[b3] += otbx[j];
+            torque[b3 + 1] += otby[j];
+            torque[b3 + 2] += otbz[j];
+        }
+        force[run_a] += sfx;
+        force[run_a + 1] += sfy;
+        force[run_a + 2] += sfz;
+        torque[run_a] += stx;
+        torque[run_a + 1] += sty;
+        torque[run_a + 2] += stz;
     }
-    // scatter (not vectorisable: balls repeat). Carving lists each bond under its
-    // smaller ball, so runs of slots share ball a: its sums stay in registers for the
-    // run instead of a load-add-store chain through memory per slot.
-    std::int64_t run_a = ia3[base];
-    double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
-    for (int j = 0; j < m; ++j) {
-      const int k = base + j;
-      const std::int64_t a3 = ia3[k], b3 = ib3[k];
-      if (a3 != run_a) {
-        force[run_a] += sfx; force[run_a + 1] += sfy; force[run_a + 2] += sfz;
-        torque[run_a] += stx; torque[run_a + 1] += sty; torque[run_a + 2] += stz;
-        run_a = a3;
-        sfx = sfy = sfz = stx = sty = stz = 0;
-      }
-      sfx -= ofx[j]; sfy -= ofy[j]; sfz -= ofz[j];
-      stx += otax[j]; sty += otay[j]; stz += otaz[j];
-      force[b3] += ofx[j]; force[b3 + 1] += ofy[j]; force[b3 + 2] += ofz[j];
-      torque[b3] += otbx[j]; torque[b3 + 1] += otby[j]; torque[b3 + 2] += otbz[j];
-    }
-    force[run_a] += sfx; force[run_a + 1] += sfy; force[run_a + 2] += sfz;
-    torque[run_a] += stx; torque[run_a + 1] += sty; torque[run_a + 2] += stz;
-  }
-  return failures;
+    return failures;
 }
 
 }  // namespace rftdem::dem

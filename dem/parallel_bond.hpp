@@ -22,206 +22,267 @@
 namespace rftdem::dem {
 
 struct ParallelBond {
-  struct Params {
-    double normal_stiffness_n_per_m;    // k_n A
-    double shear_stiffness_n_per_m;     // k_s A
-    double bending_stiffness_nm_per_rad;  // k_n I
-    double twist_stiffness_nm_per_rad;    // k_s J
-    double rest_distance_m;             // centre distance when the bond formed
-    double radius_m, area_m2, inertia_m4, polar_m4;
-    double tensile_strength_pa, cohesion_pa, tan_friction, moment_factor;
-    // precomputed for the step loop: 1/A, beta R/I, beta R/J
-    double inverse_area_per_m2, bending_stress_per_nm, twist_stress_per_nm;
-  };
-  struct State {
-    double normal_force_n = 0;  // tension positive
-    Vec3 shear_force;           // on ball B
-    double twist_moment_nm = 0;  // on ball B, along the normal
-    Vec3 bending_moment;        // on ball B
-    Vec3 normal;                // unit A -> B of the last update
-  };
-  struct Stiffness {
-    double translational_n_per_m, rotational_nm_per_rad;
-  };
-  enum class Failure { none, tension, shear };
-
-  static Params make(double ra, double rb, double rest_distance_m, double modulus_pa, double stiffness_ratio,
-                     double radius_multiplier, double moment_factor, double tensile_strength_pa, double cohesion_pa,
-                     double friction_angle_rad) {
-    Params p{};
-    const double r = radius_multiplier * std::min(ra, rb);
-    p.radius_m = r;
-    p.area_m2 = std::numbers::pi * r * r;
-    p.inertia_m4 = std::numbers::pi * r * r * r * r / 4.0;
-    p.polar_m4 = 2.0 * p.inertia_m4;
-    const double kn = modulus_pa / (ra + rb);  // docs/model.md 2: k_n = E/L, per unit area
-    const double ks = kn / stiffness_ratio;
-    p.normal_stiffness_n_per_m = kn * p.area_m2;
-    p.shear_stiffness_n_per_m = ks * p.area_m2;
-    p.bending_stiffness_nm_per_rad = kn * p.inertia_m4;
-    p.twist_stiffness_nm_per_rad = ks * p.polar_m4;
-    p.rest_distance_m = rest_distance_m;
-    p.tensile_strength_pa = tensile_strength_pa;
-    p.cohesion_pa = cohesion_pa;
-    p.tan_friction = std::tan(friction_angle_rad);
-    p.moment_factor = moment_factor;
-    p.inverse_area_per_m2 = 1.0 / p.area_m2;
-    p.bending_stress_per_nm = moment_factor * r / p.inertia_m4;
-    p.twist_stress_per_nm = moment_factor * r / p.polar_m4;
-    return p;
-  }
-
-  static Stiffness stiffness(const Params& p) {
-    return {p.normal_stiffness_n_per_m + p.shear_stiffness_n_per_m,
-            p.bending_stiffness_nm_per_rad + p.twist_stiffness_nm_per_rad};
-  }
-
-  // n: current unit normal A->B, distance_m: |x_B - x_A|, shear_increment_m: tangential
-  // relative displacement of B at the contact point this step, rotation_increment:
-  // (omega_B - omega_A) dt, twist_rad: mean spin about n times dt.
-  static void update(const Params& p, State& s, const Vec3& n, double distance_m, const Vec3& shear_increment_m,
-                     const Vec3& rotation_increment, double twist_rad) {
-    carry_tangential_pair(s.shear_force, s.bending_moment, s.normal, n, twist_rad);
-    s.normal = n;
-    s.normal_force_n = p.normal_stiffness_n_per_m * (distance_m - p.rest_distance_m);
-    s.shear_force -= shear_increment_m * p.shear_stiffness_n_per_m;
-    const double twist_increment = dot(rotation_increment, n);
-    s.twist_moment_nm -= p.twist_stiffness_nm_per_rad * twist_increment;
-    s.bending_moment -= (rotation_increment - n * twist_increment) * p.bending_stiffness_nm_per_rad;
-  }
-
-  static double normal_stress(const Params& p, const State& s) {
-    return s.normal_force_n * p.inverse_area_per_m2 + p.bending_stress_per_nm * std::sqrt(norm2(s.bending_moment));
-  }
-  static double shear_stress(const Params& p, const State& s) {
-    return std::sqrt(norm2(s.shear_force)) * p.inverse_area_per_m2 + p.twist_stress_per_nm * std::abs(s.twist_moment_nm);
-  }
-  static Failure failure(const Params& p, const State& s) {
-    const double sigma = normal_stress(p, s);
-    if (sigma > p.tensile_strength_pa) return Failure::tension;
-    // docs/model.md 2: tau_c = c - sigma tan(phi), compression (sigma < 0) raises it
-    if (shear_stress(p, s) > p.cohesion_pa - sigma * p.tan_friction) return Failure::shear;
-    return Failure::none;
-  }
-
-
-  // ---- The step-loop kernel: all intact bonds at once, structure of arrays. ----
-  // One slot per intact bond; the loop has no branch the compiler cannot turn into a
-  // blend, so GCC auto-vectorises it (gathers of the ball data).
-  struct Batch {
-    // Slots are processed in blocks of kBlock; each block holds all its fields
-    // contiguously (block-major "array of structures of arrays"), so the kernel reads
-    // and writes one sequential stream instead of one per field.
-    static constexpr int kBlock = 128;
-    // fields lie kStride doubles apart: one cache line more than a block, so the fields
-    // of a slot do not all fall into the same few L1 sets (a 1 KiB stride would)
-    static constexpr int kStride = kBlock + 8;
-    enum Field : int {
-      // parameters. Bending and twist stiffness follow as k_n A R^2/4 and k_s A R^2/2
-      // (one field quarter_r2 = R^2/4); the twist stress factor beta R / J is
-      // bend_stress / 2 (J = 2 I).
-      kKn, kKs, kQuarterR2, kRest, kHalfRadiusDifference, kInvArea, kBendStress, kTensile, kCohesion, kTanPhi,
-      // state (the normal force is not stored: in total form it follows from the
-      // distance, see state())
-      kFsx, kFsy, kFsz, kMt, kMbx, kMby, kMbz, kNx, kNy, kNz,
-      // the pair's linear contact, which acts in parallel in compression (docs/model.md 2):
-      // computed here on the bond's kinematics, so a bonded pair is visited once. Its
-      // shear force is zero whenever the pair did not touch in the last step, so no
-      // touching flag is needed.
-      kCkn, kCsum, kCfsx, kCfsy, kCfsz,
-      kFields
+    struct Params {
+        double normal_stiffness_n_per_m;      // k_n A
+        double shear_stiffness_n_per_m;       // k_s A
+        double bending_stiffness_nm_per_rad;  // k_n I
+        double twist_stiffness_nm_per_rad;    // k_s J
+        double rest_distance_m;               // centre distance when the bond formed
+        double radius_m, area_m2, inertia_m4, polar_m4;
+        double tensile_strength_pa, cohesion_pa, tan_friction, moment_factor;
+        // precomputed for the step loop: 1/A, beta R/I, beta R/J
+        double inverse_area_per_m2, bending_stress_per_nm, twist_stress_per_nm;
     };
-    std::vector<int> a, b, id;  // balls and the bond's index in the scene
-    std::vector<std::int64_t> a3, b3;  // 3 a, 3 b: 64-bit offsets into the xyz arrays (keeps the kernel at one vector width)
-    std::vector<double> data;  // field f of slot k at offset(f, k)
-    // shared by every bonded pair (one ball stiffness ratio and friction per scene)
-    double contact_shear_per_normal = 0, contact_friction = 0;
-    // per-step output: failure (0 none, 1 tension, 2 shear)
-    std::vector<std::uint8_t> failure;
+    struct State {
+        double normal_force_n = 0;   // tension positive
+        Vec3 shear_force;            // on ball B
+        double twist_moment_nm = 0;  // on ball B, along the normal
+        Vec3 bending_moment;         // on ball B
+        Vec3 normal;                 // unit A -> B of the last update
+    };
+    struct Stiffness {
+        double translational_n_per_m, rotational_nm_per_rad;
+    };
+    enum class Failure { none, tension, shear };
 
-    std::size_t size() const { return a.size(); }
-    static std::size_t offset(int f, std::size_t k) {
-      return (k / kBlock) * (kFields * kStride) + static_cast<std::size_t>(f) * kStride + k % kBlock;
+    static Params make(double ra, double rb, double rest_distance_m, double modulus_pa,
+                       double stiffness_ratio, double radius_multiplier, double moment_factor,
+                       double tensile_strength_pa, double cohesion_pa, double friction_angle_rad) {
+        Params p{};
+        const double r = radius_multiplier * std::min(ra, rb);
+        p.radius_m = r;
+        p.area_m2 = std::numbers::pi * r * r;
+        p.inertia_m4 = std::numbers::pi * r * r * r * r / 4.0;
+        p.polar_m4 = 2.0 * p.inertia_m4;
+        const double kn = modulus_pa / (ra + rb);  // docs/model.md 2: k_n = E/L, per unit area
+        const double ks = kn / stiffness_ratio;
+        p.normal_stiffness_n_per_m = kn * p.area_m2;
+        p.shear_stiffness_n_per_m = ks * p.area_m2;
+        p.bending_stiffness_nm_per_rad = kn * p.inertia_m4;
+        p.twist_stiffness_nm_per_rad = ks * p.polar_m4;
+        p.rest_distance_m = rest_distance_m;
+        p.tensile_strength_pa = tensile_strength_pa;
+        p.cohesion_pa = cohesion_pa;
+        p.tan_friction = std::tan(friction_angle_rad);
+        p.moment_factor = moment_factor;
+        p.inverse_area_per_m2 = 1.0 / p.area_m2;
+        p.bending_stress_per_nm = moment_factor * r / p.inertia_m4;
+        p.twist_stress_per_nm = moment_factor * r / p.polar_m4;
+        return p;
     }
-    double& at(int f, std::size_t k) { return data[offset(f, k)]; }
-    double at(int f, std::size_t k) const { return data[offset(f, k)]; }
-    double* block(std::size_t base) { return data.data() + (base / kBlock) * (kFields * kStride); }
 
-    void push(int ball_a, int ball_b, int bond_id, double radius_a, double radius_b, const Params& p,
-              const State& s, const LinearContact::Params& contact) {
-      const double shear_per_normal = contact.shear_stiffness_n_per_m / contact.normal_stiffness_n_per_m;
-      if (a.empty()) {
-        contact_shear_per_normal = shear_per_normal;
-        contact_friction = contact.friction_coefficient;
-      } else if (std::abs(shear_per_normal / contact_shear_per_normal - 1) > 1e-12 ||
-                 contact.friction_coefficient != contact_friction) {
-        throw std::invalid_argument("ParallelBond::Batch: bonded pairs must share one contact stiffness ratio and friction");
-      }
-      const std::size_t k = size();
-      if (k % kBlock == 0) data.resize(data.size() + kFields * kStride, 0.0);
-      a.push_back(ball_a);
-      b.push_back(ball_b);
-      a3.push_back(3 * static_cast<std::int64_t>(ball_a));
-      b3.push_back(3 * static_cast<std::int64_t>(ball_b));
-      id.push_back(bond_id);
-      failure.push_back(0);
-      const double values[kFields] = {
-          p.normal_stiffness_n_per_m, p.shear_stiffness_n_per_m, 0.25 * p.radius_m * p.radius_m, p.rest_distance_m,
-          0.5 * (radius_a - radius_b), p.inverse_area_per_m2, p.bending_stress_per_nm, p.tensile_strength_pa,
-          p.cohesion_pa, p.tan_friction,
-          s.shear_force.x, s.shear_force.y, s.shear_force.z, s.twist_moment_nm,
-          s.bending_moment.x, s.bending_moment.y, s.bending_moment.z, s.normal.x, s.normal.y, s.normal.z,
-          contact.normal_stiffness_n_per_m, radius_a + radius_b, 0.0, 0.0, 0.0};
-      for (int f = 0; f < kFields; ++f) at(f, k) = values[f];
+    static Stiffness stiffness(const Params& p) {
+        return {p.normal_stiffness_n_per_m + p.shear_stiffness_n_per_m,
+                p.bending_stiffness_nm_per_rad + p.twist_stiffness_nm_per_rad};
     }
-    LinearContact::Params contact_params(std::size_t i) const {
-      const double kn_c = at(kCkn, i);
-      return {kn_c, kn_c * contact_shear_per_normal, contact_friction};
+
+    // n: current unit normal A->B, distance_m: |x_B - x_A|, shear_increment_m: tangential
+    // relative displacement of B at the contact point this step, rotation_increment:
+    // (omega_B - omega_A) dt, twist_rad: mean spin about n times dt.
+    static void update(const Params& p, State& s, const Vec3& n, double distance_m,
+                       const Vec3& shear_increment_m, const Vec3& rotation_increment,
+                       double twist_rad) {
+        carry_tangential_pair(s.shear_force, s.bending_moment, s.normal, n, twist_rad);
+        s.normal = n;
+        s.normal_force_n = p.normal_stiffness_n_per_m * (distance_m - p.rest_distance_m);
+        s.shear_force -= shear_increment_m * p.shear_stiffness_n_per_m;
+        const double twist_increment = dot(rotation_increment, n);
+        s.twist_moment_nm -= p.twist_stiffness_nm_per_rad * twist_increment;
+        s.bending_moment -=
+            (rotation_increment - n * twist_increment) * p.bending_stiffness_nm_per_rad;
     }
-    Vec3 contact_shear_force(std::size_t i) const { return {at(kCfsx, i), at(kCfsy, i), at(kCfsz, i)}; }
-    double sum_of_radii(std::size_t i) const { return at(kCsum, i); }
-    double half_radius_difference(std::size_t i) const { return at(kHalfRadiusDifference, i); }
-    // distance_m: the current centre distance (the normal force is k_n A (d - d0))
-    State state(std::size_t i, double distance_m) const {
-      State s;
-      s.normal_force_n = at(kKn, i) * (distance_m - at(kRest, i));
-      s.shear_force = {at(kFsx, i), at(kFsy, i), at(kFsz, i)};
-      s.twist_moment_nm = at(kMt, i);
-      s.bending_moment = {at(kMbx, i), at(kMby, i), at(kMbz, i)};
-      s.normal = {at(kNx, i), at(kNy, i), at(kNz, i)};
-      return s;
+
+    static double normal_stress(const Params& p, const State& s) {
+        return s.normal_force_n * p.inverse_area_per_m2 +
+               p.bending_stress_per_nm * std::sqrt(norm2(s.bending_moment));
     }
-    // Removes the slots whose failure flag is set, keeping the order of the rest.
-    void remove_failed() {
-      std::size_t w = 0;
-      const std::size_t n = size();
-      for (std::size_t r = 0; r < n; ++r) {
-        if (failure[r]) continue;
-        if (w != r) {
-          a[w] = a[r]; b[w] = b[r]; id[w] = id[r]; a3[w] = a3[r]; b3[w] = b3[r];
-          for (int f = 0; f < kFields; ++f) at(f, w) = at(f, r);
+    static double shear_stress(const Params& p, const State& s) {
+        return std::sqrt(norm2(s.shear_force)) * p.inverse_area_per_m2 +
+               p.twist_stress_per_nm * std::abs(s.twist_moment_nm);
+    }
+    static Failure failure(const Params& p, const State& s) {
+        const double sigma = normal_stress(p, s);
+        if (sigma > p.tensile_strength_pa) return Failure::tension;
+        // docs/model.md 2: tau_c = c - sigma tan(phi), compression (sigma < 0) raises it
+        if (shear_stress(p, s) > p.cohesion_pa - sigma * p.tan_friction) return Failure::shear;
+        return Failure::none;
+    }
+
+    // ---- The step-loop kernel: all intact bonds at once, structure of arrays. ----
+    // One slot per intact bond; the loop has no branch the compiler cannot turn into a
+    // blend, so GCC auto-vectorises it (gathers of the ball data).
+    struct Batch {
+        // Slots are processed in blocks of kBlock; each block holds all its fields
+        // contiguously (block-major "array of structures of arrays"), so the kernel reads
+        // and writes one sequential stream instead of one per field.
+        static constexpr int kBlock = 128;
+        // fields lie kStride doubles apart: one cache line more than a block, so the fields
+        // of a slot do not all fall into the same few L1 sets (a 1 KiB stride would)
+        static constexpr int kStride = kBlock + 8;
+        enum Field : int {
+            // parameters. Bending and twist stiffness follow as k_n A R^2/4 and k_s A R^2/2
+            // (one field quarter_r2 = R^2/4); the twist stress factor beta R / J is
+            // bend_stress / 2 (J = 2 I).
+            kKn,
+            kKs,
+            kQuarterR2,
+            kRest,
+            kHalfRadiusDifference,
+            kInvArea,
+            kBendStress,
+            kTensile,
+            kCohesion,
+            kTanPhi,
+            // state (the normal force is not stored: in total form it follows from the
+            // distance, see state())
+            kFsx,
+            kFsy,
+            kFsz,
+            kMt,
+            kMbx,
+            kMby,
+            kMbz,
+            kNx,
+            kNy,
+            kNz,
+            // the pair's linear contact, which acts in parallel in compression (docs/model.md 2):
+            // computed here on the bond's kinematics, so a bonded pair is visited once. Its
+            // shear force is zero whenever the pair did not touch in the last step, so no
+            // touching flag is needed.
+            kCkn,
+            kCsum,
+            kCfsx,
+            kCfsy,
+            kCfsz,
+            kFields
+        };
+        std::vector<int> a, b, id;         // balls and the bond's index in the scene
+        std::vector<std::int64_t> a3, b3;  // 3 a, 3 b: 64-bit offsets into the xyz arrays (keeps
+                                           // the kernel at one vector width)
+        std::vector<double> data;          // field f of slot k at offset(f, k)
+        // shared by every bonded pair (one ball stiffness ratio and friction per scene)
+        double contact_shear_per_normal = 0, contact_friction = 0;
+        // per-step output: failure (0 none, 1 tension, 2 shear)
+        std::vector<std::uint8_t> failure;
+
+        std::size_t size() const { return a.size(); }
+        static std::size_t offset(int f, std::size_t k) {
+            return (k / kBlock) * (kFields * kStride) + static_cast<std::size_t>(f) * kStride +
+                   k % kBlock;
         }
-        ++w;
-      }
-      a.resize(w); b.resize(w); id.resize(w); a3.resize(w); b3.resize(w); failure.assign(w, 0);
-      data.resize((w + kBlock - 1) / kBlock * (kFields * kStride));
+        double& at(int f, std::size_t k) { return data[offset(f, k)]; }
+        double at(int f, std::size_t k) const { return data[offset(f, k)]; }
+        double* block(std::size_t base) {
+            return data.data() + (base / kBlock) * (kFields * kStride);
+        }
+
+        void push(int ball_a, int ball_b, int bond_id, double radius_a, double radius_b,
+                  const Params& p, const State& s, const LinearContact::Params& contact) {
+            const double shear_per_normal =
+                contact.shear_stiffness_n_per_m / contact.normal_stiffness_n_per_m;
+            if (a.empty()) {
+                contact_shear_per_normal = shear_per_normal;
+                contact_friction = contact.friction_coefficient;
+            } else if (std::abs(shear_per_normal / contact_shear_per_normal - 1) > 1e-12 ||
+                       contact.friction_coefficient != contact_friction) {
+                throw std::invalid_argument(
+                    "ParallelBond::Batch: bonded pairs must share one contact stiffness ratio and "
+                    "friction");
+            }
+            const std::size_t k = size();
+            if (k % kBlock == 0) data.resize(data.size() + kFields * kStride, 0.0);
+            a.push_back(ball_a);
+            b.push_back(ball_b);
+            a3.push_back(3 * static_cast<std::int64_t>(ball_a));
+            b3.push_back(3 * static_cast<std::int64_t>(ball_b));
+            id.push_back(bond_id);
+            failure.push_back(0);
+            const double values[kFields] = {p.normal_stiffness_n_per_m,
+                                            p.shear_stiffness_n_per_m,
+                                            0.25 * p.radius_m * p.radius_m,
+                                            p.rest_distance_m,
+                                            0.5 * (radius_a - radius_b),
+                                            p.inverse_area_per_m2,
+                                            p.bending_stress_per_nm,
+                                            p.tensile_strength_pa,
+                                            p.cohesion_pa,
+                                            p.tan_friction,
+                                            s.shear_force.x,
+                                            s.shear_force.y,
+                                            s.shear_force.z,
+                                            s.twist_moment_nm,
+                                            s.bending_moment.x,
+                                            s.bending_moment.y,
+                                            s.bending_moment.z,
+                                            s.normal.x,
+                                            s.normal.y,
+                                            s.normal.z,
+                                            contact.normal_stiffness_n_per_m,
+                                            radius_a + radius_b,
+                                            0.0,
+                                            0.0,
+                                            0.0};
+            for (int f = 0; f < kFields; ++f) at(f, k) = values[f];
+        }
+        LinearContact::Params contact_params(std::size_t i) const {
+            const double kn_c = at(kCkn, i);
+            return {kn_c, kn_c * contact_shear_per_normal, contact_friction};
+        }
+        Vec3 contact_shear_force(std::size_t i) const {
+            return {at(kCfsx, i), at(kCfsy, i), at(kCfsz, i)};
+        }
+        double sum_of_radii(std::size_t i) const { return at(kCsum, i); }
+        double half_radius_difference(std::size_t i) const { return at(kHalfRadiusDifference, i); }
+        // distance_m: the current centre distance (the normal force is k_n A (d - d0))
+        State state(std::size_t i, double distance_m) const {
+            State s;
+            s.normal_force_n = at(kKn, i) * (distance_m - at(kRest, i));
+            s.shear_force = {at(kFsx, i), at(kFsy, i), at(kFsz, i)};
+            s.twist_moment_nm = at(kMt, i);
+            s.bending_moment = {at(kMbx, i), at(kMby, i), at(kMbz, i)};
+            s.normal = {at(kNx, i), at(kNy, i), at(kNz, i)};
+            return s;
+        }
+        // Removes the slots whose failure flag is set, keeping the order of the rest.
+        void remove_failed() {
+            std::size_t w = 0;
+            const std::size_t n = size();
+            for (std::size_t r = 0; r < n; ++r) {
+                if (failure[r]) continue;
+                if (w != r) {
+                    a[w] = a[r];
+                    b[w] = b[r];
+                    id[w] = id[r];
+                    a3[w] = a3[r];
+                    b3[w] = b3[r];
+                    for (int f = 0; f < kFields; ++f) at(f, w) = at(f, r);
+                }
+                ++w;
+            }
+            a.resize(w);
+            b.resize(w);
+            id.resize(w);
+            a3.resize(w);
+            b3.resize(w);
+            failure.assign(w, 0);
+            data.resize((w + kBlock - 1) / kBlock * (kFields * kStride));
+        }
+    };
+
+    // pos, vel, spin, force, torque: interleaved xyz per ball. Adds the forces and
+    // torques of the intact bonds and of their pairs' linear contacts to force/torque
+    // (block by block, while they are in cache). Returns the number of bonds that failed
+    // this step: their slots carry the failure flag, their bond forces are not applied
+    // (the linear contact part is), and the engine moves the pair to the contact list.
+    static int update_all(Batch& B, const double* pos, const double* vel, const double* spin,
+                          double dt, double* force, double* torque);
+
+    static double strain_energy(const Params& p, const State& s) {
+        return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +
+               0.5 * norm2(s.shear_force) / p.shear_stiffness_n_per_m +
+               0.5 * s.twist_moment_nm * s.twist_moment_nm / p.twist_stiffness_nm_per_rad +
+               0.5 * norm2(s.bending_moment) / p.bending_stiffness_nm_per_rad;
     }
-  };
-
-  // pos, vel, spin, force, torque: interleaved xyz per ball. Adds the forces and
-  // torques of the intact bonds and of their pairs' linear contacts to force/torque
-  // (block by block, while they are in cache). Returns the number of bonds that failed
-  // this step: their slots carry the failure flag, their bond forces are not applied
-  // (the linear contact part is), and the engine moves the pair to the contact list.
-  static int update_all(Batch& B, const double* pos, const double* vel, const double* spin, double dt, double* force,
-                        double* torque);
-
-  static double strain_energy(const Params& p, const State& s) {
-    return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +
-           0.5 * norm2(s.shear_force) / p.shear_stiffness_n_per_m +
-           0.5 * s.twist_moment_nm * s.twist_moment_nm / p.twist_stiffness_nm_per_rad +
-           0.5 * norm2(s.bending_moment) / p.bending_stiffness_nm_per_rad;
-  }
 };
 
 }  // namespace rftdem::dem

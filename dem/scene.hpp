@@ -14,137 +14,146 @@
 namespace rftdem::dem {
 
 struct ContactSettings {
-  double ball_modulus_pa = defaults::ball_modulus_pa;
-  double ball_stiffness_ratio = defaults::ball_stiffness_ratio;
-  double friction_coefficient = defaults::friction_coefficient;
-  double local_damping = defaults::local_damping;  // docs/model.md 3: beta
+    double ball_modulus_pa = defaults::ball_modulus_pa;
+    double ball_stiffness_ratio = defaults::ball_stiffness_ratio;
+    double friction_coefficient = defaults::friction_coefficient;
+    double local_damping = defaults::local_damping;  // docs/model.md 3: beta
 };
 
 // What a bond needs beyond its two balls (one entry of the per-bond arrays).
 struct BondSpec {
-  double modulus_pa = defaults::bond_modulus_pa, stiffness_ratio = defaults::bond_stiffness_ratio;
-  double radius_multiplier = defaults::bond_radius_multiplier, moment_factor = defaults::moment_contribution;
-  double tensile_strength_pa = defaults::bond_tensile_strength_pa, cohesion_pa = defaults::bond_cohesion_pa;
-  double friction_angle_rad = defaults::bond_friction_angle_rad;
+    double modulus_pa = defaults::bond_modulus_pa, stiffness_ratio = defaults::bond_stiffness_ratio;
+    double radius_multiplier = defaults::bond_radius_multiplier,
+           moment_factor = defaults::moment_contribution;
+    double tensile_strength_pa = defaults::bond_tensile_strength_pa,
+           cohesion_pa = defaults::bond_cohesion_pa;
+    double friction_angle_rad = defaults::bond_friction_angle_rad;
 };
 
 // Fixed: the velocity (or spin) is prescribed and forces do not change it.
 enum BallFlag : std::uint8_t { kFixTranslation = 1, kFixRotation = 2 };
 
 struct Wall {
-  Vec3 point, normal, velocity;  // normal points towards the balls
-  Vec3 force_on_wall;            // sum of the ball contact forces on it, this step
+    Vec3 point, normal, velocity;  // normal points towards the balls
+    Vec3 force_on_wall;            // sum of the ball contact forces on it, this step
 };
 
 struct BondEvent {
-  std::int64_t step;
-  double time_s;
-  Vec3 position;
-  bool tension;
-  int bond;  // index in the order the bonds were added
+    std::int64_t step;
+    double time_s;
+    Vec3 position;
+    bool tension;
+    int bond;  // index in the order the bonds were added
 };
 
 class Scene {
- public:
-  explicit Scene(const ContactSettings& settings = {});
+  public:
+    explicit Scene(const ContactSettings& settings = {});
 
-  int add_ball(const Vec3& position, double radius_m, double density_kg_m3);
-  // The rest distance is the current centre distance.
-  int add_bond(int a, int b, const BondSpec& spec);
-  int add_wall(const Vec3& point, const Vec3& normal, const Vec3& velocity = {});
+    int add_ball(const Vec3& position, double radius_m, double density_kg_m3);
+    // The rest distance is the current centre distance.
+    int add_bond(int a, int b, const BondSpec& spec);
+    int add_wall(const Vec3& point, const Vec3& normal, const Vec3& velocity = {});
 
-  // Time step: fixed (if > 0) or safety * critical_time_step(), refreshed whenever
-  // the neighbour list is rebuilt and every 256 steps.
-  void set_time_step_safety(double s) { safety_ = s; }
-  void set_fixed_time_step(double dt_s) { fixed_dt_ = dt_s; }
-  // min over balls of sqrt(m/K_t) and sqrt(I/K_r), K summed over the intact bonds
-  // (their own per-bond stiffnesses) and the touching pairs and walls (docs/model.md 3).
-  double critical_time_step() const;
-  double time_step() const { return dt_; }
+    // Time step: fixed (if > 0) or safety * critical_time_step(), refreshed whenever
+    // the neighbour list is rebuilt and every 256 steps.
+    void set_time_step_safety(double s) { safety_ = s; }
+    void set_fixed_time_step(double dt_s) { fixed_dt_ = dt_s; }
+    // min over balls of sqrt(m/K_t) and sqrt(I/K_r), K summed over the intact bonds
+    // (their own per-bond stiffnesses) and the touching pairs and walls (docs/model.md 3).
+    double critical_time_step() const;
+    double time_step() const { return dt_; }
 
-  // Builds the neighbour list, time step and initial forces (step() calls it if needed).
-  void initialize() { if (!prepared_) prepare(); }
-  void step();
-  void run(std::int64_t steps) { for (std::int64_t i = 0; i < steps; ++i) step(); }
+    // Builds the neighbour list, time step and initial forces (step() calls it if needed).
+    void initialize() {
+        if (!prepared_) prepare();
+    }
+    void step();
+    void run(std::int64_t steps) {
+        for (std::int64_t i = 0; i < steps; ++i) step();
+    }
 
-  double kinetic_energy() const;
-  // Kinetic energy after the last step, computed by the step itself (no extra pass).
-  double last_kinetic_energy() const { return kinetic_energy_; }
-  double strain_energy() const;  // bonds + linear contacts (elastic part)
+    double kinetic_energy() const;
+    // Kinetic energy after the last step, computed by the step itself (no extra pass).
+    double last_kinetic_energy() const { return kinetic_energy_; }
+    double strain_energy() const;  // bonds + linear contacts (elastic part)
 
-  std::size_t ball_count() const { return position.size(); }
-  std::size_t bond_count() const { return bond_params_.size(); }
-  std::size_t intact_bond_count() const { return bonds_.size(); }
-  bool bond_intact(int k) const { return slot_of_[k] >= 0; }
-  // The current state of bond k (its state at the step it broke, if broken).
-  ParallelBond::State bond_state(int k) const {
-    return slot_of_[k] >= 0 ? bonds_.state(static_cast<std::size_t>(slot_of_[k]), norm(position[bond_b_[k]] - position[bond_a_[k]]))
-                            : broken_state_[k];
-  }
-  const ParallelBond::Params& bond_params(int k) const { return bond_params_[k]; }
-  int bond_ball_a(int k) const { return bond_a_[k]; }
-  int bond_ball_b(int k) const { return bond_b_[k]; }
-  std::size_t neighbour_pair_count() const { return pairs_.size(); }
-  bool wall_contact_sliding(int wall, int ball) const;
-  const Vec3& wall_shear_force(int wall, int ball) const { return wall_shear_[wall][ball]; }
+    std::size_t ball_count() const { return position.size(); }
+    std::size_t bond_count() const { return bond_params_.size(); }
+    std::size_t intact_bond_count() const { return bonds_.size(); }
+    bool bond_intact(int k) const { return slot_of_[k] >= 0; }
+    // The current state of bond k (its state at the step it broke, if broken).
+    ParallelBond::State bond_state(int k) const {
+        return slot_of_[k] >= 0 ? bonds_.state(static_cast<std::size_t>(slot_of_[k]),
+                                               norm(position[bond_b_[k]] - position[bond_a_[k]]))
+                                : broken_state_[k];
+    }
+    const ParallelBond::Params& bond_params(int k) const { return bond_params_[k]; }
+    int bond_ball_a(int k) const { return bond_a_[k]; }
+    int bond_ball_b(int k) const { return bond_b_[k]; }
+    std::size_t neighbour_pair_count() const { return pairs_.size(); }
+    bool wall_contact_sliding(int wall, int ball) const;
+    const Vec3& wall_shear_force(int wall, int ball) const { return wall_shear_[wall][ball]; }
 
-  std::int64_t steps_done() const { return step_; }
-  double time_s() const { return time_; }
-  std::int64_t neighbour_rebuilds() const { return rebuilds_; }
-  // Times spent in each phase when profiling is on (seconds).
-  struct Profile { double bonds = 0, contacts = 0, walls = 0, search = 0, integration = 0; };
-  void set_profiling(bool on) { profiling_ = on; }
-  const Profile& profile() const { return profile_; }
+    std::int64_t steps_done() const { return step_; }
+    double time_s() const { return time_; }
+    std::int64_t neighbour_rebuilds() const { return rebuilds_; }
+    // Times spent in each phase when profiling is on (seconds).
+    struct Profile {
+        double bonds = 0, contacts = 0, walls = 0, search = 0, integration = 0;
+    };
+    void set_profiling(bool on) { profiling_ = on; }
+    const Profile& profile() const { return profile_; }
 
-  // Per-ball arrays, public for the crush test, VTK output and the tests.
-  std::vector<Vec3> position, velocity, spin, force, torque, external_force;
-  std::vector<double> radius, mass, inertia;
-  std::vector<std::uint8_t> flags;
-  std::vector<Wall> walls;
-  std::vector<BondEvent> breaks;
-  double skin_m = -1;  // Verlet skin; default 0.1 * min radius
+    // Per-ball arrays, public for the crush test, VTK output and the tests.
+    std::vector<Vec3> position, velocity, spin, force, torque, external_force;
+    std::vector<double> radius, mass, inertia;
+    std::vector<std::uint8_t> flags;
+    std::vector<Wall> walls;
+    std::vector<BondEvent> breaks;
+    double skin_m = -1;  // Verlet skin; default 0.1 * min radius
 
- private:
-  void prepare();  // see initialize()
-  void rebuild_neighbours();
-  void refresh_time_step();
-  void compute_forces(double increment_dt_s);
-  void refresh_ball_factors();  // per-component inverse masses (0 where fixed)
+  private:
+    void prepare();  // see initialize()
+    void rebuild_neighbours();
+    void refresh_time_step();
+    void compute_forces(double increment_dt_s);
+    void refresh_ball_factors();  // per-component inverse masses (0 where fixed)
 
-  ContactSettings settings_;
-  static constexpr std::int64_t kTimeStepRefreshSteps = 256;
-  double kinetic_energy_ = 0;
-  double safety_ = 0.8, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
-  std::int64_t step_ = 0, rebuilds_ = 0;
-  bool prepared_ = false, profiling_ = false;
-  Profile profile_;
+    ContactSettings settings_;
+    static constexpr std::int64_t kTimeStepRefreshSteps = 256;
+    double kinetic_energy_ = 0;
+    double safety_ = 0.8, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
+    std::int64_t step_ = 0, rebuilds_ = 0;
+    bool prepared_ = false, profiling_ = false;
+    Profile profile_;
 
-  std::vector<double> density_;
-  std::vector<Vec3> acceleration_, angular_acceleration_, reference_position_;
-  std::vector<Vec3> wall_reference_point_;
-  // bonds: the parameters of every bond as added (AoS, for queries), the intact ones
-  // as structure-of-arrays slots for the kernel
-  std::vector<int> bond_a_, bond_b_, slot_of_;
-  std::vector<ParallelBond::Params> bond_params_;
-  std::vector<ParallelBond::State> broken_state_;
-  ParallelBond::Batch bonds_;
-  LinearContact::Batch pairs_, pairs_scratch_;
-  std::vector<LinearContact::Params> wall_params_;  // per ball
-  std::vector<std::vector<int>> wall_candidates_;
-  std::vector<std::vector<Vec3>> wall_shear_;
-  std::vector<std::vector<std::uint8_t>> wall_sliding_;
-  std::vector<int> cell_head_, cell_next_, partners_scratch_, bond_partner_start_, bond_partner_;
-  struct PendingPair {
-    int a, b;
-    LinearContact::Params params;
-    Vec3 shear_force, normal;
-    double touching;
-  };
-  std::vector<PendingPair> pending_pairs_;
-  bool pairs_unsorted_ = false;
-  std::vector<std::uint8_t> flags_seen_;
-  std::vector<double> inverse_mass_, inverse_inertia_, mass3_, inertia3_;
-  mutable std::vector<double> stiffness_scratch_t_, stiffness_scratch_r_;
+    std::vector<double> density_;
+    std::vector<Vec3> acceleration_, angular_acceleration_, reference_position_;
+    std::vector<Vec3> wall_reference_point_;
+    // bonds: the parameters of every bond as added (AoS, for queries), the intact ones
+    // as structure-of-arrays slots for the kernel
+    std::vector<int> bond_a_, bond_b_, slot_of_;
+    std::vector<ParallelBond::Params> bond_params_;
+    std::vector<ParallelBond::State> broken_state_;
+    ParallelBond::Batch bonds_;
+    LinearContact::Batch pairs_, pairs_scratch_;
+    std::vector<LinearContact::Params> wall_params_;  // per ball
+    std::vector<std::vector<int>> wall_candidates_;
+    std::vector<std::vector<Vec3>> wall_shear_;
+    std::vector<std::vector<std::uint8_t>> wall_sliding_;
+    std::vector<int> cell_head_, cell_next_, partners_scratch_, bond_partner_start_, bond_partner_;
+    struct PendingPair {
+        int a, b;
+        LinearContact::Params params;
+        Vec3 shear_force, normal;
+        double touching;
+    };
+    std::vector<PendingPair> pending_pairs_;
+    bool pairs_unsorted_ = false;
+    std::vector<std::uint8_t> flags_seen_;
+    std::vector<double> inverse_mass_, inverse_inertia_, mass3_, inertia3_;
+    mutable std::vector<double> stiffness_scratch_t_, stiffness_scratch_r_;
 };
 
 }  // namespace rftdem::dem

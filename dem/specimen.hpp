@@ -7,13 +7,13 @@
 namespace rftdem::dem {
 
 struct Specimen {
-  double diameter_m = 0;
-  std::vector<int> mother_index;  // index of each ball in the packing (balls are in Morton order)
-  std::vector<double> x, y, z, radius;  // centred on the particle centre
-  std::vector<int> bond_a, bond_b;  // local ball indices, a < b
-  std::vector<double> coefficient;  // optional per-ball scalar for VTK output (empty = none)
-  std::size_t ball_count() const { return x.size(); }
-  std::size_t bond_count() const { return bond_a.size(); }
+    double diameter_m = 0;
+    std::vector<int> mother_index;  // index of each ball in the packing (balls are in Morton order)
+    std::vector<double> x, y, z, radius;  // centred on the particle centre
+    std::vector<int> bond_a, bond_b;      // local ball indices, a < b
+    std::vector<double> coefficient;      // optional per-ball scalar for VTK output (empty = none)
+    std::size_t ball_count() const { return x.size(); }
+    std::size_t bond_count() const { return bond_a.size(); }
 };
 
 // Balls whose centres lie within d/2 of the cube centre; every pair of them with

@@ -9,7 +9,8 @@ namespace rftdem::dem {
 class Scene;
 
 // coefficient: optional per-ball scalar (e.g. the material coefficient), empty = omitted.
-void write_vtk_balls(const Scene&, const std::filesystem::path&, const std::vector<double>& coefficient = {});
+void write_vtk_balls(const Scene&, const std::filesystem::path&,
+                     const std::vector<double>& coefficient = {});
 // Every bond as a line; cell data "state": 0 intact, 1 broken in tension, 2 broken in
 // shear; "normal_force_n" (tension positive, 0 once broken).
 void write_vtk_bonds(const Scene&, const std::filesystem::path&);

@@ -20,21 +20,23 @@ const std::pair<const char*, Factory> kKernels[] = {
     {"triangular", make_triangular_kernel},
     {"triangular_separable", make_triangular_separable_kernel},
 };
-} // namespace
+}  // namespace
 
 std::vector<std::string> kernel_names() {
-  std::vector<std::string> names;
-  for (const auto& [name, factory] : kKernels) names.emplace_back(name);
-  return names;
+    std::vector<std::string> names;
+    for (const auto& [name, factory] : kKernels) names.emplace_back(name);
+    return names;
 }
 
 std::unique_ptr<Kernel> make_kernel(const KernelSpec& spec) {
-  for (const auto& [name, factory] : kKernels) {
-    if (spec.name == name) return factory(spec);
-  }
-  std::string known;
-  for (const auto& [name, factory] : kKernels) known += (known.empty() ? "" : ", ") + std::string(name);
-  throw std::invalid_argument("unknown correlation kernel '" + spec.name + "' (known: " + known + ")");
+    for (const auto& [name, factory] : kKernels) {
+        if (spec.name == name) return factory(spec);
+    }
+    std::string known;
+    for (const auto& [name, factory] : kKernels)
+        known += (known.empty() ? "" : ", ") + std::string(name);
+    throw std::invalid_argument("unknown correlation kernel '" + spec.name + "' (known: " + known +
+                                ")");
 }
 
-} // namespace rftdem::field
+}  // namespace rftdem::field

@@ -10,19 +10,19 @@ namespace rftdem::field {
 // stream_b). Streams with different ids are statistically independent for practical
 // purposes (the 256-bit states are decorrelated by the 64-bit finaliser chain).
 class RandomStream {
-public:
-  RandomStream(std::uint64_t seed, std::uint64_t stream_a, std::uint64_t stream_b = 0);
-  std::uint64_t next_u64();
-  // Uniform on the open interval (0, 1): never returns 0 or 1 (safe for log).
-  double uniform();
-  // Standard normal by Marsaglia's polar method (uses only sqrt and log).
-  double normal();
-  void fill_normal(std::span<double> out);
+  public:
+    RandomStream(std::uint64_t seed, std::uint64_t stream_a, std::uint64_t stream_b = 0);
+    std::uint64_t next_u64();
+    // Uniform on the open interval (0, 1): never returns 0 or 1 (safe for log).
+    double uniform();
+    // Standard normal by Marsaglia's polar method (uses only sqrt and log).
+    double normal();
+    void fill_normal(std::span<double> out);
 
-private:
-  std::uint64_t state_[4];
-  double spare_normal_ = 0;
-  bool has_spare_ = false;
+  private:
+    std::uint64_t state_[4];
+    double spare_normal_ = 0;
+    bool has_spare_ = false;
 };
 
-} // namespace rftdem::field
+}  // namespace rftdem::field

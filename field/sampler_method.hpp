@@ -13,39 +13,42 @@
 namespace rftdem::field::detail {
 
 class SamplerMethod : public GaussianSampler {
-public:
-  void draw(std::uint64_t seed, std::uint64_t realization, std::uint64_t property,
-            std::span<double> out) const final;
-  const SamplerReport& report() const final { return report_; }
-  SamplerReport& mutable_report() { return report_; }
+  public:
+    void draw(std::uint64_t seed, std::uint64_t realization, std::uint64_t property,
+              std::span<double> out) const final;
+    const SamplerReport& report() const final { return report_; }
+    SamplerReport& mutable_report() { return report_; }
 
-  std::size_t size() const { return n_; }
-  // Number of i.i.d. standard normals one draw consumes.
-  virtual std::size_t latent_size() const = 0;
-  // out = L u, the correlated field for the latent vector u.
-  virtual void apply(std::span<const double> latent, std::span<double> out) const = 0;
-  // Realized covariance columns C[:, j] for j in columns (n x columns.size()).
-  virtual Eigen::MatrixXd covariance_columns(std::span<const std::size_t> columns) const = 0;
-  // Exact realized variances at every point, if cheap (else return false).
-  virtual bool variances(std::span<double> out) const = 0;
-  // How many covariance columns to check, given the requested number (cheap methods
-  // check more, expensive ones fewer).
-  virtual std::size_t error_columns(std::size_t requested) const { return requested; }
+    std::size_t size() const { return n_; }
+    // Number of i.i.d. standard normals one draw consumes.
+    virtual std::size_t latent_size() const = 0;
+    // out = L u, the correlated field for the latent vector u.
+    virtual void apply(std::span<const double> latent, std::span<double> out) const = 0;
+    // Realized covariance columns C[:, j] for j in columns (n x columns.size()).
+    virtual Eigen::MatrixXd covariance_columns(std::span<const std::size_t> columns) const = 0;
+    // Exact realized variances at every point, if cheap (else return false).
+    virtual bool variances(std::span<double> out) const = 0;
+    // How many covariance columns to check, given the requested number (cheap methods
+    // check more, expensive ones fewer).
+    virtual std::size_t error_columns(std::size_t requested) const { return requested; }
 
-protected:
-  explicit SamplerMethod(std::size_t n) : n_(n) {}
-  SamplerReport report_;
+  protected:
+    explicit SamplerMethod(std::size_t n) : n_(n) {}
+    SamplerReport report_;
 
-private:
-  std::size_t n_;
+  private:
+    std::size_t n_;
 };
 
 using MethodFactory = std::function<std::unique_ptr<SamplerMethod>(const PointSet&, const Kernel&,
                                                                    const SamplerSettings&)>;
 
-std::unique_ptr<SamplerMethod> make_cholesky(const PointSet&, const Kernel&, const SamplerSettings&);
-std::unique_ptr<SamplerMethod> make_kl_anasazi(const PointSet&, const Kernel&, const SamplerSettings&);
-std::unique_ptr<SamplerMethod> make_kl_tensor(const PointSet&, const Kernel&, const SamplerSettings&);
+std::unique_ptr<SamplerMethod> make_cholesky(const PointSet&, const Kernel&,
+                                             const SamplerSettings&);
+std::unique_ptr<SamplerMethod> make_kl_anasazi(const PointSet&, const Kernel&,
+                                               const SamplerSettings&);
+std::unique_ptr<SamplerMethod> make_kl_tensor(const PointSet&, const Kernel&,
+                                              const SamplerSettings&);
 std::unique_ptr<SamplerMethod> make_vecchia(const PointSet&, const Kernel&, const SamplerSettings&);
 
 // Fills report's error fields by comparing the realized covariance with the kernel:
@@ -57,8 +60,9 @@ void measure_errors(SamplerMethod& method, const PointSet& points, const Kernel&
 
 // The points nearest to the 8 corners of the bounding box, then random distinct points,
 // `count` in all (or n if fewer), sorted ascending.
-std::vector<std::size_t> probe_points(const PointSet& points, std::size_t count, std::uint64_t seed);
+std::vector<std::size_t> probe_points(const PointSet& points, std::size_t count,
+                                      std::uint64_t seed);
 
 double seconds_since(const std::chrono::steady_clock::time_point& start);
 
-} // namespace rftdem::field::detail
+}  // namespace rftdem::field::detail

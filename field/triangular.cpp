@@ -10,24 +10,25 @@
 namespace rftdem::field {
 namespace {
 class TriangularKernel final : public Kernel {
-public:
-  explicit TriangularKernel(const KernelSpec& spec) : Kernel(spec) {
-    for (int a = 0; a < 3; ++a) inverse_sof_[a] = 1.0 / spec.sof_m[a];
-  }
-  double correlation(double dx, double dy, double dz) const override {
-    const double ux = dx * inverse_sof_[0], uy = dy * inverse_sof_[1], uz = dz * inverse_sof_[2];
-    return std::max(0.0, 1.0 - std::sqrt(ux * ux + uy * uy + uz * uz));
-  }
-  // Compact support: rho = 0 beyond one SOF whatever eps.
-  double support_radius_m(double) const override { return max_sof_m(); }
+  public:
+    explicit TriangularKernel(const KernelSpec& spec) : Kernel(spec) {
+        for (int a = 0; a < 3; ++a) inverse_sof_[a] = 1.0 / spec.sof_m[a];
+    }
+    double correlation(double dx, double dy, double dz) const override {
+        const double ux = dx * inverse_sof_[0], uy = dy * inverse_sof_[1],
+                     uz = dz * inverse_sof_[2];
+        return std::max(0.0, 1.0 - std::sqrt(ux * ux + uy * uy + uz * uz));
+    }
+    // Compact support: rho = 0 beyond one SOF whatever eps.
+    double support_radius_m(double) const override { return max_sof_m(); }
 
-private:
-  double inverse_sof_[3];
+  private:
+    double inverse_sof_[3];
 };
-} // namespace
+}  // namespace
 
 std::unique_ptr<Kernel> make_triangular_kernel(const KernelSpec& spec) {
-  return std::make_unique<TriangularKernel>(spec);
+    return std::make_unique<TriangularKernel>(spec);
 }
 
-} // namespace rftdem::field
+}  // namespace rftdem::field

@@ -9,14 +9,14 @@
 namespace rftdem::uq {
 
 class Console {
-public:
+  public:
     enum class Level { quiet, normal, verbose };
 
     explicit Console(Level level = Level::normal);
 
-    void info(const std::string& line);     // normal and verbose
-    void detail(const std::string& line);   // verbose only
-    void warn(const std::string& line);     // always, to stderr
+    void info(const std::string& line);    // normal and verbose
+    void detail(const std::string& line);  // verbose only
+    void warn(const std::string& line);    // always, to stderr
     // A progress line: redrawn in place on a terminal, printed at most every
     // `plain_interval` seconds otherwise. `final` forces it out and ends the line.
     void progress(const std::string& line, bool final = false);
@@ -25,7 +25,7 @@ public:
     bool is_terminal() const { return tty_; }
     double plain_interval_seconds = 10.0;
 
-private:
+  private:
     void end_progress_line();
     Level level_;
     bool tty_;

@@ -25,7 +25,8 @@ void moments(const std::vector<std::vector<double>>& x, std::span<const std::siz
     mean = Eigen::VectorXd::Zero(p);
     cov = Eigen::MatrixXd::Zero(p, p);
     for (std::size_t r : rows)
-        for (Eigen::Index j = 0; j < p; ++j) mean[j] += x[r][static_cast<std::size_t>(cols[static_cast<std::size_t>(j)])];
+        for (Eigen::Index j = 0; j < p; ++j)
+            mean[j] += x[r][static_cast<std::size_t>(cols[static_cast<std::size_t>(j)])];
     mean /= static_cast<double>(rows.size());
     Eigen::VectorXd d(p);
     for (std::size_t r : rows) {
@@ -46,13 +47,15 @@ struct Estimate {
 // x rows hold ln(statistics).
 Estimate estimate(std::span<const double> y, const std::vector<std::vector<double>>& xc,
                   const std::vector<std::vector<double>>& xd, std::span<const std::size_t> pairs,
-                  std::span<const std::size_t> draws, const std::vector<int>& cols, bool resample = false) {
+                  std::span<const std::size_t> draws, const std::vector<int>& cols,
+                  bool resample = false) {
     Estimate e;
     // A resample with replacement of n values has, on average, (n - 1) / n of the sample's
     // spread (its repeats add no spread): without this factor the bootstrap distribution of
     // m sits above the estimate and its intervals miss the true m far more often than they
     // should (measured on Weibull samples: 67 % coverage of a 95 % interval at n = 12).
-    const double inflate = resample ? static_cast<double>(pairs.size()) / static_cast<double>(pairs.size() - 1) : 1.0;
+    const double inflate =
+        resample ? static_cast<double>(pairs.size()) / static_cast<double>(pairs.size() - 1) : 1.0;
     const std::size_t n = pairs.size();
     const auto p = static_cast<Eigen::Index>(cols.size());
     double ybar = 0;
@@ -104,9 +107,11 @@ const std::vector<std::string>& control_statistic_names() {
     return names;
 }
 
-std::vector<double> control_statistics(std::span<const double> c, std::span<const double> z, double diameter_m) {
+std::vector<double> control_statistics(std::span<const double> c, std::span<const double> z,
+                                       double diameter_m) {
     if (c.empty() || c.size() != z.size())
-        throw std::invalid_argument(fmt::format("control_statistics: {} coefficients and {} heights", c.size(), z.size()));
+        throw std::invalid_argument(
+            fmt::format("control_statistics: {} coefficients and {} heights", c.size(), z.size()));
     double sum = 0, cap_sum = 0;
     std::size_t cap_n = 0;
     for (std::size_t i = 0; i < c.size(); ++i) {
@@ -117,13 +122,17 @@ std::vector<double> control_statistics(std::span<const double> c, std::span<cons
         }
     }
     std::vector<double> sorted(c.begin(), c.end());
-    const auto k = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(kLowTail * static_cast<double>(c.size()))));
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k - 1), sorted.end());
+    const auto k = std::max<std::size_t>(
+        1, static_cast<std::size_t>(std::ceil(kLowTail * static_cast<double>(c.size()))));
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k - 1),
+                     sorted.end());
     double low = 0;
     for (std::size_t i = 0; i < k; ++i) low += sorted[i];
-    const double min = *std::min_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k));
+    const double min =
+        *std::min_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k));
     const double n = static_cast<double>(c.size());
-    return {sum / n, min, low / static_cast<double>(k), cap_n ? cap_sum / static_cast<double>(cap_n) : sum / n};
+    return {sum / n, min, low / static_cast<double>(k),
+            cap_n ? cap_sum / static_cast<double>(cap_n) : sum / n};
 }
 
 Fallback fallback_of(const ControlVariateFit& f) {
@@ -136,33 +145,52 @@ Fallback fallback_of(const ControlVariateFit& f) {
 const std::vector<MetricDoc>& control_variate_metric_docs() {
     static const std::vector<MetricDoc> docs{
         {"cv.used", "1", "control variate: 1 used, 0 fell back to the plain moment estimate"},
-        {"cv.fallback", "1", "control variate: why it fell back: 0 it did not, 1 weak correlation, 2 too few crushes, 3 too few field draws"},
+        {"cv.fallback", "1",
+         "control variate: why it fell back: 0 it did not, 1 weak correlation, 2 too few crushes, "
+         "3 too few field draws"},
         {"cv.crushes", "1", "control variate: crushes (real failures) in the regression"},
         {"cv.field_draws", "1", "control variate: field draws of the cell"},
         {"cv.r_squared", "1", "control variate: R^2 of ln(sigma) on the field statistics"},
-        {"cv.adjusted_r_squared", "1", "control variate: adjusted R^2 (compared with monte_carlo.control_min_r2)"},
-        {"cv.characteristic_strength_mpa", "MPa", "control variate: sigma_c from the regression moments of ln(sigma)"},
-        {"cv.characteristic_strength_mpa_lower", "MPa", "control variate: sigma_c, lower end of the bootstrap interval"},
-        {"cv.characteristic_strength_mpa_upper", "MPa", "control variate: sigma_c, upper end of the bootstrap interval"},
+        {"cv.adjusted_r_squared", "1",
+         "control variate: adjusted R^2 (compared with monte_carlo.control_min_r2)"},
+        {"cv.characteristic_strength_mpa", "MPa",
+         "control variate: sigma_c from the regression moments of ln(sigma)"},
+        {"cv.characteristic_strength_mpa_lower", "MPa",
+         "control variate: sigma_c, lower end of the bootstrap interval"},
+        {"cv.characteristic_strength_mpa_upper", "MPa",
+         "control variate: sigma_c, upper end of the bootstrap interval"},
         {"cv.weibull_modulus", "1", "control variate: m from the regression moments of ln(sigma)"},
-        {"cv.weibull_modulus_lower", "1", "control variate: m, lower end of the bootstrap interval"},
-        {"cv.weibull_modulus_upper", "1", "control variate: m, upper end of the bootstrap interval"},
-        {"moments.characteristic_strength_mpa", "MPa", "plain moment estimate of sigma_c from the crushes alone"},
-        {"moments.characteristic_strength_mpa_lower", "MPa", "plain moment estimate of sigma_c, lower end of the interval"},
-        {"moments.characteristic_strength_mpa_upper", "MPa", "plain moment estimate of sigma_c, upper end of the interval"},
+        {"cv.weibull_modulus_lower", "1",
+         "control variate: m, lower end of the bootstrap interval"},
+        {"cv.weibull_modulus_upper", "1",
+         "control variate: m, upper end of the bootstrap interval"},
+        {"moments.characteristic_strength_mpa", "MPa",
+         "plain moment estimate of sigma_c from the crushes alone"},
+        {"moments.characteristic_strength_mpa_lower", "MPa",
+         "plain moment estimate of sigma_c, lower end of the interval"},
+        {"moments.characteristic_strength_mpa_upper", "MPa",
+         "plain moment estimate of sigma_c, upper end of the interval"},
         {"moments.weibull_modulus", "1", "plain moment estimate of m from the crushes alone"},
-        {"moments.weibull_modulus_lower", "1", "plain moment estimate of m, lower end of the interval"},
-        {"moments.weibull_modulus_upper", "1", "plain moment estimate of m, upper end of the interval"},
-        {"cv.strength_equivalent_crushes", "1", "control variate: plain crushes one crush is worth for sigma_c, (plain width / cv width)^2"},
-        {"cv.modulus_equivalent_crushes", "1", "control variate: plain crushes one crush is worth for m, (plain width / cv width)^2"},
+        {"moments.weibull_modulus_lower", "1",
+         "plain moment estimate of m, lower end of the interval"},
+        {"moments.weibull_modulus_upper", "1",
+         "plain moment estimate of m, upper end of the interval"},
+        {"cv.strength_equivalent_crushes", "1",
+         "control variate: plain crushes one crush is worth for sigma_c, (plain width / cv "
+         "width)^2"},
+        {"cv.modulus_equivalent_crushes", "1",
+         "control variate: plain crushes one crush is worth for m, (plain width / cv width)^2"},
     };
     return docs;
 }
 
 std::vector<NamedValue> control_variate_metrics(const ControlVariateFit& f) {
-    std::vector<double> v{f.used ? 1.0 : 0.0,          static_cast<double>(fallback_of(f)),
-                          static_cast<double>(f.crushes), static_cast<double>(f.draws),
-                          f.r_squared,                   f.adjusted_r_squared};
+    std::vector<double> v{f.used ? 1.0 : 0.0,
+                          static_cast<double>(fallback_of(f)),
+                          static_cast<double>(f.crushes),
+                          static_cast<double>(f.draws),
+                          f.r_squared,
+                          f.adjusted_r_squared};
     for (const MomentWeibull* w : {&f.controlled, &f.plain})  // in the order of the docs
         v.insert(v.end(), {w->characteristic_strength, w->characteristic_strength_interval.lower,
                            w->characteristic_strength_interval.upper, w->weibull_modulus,
@@ -174,7 +202,8 @@ std::vector<NamedValue> control_variate_metrics(const ControlVariateFit& f) {
     return out;
 }
 
-std::optional<ControlVariateFit> control_variate_from_metrics(const std::vector<NamedValue>& metrics) {
+std::optional<ControlVariateFit> control_variate_from_metrics(
+    const std::vector<NamedValue>& metrics) {
     std::map<std::string, double> m;
     for (const auto& nv : metrics) m[nv.name] = nv.value;
     auto get = [&](const char* name) {
@@ -185,15 +214,19 @@ std::optional<ControlVariateFit> control_variate_from_metrics(const std::vector<
     ControlVariateFit f;
     f.used = get("cv.used") == 1;
     const auto why = static_cast<int>(get("cv.fallback"));
-    f.reason = why == 1 ? "weak correlation" : why == 2 ? "too few crushes" : why == 3 ? "too few field draws" : "";
+    f.reason = why == 1   ? "weak correlation"
+               : why == 2 ? "too few crushes"
+               : why == 3 ? "too few field draws"
+                          : "";
     f.crushes = static_cast<int>(get("cv.crushes"));
     f.draws = static_cast<int>(get("cv.field_draws"));
     f.r_squared = get("cv.r_squared");
     f.adjusted_r_squared = get("cv.adjusted_r_squared");
     auto read = [&](const std::string& prefix, MomentWeibull& w) {
         w.characteristic_strength = get((prefix + "characteristic_strength_mpa").c_str());
-        w.characteristic_strength_interval = {get((prefix + "characteristic_strength_mpa_lower").c_str()),
-                                              get((prefix + "characteristic_strength_mpa_upper").c_str())};
+        w.characteristic_strength_interval = {
+            get((prefix + "characteristic_strength_mpa_lower").c_str()),
+            get((prefix + "characteristic_strength_mpa_upper").c_str())};
         w.weibull_modulus = get((prefix + "weibull_modulus").c_str());
         w.weibull_modulus_interval = {get((prefix + "weibull_modulus_lower").c_str()),
                                       get((prefix + "weibull_modulus_upper").c_str())};
@@ -221,32 +254,41 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
                                       const ControlVariateSettings& settings) {
     const std::size_t n = strengths.size(), m_draws = draw_statistics.size();
     const std::size_t width = control_statistic_names().size();
-    if (n < 3) throw std::invalid_argument(fmt::format("fit_control_variate: needs at least 3 strengths, got {}", n));
+    if (n < 3)
+        throw std::invalid_argument(
+            fmt::format("fit_control_variate: needs at least 3 strengths, got {}", n));
     if (crushed_statistics.size() != n)
-        throw std::invalid_argument(fmt::format("fit_control_variate: {} strengths but {} rows of statistics", n,
-                                                crushed_statistics.size()));
-    if (settings.controls.empty()) throw std::invalid_argument("fit_control_variate: no control statistic chosen");
+        throw std::invalid_argument(
+            fmt::format("fit_control_variate: {} strengths but {} rows of statistics", n,
+                        crushed_statistics.size()));
+    if (settings.controls.empty())
+        throw std::invalid_argument("fit_control_variate: no control statistic chosen");
     for (int c : settings.controls)
         if (c < 0 || static_cast<std::size_t>(c) >= width)
-            throw std::invalid_argument(fmt::format("fit_control_variate: control index {} out of range", c));
+            throw std::invalid_argument(
+                fmt::format("fit_control_variate: control index {} out of range", c));
     if (settings.resamples < 10 || !(settings.confidence > 0 && settings.confidence < 1))
-        throw std::invalid_argument("fit_control_variate: needs >= 10 resamples and a confidence in (0, 1)");
+        throw std::invalid_argument(
+            "fit_control_variate: needs >= 10 resamples and a confidence in (0, 1)");
     std::vector<double> y(n);
     for (std::size_t k = 0; k < n; ++k) {
         if (!(strengths[k] > 0) || !std::isfinite(strengths[k]))
-            throw std::invalid_argument(fmt::format("fit_control_variate: strength {} is not positive", strengths[k]));
+            throw std::invalid_argument(
+                fmt::format("fit_control_variate: strength {} is not positive", strengths[k]));
         y[k] = std::log(strengths[k]);
     }
     auto logs = [&](const std::vector<std::vector<double>>& rows, const char* what) {
         std::vector<std::vector<double>> out(rows.size(), std::vector<double>(width));
         for (std::size_t r = 0; r < rows.size(); ++r) {
             if (rows[r].size() != width)
-                throw std::invalid_argument(fmt::format("fit_control_variate: {} row {} has {} statistics, not {}",
-                                                        what, r, rows[r].size(), width));
+                throw std::invalid_argument(
+                    fmt::format("fit_control_variate: {} row {} has {} statistics, not {}", what, r,
+                                rows[r].size(), width));
             for (std::size_t j = 0; j < width; ++j) {
                 if (!(rows[r][j] > 0))
-                    throw std::invalid_argument(fmt::format("fit_control_variate: {} row {}: statistic '{}' = {} is not positive",
-                                                            what, r, control_statistic_names()[j], rows[r][j]));
+                    throw std::invalid_argument(fmt::format(
+                        "fit_control_variate: {} row {}: statistic '{}' = {} is not positive", what,
+                        r, control_statistic_names()[j], rows[r][j]));
                 out[r][j] = std::log(rows[r][j]);
             }
         }
@@ -274,11 +316,13 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
     fit.adjusted_r_squared = can_regress ? point.adjusted_r_squared : kNaN;
     fit.plain = from_moments(point.mean_plain, point.sd_plain);
     if (!can_regress)
-        fit.reason = n < p + 3 ? fmt::format("{} crushes are too few to regress on {} control(s)", n, p)
-                               : fmt::format("{} field draws are not more than the {} crushes", m_draws, n);
+        fit.reason =
+            n < p + 3 ? fmt::format("{} crushes are too few to regress on {} control(s)", n, p)
+                      : fmt::format("{} field draws are not more than the {} crushes", m_draws, n);
     else if (!(point.adjusted_r_squared >= settings.min_r_squared))
-        fit.reason = fmt::format("adjusted R^2 = {:.2f} is below monte_carlo.control_min_r2 = {:.2f}",
-                                 point.adjusted_r_squared, settings.min_r_squared);
+        fit.reason =
+            fmt::format("adjusted R^2 = {:.2f} is below monte_carlo.control_min_r2 = {:.2f}",
+                        point.adjusted_r_squared, settings.min_r_squared);
     fit.used = fit.reason.empty();
     fit.controlled = fit.used ? from_moments(point.mean_cv, point.sd_cv) : fit.plain;
 
@@ -314,13 +358,15 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
         fit.controlled = fit.plain;
     } else if (!cm.empty()) {
         fit.controlled.weibull_modulus_interval = percentile_interval(cm, settings.confidence);
-        fit.controlled.characteristic_strength_interval = percentile_interval(cs, settings.confidence);
+        fit.controlled.characteristic_strength_interval =
+            percentile_interval(cs, settings.confidence);
         auto ratio = [](const ConfidenceInterval& a, const ConfidenceInterval& b) {
             return b.width() > 0 ? (a.width() / b.width()) * (a.width() / b.width()) : kNaN;
         };
-        fit.strength_equivalent_crushes =
-            ratio(fit.plain.characteristic_strength_interval, fit.controlled.characteristic_strength_interval);
-        fit.modulus_equivalent_crushes = ratio(fit.plain.weibull_modulus_interval, fit.controlled.weibull_modulus_interval);
+        fit.strength_equivalent_crushes = ratio(fit.plain.characteristic_strength_interval,
+                                                fit.controlled.characteristic_strength_interval);
+        fit.modulus_equivalent_crushes =
+            ratio(fit.plain.weibull_modulus_interval, fit.controlled.weibull_modulus_interval);
     }
     return fit;
 }

@@ -55,8 +55,8 @@ const std::vector<std::string>& control_statistic_names();
 // The control statistics of one particle from its ball coefficients and the balls' heights z
 // above the particle's centre (the loading axis), in the order of control_statistic_names().
 // Throws std::invalid_argument for empty or mismatched inputs.
-std::vector<double> control_statistics(std::span<const double> ball_coefficient, std::span<const double> z,
-                                       double diameter_m);
+std::vector<double> control_statistics(std::span<const double> ball_coefficient,
+                                       std::span<const double> z, double diameter_m);
 
 struct ControlVariateSettings {
     std::vector<int> controls;   // indices into control_statistic_names()
@@ -73,13 +73,13 @@ struct MomentWeibull {
 };
 
 struct ControlVariateFit {
-    bool used = false;            // false: fell back to plain (see reason)
-    std::string reason;           // why it fell back (empty when used)
-    int crushes = 0, draws = 0;   // n and M
-    double r_squared = std::numeric_limits<double>::quiet_NaN();           // of the regression
+    bool used = false;           // false: fell back to plain (see reason)
+    std::string reason;          // why it fell back (empty when used)
+    int crushes = 0, draws = 0;  // n and M
+    double r_squared = std::numeric_limits<double>::quiet_NaN();  // of the regression
     double adjusted_r_squared = std::numeric_limits<double>::quiet_NaN();
-    MomentWeibull plain;          // moments of the n crushes alone
-    MomentWeibull controlled;     // the regression estimate (equal to plain when not used)
+    MomentWeibull plain;       // moments of the n crushes alone
+    MomentWeibull controlled;  // the regression estimate (equal to plain when not used)
     // (plain interval width / controlled width)^2 for sigma_c and for m; 1 when not used.
     double strength_equivalent_crushes = 1, modulus_equivalent_crushes = 1;
 };
@@ -101,7 +101,8 @@ const std::vector<MetricDoc>& control_variate_metric_docs();
 
 // The moment estimate of Weibull parameters from mean and standard deviation of ln(sigma).
 // NaN for a non-positive standard deviation.
-void moment_weibull(double mean_log, double sd_log, double& weibull_modulus, double& characteristic_strength);
+void moment_weibull(double mean_log, double sd_log, double& weibull_modulus,
+                    double& characteristic_strength);
 
 // strengths[k] and crushed_statistics[k] (one row per crush, columns as control_statistic_names())
 // belong to the same realization; draw_statistics are the M field draws' rows (they may include

@@ -32,12 +32,14 @@ void write_string_attribute(H5::H5Object& obj, const std::string& name, const st
 }
 
 void write_double_attribute(H5::H5Object& obj, const std::string& name, double value) {
-    H5::Attribute a = obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
+    H5::Attribute a =
+        obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
     a.write(H5::PredType::NATIVE_DOUBLE, &value);
 }
 
 void write_int_attribute(H5::H5Object& obj, const std::string& name, std::int64_t value) {
-    H5::Attribute a = obj.createAttribute(name, H5::PredType::NATIVE_INT64, H5::DataSpace(H5S_SCALAR));
+    H5::Attribute a =
+        obj.createAttribute(name, H5::PredType::NATIVE_INT64, H5::DataSpace(H5S_SCALAR));
     a.write(H5::PredType::NATIVE_INT64, &value);
 }
 
@@ -46,8 +48,8 @@ void describe(H5::H5Object& obj, const std::string& unit, const std::string& des
     write_string_attribute(obj, "description", description);
 }
 
-void write_doubles(H5::Group& group, const std::string& name, const std::vector<double>& values, const std::string& unit,
-                   const std::string& description, std::size_t rows = 1) {
+void write_doubles(H5::Group& group, const std::string& name, const std::vector<double>& values,
+                   const std::string& unit, const std::string& description, std::size_t rows = 1) {
     hsize_t dims[2] = {rows, rows ? values.size() / rows : 0};
     H5::DataSpace space(rows > 1 ? 2 : 1, rows > 1 ? dims : &dims[1]);
     H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_DOUBLE, space);
@@ -55,7 +57,8 @@ void write_doubles(H5::Group& group, const std::string& name, const std::vector<
     describe(ds, unit, description);
 }
 
-void write_ints(H5::Group& group, const std::string& name, const std::vector<int>& values, const std::string& description) {
+void write_ints(H5::Group& group, const std::string& name, const std::vector<int>& values,
+                const std::string& description) {
     hsize_t n = values.size();
     H5::DataSpace space(1, &n);
     H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_INT, space);
@@ -73,7 +76,8 @@ void write_vtk_points(const std::filesystem::path& path, const std::vector<doubl
     const std::size_t n = x.size();
     out << "# vtk DataFile Version 3.0\nrftdem random field\nASCII\nDATASET POLYDATA\n";
     out << "POINTS " << n << " double\n";
-    for (std::size_t i = 0; i < n; ++i) out << fmt::format("{:.9g} {:.9g} {:.9g}\n", x[i], y[i], z[i]);
+    for (std::size_t i = 0; i < n; ++i)
+        out << fmt::format("{:.9g} {:.9g} {:.9g}\n", x[i], y[i], z[i]);
     out << "VERTICES " << n << " " << 2 * n << "\n";
     for (std::size_t i = 0; i < n; ++i) out << "1 " << i << "\n";
     out << "POINT_DATA " << n << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
@@ -88,7 +92,8 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
     Console quiet(Console::Level::quiet);
     Console& console = options.console ? *options.console : quiet;
     const auto log = [&](const std::string& line) { console.detail(line); };
-    const dem::Packing packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+    const dem::Packing packing =
+        dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
     console.info(fmt::format("mother cube: {} balls (solid fraction {:.3f})", packing.x.size(),
                              packing.solid_fraction));
     std::vector<dem::Specimen> specimens;
@@ -101,7 +106,8 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
     if (out_path.empty())
         out_path = study.source.parent_path() / (study.source.stem().string() + "-field.h5");
     const std::filesystem::path tmp = out_path.string() + ".tmp";
-    std::filesystem::create_directories(out_path.parent_path().empty() ? "." : out_path.parent_path());
+    std::filesystem::create_directories(out_path.parent_path().empty() ? "."
+                                                                       : out_path.parent_path());
 
     std::vector<FieldSizeRow> rows;
     H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
@@ -113,7 +119,8 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
         write_string_attribute(root, "study_text", to_toml(study));
         write_int_attribute(root, "draws", options.draws);
         H5::Group cube_group = file.createGroup("/cube");
-        write_string_attribute(cube_group, "description", "the mother cube's balls, the points the fields are drawn on");
+        write_string_attribute(cube_group, "description",
+                               "the mother cube's balls, the points the fields are drawn on");
         write_doubles(cube_group, "x_m", packing.x, "m", "ball centre x");
         write_doubles(cube_group, "y_m", packing.y, "m", "ball centre y");
         write_doubles(cube_group, "z_m", packing.z, "m", "ball centre z (the loading axis)");
@@ -139,8 +146,8 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
         try {
             sampler = field::make_sampler(cube, kernel_spec(s), sampler_settings(s));
         } catch (const std::invalid_argument& e) {
-            throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}", study.source.string(),
-                                         p.label(), e.what()));
+            throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}",
+                                         study.source.string(), p.label(), e.what()));
         }
         const auto& rep = sampler->report();
         console.info(fmt::format("{}: {}", p.label(), rep.summary()));
@@ -148,10 +155,12 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
         const auto t0 = Clock::now();
         for (int r = 0; r < options.draws; ++r) {
             sampler->draw(s.study.seed, static_cast<std::uint64_t>(r), 0, normal);
-            field::to_coefficient(s.field.cov, normal,
-                                  std::span<double>(coefficient).subspan(static_cast<std::size_t>(r) * n, n));
+            field::to_coefficient(
+                s.field.cov, normal,
+                std::span<double>(coefficient).subspan(static_cast<std::size_t>(r) * n, n));
         }
-        const double per_draw = std::chrono::duration<double>(Clock::now() - t0).count() / options.draws;
+        const double per_draw =
+            std::chrono::duration<double>(Clock::now() - t0).count() / options.draws;
         H5::Group g = grid.createGroup(fmt::format("p{}", p.index));
         write_string_attribute(g, "label", p.label());
         write_string_attribute(g, "sampler", rep.summary());
@@ -172,7 +181,8 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
         write_double_attribute(g, "draw_seconds", per_draw);
         write_int_attribute(g, "memory_bytes", static_cast<std::int64_t>(rep.memory_bytes));
         write_doubles(g, "coefficient", coefficient, "1",
-                      "lognormal field coefficient (mean 1, COV field.cov) at each /cube ball, one row per draw",
+                      "lognormal field coefficient (mean 1, COV field.cov) at each /cube ball, one "
+                      "row per draw",
                       static_cast<std::size_t>(options.draws));
 
         for (std::size_t k = 0; k < specimens.size(); ++k) {
@@ -181,7 +191,8 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
             values.reserve(sp.ball_count() * static_cast<std::size_t>(options.draws));
             for (int r = 0; r < options.draws; ++r)
                 for (int m : sp.mother_index)
-                    values.push_back(coefficient[static_cast<std::size_t>(r) * n + static_cast<std::size_t>(m)]);
+                    values.push_back(
+                        coefficient[static_cast<std::size_t>(r) * n + static_cast<std::size_t>(m)]);
             const auto st = field::field_statistics(values);
             FieldSizeRow row;
             row.grid_label = p.label();
@@ -207,7 +218,8 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
             const auto vtk = out_path.parent_path() /
                              fmt::format("{}-p{}.vtk", out_path.stem().string(), p.index);
             write_vtk_points(vtk, packing.x, packing.y, packing.z, packing.radius,
-                             std::vector<double>(coefficient.begin(), coefficient.begin() + static_cast<long>(n)));
+                             std::vector<double>(coefficient.begin(),
+                                                 coefficient.begin() + static_cast<long>(n)));
             console.detail(fmt::format("wrote {}", vtk.string()));
         }
     }
@@ -222,17 +234,21 @@ std::string field_table(const std::vector<FieldSizeRow>& rows) {
     std::size_t w = 11;
     for (const auto& r : rows) w = std::max(w, r.grid_label.size());
     std::string out = fmt::format(
-        "{:<{}} {:>6} {:>6} {:>10} {:>9} {:>9} {:>9} {:>8} {:>8} {:>6} {:>6} {:>6} {:>6} {:>6} {:>8}\n",
-        "grid point", w, "d mm", "n", "method", "modes|jit", "var err", "worst", "setup s", "draw s",
-        "mean", "COV", "min", "max", "weak", "weak n");
+        "{:<{}} {:>6} {:>6} {:>10} {:>9} {:>9} {:>9} {:>8} {:>8} {:>6} {:>6} {:>6} {:>6} {:>6} "
+        "{:>8}\n",
+        "grid point", w, "d mm", "n", "method", "modes|jit", "var err", "worst", "setup s",
+        "draw s", "mean", "COV", "min", "max", "weak", "weak n");
     for (const auto& r : rows) {
         out += fmt::format(
-            "{:<{}} {:>6.3g} {:>6} {:>10} {:>9} {:>9.2e} {:>9.2e} {:>8.3f} {:>8.4f} {:>6.3f} {:>6.3f} {:>6.3f} {:>6.3f} {:>6.3f} {:>8.1f}\n",
+            "{:<{}} {:>6.3g} {:>6} {:>10} {:>9} {:>9.2e} {:>9.2e} {:>8.3f} {:>8.4f} {:>6.3f} "
+            "{:>6.3f} {:>6.3f} {:>6.3f} {:>6.3f} {:>8.1f}\n",
             r.grid_label, w, r.diameter_mm, r.balls, r.method,
             r.modes > 0 ? fmt::format("{}", r.modes)
-                        : (r.neighbours > 0 ? fmt::format("nb={}", r.neighbours) : fmt::format("{:.0e}", r.jitter)),
-            r.mean_variance_error, r.max_pointwise_variance_error, r.setup_seconds, r.seconds_per_draw,
-            r.mean, r.cov, r.min, r.max, r.weak_fraction, r.weak_count_per_draw);
+                        : (r.neighbours > 0 ? fmt::format("nb={}", r.neighbours)
+                                            : fmt::format("{:.0e}", r.jitter)),
+            r.mean_variance_error, r.max_pointwise_variance_error, r.setup_seconds,
+            r.seconds_per_draw, r.mean, r.cov, r.min, r.max, r.weak_fraction,
+            r.weak_count_per_draw);
     }
     return out;
 }

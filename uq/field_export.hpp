@@ -47,10 +47,10 @@ struct FieldSizeRow {
 // In h5py: c = f["grid_points/p0/coefficient"][:]; c[f["particles/d0/mother_index"][:]] is
 // the 1st size's particle.
 struct FieldRunOptions {
-    std::string version = "unknown";   // stored in the file
-    int draws = 1;                     // realizations per grid point
-    std::filesystem::path output;      // HDF5 file; empty: <study stem>-field.h5
-    bool vtk = true;                   // realization 0 of every grid point, whole cube
+    std::string version = "unknown";  // stored in the file
+    int draws = 1;                    // realizations per grid point
+    std::filesystem::path output;     // HDF5 file; empty: <study stem>-field.h5
+    bool vtk = true;                  // realization 0 of every grid point, whole cube
     Console* console = nullptr;
 };
 

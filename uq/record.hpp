@@ -21,11 +21,12 @@ struct FieldSummary {
     std::uint64_t bounded_friction_bonds = 0;
 };
 
-// One broken bond of a crush (the crack record): when, where, how, and how strong the field made it.
+// One broken bond of a crush (the crack record): when, where, how, and how strong the field made
+// it.
 struct BreakRecord {
     std::int64_t step = 0;
     double time_s = 0;
-    double plate_displacement_m = 0;  // plate travel when it broke (velocity x time)
+    double plate_displacement_m = 0;   // plate travel when it broke (velocity x time)
     double x_m = 0, y_m = 0, z_m = 0;  // contact point, particle frame (centre at the origin, z up)
     bool tension = false;              // false: shear
     double coefficient = 1;            // the bond's field coefficient (1: homogeneous)

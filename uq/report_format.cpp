@@ -32,7 +32,8 @@ std::string json_value(const Item& it) {
 }
 
 std::string csv_value(const Item& it) {
-    if (const auto* d = std::get_if<double>(&it.value)) return std::isfinite(*d) ? fmt::format("{}", *d) : "";
+    if (const auto* d = std::get_if<double>(&it.value))
+        return std::isfinite(*d) ? fmt::format("{}", *d) : "";
     if (const auto* b = std::get_if<bool>(&it.value)) return *b ? "1" : "0";
     const std::string& s = std::get<std::string>(it.value);
     if (s.find_first_of(",\"\n\r") == std::string::npos) return s;
@@ -59,10 +60,12 @@ std::string json_object(const Row& row, const std::string& indent) {
             group = g;
         }
         if (group.empty()) {
-            out += fmt::format("{}\n{}  {}: {}", first ? "" : ",", indent, json_string(key), json_value(it));
+            out += fmt::format("{}\n{}  {}: {}", first ? "" : ",", indent, json_string(key),
+                               json_value(it));
             first = false;
         } else {
-            out += fmt::format("{}{}: {}", first_in_group ? "" : ", ", json_string(key), json_value(it));
+            out += fmt::format("{}{}: {}", first_in_group ? "" : ", ", json_string(key),
+                               json_value(it));
             first_in_group = false;
         }
     }
@@ -72,7 +75,8 @@ std::string json_object(const Row& row, const std::string& indent) {
 
 std::string json_array(const std::vector<Row>& rows) {
     std::string out = "[";
-    for (std::size_t k = 0; k < rows.size(); ++k) out += (k ? ",\n    " : "\n    ") + json_object(rows[k], "    ");
+    for (std::size_t k = 0; k < rows.size(); ++k)
+        out += (k ? ",\n    " : "\n    ") + json_object(rows[k], "    ");
     return out + (rows.empty() ? "]" : "\n  ]");
 }
 
@@ -181,14 +185,26 @@ std::string json_string(const std::string& s) {
     std::string out = "\"";
     for (unsigned char c : s) {
         switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\r': out += "\\r"; break;
-            case '\t': out += "\\t"; break;
+            case '"':
+                out += "\\\"";
+                break;
+            case '\\':
+                out += "\\\\";
+                break;
+            case '\n':
+                out += "\\n";
+                break;
+            case '\r':
+                out += "\\r";
+                break;
+            case '\t':
+                out += "\\t";
+                break;
             default:
-                if (c < 0x20) out += fmt::format("\\u{:04x}", c);
-                else out += static_cast<char>(c);
+                if (c < 0x20)
+                    out += fmt::format("\\u{:04x}", c);
+                else
+                    out += static_cast<char>(c);
         }
     }
     return out + "\"";
@@ -198,13 +214,15 @@ std::string report_json(const ReportInput& in) {
     std::string metrics = "{";
     if (in.study_metrics)
         for (std::size_t k = 0; k < in.study_metrics->size(); ++k)
-            metrics += fmt::format("{}{}: {}", k ? ", " : "", json_string((*in.study_metrics)[k].name),
-                                   json_number((*in.study_metrics)[k].value));
+            metrics +=
+                fmt::format("{}{}: {}", k ? ", " : "", json_string((*in.study_metrics)[k].name),
+                            json_number((*in.study_metrics)[k].value));
     metrics += "}";
-    return fmt::format("{{\n  \"file\": {},\n  \"study\": {},\n  \"rftdem_version\": {},\n  \"cells\": {},\n"
-                       "  \"realizations\": {},\n  \"study_metrics\": {}\n}}\n",
-                       json_string(in.file), json_string(in.study), json_string(in.rftdem_version),
-                       json_array(cell_rows(in)), json_array(realization_rows(in)), metrics);
+    return fmt::format(
+        "{{\n  \"file\": {},\n  \"study\": {},\n  \"rftdem_version\": {},\n  \"cells\": {},\n"
+        "  \"realizations\": {},\n  \"study_metrics\": {}\n}}\n",
+        json_string(in.file), json_string(in.study), json_string(in.rftdem_version),
+        json_array(cell_rows(in)), json_array(realization_rows(in)), metrics);
 }
 
 std::string report_csv_cells(const ReportInput& in) { return csv(cell_rows(in)); }
@@ -214,20 +232,22 @@ std::string report_csv_breaks(const ReportInput& in) {
     if (in.realizations)
         for (const auto& r : *in.realizations)
             for (const auto& b : r.breaks) {
-                Row row{{"sweep_point", double(r.sweep_point)}, {"realization", double(r.realization)}};
+                Row row{{"sweep_point", double(r.sweep_point)},
+                        {"realization", double(r.realization)}};
                 add_fields(row, b, break_columns());
                 rows.push_back(std::move(row));
             }
     return csv(rows);
 }
 
-std::string crack_table(const std::vector<RealizationRecord>& records, const std::vector<SweepPointSummary>& cells) {
+std::string crack_table(const std::vector<RealizationRecord>& records,
+                        const std::vector<SweepPointSummary>& cells) {
     bool any = false;
     for (const auto& r : records) any = any || !r.breaks.empty();
     if (!any) return "";
-    std::string out = fmt::format("{:<36} {:>6} {:>10} {:>9} {:>11} {:>12} {:>12} {:>9}\n", "crack record",
-                                  "crushes", "breaks/run", "tension", "c broken", "c first 10%",
-                                  "first/peak", "r/(d/2)");
+    std::string out = fmt::format("{:<36} {:>6} {:>10} {:>9} {:>11} {:>12} {:>12} {:>9}\n",
+                                  "crack record", "crushes", "breaks/run", "tension", "c broken",
+                                  "c first 10%", "first/peak", "r/(d/2)");
     for (const auto& cell : cells) {
         int runs = 0;
         double breaks = 0, tension = 0, c_all = 0, c_first = 0, n_first = 0, ratio = 0, radius = 0;
@@ -241,7 +261,8 @@ std::string crack_table(const std::vector<RealizationRecord>& records, const std
                 breaks += 1;
                 tension += b.tension ? 1 : 0;
                 c_all += b.coefficient;
-                radius += std::sqrt(b.x_m * b.x_m + b.y_m * b.y_m + b.z_m * b.z_m) / (0.5 * r.diameter_m);
+                radius +=
+                    std::sqrt(b.x_m * b.x_m + b.y_m * b.y_m + b.z_m * b.z_m) / (0.5 * r.diameter_m);
                 if (i < first) c_first += b.coefficient, n_first += 1;
             }
             if (r.displacement_at_peak_m > 0) {
@@ -250,13 +271,16 @@ std::string crack_table(const std::vector<RealizationRecord>& records, const std
             }
         }
         if (runs == 0) continue;
-        out += fmt::format("{:<36} {:>6} {:>10.0f} {:>8.0f}% {:>11.3f} {:>12.3f} {:>12.2f} {:>9.2f}\n",
-                           cell.label.size() > 36 ? cell.label.substr(0, 33) + "..." : cell.label, runs,
-                           breaks / runs, 100 * tension / breaks, c_all / breaks, c_first / n_first,
-                           n_ratio ? ratio / n_ratio : std::nan(""), radius / breaks);
+        out += fmt::format(
+            "{:<36} {:>6} {:>10.0f} {:>8.0f}% {:>11.3f} {:>12.3f} {:>12.2f} {:>9.2f}\n",
+            cell.label.size() > 36 ? cell.label.substr(0, 33) + "..." : cell.label, runs,
+            breaks / runs, 100 * tension / breaks, c_all / breaks, c_first / n_first,
+            n_ratio ? ratio / n_ratio : std::nan(""), radius / breaks);
     }
-    out += "(c: the broken bonds' mean field coefficient, all bonds' mean is 1; first/peak: plate travel at the "
-           "first break over that at the peak force)\n";
+    out +=
+        "(c: the broken bonds' mean field coefficient, all bonds' mean is 1; first/peak: plate "
+        "travel at the "
+        "first break over that at the peak force)\n";
     return out;
 }
 std::string report_csv_realizations(const ReportInput& in) { return csv(realization_rows(in)); }

@@ -5,10 +5,10 @@
 //   {"file", "study", "rftdem_version",
 //    "cells": [{sweep_point, label, diameter_m, records, failures, mean_strength_mpa,
 //               sd_strength_mpa, confidence,
-//               lsq: {m, m_lower, m_upper, sigma_c_mpa, sigma_c_lower_mpa, sigma_c_upper_mpa, r_squared},
-//               mle: {m, m_lower, m_upper, sigma_c_mpa, sigma_c_lower_mpa, sigma_c_upper_mpa},
-//               size_effect: {sizes, slope, slope_lower, slope_upper, intercept, r_squared},
-//               coordinates: {key: value}, metrics: {name: value}}],
+//               lsq: {m, m_lower, m_upper, sigma_c_mpa, sigma_c_lower_mpa, sigma_c_upper_mpa,
+//               r_squared}, mle: {m, m_lower, m_upper, sigma_c_mpa, sigma_c_lower_mpa,
+//               sigma_c_upper_mpa}, size_effect: {sizes, slope, slope_lower, slope_upper,
+//               intercept, r_squared}, coordinates: {key: value}, metrics: {name: value}}],
 //    "realizations": [{every column of /realizations in the results file, under the same
 //               names (uq/record.hpp: sweep_point, realization, seed, diameter_m,
 //               crushing_strength_mpa, failed_by_drop, ...), and breaks (their number)}],
@@ -30,8 +30,8 @@
 namespace rftdem::uq {
 
 struct ReportInput {
-    std::string file;     // the results file, as named on the command line
-    std::string study;    // the study's name
+    std::string file;   // the results file, as named on the command line
+    std::string study;  // the study's name
     std::string rftdem_version;
     const std::vector<SweepPointSummary>* cells = nullptr;
     const std::vector<RealizationRecord>* realizations = nullptr;

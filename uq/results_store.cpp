@@ -192,7 +192,8 @@ std::vector<T> read_column(const H5::Group& group, const std::string& name,
 // ---- /realizations: the record's columns (uq/record.hpp lists them once) ----
 // HDF5 has no bool: flags are stored as uint8.
 template <class Record, class T>
-void write_field_column(const H5::Group& group, const std::vector<Record>& rows, const FieldColumn<T, Record>& c) {
+void write_field_column(const H5::Group& group, const std::vector<Record>& rows,
+                        const FieldColumn<T, Record>& c) {
     using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
     std::vector<Stored> values;
     values.reserve(rows.size());
@@ -201,7 +202,8 @@ void write_field_column(const H5::Group& group, const std::vector<Record>& rows,
 }
 
 template <class Record, class T>
-void read_field_column(const H5::Group& group, std::vector<Record>& rows, const FieldColumn<T, Record>& c) {
+void read_field_column(const H5::Group& group, std::vector<Record>& rows,
+                       const FieldColumn<T, Record>& c) {
     using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
     const std::vector<Stored> values = read_column<Stored>(group, c.name, rows.size());
     for (std::size_t k = 0; k < rows.size(); ++k) {
@@ -216,7 +218,8 @@ void read_field_column(const H5::Group& group, std::vector<Record>& rows, const 
 std::vector<std::uint64_t> read_offsets(const H5::Group& group, const char* name, std::size_t rows,
                                         std::size_t total) {
     const auto offsets = read_column<std::uint64_t>(group, name, rows + 1);
-    if (offsets.front() != 0 || offsets.back() != total || !std::is_sorted(offsets.begin(), offsets.end()))
+    if (offsets.front() != 0 || offsets.back() != total ||
+        !std::is_sorted(offsets.begin(), offsets.end()))
         throw std::runtime_error(std::string(name) + " do not index their datasets");
     return offsets;
 }
@@ -229,8 +232,9 @@ void write_breaks(const H5::Group& group, const std::vector<RealizationRecord>& 
         all.insert(all.end(), records[k].breaks.begin(), records[k].breaks.end());
         offsets[k + 1] = all.size();
     }
-    write_column(group, "break_offsets", offsets, "1",
-                 "row k's bond breaks are [break_offsets[k], break_offsets[k+1]) of the break_ datasets");
+    write_column(
+        group, "break_offsets", offsets, "1",
+        "row k's bond breaks are [break_offsets[k], break_offsets[k+1]) of the break_ datasets");
     break_columns().for_each([&](const auto& c) { write_field_column(group, all, c); });
 }
 
@@ -278,7 +282,8 @@ std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
     for (std::size_t k = 0; k < records.size(); ++k) {
         const auto begin = static_cast<std::ptrdiff_t>(offsets[k]);
         const auto end = static_cast<std::ptrdiff_t>(offsets[k + 1]);
-        records[k].curve_displacement_m.assign(displacement.begin() + begin, displacement.begin() + end);
+        records[k].curve_displacement_m.assign(displacement.begin() + begin,
+                                               displacement.begin() + end);
         records[k].curve_force_n.assign(force.begin() + begin, force.begin() + end);
     }
     read_breaks(group, records);
@@ -297,7 +302,8 @@ std::string dataset_name(const std::string& name) {
 // Columns of named values: union of the names over all rows, NaN where a row lacks one.
 // Units and descriptions of the coordinates and metrics rftdem writes; a sweep coordinate
 // named after a study key takes the key's unit (from its name's suffix) and the key itself.
-std::pair<std::string, std::string> unit_and_description(const std::string& name, const char* fallback) {
+std::pair<std::string, std::string> unit_and_description(const std::string& name,
+                                                         const char* fallback) {
     static const std::map<std::string, std::pair<std::string, std::string>> known{
         {"diameter_mm", {"mm", "particle diameter d"}},
         {"field.cov", {"1", "coefficient of variation of the random field (sweep coordinate)"}},
@@ -309,19 +315,30 @@ std::pair<std::string, std::string> unit_and_description(const std::string& name
         {"field.mean_weak_fraction", {"1", "mean fraction of balls with coefficient <= 1"}},
         {"field.min_coefficient", {"1", "smallest ball coefficient over the realizations"}},
         {"field.max_coefficient", {"1", "largest ball coefficient over the realizations"}},
-        {"field.bounded_friction_bonds", {"1", "bonds whose friction angle was capped, summed over the realizations"}},
-        {"field.mean_variance_error", {"1", "field factor: mean relative variance error over the points"}},
-        {"field.max_pointwise_variance_error", {"1", "field factor: worst relative variance error at a point"}},
+        {"field.bounded_friction_bonds",
+         {"1", "bonds whose friction angle was capped, summed over the realizations"}},
+        {"field.mean_variance_error",
+         {"1", "field factor: mean relative variance error over the points"}},
+        {"field.max_pointwise_variance_error",
+         {"1", "field factor: worst relative variance error at a point"}},
         {"field.max_correlation_error", {"1", "field factor: worst absolute correlation error"}},
         {"field.jitter", {"1", "field factor: diagonal added to the Cholesky factorisation"}},
         {"field.modes", {"1", "field factor: Karhunen-Loeve modes kept"}},
         {"field.setup_seconds", {"s", "field factor: set-up wall time"}},
-        {"size_effect.paired_slope", {"1", "paired size-effect slope: mean over realizations of each one's slope of ln sigma on ln d across the sizes"}},
-        {"size_effect.paired_slope_lower", {"1", "paired size-effect slope, lower end of its t interval"}},
-        {"size_effect.paired_slope_upper", {"1", "paired size-effect slope, upper end of its t interval"}},
-        {"size_effect.paired_realizations", {"1", "realizations with a failure at every size (the paired slope's sample)"}},
-        {"mc.stop_rule", {"1", "sequential Monte Carlo: 1 targets met, 2 largest N reached, 0 nothing to grow"}},
-        {"mc.checkpoint_realizations", {"1", "sequential Monte Carlo: the checkpoint N the cell stopped at"}},
+        {"size_effect.paired_slope",
+         {"1",
+          "paired size-effect slope: mean over realizations of each one's slope of ln sigma on ln "
+          "d across the sizes"}},
+        {"size_effect.paired_slope_lower",
+         {"1", "paired size-effect slope, lower end of its t interval"}},
+        {"size_effect.paired_slope_upper",
+         {"1", "paired size-effect slope, upper end of its t interval"}},
+        {"size_effect.paired_realizations",
+         {"1", "realizations with a failure at every size (the paired slope's sample)"}},
+        {"mc.stop_rule",
+         {"1", "sequential Monte Carlo: 1 targets met, 2 largest N reached, 0 nothing to grow"}},
+        {"mc.checkpoint_realizations",
+         {"1", "sequential Monte Carlo: the checkpoint N the cell stopped at"}},
     };
     if (auto it = known.find(name); it != known.end()) return it->second;
     for (const auto& d : control_variate_metric_docs())
@@ -582,7 +599,8 @@ void write_row_coordinates(const H5::Group& realizations, const ResultsFile& con
     }
     if (points.empty() || sizes == 0) return;
     std::map<std::string, std::vector<double>> columns;
-    for (const auto& [key, value] : points.front().assignments) columns[key].assign(contents.records.size(), not_a_number);
+    for (const auto& [key, value] : points.front().assignments)
+        columns[key].assign(contents.records.size(), not_a_number);
     for (std::size_t k = 0; k < contents.records.size(); ++k) {
         const auto g = static_cast<std::size_t>(contents.records[k].sweep_point) / sizes;
         if (g >= points.size()) continue;
@@ -617,8 +635,10 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
     }
     if (!contents.field_draws.empty()) {
         const H5::Group group = file.createGroup("field_draws");
-        write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(contents.field_draws.size()));
-        field_draw_columns().for_each([&](const auto& c) { write_field_column(group, contents.field_draws, c); });
+        write_scalar_attribute<std::int64_t>(
+            group, "count", static_cast<std::int64_t>(contents.field_draws.size()));
+        field_draw_columns().for_each(
+            [&](const auto& c) { write_field_column(group, contents.field_draws, c); });
     }
     file.close();
 }
@@ -648,7 +668,8 @@ ResultsFile read_file(const std::filesystem::path& path) {
         const auto count = read_scalar_attribute<std::int64_t>(group, "count");
         if (count < 0) throw std::runtime_error("negative field draw count");
         contents.field_draws.resize(static_cast<std::size_t>(count));
-        field_draw_columns().for_each([&](const auto& c) { read_field_column(group, contents.field_draws, c); });
+        field_draw_columns().for_each(
+            [&](const auto& c) { read_field_column(group, contents.field_draws, c); });
     }
     file.close();
     return contents;
@@ -717,7 +738,8 @@ struct ResultsStore::Impl {
 
     // Caller holds hdf5_mutex().
     void commit() const {
-        commit_atomically(path, [this](const std::filesystem::path& t) { write_file(t, contents); });
+        commit_atomically(path,
+                          [this](const std::filesystem::path& t) { write_file(t, contents); });
     }
 
     std::vector<RealizationRecord>::const_iterator find(int sweep_point, int realization) const {
@@ -747,8 +769,9 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
     const auto status = std::filesystem::status(path, ec);
     const bool exists = std::filesystem::exists(status);
     if (exists && !std::filesystem::is_regular_file(status))
-        throw InputError(path.string() + " is not a regular file (a folder, device or special file); give the "
-                                         "path of a results file");
+        throw InputError(path.string() +
+                         " is not a regular file (a folder, device or special file); give the "
+                         "path of a results file");
     auto check_existing = [&]() {
         ResultsFile existing;
         try {
@@ -757,21 +780,25 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
             throw InputError(e.what());
         }
         if (existing.study_text != study_text && !(same_study && same_study(existing.study_text)))
-            throw InputError(path.string() + " holds results of a different study; use another output path or "
-                                             "delete it");
+            throw InputError(path.string() +
+                             " holds results of a different study; use another output path or "
+                             "delete it");
         return existing;
     };
     if (exists) check_existing();
     if (!path.parent_path().empty()) {
         std::filesystem::create_directories(path.parent_path(), ec);
-        if (ec) throw InputError("cannot create the folder " + path.parent_path().string() + ": " + ec.message());
+        if (ec)
+            throw InputError("cannot create the folder " + path.parent_path().string() + ": " +
+                             ec.message());
     }
 
     const std::filesystem::path lock_path = path.string() + ".lock";
     const bool lock_existed = std::filesystem::exists(lock_path, ec);
     impl->lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
     if (impl->lock_fd < 0)
-        throw InputError("cannot create the lock file " + lock_path.string() + ": " + std::strerror(errno));
+        throw InputError("cannot create the lock file " + lock_path.string() + ": " +
+                         std::strerror(errno));
     // Only "held by someone else" refuses; a file system without flock (ENOLCK, EOPNOTSUPP)
     // runs unguarded rather than not at all.
     if (::flock(impl->lock_fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
@@ -873,13 +900,18 @@ void ResultsStore::append_field_draws(const std::vector<FieldDrawRecord>& draws)
     std::lock_guard hdf5_lock(hdf5_mutex());
     std::lock_guard lock(impl_->mutex);
     auto& all = impl_->contents.field_draws;
-    const auto key = [](const FieldDrawRecord& d) { return std::pair{d.sweep_point, d.realization}; };
+    const auto key = [](const FieldDrawRecord& d) {
+        return std::pair{d.sweep_point, d.realization};
+    };
     auto merged = all;
     merged.insert(merged.end(), draws.begin(), draws.end());
-    std::stable_sort(merged.begin(), merged.end(), [&](const auto& a, const auto& b) { return key(a) < key(b); });
-    if (std::adjacent_find(merged.begin(), merged.end(), [&](const auto& a, const auto& b) { return key(a) == key(b); }) !=
-        merged.end())
-        throw std::invalid_argument("ResultsStore::append_field_draws: a (sweep point, realization) is already stored");
+    std::stable_sort(merged.begin(), merged.end(),
+                     [&](const auto& a, const auto& b) { return key(a) < key(b); });
+    if (std::adjacent_find(merged.begin(), merged.end(), [&](const auto& a, const auto& b) {
+            return key(a) == key(b);
+        }) != merged.end())
+        throw std::invalid_argument(
+            "ResultsStore::append_field_draws: a (sweep point, realization) is already stored");
     std::swap(all, merged);
     try {
         impl_->commit();
@@ -967,10 +999,13 @@ void write_table_file(const std::filesystem::path& path, const TableFile& table)
         write_string_dataset(file, "study_text", table.study_text);
         write_string_dataset(file, "rftdem_version", table.rftdem_version);
         H5::Group group = file.createGroup(table.group);
-        write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(table.rows()));
-        for (const auto& [name, value] : table.attributes) write_string_attribute(group, name.c_str(), value);
+        write_scalar_attribute<std::int64_t>(group, "count",
+                                             static_cast<std::int64_t>(table.rows()));
+        for (const auto& [name, value] : table.attributes)
+            write_string_attribute(group, name.c_str(), value);
         for (const auto& c : table.columns)
-            write_column(group, dataset_name(c.name), c.values, c.unit.c_str(), c.description.c_str());
+            write_column(group, dataset_name(c.name), c.values, c.unit.c_str(),
+                         c.description.c_str());
         file.close();
     });
 }
@@ -979,7 +1014,8 @@ TableFile read_table_file(const std::filesystem::path& path, const std::string& 
     std::lock_guard hdf5_lock(hdf5_mutex());
     H5::Exception::dontPrint();
     try {
-        H5::H5File file(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, file_access());
+        H5::H5File file(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT,
+                        file_access());
         if (!file.attrExists("kind") || !file.nameExists(group_name))
             throw std::runtime_error(path.string() + " holds no table '" + group_name + "'");
         TableFile table;

@@ -44,7 +44,8 @@ double seconds_since(Clock::time_point t0) {
 std::string format_duration(double s) {
     if (!std::isfinite(s) || s < 0) return "?";
     if (s < 60) return fmt::format("{:.0f}s", s);
-    if (s < 3600) return fmt::format("{}m{:02d}s", static_cast<int>(s / 60), static_cast<int>(s) % 60);
+    if (s < 3600)
+        return fmt::format("{}m{:02d}s", static_cast<int>(s / 60), static_cast<int>(s) % 60);
     return fmt::format("{}h{:02d}m", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
 }
 
@@ -90,7 +91,8 @@ void put_fields(std::vector<char>& out, const Record& r, const FieldColumns<Reco
 }
 
 template <class Record>
-void take_fields(const std::vector<char>& in, std::size_t& pos, Record& r, const FieldColumns<Record>& columns) {
+void take_fields(const std::vector<char>& in, std::size_t& pos, Record& r,
+                 const FieldColumns<Record>& columns) {
     columns.for_each([&](const auto& c) {
         using T = std::decay_t<decltype(c.get(r))>;
         if constexpr (std::is_same_v<T, bool>)
@@ -116,9 +118,10 @@ RealizationRecord decode(const std::vector<char>& in) {
     std::size_t pos = 0;
     const int version = take<int>(in, pos);
     if (version != kCodecVersion)
-        throw std::runtime_error(fmt::format("a realization message of codec version {}, this rftdem speaks {}: "
-                                             "every MPI rank must run the same build",
-                                             version, kCodecVersion));
+        throw std::runtime_error(
+            fmt::format("a realization message of codec version {}, this rftdem speaks {}: "
+                        "every MPI rank must run the same build",
+                        version, kCodecVersion));
     take_fields(in, pos, r, realization_columns());
     r.curve_displacement_m = take_vector(in, pos);
     r.curve_force_n = take_vector(in, pos);
@@ -140,7 +143,8 @@ std::vector<char> encode_error(const std::string& message) {
 // or a hash of (seed, grid point) for independent streams.
 std::uint64_t stream_seed(const Study& s, int grid_point) {
     if (!s.monte_carlo.independent_streams) return s.study.seed;
-    SplitMix64 mix(s.study.seed ^ (0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(grid_point + 1)));
+    SplitMix64 mix(s.study.seed ^
+                   (0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(grid_point + 1)));
     return mix.next();
 }
 
@@ -221,8 +225,10 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             double var = 0;
             for (double x : v) var += (x - mean) * (x - mean);
             s.mean_crushing_strength_mpa = mean;
-            s.sd_crushing_strength_mpa = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
-            const bool spread = std::any_of(v.begin(), v.end(), [&](double x) { return x != v[0]; });
+            s.sd_crushing_strength_mpa =
+                v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0;
+            const bool spread =
+                std::any_of(v.begin(), v.end(), [&](double x) { return x != v[0]; });
             if (v.size() >= 2 && spread) {
                 s.lsq = fit_weibull_least_squares(v);
                 s.mle = fit_weibull_maximum_likelihood(v);
@@ -230,9 +236,10 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 // returns intervals narrower than the truth (two values give a zero-width
                 // one): below kMinForIntervals there are no intervals, only the fit.
                 if (v.size() >= kMinForIntervals)
-                    s.intervals = bootstrap_weibull(v, static_cast<int>(study.monte_carlo.bootstrap_resamples),
-                                                    study.monte_carlo.confidence,
-                                                    study.study.seed + static_cast<std::uint64_t>(c.index));
+                    s.intervals = bootstrap_weibull(
+                        v, static_cast<int>(study.monte_carlo.bootstrap_resamples),
+                        study.monte_carlo.confidence,
+                        study.study.seed + static_cast<std::uint64_t>(c.index));
             } else if (v.size() == 1 || !spread) {
                 // Deterministic (COV = 0) or one realization: sigma_c is the strength itself;
                 // a Weibull modulus is undefined.
@@ -247,7 +254,8 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             std::map<int, std::vector<double>> stats_of;
             std::vector<std::vector<double>> all;
             for (const auto& d : draws) {
-                if (d.sweep_point != c.index || d.realization >= ps.monte_carlo.field_draws) continue;
+                if (d.sweep_point != c.index || d.realization >= ps.monte_carlo.field_draws)
+                    continue;
                 stats_of[d.realization] = d.statistics();
                 all.push_back(d.statistics());
             }
@@ -263,7 +271,8 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 ControlVariateSettings cv;
                 for (const auto& name : ps.monte_carlo.controls) {
                     const auto& names = control_statistic_names();
-                    cv.controls.push_back(static_cast<int>(std::find(names.begin(), names.end(), name) - names.begin()));
+                    cv.controls.push_back(static_cast<int>(
+                        std::find(names.begin(), names.end(), name) - names.begin()));
                 }
                 cv.min_r_squared = ps.monte_carlo.control_min_r2;
                 cv.resamples = static_cast<int>(ps.monte_carlo.bootstrap_resamples);
@@ -296,7 +305,8 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             s.metrics.push_back({"field.mean_weak_fraction", weak / n});
             s.metrics.push_back({"field.min_coefficient", fmin});
             s.metrics.push_back({"field.max_coefficient", fmax});
-            s.metrics.push_back({"field.bounded_friction_bonds", static_cast<double>(fs.bounded_friction_bonds)});
+            s.metrics.push_back(
+                {"field.bounded_friction_bonds", static_cast<double>(fs.bounded_friction_bonds)});
         }
         out.push_back(std::move(s));
     }
@@ -307,7 +317,8 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             std::vector<double> d, sc;
             for (std::size_t k = 0; k < n_sizes; ++k) {
                 const auto& s = out[g * n_sizes + k];
-                if (std::isfinite(s.lsq.characteristic_strength) && s.lsq.characteristic_strength > 0) {
+                if (std::isfinite(s.lsq.characteristic_strength) &&
+                    s.lsq.characteristic_strength > 0) {
                     d.push_back(s.diameter_m * 1e3);
                     sc.push_back(s.lsq.characteristic_strength);
                 }
@@ -322,12 +333,13 @@ std::vector<SweepPointSummary> summarize(const Study& study,
         // on ln d; their mean, with a t interval over the realizations, resolves b far better
         // than the t interval over a handful of sizes.
         for (std::size_t g = 0; g < points.size(); ++g) {
-            std::map<int, std::vector<std::pair<double, double>>> by_realization;  // (ln d, ln sigma)
+            std::map<int, std::vector<std::pair<double, double>>>
+                by_realization;  // (ln d, ln sigma)
             for (std::size_t k = 0; k < n_sizes; ++k)
                 for (const auto* r : by_cell[static_cast<int>(g * n_sizes + k)])
                     if (r->failed_by_drop && r->crushing_strength_mpa > 0)
-                        by_realization[r->realization].push_back({std::log(r->diameter_m * 1e3),
-                                                                  std::log(r->crushing_strength_mpa)});
+                        by_realization[r->realization].push_back(
+                            {std::log(r->diameter_m * 1e3), std::log(r->crushing_strength_mpa)});
             std::vector<double> slopes;
             for (const auto& [i, xy] : by_realization) {
                 if (xy.size() != n_sizes) continue;  // every size, or the slopes are not comparable
@@ -350,14 +362,17 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             for (double b : slopes) mean += b;
             mean /= static_cast<double>(slopes.size());
             for (double b : slopes) ss += (b - mean) * (b - mean);
-            const double se = std::sqrt(ss / static_cast<double>(slopes.size() - 1) / static_cast<double>(slopes.size()));
-            const double t = student_t_quantile(0.5 * (1 + study.monte_carlo.confidence), static_cast<int>(slopes.size()) - 1);
+            const double se = std::sqrt(ss / static_cast<double>(slopes.size() - 1) /
+                                        static_cast<double>(slopes.size()));
+            const double t = student_t_quantile(0.5 * (1 + study.monte_carlo.confidence),
+                                                static_cast<int>(slopes.size()) - 1);
             for (std::size_t k = 0; k < n_sizes; ++k) {
                 auto& m = out[g * n_sizes + k].metrics;
                 m.push_back({"size_effect.paired_slope", mean});
                 m.push_back({"size_effect.paired_slope_lower", mean - t * se});
                 m.push_back({"size_effect.paired_slope_upper", mean + t * se});
-                m.push_back({"size_effect.paired_realizations", static_cast<double>(slopes.size())});
+                m.push_back(
+                    {"size_effect.paired_realizations", static_cast<double>(slopes.size())});
             }
         }
     }
@@ -369,13 +384,15 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
         return std::isfinite(v) ? fmt::format(fmt::runtime(f), v) : std::string("-");
     };
     auto ci = [&](const ConfidenceInterval& c) {
-        return std::isfinite(c.lower) ? fmt::format("[{:.2f}, {:.2f}]", c.lower, c.upper) : std::string("");
+        return std::isfinite(c.lower) ? fmt::format("[{:.2f}, {:.2f}]", c.lower, c.upper)
+                                      : std::string("");
     };
     std::size_t w = 10;
     for (const auto& s : summaries) w = std::max(w, s.label.size());
-    std::string out = fmt::format("{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>36}\n",
-                                  "sweep point", w, "N", "sigma mean(sd)", "sigma_c LSQ [CI] MPa",
-                                  "m LSQ [CI]", "R2", "sigma_c ML", "m ML", "size slope b");
+    std::string out =
+        fmt::format("{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>36}\n",
+                    "sweep point", w, "N", "sigma mean(sd)", "sigma_c LSQ [CI] MPa", "m LSQ [CI]",
+                    "R2", "sigma_c ML", "m ML", "size slope b");
     bool paired = false;
     for (const auto& s : summaries) {
         std::string b = "-";
@@ -404,8 +421,10 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
             num(s.mle.weibull_modulus), b);
     }
     if (paired)
-        out += "(size slope b: over the sizes' sigma_c, t interval; paired: the mean of each realization's own slope "
-               "across the sizes, t interval over the realizations)\n";
+        out +=
+            "(size slope b: over the sizes' sigma_c, t interval; paired: the mean of each "
+            "realization's own slope "
+            "across the sizes, t interval over the realizations)\n";
     const auto notes = summary_notes(summaries);
     if (!notes.empty()) out += "\n";
     for (const auto& n : notes) out += "note: " + n + "\n";
@@ -419,35 +438,42 @@ std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& sum
         for (const auto& m : s.metrics)
             if (m.name == "dem.unfailed_crushes") unfailed = m.value;
         if (unfailed > 0)
-            notes.push_back(fmt::format("{}: {:.0f} crush(es) ended without failure (displacement or step limit) "
-                                        "and have no strength; the statistics use the {} that failed",
-                                        s.label, unfailed, s.realizations));
+            notes.push_back(fmt::format(
+                "{}: {:.0f} crush(es) ended without failure (displacement or step limit) "
+                "and have no strength; the statistics use the {} that failed",
+                s.label, unfailed, s.realizations));
         for (const auto& m : s.metrics)
             if (m.name == "field.bounded_friction_bonds" && m.value > 0)
-                notes.push_back(fmt::format("{}: the friction angle of {:.0f} bond(s) (all realizations together) was "
-                                            "capped at field.friction_angle_max_deg",
-                                            s.label, m.value));
+                notes.push_back(fmt::format(
+                    "{}: the friction angle of {:.0f} bond(s) (all realizations together) was "
+                    "capped at field.friction_angle_max_deg",
+                    s.label, m.value));
         const bool weibull = std::isfinite(s.lsq.weibull_modulus);
         if (weibull && static_cast<std::size_t>(s.realizations) < kMinForIntervals)
-            notes.push_back(fmt::format("{}: {} failures are too few for intervals; the fit is shown without them",
-                                        s.label, s.realizations));
+            notes.push_back(fmt::format(
+                "{}: {} failures are too few for intervals; the fit is shown without them", s.label,
+                s.realizations));
         else if (weibull && s.realizations < kFewRealizations)
-            notes.push_back(fmt::format("{}: only {} failures: the bootstrap intervals are approximate and tend to be "
-                                        "too narrow", s.label, s.realizations));
+            notes.push_back(fmt::format(
+                "{}: only {} failures: the bootstrap intervals are approximate and tend to be "
+                "too narrow",
+                s.label, s.realizations));
     }
     return notes;
 }
 
-std::vector<std::string> cells_without_fit(const Study& study, const std::vector<SweepPointSummary>& summaries) {
+std::vector<std::string> cells_without_fit(const Study& study,
+                                           const std::vector<SweepPointSummary>& summaries) {
     std::vector<std::string> out;
     const auto points = sweep_points(study);
     const std::size_t sizes = study.specimen.diameters_mm.size();
     for (const auto& s : summaries) {
         const auto& point = points[static_cast<std::size_t>(s.sweep_point) / sizes].study;
         const bool wanted = has_field(point) && point.monte_carlo.realizations >= 2;
-        if ((wanted && !std::isfinite(s.lsq.weibull_modulus)) || !std::isfinite(s.lsq.characteristic_strength))
-            out.push_back(fmt::format("{}: {} real failure(s), not enough for {}", s.label, s.realizations,
-                                      wanted ? "a Weibull fit" : "a strength"));
+        if ((wanted && !std::isfinite(s.lsq.weibull_modulus)) ||
+            !std::isfinite(s.lsq.characteristic_strength))
+            out.push_back(fmt::format("{}: {} real failure(s), not enough for {}", s.label,
+                                      s.realizations, wanted ? "a Weibull fit" : "a strength"));
     }
     return out;
 }
@@ -466,33 +492,39 @@ std::string control_variate_table(const std::vector<SweepPointSummary>& summarie
         any = any || control_variate_from_metrics(s.metrics).has_value();
     }
     if (!any) return "";
-    std::string out = fmt::format("{:<{}}  {:>22}  {:>4}  {:>6}  {:>6}  {:>22}  {:>18}  {:>22}  {:>18}  {:>12}\n",
-                                  "control variate", w, "estimator", "N", "draws", "adj R2", "sigma_c cv [CI] MPa",
-                                  "m cv [CI]", "sigma_c moments [CI]", "m moments [CI]", "worth s / m");
+    std::string out = fmt::format(
+        "{:<{}}  {:>22}  {:>4}  {:>6}  {:>6}  {:>22}  {:>18}  {:>22}  {:>18}  {:>12}\n",
+        "control variate", w, "estimator", "N", "draws", "adj R2", "sigma_c cv [CI] MPa",
+        "m cv [CI]", "sigma_c moments [CI]", "m moments [CI]", "worth s / m");
     for (const auto& s : summaries) {
         const auto cv = control_variate_from_metrics(s.metrics);
         if (!cv) continue;
         const std::string estimator = cv->used ? "control variate" : "plain (" + cv->reason + ")";
-        out += fmt::format("{:<{}}  {:>22}  {:>4}  {:>6}  {:>6}  {:>22}  {:>18}  {:>22}  {:>18}  {:>12}\n", s.label, w,
-                           estimator, cv->crushes, cv->draws, num(cv->adjusted_r_squared),
-                           with_ci(cv->controlled.characteristic_strength, cv->controlled.characteristic_strength_interval),
-                           with_ci(cv->controlled.weibull_modulus, cv->controlled.weibull_modulus_interval),
-                           with_ci(cv->plain.characteristic_strength, cv->plain.characteristic_strength_interval),
-                           with_ci(cv->plain.weibull_modulus, cv->plain.weibull_modulus_interval),
-                           num(cv->strength_equivalent_crushes, "{:.1f}") + " / " +
-                               num(cv->modulus_equivalent_crushes, "{:.1f}"));
+        out += fmt::format(
+            "{:<{}}  {:>22}  {:>4}  {:>6}  {:>6}  {:>22}  {:>18}  {:>22}  {:>18}  {:>12}\n",
+            s.label, w, estimator, cv->crushes, cv->draws, num(cv->adjusted_r_squared),
+            with_ci(cv->controlled.characteristic_strength,
+                    cv->controlled.characteristic_strength_interval),
+            with_ci(cv->controlled.weibull_modulus, cv->controlled.weibull_modulus_interval),
+            with_ci(cv->plain.characteristic_strength, cv->plain.characteristic_strength_interval),
+            with_ci(cv->plain.weibull_modulus, cv->plain.weibull_modulus_interval),
+            num(cv->strength_equivalent_crushes, "{:.1f}") + " / " +
+                num(cv->modulus_equivalent_crushes, "{:.1f}"));
     }
-    return out + "(moments: sigma_c and m from the mean and sd of ln(sigma); worth: plain crushes one controlled crush "
-                 "is worth, (plain width / cv width)^2)\n";
+    return out +
+           "(moments: sigma_c and m from the mean and sd of ln(sigma); worth: plain crushes one "
+           "controlled crush "
+           "is worth, (plain width / cv width)^2)\n";
 }
 
-std::string cost_table(const Study& study, const std::vector<RealizationRecord>& records, int reference) {
+std::string cost_table(const Study& study, const std::vector<RealizationRecord>& records,
+                       int reference) {
     const auto cells = study_cells(study);
     const auto points = sweep_points(study);
     const std::size_t n_sizes = study.specimen.diameters_mm.size();
     if (reference < 0 || static_cast<std::size_t>(reference) >= points.size())
-        throw std::invalid_argument(fmt::format("--reference {}: the study has sweep points 0 to {}", reference,
-                                                points.size() - 1));
+        throw std::invalid_argument(fmt::format(
+            "--reference {}: the study has sweep points 0 to {}", reference, points.size() - 1));
     std::map<std::pair<int, int>, const RealizationRecord*> by;
     for (const auto& r : records) by[{r.sweep_point, r.realization}] = &r;
     auto num = [](double v, const char* f = "{:.3f}") {
@@ -506,7 +538,8 @@ std::string cost_table(const Study& study, const std::vector<RealizationRecord>&
         reference, points[static_cast<std::size_t>(reference)].label(), "sweep point", w, "pairs",
         "sigma ratio [95 % CI]", "max |dev|", "s/crush", "time ratio", "steps");
     for (const auto& c : cells) {
-        const Cell& ref = cells[static_cast<std::size_t>(reference) * n_sizes + static_cast<std::size_t>(c.size_index)];
+        const Cell& ref = cells[static_cast<std::size_t>(reference) * n_sizes +
+                                static_cast<std::size_t>(c.size_index)];
         std::vector<double> logs;
         double wall = 0, ref_wall = 0, steps = 0, worst = 0;
         int timed = 0;
@@ -529,17 +562,24 @@ std::string cost_table(const Study& study, const std::vector<RealizationRecord>&
             for (double l : logs) mean += l;
             mean /= static_cast<double>(logs.size());
             for (double l : logs) ss += (l - mean) * (l - mean);
-            const double se = std::sqrt(ss / static_cast<double>(logs.size() - 1) / static_cast<double>(logs.size()));
+            const double se = std::sqrt(ss / static_cast<double>(logs.size() - 1) /
+                                        static_cast<double>(logs.size()));
             const double t = student_t_quantile(0.975, static_cast<int>(logs.size()) - 1);
-            ratio = fmt::format("{} [{}, {}]", num(std::exp(mean)), num(std::exp(mean - t * se)), num(std::exp(mean + t * se)));
+            ratio = fmt::format("{} [{}, {}]", num(std::exp(mean)), num(std::exp(mean - t * se)),
+                                num(std::exp(mean + t * se)));
         }
-        out += fmt::format("{:<{}}  {:>5}  {:>22}  {:>10}  {:>10}  {:>12}  {:>10}\n", c.label, w, logs.size(), ratio,
-                           logs.empty() ? "-" : num(100 * worst, "{:.1f} %"), timed ? num(wall / timed, "{:.1f}") : "-",
-                           ref_wall > 0 ? num(wall / ref_wall, "{:.2f}") : "-", timed ? num(steps / timed, "{:.0f}") : "-");
+        out += fmt::format("{:<{}}  {:>5}  {:>22}  {:>10}  {:>10}  {:>12}  {:>10}\n", c.label, w,
+                           logs.size(), ratio, logs.empty() ? "-" : num(100 * worst, "{:.1f} %"),
+                           timed ? num(wall / timed, "{:.1f}") : "-",
+                           ref_wall > 0 ? num(wall / ref_wall, "{:.2f}") : "-",
+                           timed ? num(steps / timed, "{:.0f}") : "-");
     }
-    return out + "(sigma ratio: geometric mean of sigma / sigma at the reference over the pairs, t interval; max |dev|: "
-                 "the largest single-pair deviation; time ratio: total crush seconds over the reference's on the same "
-                 "realizations)\n";
+    return out +
+           "(sigma ratio: geometric mean of sigma / sigma at the reference over the pairs, t "
+           "interval; max |dev|: "
+           "the largest single-pair deviation; time ratio: total crush seconds over the "
+           "reference's on the same "
+           "realizations)\n";
 }
 
 std::string error_table(const std::vector<SweepPointSummary>& summaries) {
@@ -553,18 +593,22 @@ std::string error_table(const std::vector<SweepPointSummary>& summaries) {
     };
     std::size_t w = 10;
     for (const auto& s : summaries) w = std::max(w, s.label.size());
-    std::string out = fmt::format("{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n",
-                                  "sweep point", w, "field var", "worst pt", "modes", "jitter",
-                                  "sigma_c CI %", "m CI width", "steps", "s/real");
+    std::string out =
+        fmt::format("{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n",
+                    "sweep point", w, "field var", "worst pt", "modes", "jitter", "sigma_c CI %",
+                    "m CI width", "steps", "s/real");
     for (const auto& s : summaries) {
         const auto& iv = s.intervals;
-        const double sc_rel = std::isfinite(iv.lsq_characteristic_strength.lower)
-            ? 100.0 * iv.lsq_characteristic_strength.width() / s.lsq.characteristic_strength : kNaN;
-        out += fmt::format("{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n", s.label, w,
-                           num(metric(s, "field.mean_variance_error"), "{:.2e}"),
+        const double sc_rel =
+            std::isfinite(iv.lsq_characteristic_strength.lower)
+                ? 100.0 * iv.lsq_characteristic_strength.width() / s.lsq.characteristic_strength
+                : kNaN;
+        out += fmt::format("{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n",
+                           s.label, w, num(metric(s, "field.mean_variance_error"), "{:.2e}"),
                            num(metric(s, "field.max_pointwise_variance_error"), "{:.2e}"),
-                           num(metric(s, "field.modes"), "{:.0f}"), num(metric(s, "field.jitter"), "{:.0e}"),
-                           num(sc_rel, "{:.1f}"), num(iv.lsq_weibull_modulus.width(), "{:.2f}"),
+                           num(metric(s, "field.modes"), "{:.0f}"),
+                           num(metric(s, "field.jitter"), "{:.0e}"), num(sc_rel, "{:.1f}"),
+                           num(iv.lsq_weibull_modulus.width(), "{:.2f}"),
                            num(metric(s, "dem.mean_steps"), "{:.0f}"),
                            num(metric(s, "dem.mean_wall_seconds"), "{:.1f}"));
     }
@@ -582,8 +626,11 @@ namespace {
 bool same_runs(const std::string& stored, const Study& study, const std::string& text) {
     try {
         Study old = parse_study(stored, study.source);
-        auto most = [](const MonteCarloSection& m) { return std::max(m.realizations, m.max_realizations); };
-        if (study.monte_carlo.max_realizations == 0 && most(old.monte_carlo) > study.monte_carlo.realizations)
+        auto most = [](const MonteCarloSection& m) {
+            return std::max(m.realizations, m.max_realizations);
+        };
+        if (study.monte_carlo.max_realizations == 0 &&
+            most(old.monte_carlo) > study.monte_carlo.realizations)
             return false;
         auto& o = old.monte_carlo;
         const auto& n = study.monte_carlo;
@@ -623,23 +670,30 @@ struct Scene {
     std::vector<const field::GaussianSampler*> sampler_of_point;  // null: no field (COV 0)
 };
 
-Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Transport& net, Console& console) {
+Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Transport& net,
+                  Console& console) {
     const bool root = net.rank() == 0;
     Scene scene(points.size());
-    const auto log = [&](const std::string& line) { if (root) console.detail(line); };
+    const auto log = [&](const std::string& line) {
+        if (root) console.detail(line);
+    };
     // Rank 0 builds (or loads) the cached packing first, so ranks never race on the cache.
-    if (root) scene.packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+    if (root)
+        scene.packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
     net.barrier();
-    if (!root) scene.packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
+    if (!root)
+        scene.packing = dem::load_or_build_packing(packing_params(study), cache_dir(study), log);
     const dem::Packing& packing = *scene.packing;
     if (root)
-        console.info(fmt::format("mother cube: {} balls, solid fraction {:.3f}, coordination {:.2f}",
-                                 packing.x.size(), packing.solid_fraction, packing.coordination_number));
+        console.info(
+            fmt::format("mother cube: {} balls, solid fraction {:.3f}, coordination {:.2f}",
+                        packing.x.size(), packing.solid_fraction, packing.coordination_number));
     for (double d : study.specimen.diameters_mm) {
         scene.specimens.push_back(dem::carve(packing, d * 1e-3, study.specimen.bond_gap_ratio));
         if (root)
             console.info(fmt::format("particle d = {} mm: {} balls, {} bonds", d,
-                                     scene.specimens.back().ball_count(), scene.specimens.back().bond_count()));
+                                     scene.specimens.back().ball_count(),
+                                     scene.specimens.back().bond_count()));
     }
     const field::PointSet cube = cube_points(packing);
     for (const auto& p : points) {
@@ -649,12 +703,14 @@ Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Tra
         if (it == scene.samplers.end()) {
             std::unique_ptr<field::GaussianSampler> sampler;
             try {
-                sampler = field::make_sampler(cube, kernel_spec(p.study), sampler_settings(p.study));
+                sampler =
+                    field::make_sampler(cube, kernel_spec(p.study), sampler_settings(p.study));
             } catch (const std::invalid_argument& e) {
-                throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}", study.source.string(), p.label(),
-                                             e.what()));
+                throw StudyError(fmt::format("{}: [field] of sweep point '{}': {}",
+                                             study.source.string(), p.label(), e.what()));
             }
-            if (root) console.info(fmt::format("field ({}): {}", p.label(), sampler->report().summary()));
+            if (root)
+                console.info(fmt::format("field ({}): {}", p.label(), sampler->report().summary()));
             it = scene.samplers.emplace(key, std::move(sampler)).first;
         }
         scene.sampler_of_point[static_cast<std::size_t>(p.index)] = it->second.get();
@@ -663,9 +719,10 @@ Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Tra
 }
 
 // One realization of one cell: its field, its bond properties, its crush, its record.
-RealizationRecord crush_realization(const Cell& cell, const Study& ps, int realization, const Scene& scene,
-                                    const RunOptions& options, const std::filesystem::path& results_path,
-                                    const std::function<void(double, double, double)>& progress = {}) {
+RealizationRecord crush_realization(
+    const Cell& cell, const Study& ps, int realization, const Scene& scene,
+    const RunOptions& options, const std::filesystem::path& results_path,
+    const std::function<void(double, double, double)>& progress = {}) {
     const auto start = Clock::now();
     RealizationRecord rec;
     rec.sweep_point = cell.index;
@@ -675,22 +732,25 @@ RealizationRecord crush_realization(const Cell& cell, const Study& ps, int reali
     const dem::Specimen& base = scene.specimens[static_cast<std::size_t>(cell.size_index)];
     std::vector<double> coefficient, bond_coefficient;
     const bool vtk = ps.output.vtk && realization == 0;
-    const auto props = realization_properties(ps, base, scene.sampler_of_point[static_cast<std::size_t>(cell.grid_point)],
-                                              rec.seed, static_cast<std::uint64_t>(realization), rec.field,
-                                              vtk ? &coefficient : nullptr,
-                                              ps.output.breaks ? &bond_coefficient : nullptr);
+    const auto props = realization_properties(
+        ps, base, scene.sampler_of_point[static_cast<std::size_t>(cell.grid_point)], rec.seed,
+        static_cast<std::uint64_t>(realization), rec.field, vtk ? &coefficient : nullptr,
+        ps.output.breaks ? &bond_coefficient : nullptr);
     dem::CrushSettings settings = crush_settings(ps);
     if (ps.loading.constant_strain_rate)
-        settings.plate_velocity_m_per_s *= cell.diameter_m / (ps.loading.reference_diameter_mm * 1e-3);
-    if (options.time_step_safety_override > 0) settings.time_step_safety = options.time_step_safety_override;
+        settings.plate_velocity_m_per_s *=
+            cell.diameter_m / (ps.loading.reference_diameter_mm * 1e-3);
+    if (options.time_step_safety_override > 0)
+        settings.time_step_safety = options.time_step_safety_override;
     settings.progress = progress;
     dem::CrushResult result;
     if (vtk) {
         dem::Specimen with_coefficient = base;
         with_coefficient.coefficient = coefficient;
-        std::filesystem::path dir = ps.output.vtk_dir.empty()
-                                        ? results_path.parent_path() / (results_path.stem().string() + "-vtk")
-                                        : std::filesystem::path(ps.output.vtk_dir);
+        std::filesystem::path dir =
+            ps.output.vtk_dir.empty()
+                ? results_path.parent_path() / (results_path.stem().string() + "-vtk")
+                : std::filesystem::path(ps.output.vtk_dir);
         dir /= fmt::format("cell{:03d}", cell.index);
         std::filesystem::create_directories(dir);
         settings.vtk_directory = dir.string();
@@ -724,9 +784,10 @@ RealizationRecord crush_realization(const Cell& cell, const Study& ps, int reali
             br.y_m = b.y;
             br.z_m = b.z;
             br.tension = b.tension;
-            br.coefficient = b.bond >= 0 && static_cast<std::size_t>(b.bond) < bond_coefficient.size()
-                                 ? bond_coefficient[static_cast<std::size_t>(b.bond)]
-                                 : std::nan("");
+            br.coefficient =
+                b.bond >= 0 && static_cast<std::size_t>(b.bond) < bond_coefficient.size()
+                    ? bond_coefficient[static_cast<std::size_t>(b.bond)]
+                    : std::nan("");
             rec.breaks.push_back(br);
         }
     }
@@ -737,7 +798,8 @@ RealizationRecord crush_realization(const Cell& cell, const Study& ps, int reali
 // The control variate's field draws still missing (docs/model.md 5.3): (grid point,
 // realization) for realizations [0, field_draws) of each grid point whose study asks for them
 // and has a field, where some size of that grid point lacks the draw.
-std::vector<std::pair<int, int>> missing_draws(const std::vector<Cell>& cells, const std::vector<SweepPoint>& points,
+std::vector<std::pair<int, int>> missing_draws(const std::vector<Cell>& cells,
+                                               const std::vector<SweepPoint>& points,
                                                const std::set<std::pair<int, int>>& have) {
     std::set<std::pair<int, int>> out;
     for (const auto& c : cells) {
@@ -755,7 +817,8 @@ std::vector<std::pair<int, int>> missing_draws(const std::vector<Cell>& cells, c
 std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<Cell>& cells,
                                          const std::vector<SweepPoint>& points, const Scene& scene,
                                          const std::vector<std::pair<int, int>>& todo,
-                                         const std::set<std::pair<int, int>>& have, std::int64_t threads) {
+                                         const std::set<std::pair<int, int>>& have,
+                                         std::int64_t threads) {
     const std::size_t n_sizes = study.specimen.diameters_mm.size();
     std::vector<std::vector<FieldDrawRecord>> per_thread(static_cast<std::size_t>(threads));
     std::atomic<std::size_t> next{0};
@@ -770,8 +833,8 @@ std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<C
                 const Study& ps = points[static_cast<std::size_t>(g)].study;
                 const auto* sampler = scene.sampler_of_point[static_cast<std::size_t>(g)];
                 if (!sampler) continue;
-                cube_coefficients(ps, *sampler, stream_seed(ps, g), static_cast<std::uint64_t>(i), summary_stream(ps),
-                                  normal, cube);
+                cube_coefficients(ps, *sampler, stream_seed(ps, g), static_cast<std::uint64_t>(i),
+                                  summary_stream(ps), normal, cube);
                 for (std::size_t sz = 0; sz < n_sizes; ++sz) {
                     const Cell& c = cells[static_cast<std::size_t>(g) * n_sizes + sz];
                     if (have.count({c.index, i})) continue;
@@ -792,7 +855,8 @@ std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<C
     std::vector<std::thread> pool;
     for (std::size_t t = 0; t < per_thread.size(); ++t) pool.emplace_back(work, t);
     for (auto& t : pool) t.join();
-    if (!error.empty()) throw std::runtime_error("field draws for the control variate failed: " + error);
+    if (!error.empty())
+        throw std::runtime_error("field draws for the control variate failed: " + error);
     std::vector<FieldDrawRecord> out;
     for (auto& v : per_thread) out.insert(out.end(), v.begin(), v.end());
     return out;
@@ -800,11 +864,11 @@ std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<C
 
 // Field error estimates per cell (its grid point's factor, shared by its sizes). A pass that
 // built no factor keeps what an earlier run recorded.
-void add_field_metrics(std::vector<SweepPointSummary>& summaries, const std::vector<Cell>& cells, const Scene& scene,
-                       const std::vector<SweepPointSummary>& prior) {
+void add_field_metrics(std::vector<SweepPointSummary>& summaries, const std::vector<Cell>& cells,
+                       const Scene& scene, const std::vector<SweepPointSummary>& prior) {
     for (auto& s : summaries) {
-        const auto* sampler =
-            scene.sampler_of_point[static_cast<std::size_t>(cells[static_cast<std::size_t>(s.sweep_point)].grid_point)];
+        const auto* sampler = scene.sampler_of_point[static_cast<std::size_t>(
+            cells[static_cast<std::size_t>(s.sweep_point)].grid_point)];
         if (!sampler) {
             for (const auto& p : prior)
                 if (p.sweep_point == s.sweep_point)
@@ -817,7 +881,8 @@ void add_field_metrics(std::vector<SweepPointSummary>& summaries, const std::vec
         }
         const auto& rep = sampler->report();
         s.metrics.push_back({"field.mean_variance_error", rep.mean_variance_error});
-        s.metrics.push_back({"field.max_pointwise_variance_error", rep.max_pointwise_variance_error});
+        s.metrics.push_back(
+            {"field.max_pointwise_variance_error", rep.max_pointwise_variance_error});
         s.metrics.push_back({"field.max_correlation_error", rep.max_correlation_error});
         s.metrics.push_back({"field.jitter", rep.jitter});
         s.metrics.push_back({"field.modes", static_cast<double>(rep.modes)});
@@ -860,8 +925,9 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     std::set<std::pair<int, int>> drawn;           // (cell, realization) with a field draw
     std::vector<std::pair<int, int>> draws_to_do;  // (grid point, realization), rank 0
     if (root) {
-        store.emplace(ResultsStore::open(outcome.results_path, study_text, options.version,
-                                         [&](const std::string& stored) { return same_runs(stored, study, study_text); }));
+        store.emplace(ResultsStore::open(
+            outcome.results_path, study_text, options.version,
+            [&](const std::string& stored) { return same_runs(stored, study, study_text); }));
         prior_summaries = store->summaries();
         prior_metrics = store->study_metrics();
         for (const auto& r : store->records()) {
@@ -901,19 +967,23 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
             if (r < cap_of(c) && !done.count({c.index, r})) pending.push_back({c.index, r});
     const int total = static_cast<int>(pending.size());
     if (root) {
-        console.info(fmt::format("study '{}': {} sweep point(s) x {} size(s), {} realization(s) to run{}",
-                                 study.study.name, points.size(), n_sizes, total,
-                                 done.empty() ? "" : fmt::format(", {} already in {}", done.size(),
-                                                                 outcome.results_path.string())));
+        console.info(fmt::format(
+            "study '{}': {} sweep point(s) x {} size(s), {} realization(s) to run{}",
+            study.study.name, points.size(), n_sizes, total,
+            done.empty()
+                ? ""
+                : fmt::format(", {} already in {}", done.size(), outcome.results_path.string())));
     }
 
     // 3. The scene, once per study: the mother cube, the particles, a field factor per kernel
     //    and SOF.
-    const Scene scene = total > 0 || need_draws ? build_scene(study, points, net, console) : Scene(points.size());
+    const Scene scene =
+        total > 0 || need_draws ? build_scene(study, points, net, console) : Scene(points.size());
 
     // 4. This rank's share (pending[k] for k = rank, rank + size, ...) and its threads.
     std::vector<Unit> mine;
-    for (int k = net.rank(); k < total; k += net.size()) mine.push_back(pending[static_cast<std::size_t>(k)]);
+    for (int k = net.rank(); k < total; k += net.size())
+        mine.push_back(pending[static_cast<std::size_t>(k)]);
 
     std::int64_t threads = options.threads >= 0 ? options.threads : study.monte_carlo.threads;
     if (threads <= 0) {
@@ -921,7 +991,8 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
         threads = net.size() > 1 ? 1 : hw;
     }
     const std::int64_t draw_threads = threads;
-    threads = std::max<std::int64_t>(1, std::min<std::int64_t>(threads, static_cast<std::int64_t>(mine.size())));
+    threads = std::max<std::int64_t>(
+        1, std::min<std::int64_t>(threads, static_cast<std::int64_t>(mine.size())));
 
     std::mutex queue_mutex;
     std::condition_variable queue_cv;
@@ -949,18 +1020,20 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
             if (live)
                 report = [&, slot, u](double ratio, double f, double fmax) {
                     std::lock_guard lock(status_mutex);
-                    status[slot] = fmt::format("{} r{} at {:.1f} % of d, F/Fmax {:.2f}", cells[static_cast<std::size_t>(u.cell)].label,
-                                               u.realization, 100 * ratio, fmax > 0 ? f / fmax : 0.0);
+                    status[slot] =
+                        fmt::format("{} r{} at {:.1f} % of d, F/Fmax {:.2f}",
+                                    cells[static_cast<std::size_t>(u.cell)].label, u.realization,
+                                    100 * ratio, fmax > 0 ? f / fmax : 0.0);
                 };
             std::vector<char> message;
             try {
-                const RealizationRecord rec = crush_realization(
-                    cell, points[static_cast<std::size_t>(cell.grid_point)].study, u.realization, scene, options,
-                    outcome.results_path, report);
+                const RealizationRecord rec =
+                    crush_realization(cell, points[static_cast<std::size_t>(cell.grid_point)].study,
+                                      u.realization, scene, options, outcome.results_path, report);
                 message = encode(rec);
             } catch (const std::exception& e) {
-                message = encode_error(fmt::format("realization {} of '{}' failed: {}", u.realization,
-                                                   cell.label, e.what()));
+                message = encode_error(fmt::format("realization {} of '{}' failed: {}",
+                                                   u.realization, cell.label, e.what()));
                 stop.store(true);
             }
             {
@@ -993,7 +1066,8 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
             int tag;
             std::memcpy(&tag, message.data(), sizeof(int));
             if (tag == -1) {
-                if (first_error.empty()) first_error.assign(message.begin() + sizeof(int), message.end());
+                if (first_error.empty())
+                    first_error.assign(message.begin() + sizeof(int), message.end());
                 ++stored;  // counted so the coordinator does not wait for it
                 return;
             }
@@ -1002,8 +1076,8 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
         store->append(rec);  // durable before the next is taken (crash-safe resume)
         ++stored;
         last_line = fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored, total,
-                                cells[static_cast<std::size_t>(rec.sweep_point)].label, rec.realization,
-                                rec.crushing_strength_mpa, rec.wall_seconds);
+                                cells[static_cast<std::size_t>(rec.sweep_point)].label,
+                                rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
         console.progress(last_line + "  " + pace(), stored == total);
     };
 
@@ -1049,11 +1123,13 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     if (!first_error.empty()) {
         if (net.size() > 1) {
             console.warn(first_error + fmt::format("; {} finished realization(s) are kept in {}",
-                                                   store ? store->size() : 0, outcome.results_path.string()));
+                                                   store ? store->size() : 0,
+                                                   outcome.results_path.string()));
             net.abort(1);
         }
-        throw std::runtime_error(first_error + fmt::format("; {} finished realization(s) are kept in {}",
-                                                           store->size(), outcome.results_path.string()));
+        throw std::runtime_error(first_error +
+                                 fmt::format("; {} finished realization(s) are kept in {}",
+                                             store->size(), outcome.results_path.string()));
     }
     outcome.realizations_run = total;
 
@@ -1061,10 +1137,12 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     //     each, no crush), stored in one write.
     if (root && !draws_to_do.empty()) {
         const auto td = Clock::now();
-        const auto new_draws = draw_fields(study, cells, points, scene, draws_to_do, drawn, draw_threads);
+        const auto new_draws =
+            draw_fields(study, cells, points, scene, draws_to_do, drawn, draw_threads);
         store->append_field_draws(new_draws);
-        console.info(fmt::format("field draws for the control variate: {} statistics rows in {:.1f} s", new_draws.size(),
-                                 seconds_since(td)));
+        console.info(
+            fmt::format("field draws for the control variate: {} statistics rows in {:.1f} s",
+                        new_draws.size(), seconds_since(td)));
     }
     net.barrier();
 
@@ -1078,13 +1156,14 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
         double earlier = 0;
         for (const auto& m : prior_metrics)
             if (m.name == "run.total_wall_seconds") earlier = m.value;
-        outcome.metrics = {{"run.wall_seconds", outcome.wall_seconds},
-                           {"run.total_wall_seconds", earlier + outcome.wall_seconds},
-                           {"run.realizations_run", static_cast<double>(outcome.realizations_run)},
-                           {"run.realizations_resumed", static_cast<double>(outcome.realizations_resumed)},
-                           {"run.ranks", static_cast<double>(net.size())},
-                           {"run.threads_per_rank", static_cast<double>(threads)},
-                           {"loading.plate_velocity_m_per_s", study.loading.plate_velocity_m_per_s}};
+        outcome.metrics = {
+            {"run.wall_seconds", outcome.wall_seconds},
+            {"run.total_wall_seconds", earlier + outcome.wall_seconds},
+            {"run.realizations_run", static_cast<double>(outcome.realizations_run)},
+            {"run.realizations_resumed", static_cast<double>(outcome.realizations_resumed)},
+            {"run.ranks", static_cast<double>(net.size())},
+            {"run.threads_per_rank", static_cast<double>(threads)},
+            {"loading.plate_velocity_m_per_s", study.loading.plate_velocity_m_per_s}};
         store->write_summaries(outcome.summaries, outcome.metrics);
     }
     outcome.wall_seconds = seconds_since(t0);
@@ -1094,16 +1173,20 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
 // Whether a cell's intervals meet the study's targets (a missing interval does not).
 bool meets_targets(const MonteCarloSection& mc, const SweepPointSummary& s) {
     auto relative = [](const ConfidenceInterval& iv, double value) {
-        return std::isfinite(iv.lower) && std::isfinite(iv.upper) && value > 0 ? 0.5 * iv.width() / value : kNaN;
+        return std::isfinite(iv.lower) && std::isfinite(iv.upper) && value > 0
+                   ? 0.5 * iv.width() / value
+                   : kNaN;
     };
     double ws = relative(s.intervals.lsq_characteristic_strength, s.lsq.characteristic_strength);
     double wm = relative(s.intervals.lsq_weibull_modulus, s.lsq.weibull_modulus);
     // With the control variate in use, its intervals are the cell's (docs/model.md 5.3).
     if (const auto cv = control_variate_from_metrics(s.metrics); cv && cv->used) {
-        ws = relative(cv->controlled.characteristic_strength_interval, cv->controlled.characteristic_strength);
+        ws = relative(cv->controlled.characteristic_strength_interval,
+                      cv->controlled.characteristic_strength);
         wm = relative(cv->controlled.weibull_modulus_interval, cv->controlled.weibull_modulus);
     }
-    const bool strength_ok = mc.target_strength_half_width <= 0 || ws <= mc.target_strength_half_width;
+    const bool strength_ok =
+        mc.target_strength_half_width <= 0 || ws <= mc.target_strength_half_width;
     const bool modulus_ok = mc.target_modulus_half_width <= 0 || wm <= mc.target_modulus_half_width;
     return strength_ok && modulus_ok;
 }
@@ -1125,7 +1208,8 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
     const auto cells = study_cells(study);
     const auto grid = sweep_points(study);
     std::vector<Study> points_of;  // each cell's study (its grid point's)
-    for (const auto& c : cells) points_of.push_back(grid[static_cast<std::size_t>(c.grid_point)].study);
+    for (const auto& c : cells)
+        points_of.push_back(grid[static_cast<std::size_t>(c.grid_point)].study);
     std::vector<int> level(cells.size(), 0), caps(cells.size(), steps.front());
     StudyOutcome total;
     const auto t0 = Clock::now();
@@ -1142,13 +1226,17 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
                 const auto k = static_cast<std::size_t>(s.sweep_point);
                 // A homogeneous cell is one deterministic crush: nothing to grow.
                 if (!has_field(points_of[k])) continue;
-                if (!meets_targets(mc, s) && level[k] + 1 < static_cast<int>(steps.size())) moved.push_back(s.sweep_point);
+                if (!meets_targets(mc, s) && level[k] + 1 < static_cast<int>(steps.size()))
+                    moved.push_back(s.sweep_point);
             }
-            for (int k : moved) caps[static_cast<std::size_t>(k)] = steps[static_cast<std::size_t>(++level[static_cast<std::size_t>(k)])];
+            for (int k : moved)
+                caps[static_cast<std::size_t>(k)] =
+                    steps[static_cast<std::size_t>(++level[static_cast<std::size_t>(k)])];
             if (!moved.empty())
-                console.info(fmt::format("checkpoint: {} of {} cell(s) miss their interval targets; they go on to "
-                                         "N = {}", moved.size(), cells.size(),
-                                         caps[static_cast<std::size_t>(moved.front())]));
+                console.info(fmt::format(
+                    "checkpoint: {} of {} cell(s) miss their interval targets; they go on to "
+                    "N = {}",
+                    moved.size(), cells.size(), caps[static_cast<std::size_t>(moved.front())]));
             for (int c : caps) put(bytes, c);
             put<int>(bytes, moved.empty() ? 1 : 0);
             total.summaries = pass.summaries;
@@ -1166,7 +1254,9 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
             const bool met = meets_targets(mc, s);
             const bool field = has_field(points_of[static_cast<std::size_t>(s.sweep_point)]);
             s.metrics.push_back({"mc.stop_rule", !field ? 0.0 : met ? 1.0 : 2.0});
-            s.metrics.push_back({"mc.checkpoint_realizations", static_cast<double>(caps[static_cast<std::size_t>(s.sweep_point)])});
+            s.metrics.push_back(
+                {"mc.checkpoint_realizations",
+                 static_cast<double>(caps[static_cast<std::size_t>(s.sweep_point)])});
         }
         ResultsStore::open(total.results_path, to_toml(study), options.version)
             .write_summaries(total.summaries, total.metrics);

@@ -15,11 +15,11 @@
 namespace rftdem::uq {
 
 struct RunOptions {
-    std::int64_t threads = -1;           // -1: the study's monte_carlo.threads
-    std::filesystem::path output;        // empty: the study's own
-    std::string version = "unknown";     // stored in the results file
-    Console* console = nullptr;          // null: quiet
-    Transport* transport = nullptr;      // null: serial
+    std::int64_t threads = -1;        // -1: the study's monte_carlo.threads
+    std::filesystem::path output;     // empty: the study's own
+    std::string version = "unknown";  // stored in the results file
+    Console* console = nullptr;       // null: quiet
+    Transport* transport = nullptr;   // null: serial
     // > 0: the time-step safety factor instead of the study's motion.time_step_safety, beyond
     // the schema's bound of 1. For verification only (a step above the stable limit must be
     // caught as an instability); no study file can set it.
@@ -28,11 +28,11 @@ struct RunOptions {
 
 // One (sweep point, size) cell of the study.
 struct Cell {
-    int index = 0;            // store's sweep_point: grid_point * sizes + size
+    int index = 0;  // store's sweep_point: grid_point * sizes + size
     int grid_point = 0;
     int size_index = 0;
     double diameter_m = 0;
-    std::string label;        // "field.cov=0.3, d=1.18mm"
+    std::string label;  // "field.cov=0.3, d=1.18mm"
 };
 
 struct StudyOutcome {
@@ -71,7 +71,8 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries);
 // Warnings about the summaries: crushes without failure, too few failures for intervals.
 std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& summaries);
 // The cells whose real failures are too few for a Weibull fit (or, homogeneous, for a strength).
-std::vector<std::string> cells_without_fit(const Study& study, const std::vector<SweepPointSummary>& summaries);
+std::vector<std::string> cells_without_fit(const Study& study,
+                                           const std::vector<SweepPointSummary>& summaries);
 
 // The control-variate estimates beside the plain moments, per cell that has them ("" if none).
 std::string control_variate_table(const std::vector<SweepPointSummary>& summaries);
@@ -80,7 +81,8 @@ std::string control_variate_table(const std::vector<SweepPointSummary>& summarie
 // the geometric-mean strength ratio with its t interval, the largest single deviation, the
 // seconds and steps per crush. What a knob (plate velocity, time step, stopping rule) costs
 // and what bias it buys. Throws std::invalid_argument for a reference out of range.
-std::string cost_table(const Study& study, const std::vector<RealizationRecord>& records, int reference = 0);
+std::string cost_table(const Study& study, const std::vector<RealizationRecord>& records,
+                       int reference = 0);
 
 // Error against run time per sweep point: field truncation or jitter, Monte Carlo interval
 // widths, DEM steps and seconds per realization.

@@ -77,11 +77,16 @@ std::filesystem::path cache_dir(const Study& s) {
 RandomProperties random_properties(const Study& s) {
     RandomProperties r;
     for (const auto& name : s.field.properties) {
-        if (name == "modulus") r.modulus = true;
-        else if (name == "tensile_strength") r.tensile_strength = true;
-        else if (name == "cohesion") r.cohesion = true;
-        else if (name == "friction_angle") r.friction_angle = true;
-        else throw std::invalid_argument("unknown random property '" + name + "'");
+        if (name == "modulus")
+            r.modulus = true;
+        else if (name == "tensile_strength")
+            r.tensile_strength = true;
+        else if (name == "cohesion")
+            r.cohesion = true;
+        else if (name == "friction_angle")
+            r.friction_angle = true;
+        else
+            throw std::invalid_argument("unknown random property '" + name + "'");
     }
     return r;
 }
@@ -119,9 +124,9 @@ dem::BondProperties realization_properties(const Study& s, const dem::Specimen& 
                                            std::vector<double>* ball_coefficient,
                                            std::vector<double>* bond_coefficient) {
     const std::size_t bonds = specimen.bond_count();
-    dem::BondProperties props = dem::BondProperties::uniform(
-        bonds, s.bond.modulus_pa, s.bond.tensile_strength_pa, s.bond.cohesion_pa,
-        s.bond.friction_angle_deg * kDeg);
+    dem::BondProperties props =
+        dem::BondProperties::uniform(bonds, s.bond.modulus_pa, s.bond.tensile_strength_pa,
+                                     s.bond.cohesion_pa, s.bond.friction_angle_deg * kDeg);
     summary = FieldSummary{};
     if (!has_field(s) || sampler == nullptr) {
         // docs/model.md 4: COV = 0 is the homogeneous run; every coefficient is exactly 1.
@@ -177,8 +182,8 @@ dem::BondProperties realization_properties(const Study& s, const dem::Specimen& 
         scale(*order[k].second);
     }
     if (which.friction_angle)
-        summary.bounded_friction_bonds = static_cast<std::uint64_t>(
-            field::bound_friction_angles(props.friction_angle_rad, s.field.friction_angle_max_deg * kDeg));
+        summary.bounded_friction_bonds = static_cast<std::uint64_t>(field::bound_friction_angles(
+            props.friction_angle_rad, s.field.friction_angle_max_deg * kDeg));
     return props;
 }
 

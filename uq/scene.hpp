@@ -51,8 +51,9 @@ dem::BondProperties realization_properties(const Study&, const dem::Specimen&,
 // The lognormal coefficient on the mother cube's ball centres of one field stream of one
 // realization (stream k: property k of modulus, tensile_strength, cohesion, friction_angle when
 // the fields are independent, 0 for the shared one). `normal` is scratch.
-void cube_coefficients(const Study&, const field::GaussianSampler&, std::uint64_t seed, std::uint64_t realization,
-                       std::uint64_t stream, std::vector<double>& normal, std::vector<double>& cube);
+void cube_coefficients(const Study&, const field::GaussianSampler&, std::uint64_t seed,
+                       std::uint64_t realization, std::uint64_t stream, std::vector<double>& normal,
+                       std::vector<double>& cube);
 // The stream whose field the FieldSummary of realization_properties describes (and the control
 // variate's statistics use): the shared field's, or the first random property's.
 std::uint64_t summary_stream(const Study&);

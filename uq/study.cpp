@@ -37,8 +37,10 @@ struct Range {
         return true;
     }
     std::string describe() const {
-        std::string lo = std::isfinite(min) ? fmt::format("{}{}", min_open ? "(" : "[", min) : "(-inf";
-        std::string hi = std::isfinite(max) ? fmt::format("{}{}", max, max_open ? ")" : "]") : "inf)";
+        std::string lo =
+            std::isfinite(min) ? fmt::format("{}{}", min_open ? "(" : "[", min) : "(-inf";
+        std::string hi =
+            std::isfinite(max) ? fmt::format("{}{}", max, max_open ? ")" : "]") : "inf)";
         return lo + ", " + hi;
     }
 };
@@ -73,7 +75,9 @@ Entry integer(std::string key, std::function<Int&(Study&)> ref, std::string unit
     e.get = [ref](const Study& s) {
         return Value{static_cast<std::int64_t>(ref(const_cast<Study&>(s)))};
     };
-    e.set = [ref](Study& s, const Value& v) { ref(s) = static_cast<Int>(std::get<std::int64_t>(v)); };
+    e.set = [ref](Study& s, const Value& v) {
+        ref(s) = static_cast<Int>(std::get<std::int64_t>(v));
+    };
     return e;
 }
 Entry boolean(std::string key, std::function<bool&(Study&)> ref, std::string meaning) {
@@ -89,9 +93,10 @@ Entry text(std::string key, std::function<std::string&(Study&)> ref, std::string
     e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<std::string>(v); };
     return e;
 }
-Entry real_list(std::string key, std::function<std::vector<double>&(Study&)> ref,
-                std::string unit, std::string meaning, Range range, std::size_t min_items) {
-    Entry e{std::move(key), Kind::real_list, std::move(unit), std::move(meaning), range, {}, {}, {}};
+Entry real_list(std::string key, std::function<std::vector<double>&(Study&)> ref, std::string unit,
+                std::string meaning, Range range, std::size_t min_items) {
+    Entry e{
+        std::move(key), Kind::real_list, std::move(unit), std::move(meaning), range, {}, {}, {}};
     e.min_items = min_items;
     e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
     e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<std::vector<double>>(v); };
@@ -99,7 +104,8 @@ Entry real_list(std::string key, std::function<std::vector<double>&(Study&)> ref
 }
 Entry text_list(std::string key, std::function<std::vector<std::string>&(Study&)> ref,
                 std::string meaning, std::vector<std::string> choices, std::size_t min_items) {
-    Entry e{std::move(key), Kind::text_list, "-", std::move(meaning), {}, std::move(choices), {}, {}};
+    Entry e{
+        std::move(key), Kind::text_list, "-", std::move(meaning), {}, std::move(choices), {}, {}};
     e.min_items = min_items;
     e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
     e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<std::vector<std::string>>(v); };
@@ -118,29 +124,33 @@ const std::vector<Entry>& schema() {
     static const std::vector<Entry> entries = [] {
         std::vector<Entry> s;
         // [study]
-        s.push_back(text("study.name", [](Study& x) -> std::string& { return x.study.name; },
-                         "label for tables and plots (default: the file's stem)"));
-        s.push_back(text("study.output", [](Study& x) -> std::string& { return x.study.output; },
-                         "HDF5 results file, relative to the study file (default: <stem>.h5)"));
+        s.push_back(text(
+            "study.name", [](Study& x) -> std::string& { return x.study.name; },
+            "label for tables and plots (default: the file's stem)"));
+        s.push_back(text(
+            "study.output", [](Study& x) -> std::string& { return x.study.output; },
+            "HDF5 results file, relative to the study file (default: <stem>.h5)"));
         s.push_back(integer<std::uint64_t>(
             "study.seed", [](Study& x) -> std::uint64_t& { return x.study.seed; }, "-",
             "study seed; realization i draws from the stream (seed, i)", {0, 9.0e15}));
-        s.push_back(text("study.base", [](Study& x) -> std::string& { return x.study.base; },
-                         "base study file (relative to this one): this file starts from its keys and "
-                         "overrides some; study.name and study.output are not inherited, [[sweep]] "
-                         "tables only when this file has none"));
+        s.push_back(text(
+            "study.base", [](Study& x) -> std::string& { return x.study.base; },
+            "base study file (relative to this one): this file starts from its keys and "
+            "overrides some; study.name and study.output are not inherited, [[sweep]] "
+            "tables only when this file has none"));
         // [specimen]
-        s.push_back(real("specimen.side_mm", [](Study& x) -> double& { return x.specimen.side_mm; },
-                         "mm", "side of the mother cube", positive));
+        s.push_back(real(
+            "specimen.side_mm", [](Study& x) -> double& { return x.specimen.side_mm; }, "mm",
+            "side of the mother cube", positive));
         s.push_back(integer<std::int64_t>(
             "specimen.ball_count", [](Study& x) -> std::int64_t& { return x.specimen.ball_count; },
             "-", "balls in the mother cube", {8, 5.0e6}));
-        s.push_back(real("specimen.radius_min_mm",
-                         [](Study& x) -> double& { return x.specimen.radius_min_mm; }, "mm",
-                         "smallest ball radius", positive));
-        s.push_back(real("specimen.radius_max_mm",
-                         [](Study& x) -> double& { return x.specimen.radius_max_mm; }, "mm",
-                         "largest ball radius (radii uniform in [min, max])", positive));
+        s.push_back(real(
+            "specimen.radius_min_mm", [](Study& x) -> double& { return x.specimen.radius_min_mm; },
+            "mm", "smallest ball radius", positive));
+        s.push_back(real(
+            "specimen.radius_max_mm", [](Study& x) -> double& { return x.specimen.radius_max_mm; },
+            "mm", "largest ball radius (radii uniform in [min, max])", positive));
         s.push_back(integer<std::uint64_t>(
             "specimen.packing_seed",
             [](Study& x) -> std::uint64_t& { return x.specimen.packing_seed; }, "-",
@@ -149,45 +159,52 @@ const std::vector<Entry>& schema() {
                          [](Study& x) -> double& { return x.specimen.bond_gap_ratio; }, "-",
                          "bond pairs whose gap is below this fraction of R_A + R_B",
                          {0, 0.5, false, false}));
-        s.push_back(real_list("specimen.diameters_mm",
-                              [](Study& x) -> std::vector<double>& { return x.specimen.diameters_mm; },
-                              "mm", "particle diameters carved from the cube (a sweep axis)",
-                              positive, 1));
-        s.push_back(text("specimen.cache_dir",
-                         [](Study& x) -> std::string& { return x.specimen.cache_dir; },
-                         "packing cache folder (default: $XDG_CACHE_HOME/rftdem or ~/.cache/rftdem)"));
+        s.push_back(real_list(
+            "specimen.diameters_mm",
+            [](Study& x) -> std::vector<double>& { return x.specimen.diameters_mm; }, "mm",
+            "particle diameters carved from the cube (a sweep axis)", positive, 1));
+        s.push_back(text(
+            "specimen.cache_dir", [](Study& x) -> std::string& { return x.specimen.cache_dir; },
+            "packing cache folder (default: $XDG_CACHE_HOME/rftdem or ~/.cache/rftdem)"));
         // [contact]
-        s.push_back(real("contact.modulus_pa", [](Study& x) -> double& { return x.contact.modulus_pa; },
-                         "Pa", "ball effective modulus E", positive));
-        s.push_back(real("contact.stiffness_ratio",
-                         [](Study& x) -> double& { return x.contact.stiffness_ratio; }, "-",
-                         "ball normal/shear stiffness ratio k_r", positive));
-        s.push_back(real("contact.friction_coefficient",
-                         [](Study& x) -> double& { return x.contact.friction_coefficient; }, "-",
-                         "ball friction coefficient mu", non_negative));
-        s.push_back(real("contact.density_kg_m3",
-                         [](Study& x) -> double& { return x.contact.density_kg_m3; }, "kg/m^3",
-                         "ball density", positive));
+        s.push_back(real(
+            "contact.modulus_pa", [](Study& x) -> double& { return x.contact.modulus_pa; }, "Pa",
+            "ball effective modulus E", positive));
+        s.push_back(real(
+            "contact.stiffness_ratio",
+            [](Study& x) -> double& { return x.contact.stiffness_ratio; }, "-",
+            "ball normal/shear stiffness ratio k_r", positive));
+        s.push_back(real(
+            "contact.friction_coefficient",
+            [](Study& x) -> double& { return x.contact.friction_coefficient; }, "-",
+            "ball friction coefficient mu", non_negative));
+        s.push_back(real(
+            "contact.density_kg_m3", [](Study& x) -> double& { return x.contact.density_kg_m3; },
+            "kg/m^3", "ball density", positive));
         // [bond]
-        s.push_back(real("bond.modulus_pa", [](Study& x) -> double& { return x.bond.modulus_pa; },
-                         "Pa", "mean bond effective modulus E_bar", positive));
-        s.push_back(real("bond.tensile_strength_pa",
-                         [](Study& x) -> double& { return x.bond.tensile_strength_pa; }, "Pa",
-                         "mean bond tensile strength sigma_c", positive));
-        s.push_back(real("bond.cohesion_pa", [](Study& x) -> double& { return x.bond.cohesion_pa; },
-                         "Pa", "mean bond cohesion c", positive));
+        s.push_back(real(
+            "bond.modulus_pa", [](Study& x) -> double& { return x.bond.modulus_pa; }, "Pa",
+            "mean bond effective modulus E_bar", positive));
+        s.push_back(real(
+            "bond.tensile_strength_pa",
+            [](Study& x) -> double& { return x.bond.tensile_strength_pa; }, "Pa",
+            "mean bond tensile strength sigma_c", positive));
+        s.push_back(real(
+            "bond.cohesion_pa", [](Study& x) -> double& { return x.bond.cohesion_pa; }, "Pa",
+            "mean bond cohesion c", positive));
         s.push_back(real("bond.friction_angle_deg",
                          [](Study& x) -> double& { return x.bond.friction_angle_deg; }, "deg",
                          "mean bond friction angle phi", {0, 90, false, true}));
-        s.push_back(real("bond.stiffness_ratio",
-                         [](Study& x) -> double& { return x.bond.stiffness_ratio; }, "-",
-                         "bond normal/shear stiffness ratio", positive));
+        s.push_back(real(
+            "bond.stiffness_ratio", [](Study& x) -> double& { return x.bond.stiffness_ratio; }, "-",
+            "bond normal/shear stiffness ratio", positive));
         s.push_back(real("bond.radius_multiplier",
                          [](Study& x) -> double& { return x.bond.radius_multiplier; }, "-",
                          "bond radius = multiplier * min(R_A, R_B)", {0, 1, true, false}));
-        s.push_back(real("bond.moment_contribution",
-                         [](Study& x) -> double& { return x.bond.moment_contribution; }, "-",
-                         "moment contribution factor beta_bar in the bond stresses", unit_interval));
+        s.push_back(real(
+            "bond.moment_contribution",
+            [](Study& x) -> double& { return x.bond.moment_contribution; }, "-",
+            "moment contribution factor beta_bar in the bond stresses", unit_interval));
         // [motion]
         s.push_back(real("motion.local_damping",
                          [](Study& x) -> double& { return x.motion.local_damping; }, "-",
@@ -198,36 +215,47 @@ const std::vector<Entry>& schema() {
         // [loading]
         s.push_back(real("loading.plate_velocity_m_per_s",
                          [](Study& x) -> double& { return x.loading.plate_velocity_m_per_s; },
-                         "m/s", "top plate velocity (quasi-static check: halve it)", {0, 100, true, false}));
-        s.push_back(boolean("loading.constant_strain_rate",
-                            [](Study& x) -> bool& { return x.loading.constant_strain_rate; },
-                            "true: the plate speed of a particle of d is plate_velocity * d / reference_diameter_mm "
-                            "(the same strain rate at every size); false: the same speed"));
-        s.push_back(real("loading.reference_diameter_mm",
-                         [](Study& x) -> double& { return x.loading.reference_diameter_mm; }, "mm",
-                         "the size whose plate speed is plate_velocity_m_per_s under constant_strain_rate",
-                         positive));
-        s.push_back(real("loading.failure_drop_fraction",
-                         [](Study& x) -> double& { return x.loading.failure_drop_fraction; }, "-",
-                         "failure when the force falls below this fraction of its running maximum",
-                         fraction_open));
+                         "m/s", "top plate velocity (quasi-static check: halve it)",
+                         {0, 100, true, false}));
+        s.push_back(boolean(
+            "loading.constant_strain_rate",
+            [](Study& x) -> bool& { return x.loading.constant_strain_rate; },
+            "true: the plate speed of a particle of d is plate_velocity * d / "
+            "reference_diameter_mm "
+            "(the same strain rate at every size); false: the same speed"));
+        s.push_back(real(
+            "loading.reference_diameter_mm",
+            [](Study& x) -> double& { return x.loading.reference_diameter_mm; }, "mm",
+            "the size whose plate speed is plate_velocity_m_per_s under constant_strain_rate",
+            positive));
+        s.push_back(real(
+            "loading.failure_drop_fraction",
+            [](Study& x) -> double& { return x.loading.failure_drop_fraction; }, "-",
+            "failure when the force falls below this fraction of its running maximum",
+            fraction_open));
         s.push_back(real("loading.max_displacement_ratio",
                          [](Study& x) -> double& { return x.loading.max_displacement_ratio; }, "-",
                          "stop when the plate has moved this fraction of d", {0, 1, true, true}));
         s.push_back(integer<std::int64_t>(
             "loading.max_steps", [](Study& x) -> std::int64_t& { return x.loading.max_steps; }, "-",
             "step limit per crush", {1, 1.0e12}));
-        s.push_back(integer<std::int64_t>(
-            "loading.curve_samples",
-            [](Study& x) -> std::int64_t& { return x.loading.curve_samples; }, "-",
-            "points kept of the force-displacement curve", {2, 1.0e6}));
+        s.push_back(
+            integer<std::int64_t>("loading.curve_samples",
+                                  [](Study& x) -> std::int64_t& { return x.loading.curve_samples; },
+                                  "-", "points kept of the force-displacement curve", {2, 1.0e6}));
         // [field]
         s.push_back(real("field.cov", [](Study& x) -> double& { return x.field.cov; }, "-",
                          "coefficient of variation of the bond properties (0: homogeneous)",
                          {0, 10, false, false}));
         {
-            Entry e{"field.sof_m", Kind::real_or_triple, "m",
-                    "scale of fluctuation: one value (isotropic) or [x, y, z]", positive, {}, {}, {}};
+            Entry e{"field.sof_m",
+                    Kind::real_or_triple,
+                    "m",
+                    "scale of fluctuation: one value (isotropic) or [x, y, z]",
+                    positive,
+                    {},
+                    {},
+                    {}};
             e.get = [](const Study& x) {
                 return Value{std::vector<double>(x.field.sof_m.begin(), x.field.sof_m.end())};
             };
@@ -242,26 +270,29 @@ const std::vector<Entry>& schema() {
             s.push_back(std::move(e));
         }
         s.push_back(text("field.kernel", [](Study& x) -> std::string& { return x.field.kernel; },
-                         "correlation kernel (docs/model.md 4; triangular_separable: the product form, positive definite in 3-D)",
+                         "correlation kernel (docs/model.md 4; triangular_separable: the product "
+                         "form, positive definite in 3-D)",
                          {"gaussian", "exponential", "triangular", "triangular_separable"}));
-        s.push_back(text("field.method", [](Study& x) -> std::string& { return x.field.method; },
-                         "field method (field/README.md): auto picks the cheapest that meets the error targets",
-                         {"auto", "cholesky", "kl", "kl_tensor", "vecchia"}));
+        s.push_back(text(
+            "field.method", [](Study& x) -> std::string& { return x.field.method; },
+            "field method (field/README.md): auto picks the cheapest that meets the error targets",
+            {"auto", "cholesky", "kl", "kl_tensor", "vecchia"}));
         s.push_back(real("field.variance_error",
                          [](Study& x) -> double& { return x.field.variance_error; }, "-",
                          "target mean variance error of the field", {0, 1, true, true}));
         s.push_back(real("field.pointwise_variance_error",
                          [](Study& x) -> double& { return x.field.pointwise_variance_error; }, "-",
                          "target worst-point variance error of the field", {0, 1, true, true}));
-        s.push_back(text_list("field.properties",
-                              [](Study& x) -> std::vector<std::string>& { return x.field.properties; },
-                              "random bond properties", kPropertyNames, 1));
-        s.push_back(boolean("field.independent",
-                            [](Study& x) -> bool& { return x.field.independent; },
-                            "independent field per property (default: one shared field)"));
-        s.push_back(text("field.bond_averaging",
-                         [](Study& x) -> std::string& { return x.field.bond_averaging; },
-                         "bond coefficient from its two balls", {"arithmetic", "harmonic", "minimum"}));
+        s.push_back(text_list(
+            "field.properties",
+            [](Study& x) -> std::vector<std::string>& { return x.field.properties; },
+            "random bond properties", kPropertyNames, 1));
+        s.push_back(boolean(
+            "field.independent", [](Study& x) -> bool& { return x.field.independent; },
+            "independent field per property (default: one shared field)"));
+        s.push_back(text(
+            "field.bond_averaging", [](Study& x) -> std::string& { return x.field.bond_averaging; },
+            "bond coefficient from its two balls", {"arithmetic", "harmonic", "minimum"}));
         s.push_back(real("field.friction_angle_max_deg",
                          [](Study& x) -> double& { return x.field.friction_angle_max_deg; }, "deg",
                          "upper bound of the random bond friction angle", {0, 90, true, true}));
@@ -269,24 +300,30 @@ const std::vector<Entry>& schema() {
         s.push_back(integer<std::int64_t>(
             "monte_carlo.realizations",
             [](Study& x) -> std::int64_t& { return x.monte_carlo.realizations; }, "-",
-            "realizations per sweep point and size (with max_realizations: the first checkpoint)", {1, 1.0e7}));
+            "realizations per sweep point and size (with max_realizations: the first checkpoint)",
+            {1, 1.0e7}));
         s.push_back(integer<std::int64_t>(
             "monte_carlo.max_realizations",
             [](Study& x) -> std::int64_t& { return x.monte_carlo.max_realizations; }, "-",
-            "0: exactly `realizations`; > 0: a cell grows through checkpoints (x1.5 each) up to this many "
+            "0: exactly `realizations`; > 0: a cell grows through checkpoints (x1.5 each) up to "
+            "this many "
             "until its interval targets are met",
             {0, 1.0e7}));
-        s.push_back(real("monte_carlo.target_strength_half_width",
-                         [](Study& x) -> double& { return x.monte_carlo.target_strength_half_width; }, "-",
-                         "stop a cell once its sigma_c interval's half-width / sigma_c is at most this (0: no target)",
-                         {0, 1, false, true}));
-        s.push_back(real("monte_carlo.target_modulus_half_width",
-                         [](Study& x) -> double& { return x.monte_carlo.target_modulus_half_width; }, "-",
-                         "stop a cell once its m interval's half-width / m is at most this (0: no target)",
-                         {0, 1, false, true}));
-        s.push_back(boolean("monte_carlo.independent_streams",
-                            [](Study& x) -> bool& { return x.monte_carlo.independent_streams; },
-                            "fresh random streams per sweep point (default: paired)"));
+        s.push_back(
+            real("monte_carlo.target_strength_half_width",
+                 [](Study& x) -> double& { return x.monte_carlo.target_strength_half_width; }, "-",
+                 "stop a cell once its sigma_c interval's half-width / sigma_c is at most this (0: "
+                 "no target)",
+                 {0, 1, false, true}));
+        s.push_back(
+            real("monte_carlo.target_modulus_half_width",
+                 [](Study& x) -> double& { return x.monte_carlo.target_modulus_half_width; }, "-",
+                 "stop a cell once its m interval's half-width / m is at most this (0: no target)",
+                 {0, 1, false, true}));
+        s.push_back(boolean(
+            "monte_carlo.independent_streams",
+            [](Study& x) -> bool& { return x.monte_carlo.independent_streams; },
+            "fresh random streams per sweep point (default: paired)"));
         s.push_back(integer<std::int64_t>(
             "monte_carlo.threads", [](Study& x) -> std::int64_t& { return x.monte_carlo.threads; },
             "-", "worker threads (0: all cores)", {0, 1024}));
@@ -294,79 +331,100 @@ const std::vector<Entry>& schema() {
             "monte_carlo.bootstrap_resamples",
             [](Study& x) -> std::int64_t& { return x.monte_carlo.bootstrap_resamples; }, "-",
             "bootstrap resamples for confidence intervals", {10, 1.0e7}));
-        s.push_back(real("monte_carlo.confidence",
-                         [](Study& x) -> double& { return x.monte_carlo.confidence; }, "-",
-                         "confidence level of the intervals", fraction_open));
-        s.push_back(text("monte_carlo.estimator", [](Study& x) -> std::string& { return x.monte_carlo.estimator; },
-                         "plain: Weibull fits of the crushes; control_variate: also the moment estimate by regression "
+        s.push_back(real(
+            "monte_carlo.confidence", [](Study& x) -> double& { return x.monte_carlo.confidence; },
+            "-", "confidence level of the intervals", fraction_open));
+        s.push_back(text("monte_carlo.estimator",
+                         [](Study& x) -> std::string& { return x.monte_carlo.estimator; },
+                         "plain: Weibull fits of the crushes; control_variate: also the moment "
+                         "estimate by regression "
                          "on field statistics of many cheap field draws (docs/model.md 5.3)",
                          {"plain", "control_variate"}));
         s.push_back(integer<std::int64_t>(
-            "monte_carlo.field_draws", [](Study& x) -> std::int64_t& { return x.monte_carlo.field_draws; }, "-",
-            "field draws per cell for the control variate (statistics only, no crush)", {10, 1.0e7}));
-        s.push_back(text_list("monte_carlo.controls",
-                              [](Study& x) -> std::vector<std::string>& { return x.monte_carlo.controls; },
-                              "field statistics the control variate regresses ln(sigma) on",
-                              control_statistic_names(), 1));
-        s.push_back(real("monte_carlo.control_min_r2",
-                         [](Study& x) -> double& { return x.monte_carlo.control_min_r2; }, "-",
-                         "adjusted R^2 below which the control variate falls back to the plain estimate",
-                         {0, 1, false, true}));
+            "monte_carlo.field_draws",
+            [](Study& x) -> std::int64_t& { return x.monte_carlo.field_draws; }, "-",
+            "field draws per cell for the control variate (statistics only, no crush)",
+            {10, 1.0e7}));
+        s.push_back(text_list(
+            "monte_carlo.controls",
+            [](Study& x) -> std::vector<std::string>& { return x.monte_carlo.controls; },
+            "field statistics the control variate regresses ln(sigma) on",
+            control_statistic_names(), 1));
+        s.push_back(
+            real("monte_carlo.control_min_r2",
+                 [](Study& x) -> double& { return x.monte_carlo.control_min_r2; }, "-",
+                 "adjusted R^2 below which the control variate falls back to the plain estimate",
+                 {0, 1, false, true}));
         // [output]
-        s.push_back(boolean("output.curves", [](Study& x) -> bool& { return x.output.curves; },
-                            "store force-displacement curves"));
-        s.push_back(boolean("output.breaks", [](Study& x) -> bool& { return x.output.breaks; },
-                            "store every bond break (step, time, plate displacement, position, mode, coefficient)"));
-        s.push_back(boolean("output.vtk", [](Study& x) -> bool& { return x.output.vtk; },
-                            "write VTK files of particle and bonds for realization 0"));
-        s.push_back(text("output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },
-                         "VTK folder (default: <output stem>-vtk)"));
+        s.push_back(boolean(
+            "output.curves", [](Study& x) -> bool& { return x.output.curves; },
+            "store force-displacement curves"));
+        s.push_back(boolean(
+            "output.breaks", [](Study& x) -> bool& { return x.output.breaks; },
+            "store every bond break (step, time, plate displacement, position, mode, "
+            "coefficient)"));
+        s.push_back(boolean(
+            "output.vtk", [](Study& x) -> bool& { return x.output.vtk; },
+            "write VTK files of particle and bonds for realization 0"));
+        s.push_back(text(
+            "output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },
+            "VTK folder (default: <output stem>-vtk)"));
         // [calibration]
-        s.push_back(real("calibration.target_strength_mpa",
-                         [](Study& x) -> double& { return x.calibration.target_strength_mpa; }, "MPa",
-                         "target characteristic strength sigma_c", positive));
-        s.push_back(real("calibration.target_weibull_modulus",
-                         [](Study& x) -> double& { return x.calibration.target_weibull_modulus; }, "-",
-                         "target Weibull modulus m", positive));
-        s.push_back(text("calibration.route",
-                         [](Study& x) -> std::string& { return x.calibration.route; },
-                         "similarity: search the one scatter variable for m, then scale all moduli and "
-                         "strengths (and the plate velocity by the square root) for sigma_c; strengths: "
-                         "NLopt over all variables, moduli kept",
-                         {"similarity", "strengths"}));
-        s.push_back(text_list("calibration.parameters",
-                              [](Study& x) -> std::vector<std::string>& { return x.calibration.parameters; },
-                              "real-valued keys the calibration varies; \"a+b\" ties b to a (b moves by "
-                              "the same factor), bounds in a's unit", {}, 1));
-        s.push_back(real_list("calibration.lower",
-                              [](Study& x) -> std::vector<double>& { return x.calibration.lower; }, "as key",
-                              "lower bounds, one per parameter", {-inf, inf}, 1));
-        s.push_back(real_list("calibration.upper",
-                              [](Study& x) -> std::vector<double>& { return x.calibration.upper; }, "as key",
-                              "upper bounds, one per parameter", {-inf, inf}, 1));
-        s.push_back(real_list("calibration.stage_realizations",
-                              [](Study& x) -> std::vector<double>& { return x.calibration.stage_realizations; },
-                              "-", "realizations per evaluation, stage by stage (non-decreasing integers; the "
-                              "search moves on when the target is inside the stage's intervals)",
-                              {5, 1.0e7}, 1));
+        s.push_back(real(
+            "calibration.target_strength_mpa",
+            [](Study& x) -> double& { return x.calibration.target_strength_mpa; }, "MPa",
+            "target characteristic strength sigma_c", positive));
+        s.push_back(real(
+            "calibration.target_weibull_modulus",
+            [](Study& x) -> double& { return x.calibration.target_weibull_modulus; }, "-",
+            "target Weibull modulus m", positive));
+        s.push_back(
+            text("calibration.route", [](Study& x) -> std::string& { return x.calibration.route; },
+                 "similarity: search the one scatter variable for m, then scale all moduli and "
+                 "strengths (and the plate velocity by the square root) for sigma_c; strengths: "
+                 "NLopt over all variables, moduli kept",
+                 {"similarity", "strengths"}));
+        s.push_back(text_list(
+            "calibration.parameters",
+            [](Study& x) -> std::vector<std::string>& { return x.calibration.parameters; },
+            "real-valued keys the calibration varies; \"a+b\" ties b to a (b moves by "
+            "the same factor), bounds in a's unit",
+            {}, 1));
+        s.push_back(real_list(
+            "calibration.lower",
+            [](Study& x) -> std::vector<double>& { return x.calibration.lower; }, "as key",
+            "lower bounds, one per parameter", {-inf, inf}, 1));
+        s.push_back(real_list(
+            "calibration.upper",
+            [](Study& x) -> std::vector<double>& { return x.calibration.upper; }, "as key",
+            "upper bounds, one per parameter", {-inf, inf}, 1));
+        s.push_back(real_list(
+            "calibration.stage_realizations",
+            [](Study& x) -> std::vector<double>& { return x.calibration.stage_realizations; }, "-",
+            "realizations per evaluation, stage by stage (non-decreasing integers; the "
+            "search moves on when the target is inside the stage's intervals)",
+            {5, 1.0e7}, 1));
         s.push_back(text("calibration.algorithm",
                          [](Study& x) -> std::string& { return x.calibration.algorithm; },
-                         "NLopt derivative-free algorithm", {"LN_BOBYQA", "LN_COBYLA", "LN_NELDERMEAD", "LN_SBPLX"}));
+                         "NLopt derivative-free algorithm",
+                         {"LN_BOBYQA", "LN_COBYLA", "LN_NELDERMEAD", "LN_SBPLX"}));
         s.push_back(integer<std::int64_t>(
             "calibration.max_evaluations",
             [](Study& x) -> std::int64_t& { return x.calibration.max_evaluations; }, "-",
             "objective evaluations (each a Monte Carlo run)", {1, 1.0e5}));
-        s.push_back(real("calibration.tolerance",
-                         [](Study& x) -> double& { return x.calibration.tolerance; }, "-",
-                         "largest accepted relative misfit of sigma_c and m (refused if finer than "
-                         "the last stage can resolve)", fraction_open));
+        s.push_back(real(
+            "calibration.tolerance", [](Study& x) -> double& { return x.calibration.tolerance; },
+            "-",
+            "largest accepted relative misfit of sigma_c and m (refused if finer than "
+            "the last stage can resolve)",
+            fraction_open));
         s.push_back(integer<std::int64_t>(
             "calibration.validation_realizations",
             [](Study& x) -> std::int64_t& { return x.calibration.validation_realizations; }, "-",
             "realizations of the validation run on fresh seeds (0: none)", {0, 1.0e7}));
-        s.push_back(text("calibration.output",
-                         [](Study& x) -> std::string& { return x.calibration.output; },
-                         "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
+        s.push_back(text(
+            "calibration.output", [](Study& x) -> std::string& { return x.calibration.output; },
+            "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
         return s;
     }();
     return entries;
@@ -437,7 +495,10 @@ std::string quote(const std::string& s) {
     std::string out = "\"";
     for (char c : s) {
         if (c == '"' || c == '\\') out += '\\';
-        if (c == '\n') { out += "\\n"; continue; }
+        if (c == '\n') {
+            out += "\\n";
+            continue;
+        }
         out += c;
     }
     return out + "\"";
@@ -477,8 +538,8 @@ std::string shown_key(const std::string& key) {
     return key.size() > 60 ? key.substr(0, 57) + "..." : key;
 }
 
-[[noreturn]] void fail(const std::string& where, const std::string& key_in, const std::string& value,
-                       const std::string& why) {
+[[noreturn]] void fail(const std::string& where, const std::string& key_in,
+                       const std::string& value, const std::string& why) {
     const std::string key = shown_key(key_in);
     if (value.size() > 80) fail(where, key, value.substr(0, 77) + "...", why);
     if (value.empty()) throw StudyError(fmt::format("{}: key '{}': {}", where, key, why));
@@ -503,13 +564,20 @@ std::string node_text(const toml::node& n) {
 
 const char* kind_name(Kind k) {
     switch (k) {
-        case Kind::real: return "a number";
-        case Kind::integer: return "an integer";
-        case Kind::boolean: return "true or false";
-        case Kind::text: return "a string";
-        case Kind::real_list: return "a list of numbers";
-        case Kind::text_list: return "a list of strings";
-        case Kind::real_or_triple: return "a number or a list of 3 numbers";
+        case Kind::real:
+            return "a number";
+        case Kind::integer:
+            return "an integer";
+        case Kind::boolean:
+            return "true or false";
+        case Kind::text:
+            return "a string";
+        case Kind::real_list:
+            return "a list of numbers";
+        case Kind::text_list:
+            return "a list of strings";
+        case Kind::real_or_triple:
+            return "a number or a list of 3 numbers";
     }
     return "?";
 }
@@ -532,8 +600,8 @@ void check_choice(const Entry& e, const std::string& s, const std::string& where
     if (std::find(e.choices.begin(), e.choices.end(), s) != e.choices.end()) return;
     std::string list;
     for (const auto& c : e.choices) list += (list.empty() ? "" : ", ") + c;
-    fail(where, e.key, quote(s), fmt::format("unknown value; one of: {}{}", list,
-                                             did_you_mean(s, e.choices)));
+    fail(where, e.key, quote(s),
+         fmt::format("unknown value; one of: {}{}", list, did_you_mean(s, e.choices)));
 }
 
 Value convert(const Entry& e, const toml::node& n, const std::string& where) {
@@ -640,11 +708,15 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
     const auto& mc = s.monte_carlo;
     const bool targets = mc.target_strength_half_width > 0 || mc.target_modulus_half_width > 0;
     if (mc.max_realizations > 0 && mc.max_realizations < mc.realizations)
-        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations", std::to_string(mc.max_realizations),
-             fmt::format("below monte_carlo.realizations = {}, the first checkpoint", mc.realizations));
+        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations",
+             std::to_string(mc.max_realizations),
+             fmt::format("below monte_carlo.realizations = {}, the first checkpoint",
+                         mc.realizations));
     if (mc.max_realizations > 0 && !targets)
-        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations", std::to_string(mc.max_realizations),
-             "no target to stop at: set monte_carlo.target_strength_half_width and/or target_modulus_half_width");
+        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations",
+             std::to_string(mc.max_realizations),
+             "no target to stop at: set monte_carlo.target_strength_half_width and/or "
+             "target_modulus_half_width");
     if (targets && mc.max_realizations == 0)
         fail(where(mc.target_strength_half_width > 0 ? "monte_carlo.target_strength_half_width"
                                                      : "monte_carlo.target_modulus_half_width"),
@@ -652,16 +724,20 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
                                                : "monte_carlo.target_modulus_half_width",
              "", "a target needs monte_carlo.max_realizations > 0, the most a cell may run");
     if (targets && mc.realizations < 5)
-        fail(where("monte_carlo.realizations"), "monte_carlo.realizations", std::to_string(mc.realizations),
-             "the first checkpoint needs at least 5 realizations: fewer failures have no interval to judge");
+        fail(where("monte_carlo.realizations"), "monte_carlo.realizations",
+             std::to_string(mc.realizations),
+             "the first checkpoint needs at least 5 realizations: fewer failures have no interval "
+             "to judge");
     for (std::size_t i = 0; i < mc.controls.size(); ++i)
         for (std::size_t j = 0; j < i; ++j)
             if (mc.controls[i] == mc.controls[j])
-                fail(where("monte_carlo.controls"), "monte_carlo.controls", "\"" + mc.controls[i] + "\"",
+                fail(where("monte_carlo.controls"), "monte_carlo.controls",
+                     "\"" + mc.controls[i] + "\"",
                      "listed twice: a statistic regressed on twice explains nothing more");
     const auto& sp = s.specimen;
     if (sp.radius_min_mm > sp.radius_max_mm)
-        fail(where("specimen.radius_min_mm"), "specimen.radius_min_mm", format_real(sp.radius_min_mm),
+        fail(where("specimen.radius_min_mm"), "specimen.radius_min_mm",
+             format_real(sp.radius_min_mm),
              fmt::format("larger than specimen.radius_max_mm = {}", format_real(sp.radius_max_mm)));
     for (double d : sp.diameters_mm) {
         if (d > sp.side_mm)
@@ -680,10 +756,12 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
     const double solid = sp.ball_count * (4.0 / 3.0) * M_PI * mean_r3 / std::pow(sp.side_mm, 3);
     if (solid < 0.50)
         fail(where("specimen.side_mm"), "specimen.side_mm", format_real(sp.side_mm),
-             fmt::format("{} balls of these radii would fill only {:.2g} of the cube; a dense random packing "
-                         "fills 0.55-0.66 (give a side of about {:.3g} mm for this ball count, or raise "
-                         "specimen.ball_count)",
-                         sp.ball_count, solid, sp.side_mm * std::cbrt(solid / 0.66)));
+             fmt::format(
+                 "{} balls of these radii would fill only {:.2g} of the cube; a dense random "
+                 "packing "
+                 "fills 0.55-0.66 (give a side of about {:.3g} mm for this ball count, or raise "
+                 "specimen.ball_count)",
+                 sp.ball_count, solid, sp.side_mm * std::cbrt(solid / 0.66)));
     if (solid > 0.70)
         fail(where("specimen.ball_count"), "specimen.ball_count", fmt::format("{}", sp.ball_count),
              fmt::format("{} balls of these radii would fill {:.2f} of the cube; a random packing "
@@ -705,13 +783,19 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
         for (const auto& key : keys) {
             const Entry* e = find_entry(key);
             if (!e || !is_numeric_scalar(*e) || key.rfind("calibration.", 0) == 0)
-                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
-                     fmt::format("'{}' is not a numeric study key{}", key, did_you_mean(key, numeric_keys())));
+                fail(where("calibration.parameters"), "calibration.parameters",
+                     quote(c.parameters[i]),
+                     fmt::format("'{}' is not a numeric study key{}", key,
+                                 did_you_mean(key, numeric_keys())));
             if (e->kind == Kind::integer)
-                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
-                     fmt::format("'{}' is an integer key; a calibration varies real-valued keys only", key));
+                fail(
+                    where("calibration.parameters"), "calibration.parameters",
+                    quote(c.parameters[i]),
+                    fmt::format(
+                        "'{}' is an integer key; a calibration varies real-valued keys only", key));
             if (keys.size() > 1 && !(get_numeric(s, key) > 0))
-                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters[i]),
+                fail(where("calibration.parameters"), "calibration.parameters",
+                     quote(c.parameters[i]),
                      fmt::format("a tied key must be positive to move by a factor ('{}' = {})", key,
                                  format_real(get_numeric(s, key))));
         }
@@ -726,24 +810,27 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
     if (c.route == "similarity") {
         if (c.parameters.size() != 1)
             fail(where("calibration.parameters"), "calibration.parameters", "",
-                 fmt::format("route 'similarity' varies one scatter variable (field.cov or field.sof_m), "
-                             "not {}; the strength level is set by the similarity scaling",
-                             c.parameters.size()));
+                 fmt::format(
+                     "route 'similarity' varies one scatter variable (field.cov or field.sof_m), "
+                     "not {}; the strength level is set by the similarity scaling",
+                     c.parameters.size()));
         static const std::set<std::string> level{"contact.modulus_pa", "bond.modulus_pa",
                                                  "bond.tensile_strength_pa", "bond.cohesion_pa",
                                                  "loading.plate_velocity_m_per_s"};
         for (const auto& key : split_tied_keys(c.parameters.front()))
             if (level.count(key))
-                fail(where("calibration.parameters"), "calibration.parameters", quote(c.parameters.front()),
-                     fmt::format("'{}' is set by the similarity scaling under route 'similarity'; list "
-                                 "a scatter variable such as field.cov, or use route = \"strengths\"",
-                                 key));
+                fail(where("calibration.parameters"), "calibration.parameters",
+                     quote(c.parameters.front()),
+                     fmt::format(
+                         "'{}' is set by the similarity scaling under route 'similarity'; list "
+                         "a scatter variable such as field.cov, or use route = \"strengths\"",
+                         key));
     }
     double previous = 0;
     for (double n : c.stage_realizations) {
         if (n != std::floor(n) || n < previous)
-            fail(where("calibration.stage_realizations"), "calibration.stage_realizations", format_real(n),
-                 "stages must be non-decreasing whole numbers of realizations");
+            fail(where("calibration.stage_realizations"), "calibration.stage_realizations",
+                 format_real(n), "stages must be non-decreasing whole numbers of realizations");
         previous = n;
     }
     const double last = c.stage_realizations.back();
@@ -751,10 +838,12 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
     if (c.tolerance < resolvable) {
         const double needed = std::ceil(std::pow(1.96 * 0.98 / c.tolerance, 2));
         fail(where("calibration.tolerance"), "calibration.tolerance", format_real(c.tolerance),
-             fmt::format("finer than {:.0f} realizations can resolve: the 95 % interval of the least-squares m "
-                         "is about +/-{:.0f} % there; raise the last calibration.stage_realizations to "
-                         "at least {} or the tolerance to at least {:.2f}",
-                         last, 100 * resolvable, needed, resolvable));
+             fmt::format(
+                 "finer than {:.0f} realizations can resolve: the 95 % interval of the "
+                 "least-squares m "
+                 "is about +/-{:.0f} % there; raise the last calibration.stage_realizations to "
+                 "at least {} or the tolerance to at least {:.2f}",
+                 last, 100 * resolvable, needed, resolvable));
     }
 }
 
@@ -769,16 +858,18 @@ std::filesystem::path Study::output_path() const {
 std::string SweepPoint::label() const {
     if (assignments.empty()) return "base";
     std::string out;
-    for (const auto& [k, v] : assignments) out += (out.empty() ? "" : ", ") + k + "=" + format_real(v);
+    for (const auto& [k, v] : assignments)
+        out += (out.empty() ? "" : ", ") + k + "=" + format_real(v);
     return out;
 }
 
 namespace {
-Study load_study_chain(const std::filesystem::path& path, std::vector<std::filesystem::path>& chain);
+Study load_study_chain(const std::filesystem::path& path,
+                       std::vector<std::filesystem::path>& chain);
 
 // Reads study.base, if any, and loads that study (recursively) as the starting point.
-std::optional<Study> load_base(const toml::table& root, const std::filesystem::path& path, const Context& ctx,
-                               std::vector<std::filesystem::path>& chain) {
+std::optional<Study> load_base(const toml::table& root, const std::filesystem::path& path,
+                               const Context& ctx, std::vector<std::filesystem::path>& chain) {
     const toml::node* node = root.at_path("study.base").node();
     if (!node) return std::nullopt;
     const std::string here = ctx.where(node->source());
@@ -817,8 +908,9 @@ Study parse_study(const std::string& text_in, const std::filesystem::path& path,
 
 namespace {
 bool is_bare_key(const std::string& k) {
-    return !k.empty() && k.size() <= 64 &&
-           std::all_of(k.begin(), k.end(), [](unsigned char c) { return std::isalnum(c) || c == '_'; });
+    return !k.empty() && k.size() <= 64 && std::all_of(k.begin(), k.end(), [](unsigned char c) {
+        return std::isalnum(c) || c == '_';
+    });
 }
 
 // Applies "section.key=value" assignments to the parsed file. Each is parsed as a one-key
@@ -826,7 +918,8 @@ bool is_bare_key(const std::string& k) {
 // key names it.
 // Returns, for each key set (and each section created), the assignment that set it: toml++
 // does not carry a source region through a moved value, so messages find it here.
-std::map<std::string, std::string> apply_overrides(toml::table& root, const std::vector<std::string>& overrides) {
+std::map<std::string, std::string> apply_overrides(toml::table& root,
+                                                   const std::vector<std::string>& overrides) {
     std::map<std::string, std::string> where;
     for (const auto& o : overrides) {
         const std::string label = "--set " + (o.size() > 80 ? o.substr(0, 77) + "..." : o);
@@ -843,24 +936,30 @@ std::map<std::string, std::string> apply_overrides(toml::table& root, const std:
         const std::string section = dot == std::string::npos ? std::string() : key.substr(0, dot);
         const std::string name = dot == std::string::npos ? std::string() : key.substr(dot + 1);
         if (!is_bare_key(section) || !is_bare_key(name))
-            throw StudyError(fmt::format("{}: key '{}': expected section.key (letters, digits, '_'), e.g. field.cov",
-                                         label, shown_key(key)));
+            throw StudyError(fmt::format(
+                "{}: key '{}': expected section.key (letters, digits, '_'), e.g. field.cov", label,
+                shown_key(key)));
         if (section == "sweep")
-            throw StudyError(label + ": sweeps are written in the study file ([[sweep]]), not set from the command line");
-        if (value.empty()) throw StudyError(fmt::format("{}: key '{}': no value after '='", label, key));
+            throw StudyError(label +
+                             ": sweeps are written in the study file ([[sweep]]), not set from the "
+                             "command line");
+        if (value.empty())
+            throw StudyError(fmt::format("{}: key '{}': no value after '='", label, key));
         toml::table parsed;
         try {
             parsed = toml::parse("[" + section + "]\n" + name + " = " + value + "\n", label);
         } catch (const toml::parse_error&) {
             // A bare word is a string (--set field.kernel=kl); anything else must be TOML.
             if (value.find_first_of("\"'[]{}=#\\\n") != std::string::npos)
-                throw StudyError(fmt::format("{}: key '{}' = {}: not a TOML value (strings in quotes, lists in [ ])",
-                                             label, key, value.size() > 80 ? value.substr(0, 77) + "..." : value));
+                throw StudyError(fmt::format(
+                    "{}: key '{}' = {}: not a TOML value (strings in quotes, lists in [ ])", label,
+                    key, value.size() > 80 ? value.substr(0, 77) + "..." : value));
             parsed = toml::parse("[" + section + "]\n" + name + " = \"" + value + "\"\n", label);
         }
         toml::node* existing = root.get(section);
         if (existing && !existing->is_table())
-            throw StudyError(fmt::format("{}: '{}' is not a section in the study file", label, section));
+            throw StudyError(
+                fmt::format("{}: '{}' is not a section in the study file", label, section));
         where[key] = label;
         toml::table& section_table = *parsed.get(section)->as_table();
         if (!existing) {
@@ -869,14 +968,16 @@ std::map<std::string, std::string> apply_overrides(toml::table& root, const std:
             continue;
         }
         toml::table& dest = *existing->as_table();
-        section_table.get(name)->visit([&](auto&& node) { dest.insert_or_assign(name, std::move(node)); });
+        section_table.get(name)->visit(
+            [&](auto&& node) { dest.insert_or_assign(name, std::move(node)); });
     }
     return where;
 }
 }  // namespace
 
 Study parse_study_in_chain(const std::string& text_in, const std::filesystem::path& path,
-                           std::vector<std::filesystem::path>& chain, const std::vector<std::string>& overrides) {
+                           std::vector<std::filesystem::path>& chain,
+                           const std::vector<std::string>& overrides) {
     Context ctx{path.string()};
     toml::table root;
     try {
@@ -898,7 +999,8 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
         study.study.name.clear();
         study.study.output.clear();
         std::error_code ec;
-        study.bases.insert(study.bases.begin(), std::filesystem::weakly_canonical(study.source, ec));
+        study.bases.insert(study.bases.begin(),
+                           std::filesystem::weakly_canonical(study.source, ec));
         if (root.get("sweep")) study.sweeps.clear();
     }
     study.source = path;
@@ -906,7 +1008,8 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
     auto where = [&](const std::string& key) {
         auto it = located.find(key);
         if (it != located.end()) return it->second;
-        if (!study.bases.empty()) return ctx.file + " (value from base " + study.bases.front().string() + ")";
+        if (!study.bases.empty())
+            return ctx.file + " (value from base " + study.bases.front().string() + ")";
         return ctx.file + " (default value)";
     };
 
@@ -972,10 +1075,14 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
                     sweep.key = s->get();
                 } else if (name == "values") {
                     auto a = n.as_array();
-                    if (!a) fail(at, "sweep.values", node_text(n), "wrong type: expected a list of numbers");
+                    if (!a)
+                        fail(at, "sweep.values", node_text(n),
+                             "wrong type: expected a list of numbers");
                     for (const auto& v : *a) {
                         auto d = as_number(v);
-                        if (!d) fail(at, "sweep.values", node_text(n), "wrong type: expected a list of numbers");
+                        if (!d)
+                            fail(at, "sweep.values", node_text(n),
+                                 "wrong type: expected a list of numbers");
                         sweep.values.push_back(*d);
                     }
                 } else {
@@ -983,14 +1090,17 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
                          "unknown key" + did_you_mean(name, {"key", "values"}));
                 }
             }
-            if (sweep.key.empty()) fail(here, "sweep.key", "", "missing: which key does this sweep vary?");
-            if (sweep.values.empty()) fail(here, "sweep.values", "", "missing or empty list of values");
+            if (sweep.key.empty())
+                fail(here, "sweep.key", "", "missing: which key does this sweep vary?");
+            if (sweep.values.empty())
+                fail(here, "sweep.values", "", "missing or empty list of values");
             if (sweep.key == "specimen.diameters_mm")
                 fail(here, "sweep.key", quote(sweep.key),
                      "particle sizes are already an axis: list them in specimen.diameters_mm");
             if (sweep.key.rfind("specimen.", 0) == 0)
                 fail(here, "sweep.key", quote(sweep.key),
-                     "the mother cube and the carving are built once per study; a specimen key cannot "
+                     "the mother cube and the carving are built once per study; a specimen key "
+                     "cannot "
                      "be swept (run one study per value, or inherit a base study and override it)");
             if (!seen.insert(sweep.key).second)
                 fail(here, "sweep.key", quote(sweep.key), "swept twice");
@@ -1006,7 +1116,8 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
 
     // Every combination of the grid, not only each axis against the other keys: two axes
     // can together break a rule that each passes alone.
-    for (const auto& point : study.sweeps.empty() ? std::vector<SweepPoint>{} : sweep_points(study)) {
+    for (const auto& point :
+         study.sweeps.empty() ? std::vector<SweepPoint>{} : sweep_points(study)) {
         auto at = [&](const std::string& key) {
             for (const auto& [k, v] : point.assignments)
                 if (k == key) return where(k) + " (sweep point " + point.label() + ")";
@@ -1023,7 +1134,8 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
 }
 
 namespace {
-Study load_study_chain(const std::filesystem::path& path, std::vector<std::filesystem::path>& chain) {
+Study load_study_chain(const std::filesystem::path& path,
+                       std::vector<std::filesystem::path>& chain) {
     std::error_code ec;
     chain.push_back(std::filesystem::weakly_canonical(path, ec));
     std::ifstream in(path, std::ios::binary);
@@ -1060,13 +1172,15 @@ std::string to_toml(const Study& s) {
         }
         Value v = e.get(s);
         if (e.kind == Kind::real_or_triple) {
-            const std::vector<double> l = std::get<std::vector<double>>(v);  // copy: v is reassigned
+            const std::vector<double> l =
+                std::get<std::vector<double>>(v);  // copy: v is reassigned
             if (l[0] == l[1] && l[1] == l[2]) v = l[0];
         }
         out += fmt::format("{} = {}\n", e.key.substr(e.key.find('.') + 1), format_value(v));
     }
     for (const auto& sw : s.sweeps)
-        out += fmt::format("\n[[sweep]]\nkey = {}\nvalues = {}\n", quote(sw.key), format_value(sw.values));
+        out += fmt::format("\n[[sweep]]\nkey = {}\nvalues = {}\n", quote(sw.key),
+                           format_value(sw.values));
     return out;
 }
 
@@ -1101,7 +1215,8 @@ void set_numeric(Study& study, const std::string& key, double value) {
 
 double get_numeric(const Study& study, const std::string& key) {
     const Entry* e = find_entry(key);
-    if (!e || !is_numeric_scalar(*e)) throw StudyError(fmt::format("'{}' is not a numeric study key", key));
+    if (!e || !is_numeric_scalar(*e))
+        throw StudyError(fmt::format("'{}' is not a numeric study key", key));
     Value v = e->get(study);
     if (auto d = std::get_if<double>(&v)) return *d;
     if (auto i = std::get_if<std::int64_t>(&v)) return static_cast<double>(*i);
@@ -1118,10 +1233,12 @@ std::vector<std::string> split_tied_keys(const std::string& variable) {
     std::size_t start = 0;
     while (true) {
         const std::size_t plus = variable.find('+', start);
-        std::string key = variable.substr(start, plus == std::string::npos ? std::string::npos : plus - start);
+        std::string key =
+            variable.substr(start, plus == std::string::npos ? std::string::npos : plus - start);
         const auto first = key.find_first_not_of(' ');
         const auto end = key.find_last_not_of(' ');
-        out.push_back(first == std::string::npos ? std::string() : key.substr(first, end - first + 1));
+        out.push_back(first == std::string::npos ? std::string()
+                                                 : key.substr(first, end - first + 1));
         if (plus == std::string::npos) return out;
         start = plus + 1;
     }
@@ -1143,17 +1260,32 @@ std::string schema_markdown() {
     Study defaults;
     defaults.study.name = "<stem>";
     defaults.study.output = "<stem>.h5";
-    std::string out = "| key | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n";
+    std::string out =
+        "| key | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n";
     for (const auto& e : schema()) {
         std::string type;
         switch (e.kind) {
-            case Kind::real: type = "float"; break;
-            case Kind::integer: type = "integer"; break;
-            case Kind::boolean: type = "bool"; break;
-            case Kind::text: type = "string"; break;
-            case Kind::real_list: type = "float list"; break;
-            case Kind::text_list: type = "string list"; break;
-            case Kind::real_or_triple: type = "float or [x,y,z]"; break;
+            case Kind::real:
+                type = "float";
+                break;
+            case Kind::integer:
+                type = "integer";
+                break;
+            case Kind::boolean:
+                type = "bool";
+                break;
+            case Kind::text:
+                type = "string";
+                break;
+            case Kind::real_list:
+                type = "float list";
+                break;
+            case Kind::text_list:
+                type = "string list";
+                break;
+            case Kind::real_or_triple:
+                type = "float or [x,y,z]";
+                break;
         }
         std::string range;
         if (!e.choices.empty()) {
@@ -1172,7 +1304,8 @@ std::string schema_markdown() {
         out += fmt::format("| `{}` | {} | {} | `{}` | {} | {} |\n", e.key, type, e.unit, dflt,
                            range.empty() ? "-" : range, e.meaning);
     }
-    out += "| `[[sweep]] key` | string | - | - | a numeric key above | one axis of the sweep grid |\n";
+    out +=
+        "| `[[sweep]] key` | string | - | - | a numeric key above | one axis of the sweep grid |\n";
     out += "| `[[sweep]] values` | float list | as key | - | the key's range | its values |\n";
     return out;
 }

@@ -22,20 +22,20 @@ namespace rftdem::uq {
 // that is a folder or a device, a results file of another study or held by another run.
 // The command exits with code 2 for it, as for a bad study file.
 class InputError : public std::runtime_error {
-public:
+  public:
     using std::runtime_error::runtime_error;
 };
 
 // Thrown for every bad study file. what() is one line: "file:line: key 'a.b' = value: why".
 class StudyError : public InputError {
-public:
+  public:
     using InputError::InputError;
 };
 
 struct StudySection {
-    std::string name;            // study.name: a label for tables and plots
-    std::string output;          // results file, relative to the study file's folder
-    std::uint64_t seed = 1;      // study seed: realization i uses the stream (seed, i)
+    std::string name;        // study.name: a label for tables and plots
+    std::string output;      // results file, relative to the study file's folder
+    std::uint64_t seed = 1;  // study seed: realization i uses the stream (seed, i)
     // A base study file (relative to this one) whose keys this file starts from and may
     // override. Resolved at load time: a loaded Study holds the merged keys and an empty base.
     std::string base;
@@ -48,9 +48,9 @@ struct SpecimenSection {
     double radius_min_mm = 0.03;
     double radius_max_mm = 0.04;
     std::uint64_t packing_seed = 1;
-    double bond_gap_ratio = 0.05;          // bond if gap < ratio * (R_A + R_B)
+    double bond_gap_ratio = 0.05;  // bond if gap < ratio * (R_A + R_B)
     std::vector<double> diameters_mm{1.18};
-    std::string cache_dir;                 // empty: $XDG_CACHE_HOME/rftdem or ~/.cache/rftdem
+    std::string cache_dir;  // empty: $XDG_CACHE_HOME/rftdem or ~/.cache/rftdem
 };
 
 // docs/model.md 2 and 6: linear contact between balls and with the plates.
@@ -80,13 +80,16 @@ struct MotionSection {
 
 // docs/model.md 5: the crushing test.
 struct LoadingSection {
-    double plate_velocity_m_per_s = dem::defaults::plate_velocity_m_per_s;  // quasi-static check: dem/README.md
+    double plate_velocity_m_per_s =
+        dem::defaults::plate_velocity_m_per_s;  // quasi-static check: dem/README.md
     // true: every size is loaded at the same strain rate, the plate speed being
     // plate_velocity_m_per_s * d / reference_diameter_mm (the speed holds at that size).
     bool constant_strain_rate = false;
     double reference_diameter_mm = 1.18;
-    double failure_drop_fraction = dem::defaults::failure_drop_fraction;  // failure when F < fraction * running max
-    double max_displacement_ratio = dem::defaults::max_displacement_ratio;  // stop at this plate displacement / d
+    double failure_drop_fraction =
+        dem::defaults::failure_drop_fraction;  // failure when F < fraction * running max
+    double max_displacement_ratio =
+        dem::defaults::max_displacement_ratio;  // stop at this plate displacement / d
     std::int64_t max_steps = dem::defaults::max_steps;
     std::int64_t curve_samples = dem::defaults::curve_samples;
 };
@@ -103,21 +106,21 @@ struct FieldSection {
     // than its neighbours, carries its share of the load and fails first, which gives a
     // laboratory-like scatter (docs/model.md 4).
     std::vector<std::string> properties{"tensile_strength", "cohesion"};
-    bool independent = false;               // one field per property instead of one shared
+    bool independent = false;  // one field per property instead of one shared
     std::string bond_averaging = "arithmetic";
     double friction_angle_max_deg = 80.0;
 };
 
 struct MonteCarloSection {
-    std::int64_t realizations = 30;        // per cell; with max_realizations, the first checkpoint
+    std::int64_t realizations = 30;  // per cell; with max_realizations, the first checkpoint
     // Sequential Monte Carlo: when max_realizations > 0, a cell grows through the checkpoints
     // N_0 = realizations, N_k+1 = min(max, ceil(1.5 N_k)) until the relative half-widths of its
     // sigma_c and m intervals are at most the targets (0: no target for that one).
     std::int64_t max_realizations = 0;
     double target_strength_half_width = 0;
     double target_modulus_half_width = 0;
-    bool independent_streams = false;      // per sweep point, instead of paired comparisons
-    std::int64_t threads = 0;              // 0: all cores
+    bool independent_streams = false;  // per sweep point, instead of paired comparisons
+    std::int64_t threads = 0;          // 0: all cores
     std::int64_t bootstrap_resamples = 1000;
     double confidence = 0.95;
     // The estimator of sigma_c and m (docs/model.md 5.3). "plain": the Weibull fits of the
@@ -132,9 +135,9 @@ struct MonteCarloSection {
 
 struct OutputSection {
     bool curves = true;
-    bool breaks = true;                    // the crack record: every bond break
+    bool breaks = true;  // the crack record: every bond break
     bool vtk = false;
-    std::string vtk_dir;                   // empty: <output stem>-vtk beside the results
+    std::string vtk_dir;  // empty: <output stem>-vtk beside the results
 };
 
 // Calibration (docs/model.md 7.1). Route "similarity": search the one listed variable that sets
@@ -157,17 +160,17 @@ struct CalibrationSection {
     // stage can resolve (the 95 % half-width of the least-squares m, about 1.9/sqrt(N)).
     double tolerance = 0.3;
     std::int64_t validation_realizations = 60;
-    std::string output;                    // calibrated study file (default: <stem>-calibrated.toml)
+    std::string output;  // calibrated study file (default: <stem>-calibrated.toml)
 };
 
 // One axis of the sweep grid. Several [[sweep]] tables form a full grid.
 struct Sweep {
-    std::string key;                       // a numeric key path, e.g. "field.cov"
+    std::string key;  // a numeric key path, e.g. "field.cov"
     std::vector<double> values;
 };
 
 struct Study {
-    std::filesystem::path source;          // the file it was read from ("" if built in code)
+    std::filesystem::path source;  // the file it was read from ("" if built in code)
     StudySection study;
     SpecimenSection specimen;
     ContactSection contact;

@@ -8,7 +8,7 @@
 namespace rftdem::uq {
 
 class Transport {
-public:
+  public:
     virtual ~Transport() = default;
     virtual int rank() const = 0;
     virtual int size() const = 0;

@@ -10,7 +10,7 @@ namespace rftdem::uq {
 namespace {
 
 class SerialTransport final : public Transport {
-public:
+  public:
     int rank() const override { return 0; }
     int size() const override { return 1; }
     void broadcast(std::vector<char>&) override {}
@@ -25,7 +25,7 @@ public:
 constexpr int kRecordTag = 17;
 
 class MpiTransport final : public Transport {
-public:
+  public:
     MpiTransport(int& argc, char**& argv) {
         int provided = 0;
         // Only the main thread of each rank calls MPI (worker threads never do).
@@ -43,7 +43,8 @@ public:
         if (n) MPI_Bcast(bytes.data(), static_cast<int>(n), MPI_CHAR, 0, MPI_COMM_WORLD);
     }
     void send_to_root(const std::vector<char>& bytes) override {
-        MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_CHAR, 0, kRecordTag, MPI_COMM_WORLD);
+        MPI_Send(bytes.data(), static_cast<int>(bytes.size()), MPI_CHAR, 0, kRecordTag,
+                 MPI_COMM_WORLD);
     }
     bool try_receive(std::vector<char>& bytes) override {
         int flag = 0;
@@ -63,7 +64,7 @@ public:
         std::exit(code);
     }
 
-private:
+  private:
     int rank_ = 0, size_ = 1;
 };
 

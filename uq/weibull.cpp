@@ -180,7 +180,8 @@ WeibullFit fit_weibull_maximum_likelihood(std::span<const double> strengths) {
 }
 
 double lsq_modulus_bias(int n, int replicates) {
-    if (n < 3) throw std::invalid_argument("lsq_modulus_bias: needs n >= 3, got " + std::to_string(n));
+    if (n < 3)
+        throw std::invalid_argument("lsq_modulus_bias: needs n >= 3, got " + std::to_string(n));
     if (replicates < 10)
         throw std::invalid_argument("lsq_modulus_bias: needs at least 10 replicates, got " +
                                     std::to_string(replicates));

@@ -40,8 +40,8 @@ struct WeibullIntervals {
     ConfidenceInterval mle_weibull_modulus, mle_characteristic_strength;
 };
 
-// docs/model.md 5: sort the N strengths ascending, P_s,i = 1 - i/(N+1) for the i-th weakest, and fit
-// y = ln(ln(1/P_s)) = m ln(sigma) - m ln(sigma_c) by ordinary least squares in x = ln(sigma).
+// docs/model.md 5: sort the N strengths ascending, P_s,i = 1 - i/(N+1) for the i-th weakest, and
+// fit y = ln(ln(1/P_s)) = m ln(sigma) - m ln(sigma_c) by ordinary least squares in x = ln(sigma).
 // Throws std::invalid_argument for N < 2, a strength that is not finite and positive, or all
 // strengths equal.
 WeibullFit fit_weibull_least_squares(std::span<const double> strengths);

@@ -43,7 +43,7 @@ enum class Expect { failure, no_failure, unstable };
 
 struct Case {
     std::string name;
-    std::string keys;            // TOML added to the base study
+    std::string keys;  // TOML added to the base study
     Expect expect = Expect::failure;
     double safety_override = 0;  // > 0: the runner's verification hook
     std::string why;             // the assertion, in words (printed in the table)
@@ -57,11 +57,11 @@ struct Case {
 
 struct Outcome {
     bool ran = false;
-    std::string error;               // the exception text, if the run failed
+    std::string error;  // the exception text, if the run failed
     uq::RealizationRecord record;
-    double first_time_step_s = 0;    // of the same case's inputs, one step
-    double reference_time_step_s = 0;  // the base case's first step
-    double reference_strength_mpa = 0; // the homogeneous particle's strength (cov_0), when asked
+    double first_time_step_s = 0;       // of the same case's inputs, one step
+    double reference_time_step_s = 0;   // the base case's first step
+    double reference_strength_mpa = 0;  // the homogeneous particle's strength (cov_0), when asked
     double seconds = 0;
 };
 
@@ -88,7 +88,8 @@ curves = false
 }
 
 // Runs a case's study; the record of its one realization, or the error.
-Outcome run_case(const Case& c, double safety_override, const std::function<void(uq::Study&)>& edit = {}) {
+Outcome run_case(const Case& c, double safety_override,
+                 const std::function<void(uq::Study&)>& edit = {}) {
     Outcome out;
     const auto start = std::chrono::steady_clock::now();
     try {
@@ -123,8 +124,9 @@ double first_step(const Case& c) {
 
 bool is_real_failure(const uq::RealizationRecord& r) {
     const int broken = r.bonds_broken_tension + r.bonds_broken_shear;
-    return r.failed_by_drop && std::isfinite(r.crushing_strength_mpa) && r.crushing_strength_mpa > 0 &&
-           broken >= 0.01 * r.bonds_total && r.displacement_at_peak_m > 0;
+    return r.failed_by_drop && std::isfinite(r.crushing_strength_mpa) &&
+           r.crushing_strength_mpa > 0 && broken >= 0.01 * r.bonds_total &&
+           r.displacement_at_peak_m > 0;
 }
 
 std::string ratio_within(double value, double lo, double hi, const char* what) {
@@ -139,76 +141,108 @@ std::vector<Case> cases() {
         // the last bit (the same springs on the same balls).
         return o.first_time_step_s == o.reference_time_step_s
                    ? std::string()
-                   : fmt::format("first time step {:.6g} s differs from the base's {:.6g} s", o.first_time_step_s,
-                                 o.reference_time_step_s);
+                   : fmt::format("first time step {:.6g} s differs from the base's {:.6g} s",
+                                 o.first_time_step_s, o.reference_time_step_s);
     };
     auto stiffer_by_100 = [](const Outcome& o) {
         // One family of springs x100: every ball's stiffness sum K grows by a factor in
         // [1, 100], so dt falls by a factor in [1, 10]. Bonds and contacts each carry a large
         // share of K here, so the step must fall by more than 3: the time step follows the
         // stiffest springs.
-        return ratio_within(o.first_time_step_s / o.reference_time_step_s, 0.1, 1.0 / 3.0, "dt / dt_base");
+        return ratio_within(o.first_time_step_s / o.reference_time_step_s, 0.1, 1.0 / 3.0,
+                            "dt / dt_base");
     };
     std::vector<Case> list{
         base,
-        {"cov_0", "[field]\ncov = 0.0\n", Expect::failure, 0, "homogeneous: a real failure, the base's step",
-         same_step},
+        {"cov_0", "[field]\ncov = 0.0\n", Expect::failure, 0,
+         "homogeneous: a real failure, the base's step", same_step},
         {"cov_0.001", "[field]\ncov = 0.001\n", Expect::failure, 0,
-         "sigma within 2 % of the homogeneous particle's (a field of 0.1 % moves strengths by ~0.1 %)",
+         "sigma within 2 % of the homogeneous particle's (a field of 0.1 % moves strengths by ~0.1 "
+         "%)",
          [](const Outcome& o) {
-             return ratio_within(o.record.crushing_strength_mpa / o.reference_strength_mpa, 0.98, 1.02,
-                                 "sigma / sigma(cov 0)");
+             return ratio_within(o.record.crushing_strength_mpa / o.reference_strength_mpa, 0.98,
+                                 1.02, "sigma / sigma(cov 0)");
          },
          true},
-        {"cov_1", "[field]\ncov = 1.0\n", Expect::failure, 0, "a real failure, the base's step", same_step},
+        {"cov_1", "[field]\ncov = 1.0\n", Expect::failure, 0, "a real failure, the base's step",
+         same_step},
         {"cov_3", "[field]\ncov = 3.0\n", Expect::failure, 0,
          "weaker than the homogeneous particle: the median bond strength is 1/sqrt(10) of the mean",
          [](const Outcome& o) {
-             return ratio_within(o.record.crushing_strength_mpa / o.reference_strength_mpa, 0.0, 1.0,
-                                 "sigma / sigma(cov 0)");
+             return ratio_within(o.record.crushing_strength_mpa / o.reference_strength_mpa, 0.0,
+                                 1.0, "sigma / sigma(cov 0)");
          },
          true},
-        {"sof_5e-5", "[field]\nsof_m = 5e-5\n", Expect::failure, 0, "SOF below the ball spacing: a real failure", {}},
-        {"sof_5e-3", "[field]\nsof_m = 5e-3\n", Expect::failure, 0, "SOF above the particle: a real failure", {}},
+        {"sof_5e-5",
+         "[field]\nsof_m = 5e-5\n",
+         Expect::failure,
+         0,
+         "SOF below the ball spacing: a real failure",
+         {}},
+        {"sof_5e-3",
+         "[field]\nsof_m = 5e-3\n",
+         Expect::failure,
+         0,
+         "SOF above the particle: a real failure",
+         {}},
         {"sof_0.05", "[field]\nsof_m = 0.05\n", Expect::failure, 0, "SOF 50 d: a real failure", {}},
         {"bond_modulus_x0.01", "", Expect::no_failure, 0,
-         "soft bonds carry 1/100 of the load at the same strain: no bond reaches its strength by 30 % of d, "
+         "soft bonds carry 1/100 of the load at the same strain: no bond reaches its strength by "
+         "30 % of d, "
          "so no failure and no strength; a longer step (K falls, by at most 100)",
          [](const Outcome& o) {
-             return ratio_within(o.first_time_step_s / o.reference_time_step_s, 1.0, 10.0, "dt / dt_base");
+             return ratio_within(o.first_time_step_s / o.reference_time_step_s, 1.0, 10.0,
+                                 "dt / dt_base");
          },
          false, 1.0, [](uq::Study& s) { s.bond.modulus_pa *= 0.01; }},
-        {"bond_modulus_x100", "", Expect::failure, 0, "stiff bonds: a real failure, dt / dt_base in [0.1, 1/3]",
-         stiffer_by_100, false, 1.0, [](uq::Study& s) { s.bond.modulus_pa *= 100; }},
-        {"ball_modulus_x100", "", Expect::failure, 0, "stiff balls: a real failure, dt / dt_base in [0.1, 1/3]",
-         stiffer_by_100, false, 1.0, [](uq::Study& s) { s.contact.modulus_pa *= 100; }},
-        {"stiffness_ratio_0.1", "[contact]\nstiffness_ratio = 0.1\n[bond]\nstiffness_ratio = 0.1\n", Expect::failure,
-         0, "shear springs 10 x the normal: a real failure, a shorter step",
+        {"bond_modulus_x100", "", Expect::failure, 0,
+         "stiff bonds: a real failure, dt / dt_base in [0.1, 1/3]", stiffer_by_100, false, 1.0,
+         [](uq::Study& s) { s.bond.modulus_pa *= 100; }},
+        {"ball_modulus_x100", "", Expect::failure, 0,
+         "stiff balls: a real failure, dt / dt_base in [0.1, 1/3]", stiffer_by_100, false, 1.0,
+         [](uq::Study& s) { s.contact.modulus_pa *= 100; }},
+        {"stiffness_ratio_0.1", "[contact]\nstiffness_ratio = 0.1\n[bond]\nstiffness_ratio = 0.1\n",
+         Expect::failure, 0, "shear springs 10 x the normal: a real failure, a shorter step",
          [](const Outcome& o) {
-             return ratio_within(o.first_time_step_s / o.reference_time_step_s, 0.1, 1.0, "dt / dt_base");
+             return ratio_within(o.first_time_step_s / o.reference_time_step_s, 0.1, 1.0,
+                                 "dt / dt_base");
          }},
-        {"stiffness_ratio_10", "[contact]\nstiffness_ratio = 10.0\n[bond]\nstiffness_ratio = 10.0\n", Expect::failure,
-         0, "shear springs 0.1 x the normal: a real failure, a longer step",
+        {"stiffness_ratio_10",
+         "[contact]\nstiffness_ratio = 10.0\n[bond]\nstiffness_ratio = 10.0\n", Expect::failure, 0,
+         "shear springs 0.1 x the normal: a real failure, a longer step",
          [](const Outcome& o) {
-             return ratio_within(o.first_time_step_s / o.reference_time_step_s, 1.0, 10.0, "dt / dt_base");
+             return ratio_within(o.first_time_step_s / o.reference_time_step_s, 1.0, 10.0,
+                                 "dt / dt_base");
          }},
-        {"velocity_x0.1", "", Expect::failure, 0, "slow plate: a real failure, the base's step", same_step, false,
-         1.0, [](uq::Study& s) { s.loading.plate_velocity_m_per_s *= 0.1; }},
-        {"velocity_x10", "", Expect::failure, 0, "fast plate: a real failure, the base's step", same_step, false,
-         1.0, [](uq::Study& s) { s.loading.plate_velocity_m_per_s *= 10; }},
+        {"velocity_x0.1", "", Expect::failure, 0, "slow plate: a real failure, the base's step",
+         same_step, false, 1.0, [](uq::Study& s) { s.loading.plate_velocity_m_per_s *= 0.1; }},
+        {"velocity_x10", "", Expect::failure, 0, "fast plate: a real failure, the base's step",
+         same_step, false, 1.0, [](uq::Study& s) { s.loading.plate_velocity_m_per_s *= 10; }},
         {"friction_beyond_bound",
-         "[bond]\nfriction_angle_deg = 70.0\n[field]\ncov = 1.0\nproperties = [\"tensile_strength\", \"cohesion\", "
+         "[bond]\nfriction_angle_deg = 70.0\n[field]\ncov = 1.0\nproperties = "
+         "[\"tensile_strength\", \"cohesion\", "
          "\"friction_angle\"]\n",
          Expect::failure, 0, "friction angles above the 80 deg cap are bounded and counted",
          [](const Outcome& o) {
-             return o.record.field.bounded_friction_bonds > 0 ? std::string()
-                                                              : std::string("no bounded friction angle counted");
+             return o.record.field.bounded_friction_bonds > 0
+                        ? std::string()
+                        : std::string("no bounded friction angle counted");
          }},
-        {"d_0.3mm", "", Expect::failure, 0, "a 0.3 mm particle (about 4 balls across): a real failure", {}, false,
+        {"d_0.3mm",
+         "",
+         Expect::failure,
+         0,
+         "a 0.3 mm particle (about 4 balls across): a real failure",
+         {},
+         false,
          0.3},
         {"d_1.8mm", "", Expect::failure, 0, "a 1.8 mm particle: a real failure", {}, false, 1.8},
-        {"dt_above_limit", "", Expect::unstable, 3.0,
-         "a step 3 x the safe one (above the Verlet limit): stopped as unstable, no strength", {}},
+        {"dt_above_limit",
+         "",
+         Expect::unstable,
+         3.0,
+         "a step 3 x the safe one (above the Verlet limit): stopped as unstable, no strength",
+         {}},
     };
     return list;
 }
@@ -249,11 +283,12 @@ Row run(const Case& c, const std::vector<Case>& all) {
     row.steps = static_cast<double>(r.steps);
     row.sigma = r.crushing_strength_mpa;
     const int broken = r.bonds_broken_tension + r.bonds_broken_shear;
-    row.outcome = fmt::format("{}, {}/{} bonds broken", r.failed_by_drop ? "failure" : "no failure", broken,
-                              r.bonds_total);
+    row.outcome = fmt::format("{}, {}/{} bonds broken", r.failed_by_drop ? "failure" : "no failure",
+                              broken, r.bonds_total);
     if (c.expect == Expect::no_failure) {
         if (r.failed_by_drop) return fail("a failure where none was expected");
-        if (r.steps >= make_study(c).loading.max_steps) return fail("stopped by the step limit, not the displacement limit");
+        if (r.steps >= make_study(c).loading.max_steps)
+            return fail("stopped by the step limit, not the displacement limit");
     } else if (!is_real_failure(r)) {
         return fail("not a real failure (docs/model.md 5)");
     }
@@ -268,7 +303,8 @@ Row run(const Case& c, const std::vector<Case>& all) {
         for (const auto& k : all)
             if (k.name == "cov_0") {
                 const Outcome h = run_case(k, 0);
-                if (!h.ran || !is_real_failure(h.record)) return fail("the homogeneous reference did not fail");
+                if (!h.ran || !is_real_failure(h.record))
+                    return fail("the homogeneous reference did not fail");
                 o.reference_strength_mpa = h.record.crushing_strength_mpa;
             }
     }
@@ -282,18 +318,19 @@ Row run(const Case& c, const std::vector<Case>& all) {
 }
 
 void print(const std::vector<Row>& rows) {
-    std::printf("%-22s %-34s %11s %9s %10s %8s  %s\n", "case", "outcome", "dt (s)", "steps", "sigma MPa",
-                "seconds", "verdict");
+    std::printf("%-22s %-34s %11s %9s %10s %8s  %s\n", "case", "outcome", "dt (s)", "steps",
+                "sigma MPa", "seconds", "verdict");
     for (const auto& r : rows)
-        std::printf("%-22s %-34s %11.4g %9.0f %10.3f %8.1f  %s\n", r.name.c_str(), r.outcome.c_str(), r.dt,
-                    r.steps, r.sigma, r.seconds, r.verdict.c_str());
+        std::printf("%-22s %-34s %11.4g %9.0f %10.3f %8.1f  %s\n", r.name.c_str(),
+                    r.outcome.c_str(), r.dt, r.steps, r.sigma, r.seconds, r.verdict.c_str());
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
     studies_dir = fs::path(RFTDEM_SOURCE_DIR) / "studies";
-    scratch = fs::temp_directory_path() / fmt::format("rftdem-stability-{}", static_cast<long>(::getpid()));
+    scratch = fs::temp_directory_path() /
+              fmt::format("rftdem-stability-{}", static_cast<long>(::getpid()));
     const auto all = cases();
     std::vector<Case> chosen;
     for (int i = 1; i < argc; ++i) {
@@ -307,7 +344,8 @@ int main(int argc, char** argv) {
             for (const auto& c : all)
                 if (c.name == name) chosen.push_back(c), found = true;
             if (!found) {
-                std::fprintf(stderr, "stability_matrix: no case '%s' (--list names them)\n", name.c_str());
+                std::fprintf(stderr, "stability_matrix: no case '%s' (--list names them)\n",
+                             name.c_str());
                 return 2;
             }
             continue;

@@ -46,14 +46,18 @@ struct Spread {
         ++n;
     }
     double mean() const { return sum / n; }
-    double sd() const { return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : NAN; }
+    double sd() const {
+        return n > 1 ? std::sqrt(std::max(0.0, (sum2 - sum * sum / n) / (n - 1))) : NAN;
+    }
 };
 
 }  // namespace
 
 int main(int argc, char** argv) {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: cv_validation RESULTS.h5 [--controls a,b] [--blocks 10,20] [--resamples N]\n");
+        std::fprintf(
+            stderr,
+            "usage: cv_validation RESULTS.h5 [--controls a,b] [--blocks 10,20] [--resamples N]\n");
         return 2;
     }
     std::vector<std::string> controls{"mean", "low_mean"};
@@ -61,12 +65,15 @@ int main(int argc, char** argv) {
     int resamples = 1000, subsets = 200;
     for (int i = 2; i + 1 < argc; i += 2) {
         const std::string flag = argv[i], value = argv[i + 1];
-        if (flag == "--controls") controls = split(value);
+        if (flag == "--controls")
+            controls = split(value);
         else if (flag == "--blocks") {
             blocks.clear();
             for (const auto& b : split(value)) blocks.push_back(std::stoi(b));
-        } else if (flag == "--resamples") resamples = std::stoi(value);
-        else if (flag == "--subsets") subsets = std::stoi(value);
+        } else if (flag == "--resamples")
+            resamples = std::stoi(value);
+        else if (flag == "--subsets")
+            subsets = std::stoi(value);
         else {
             std::fprintf(stderr, "cv_validation: unknown option %s\n", flag.c_str());
             return 2;
@@ -74,8 +81,10 @@ int main(int argc, char** argv) {
     }
     const ResultsFile file = ResultsStore::read(argv[1]);
     if (file.field_draws.empty()) {
-        std::fprintf(stderr, "cv_validation: %s holds no field draws (run it with monte_carlo.estimator = "
-                             "\"control_variate\")\n", argv[1]);
+        std::fprintf(stderr,
+                     "cv_validation: %s holds no field draws (run it with monte_carlo.estimator = "
+                     "\"control_variate\")\n",
+                     argv[1]);
         return 1;
     }
     ControlVariateSettings settings;
@@ -97,8 +106,8 @@ int main(int argc, char** argv) {
     std::map<int, std::map<int, std::vector<double>>> stats;
     for (const auto& d : file.field_draws) stats[d.sweep_point][d.realization] = d.statistics();
 
-    std::printf("%s: controls %s, %d bootstrap resamples\n\n", argv[1], fmt::format("{}", fmt::join(controls, "+")).c_str(),
-                resamples);
+    std::printf("%s: controls %s, %d bootstrap resamples\n\n", argv[1],
+                fmt::format("{}", fmt::join(controls, "+")).c_str(), resamples);
     for (const auto& [cell, recs] : crushes) {
         std::vector<double> y;
         std::vector<std::vector<double>> x, draws;
@@ -112,16 +121,22 @@ int main(int argc, char** argv) {
         if (y.size() < 20) continue;
         settings.seed = 17 + static_cast<std::uint64_t>(cell);
         const ControlVariateFit ref = fit_control_variate(y, x, draws, settings);
-        std::printf("cell %d: reference N = %zu crushes, %zu draws; plain moments sigma_c = %.2f [%.2f, %.2f] MPa, "
-                    "m = %.2f [%.2f, %.2f]; with the control variate on all N: sigma_c = %.2f, m = %.2f, R^2 = %.2f\n\n",
-                    cell, y.size(), draws.size(), ref.plain.characteristic_strength,
-                    ref.plain.characteristic_strength_interval.lower, ref.plain.characteristic_strength_interval.upper,
-                    ref.plain.weibull_modulus, ref.plain.weibull_modulus_interval.lower,
-                    ref.plain.weibull_modulus_interval.upper, ref.controlled.characteristic_strength,
-                    ref.controlled.weibull_modulus, ref.r_squared);
-        std::printf("| n | blocks | R^2 (mean) | sigma_c plain: mean (sd) | sigma_c cv: mean (sd) | m plain: mean (sd) | "
-                    "m cv: mean (sd) | cv interval holds ref. sigma_c / m | cv estimate in ref. interval sigma_c / m | "
-                    "worth sigma_c / m |\n|---|---|---|---|---|---|---|---|---|---|\n");
+        std::printf(
+            "cell %d: reference N = %zu crushes, %zu draws; plain moments sigma_c = %.2f [%.2f, "
+            "%.2f] MPa, "
+            "m = %.2f [%.2f, %.2f]; with the control variate on all N: sigma_c = %.2f, m = %.2f, "
+            "R^2 = %.2f\n\n",
+            cell, y.size(), draws.size(), ref.plain.characteristic_strength,
+            ref.plain.characteristic_strength_interval.lower,
+            ref.plain.characteristic_strength_interval.upper, ref.plain.weibull_modulus,
+            ref.plain.weibull_modulus_interval.lower, ref.plain.weibull_modulus_interval.upper,
+            ref.controlled.characteristic_strength, ref.controlled.weibull_modulus, ref.r_squared);
+        std::printf(
+            "| n | blocks | R^2 (mean) | sigma_c plain: mean (sd) | sigma_c cv: mean (sd) | m "
+            "plain: mean (sd) | "
+            "m cv: mean (sd) | cv interval holds ref. sigma_c / m | cv estimate in ref. interval "
+            "sigma_c / m | "
+            "worth sigma_c / m |\n|---|---|---|---|---|---|---|---|---|---|\n");
         for (int n : blocks) {
             const int count = static_cast<int>(y.size()) / n;
             if (count < 2) continue;
@@ -129,10 +144,12 @@ int main(int argc, char** argv) {
             int hold_s = 0, hold_m = 0, in_s = 0, in_m = 0;
             for (int b = 0; b < count; ++b) {
                 const auto begin = static_cast<std::size_t>(b * n);
-                std::vector<double> yb(y.begin() + static_cast<std::ptrdiff_t>(begin),
-                                       y.begin() + static_cast<std::ptrdiff_t>(begin + static_cast<std::size_t>(n)));
-                std::vector<std::vector<double>> xb(x.begin() + static_cast<std::ptrdiff_t>(begin),
-                                                    x.begin() + static_cast<std::ptrdiff_t>(begin + static_cast<std::size_t>(n)));
+                std::vector<double> yb(
+                    y.begin() + static_cast<std::ptrdiff_t>(begin),
+                    y.begin() + static_cast<std::ptrdiff_t>(begin + static_cast<std::size_t>(n)));
+                std::vector<std::vector<double>> xb(
+                    x.begin() + static_cast<std::ptrdiff_t>(begin),
+                    x.begin() + static_cast<std::ptrdiff_t>(begin + static_cast<std::size_t>(n)));
                 settings.seed = 1000 + static_cast<std::uint64_t>(b);
                 const auto f = fit_control_variate(yb, xb, draws, settings);
                 r2.add(f.r_squared);
@@ -142,23 +159,31 @@ int main(int argc, char** argv) {
                 cm.add(f.controlled.weibull_modulus);
                 ws.add(f.strength_equivalent_crushes);
                 wm.add(f.modulus_equivalent_crushes);
-                hold_s += f.controlled.characteristic_strength_interval.contains(ref.plain.characteristic_strength);
+                hold_s += f.controlled.characteristic_strength_interval.contains(
+                    ref.plain.characteristic_strength);
                 hold_m += f.controlled.weibull_modulus_interval.contains(ref.plain.weibull_modulus);
-                in_s += ref.plain.characteristic_strength_interval.contains(f.controlled.characteristic_strength);
+                in_s += ref.plain.characteristic_strength_interval.contains(
+                    f.controlled.characteristic_strength);
                 in_m += ref.plain.weibull_modulus_interval.contains(f.controlled.weibull_modulus);
             }
-            std::printf("| %d | %d | %.2f | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %d/%d / %d/%d | "
-                        "%d/%d / %d/%d | %.1f / %.1f |\n",
-                        n, count, r2.mean(), ps.mean(), ps.sd(), cs.mean(), cs.sd(), pm.mean(), pm.sd(), cm.mean(),
-                        cm.sd(), hold_s, count, hold_m, count, in_s, count, in_m, count, ws.mean(), wm.mean());
+            std::printf(
+                "| %d | %d | %.2f | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %d/%d "
+                "/ %d/%d | "
+                "%d/%d / %d/%d | %.1f / %.1f |\n",
+                n, count, r2.mean(), ps.mean(), ps.sd(), cs.mean(), cs.sd(), pm.mean(), pm.sd(),
+                cm.mean(), cm.sd(), hold_s, count, hold_m, count, in_s, count, in_m, count,
+                ws.mean(), wm.mean());
         }
         // Random subsets (without replacement) of the N crushes: many more than the disjoint
         // blocks, so the spread of each estimator is measured well. Their spreads carry the
         // same finite-population factor (1 - n/N), which cancels in the ratio: the measured
         // worth (plain variance / cv variance) against the one the bootstrap intervals claim.
-        std::printf("\n| n | random subsets | sd of ln sigma_c plain / cv | measured worth sigma_c | claimed worth sigma_c | "
-                    "sd of m plain / cv | measured worth m | claimed worth m | 95 %% half-width sigma_c plain / cv | "
-                    "95 %% half-width m plain / cv |\n|---|---|---|---|---|---|---|---|---|---|\n");
+        std::printf(
+            "\n| n | random subsets | sd of ln sigma_c plain / cv | measured worth sigma_c | "
+            "claimed worth sigma_c | "
+            "sd of m plain / cv | measured worth m | claimed worth m | 95 %% half-width sigma_c "
+            "plain / cv | "
+            "95 %% half-width m plain / cv |\n|---|---|---|---|---|---|---|---|---|---|\n");
         SplitMix64 pick(99 + static_cast<std::uint64_t>(cell));
         for (int n : blocks) {
             if (2 * n > static_cast<int>(y.size())) continue;
@@ -182,16 +207,22 @@ int main(int argc, char** argv) {
                 cm.add(f.controlled.weibull_modulus);
                 ws.add(f.strength_equivalent_crushes);
                 wm.add(f.modulus_equivalent_crushes);
-                auto rel = [](const ConfidenceInterval& iv, double v) { return 0.5 * iv.width() / v; };
-                hps.add(rel(f.plain.characteristic_strength_interval, f.plain.characteristic_strength));
-                hcs.add(rel(f.controlled.characteristic_strength_interval, f.controlled.characteristic_strength));
+                auto rel = [](const ConfidenceInterval& iv, double v) {
+                    return 0.5 * iv.width() / v;
+                };
+                hps.add(
+                    rel(f.plain.characteristic_strength_interval, f.plain.characteristic_strength));
+                hcs.add(rel(f.controlled.characteristic_strength_interval,
+                            f.controlled.characteristic_strength));
                 hpm.add(rel(f.plain.weibull_modulus_interval, f.plain.weibull_modulus));
                 hcm.add(rel(f.controlled.weibull_modulus_interval, f.controlled.weibull_modulus));
             }
-            std::printf("| %d | %d | %.4f / %.4f | %.1f | %.1f | %.3f / %.3f | %.1f | %.1f | %.1f %% / %.1f %% | %.1f %% / %.1f %% |\n",
-                        n, subsets, ps.sd(), cs.sd(), ps.sd() * ps.sd() / (cs.sd() * cs.sd()), ws.mean(), pm.sd(), cm.sd(),
-                        pm.sd() * pm.sd() / (cm.sd() * cm.sd()), wm.mean(), 100 * hps.mean(), 100 * hcs.mean(),
-                        100 * hpm.mean(), 100 * hcm.mean());
+            std::printf(
+                "| %d | %d | %.4f / %.4f | %.1f | %.1f | %.3f / %.3f | %.1f | %.1f | %.1f %% / "
+                "%.1f %% | %.1f %% / %.1f %% |\n",
+                n, subsets, ps.sd(), cs.sd(), ps.sd() * ps.sd() / (cs.sd() * cs.sd()), ws.mean(),
+                pm.sd(), cm.sd(), pm.sd() * pm.sd() / (cm.sd() * cm.sd()), wm.mean(),
+                100 * hps.mean(), 100 * hcs.mean(), 100 * hpm.mean(), 100 * hcm.mean());
         }
         std::printf("\n");
     }

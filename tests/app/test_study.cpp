@@ -125,7 +125,8 @@ TEST_CASE("unknown keys are named with the line and a suggestion", "[study][erro
 
 TEST_CASE("wrong types are refused", "[study][errors]") {
     CHECK_THAT(error_of("[field]\ncov = \"high\"\n"), Catch::Contains("expected a number"));
-    CHECK_THAT(error_of("[monte_carlo]\nrealizations = 30.5\n"), Catch::Contains("expected an integer"));
+    CHECK_THAT(error_of("[monte_carlo]\nrealizations = 30.5\n"),
+               Catch::Contains("expected an integer"));
     CHECK_THAT(error_of("[field]\nindependent = 1\n"), Catch::Contains("expected true or false"));
     CHECK_THAT(error_of("[specimen]\ndiameters_mm = 1.18\n"), Catch::Contains("expected a list"));
     CHECK_THAT(error_of("[field]\nsof_m = [1e-3, 1e-3]\n"), Catch::Contains("exactly 3"));
@@ -139,7 +140,8 @@ TEST_CASE("values out of range are refused", "[study][errors]") {
     CHECK_THAT(error_of("[field]\ncov = -0.1\n"), Catch::Contains("out of range"));
     CHECK_THAT(error_of("[monte_carlo]\nrealizations = 0\n"), Catch::Contains("out of range"));
     CHECK_THAT(error_of("[bond]\nfriction_angle_deg = 90\n"), Catch::Contains("out of range"));
-    CHECK_THAT(error_of("[field]\nkernel = \"gausian\"\n"), Catch::Contains("did you mean 'gaussian'"));
+    CHECK_THAT(error_of("[field]\nkernel = \"gausian\"\n"),
+               Catch::Contains("did you mean 'gaussian'"));
     CHECK_THAT(error_of("[field]\nproperties = [\"modulus\", \"modulus\"]\n"),
                Catch::Contains("listed twice"));
     // A sweep value is checked like the key itself.
@@ -156,27 +158,31 @@ TEST_CASE("inconsistent combinations are refused", "[study][errors]") {
     // would need 0.66 * (2/1.5)^3 = 1.57, which no packing can reach.
     CHECK_THAT(error_of("[specimen]\nside_mm = 1.5\ndiameters_mm = [1.0]\n"),
                Catch::Contains("specimen.ball_count"));
-    CHECK_THAT(error_of("[calibration]\nparameters = [\"bond.modulus_pa\"]\nlower = [1e9]\nupper = [1e8]\n"),
-               Catch::Contains("not below calibration.upper"));
+    CHECK_THAT(
+        error_of(
+            "[calibration]\nparameters = [\"bond.modulus_pa\"]\nlower = [1e9]\nupper = [1e8]\n"),
+        Catch::Contains("not below calibration.upper"));
     CHECK_THAT(error_of("[calibration]\nparameters = [\"bond.modulus_pa\", \"field.cov\"]\n"),
                Catch::Contains("lower and"));
     CHECK_THAT(error_of("[[sweep]]\nkey = \"field.cov\"\nvalues = []\n"), Catch::Contains("empty"));
 }
 
 TEST_CASE("syntax errors and missing files are reported, not crashed on", "[study][errors]") {
-    CHECK_THAT(error_of("[field\ncov = 0.3\n"), Catch::Contains("bad.toml:1") &&
-                                                      Catch::Contains("TOML syntax error"));
+    CHECK_THAT(error_of("[field\ncov = 0.3\n"),
+               Catch::Contains("bad.toml:1") && Catch::Contains("TOML syntax error"));
     try {
         rftdem::uq::load_study("/nonexistent/study.toml");
         FAIL("expected an error");
     } catch (const StudyError& e) {
-        CHECK_THAT(e.what(), Catch::Contains("/nonexistent/study.toml") && Catch::Contains("not found"));
+        CHECK_THAT(e.what(),
+                   Catch::Contains("/nonexistent/study.toml") && Catch::Contains("not found"));
     }
 }
 
 namespace {
 // Writes `text` to dir/name and returns the path.
-std::filesystem::path write_file(const std::filesystem::path& dir, const std::string& name, const std::string& text) {
+std::filesystem::path write_file(const std::filesystem::path& dir, const std::string& name,
+                                 const std::string& text) {
     std::filesystem::create_directories(dir);
     const auto p = dir / name;
     std::ofstream(p) << text;
@@ -187,18 +193,21 @@ std::filesystem::path write_file(const std::filesystem::path& dir, const std::st
 TEST_CASE("a study inherits the keys of its base and overrides some", "[study][inheritance]") {
     const auto dir = std::filesystem::temp_directory_path() / "rftdem-test-inheritance";
     std::filesystem::remove_all(dir);
-    write_file(dir, "root.toml", "[study]\nname = \"root\"\nseed = 5\n[bond]\ncohesion_pa = 9.0e7\n"
-                                  "[[sweep]]\nkey = \"field.cov\"\nvalues = [0.1, 0.2]\n");
-    write_file(dir / "sub", "calibrated.toml", "[study]\nbase = \"../root.toml\"\n[bond]\nmodulus_pa = 2.0e9\n");
-    const auto child = write_file(dir / "sub", "child.toml",
-                                  "[study]\nbase = \"calibrated.toml\"\n[bond]\nmodulus_pa = 3.0e9\n");
+    write_file(dir, "root.toml",
+               "[study]\nname = \"root\"\nseed = 5\n[bond]\ncohesion_pa = 9.0e7\n"
+               "[[sweep]]\nkey = \"field.cov\"\nvalues = [0.1, 0.2]\n");
+    write_file(dir / "sub", "calibrated.toml",
+               "[study]\nbase = \"../root.toml\"\n[bond]\nmodulus_pa = 2.0e9\n");
+    const auto child =
+        write_file(dir / "sub", "child.toml",
+                   "[study]\nbase = \"calibrated.toml\"\n[bond]\nmodulus_pa = 3.0e9\n");
     const Study s = rftdem::uq::load_study(child);
-    CHECK(s.bond.modulus_pa == 3.0e9);           // the file's own value wins
-    CHECK(s.bond.cohesion_pa == 9.0e7);          // two levels up
+    CHECK(s.bond.modulus_pa == 3.0e9);   // the file's own value wins
+    CHECK(s.bond.cohesion_pa == 9.0e7);  // two levels up
     CHECK(s.study.seed == 5);
-    CHECK(s.study.name == "child");              // identity is not inherited
+    CHECK(s.study.name == "child");  // identity is not inherited
     CHECK(s.study.output == "child.h5");
-    CHECK(s.sweeps.size() == 1);                 // inherited: the file has none of its own
+    CHECK(s.sweeps.size() == 1);  // inherited: the file has none of its own
     REQUIRE(s.bases.size() == 2);
     CHECK(s.bases[0].filename() == "calibrated.toml");
     CHECK(s.bases[1].filename() == "root.toml");
@@ -208,15 +217,17 @@ TEST_CASE("a study inherits the keys of its base and overrides some", "[study][i
     CHECK(rftdem::uq::to_toml(parse_study(text, dir / "sub" / "child.toml")) == text);
 
     // A file with sweeps of its own replaces the base's.
-    const auto own = write_file(dir / "sub", "own.toml",
-                                "[study]\nbase = \"calibrated.toml\"\n[[sweep]]\nkey = \"field.sof_m\"\nvalues = [1e-4]\n");
+    const auto own = write_file(
+        dir / "sub", "own.toml",
+        "[study]\nbase = \"calibrated.toml\"\n[[sweep]]\nkey = \"field.sof_m\"\nvalues = [1e-4]\n");
     const Study o = rftdem::uq::load_study(own);
     REQUIRE(o.sweeps.size() == 1);
     CHECK(o.sweeps[0].key == "field.sof_m");
     std::filesystem::remove_all(dir);
 }
 
-TEST_CASE("a missing base, a cycle and a bad key in a base are clear errors", "[study][inheritance][errors]") {
+TEST_CASE("a missing base, a cycle and a bad key in a base are clear errors",
+          "[study][inheritance][errors]") {
     const auto dir = std::filesystem::temp_directory_path() / "rftdem-test-inheritance-errors";
     std::filesystem::remove_all(dir);
     auto message = [](const std::filesystem::path& p) -> std::string {
@@ -228,16 +239,19 @@ TEST_CASE("a missing base, a cycle and a bad key in a base are clear errors", "[
         return "";
     };
     const auto missing = write_file(dir, "missing.toml", "[study]\nbase = \"nowhere.toml\"\n");
-    CHECK_THAT(message(missing), Catch::Contains("missing.toml:2") && Catch::Contains("study.base") &&
-                                     Catch::Contains("nowhere.toml") && Catch::Contains("not found"));
+    CHECK_THAT(message(missing),
+               Catch::Contains("missing.toml:2") && Catch::Contains("study.base") &&
+                   Catch::Contains("nowhere.toml") && Catch::Contains("not found"));
     write_file(dir, "a.toml", "[study]\nbase = \"b.toml\"\n");
     const auto b = write_file(dir, "b.toml", "[study]\nbase = \"a.toml\"\n");
-    CHECK_THAT(message(b), Catch::Contains("inheritance cycle") && Catch::Contains("b.toml -> a.toml -> b.toml"));
+    CHECK_THAT(message(b), Catch::Contains("inheritance cycle") &&
+                               Catch::Contains("b.toml -> a.toml -> b.toml"));
     const auto self = write_file(dir, "self.toml", "[study]\nbase = \"self.toml\"\n");
     CHECK_THAT(message(self), Catch::Contains("inheritance cycle"));
     write_file(dir, "typo.toml", "[bond]\ncohesoin_pa = 1.0\n");
     const auto child = write_file(dir, "child.toml", "[study]\nbase = \"typo.toml\"\n");
-    CHECK_THAT(message(child), Catch::Contains("typo.toml:2") && Catch::Contains("bond.cohesoin_pa") &&
+    CHECK_THAT(message(child), Catch::Contains("typo.toml:2") &&
+                                   Catch::Contains("bond.cohesoin_pa") &&
                                    Catch::Contains("did you mean 'bond.cohesion_pa'"));
     std::filesystem::remove_all(dir);
 }
@@ -246,9 +260,10 @@ TEST_CASE("every combination of the sweep grid is validated, and specimen keys a
           "[study][errors]") {
     // Each axis alone passes against the defaults (0.01 <= 0.05, 0.03 <= 0.04); together the
     // pair breaks the rule that the worst point cannot beat the mean.
-    CHECK_THAT(error_of("[[sweep]]\nkey = \"field.variance_error\"\nvalues = [0.01, 0.04]\n"
-                        "[[sweep]]\nkey = \"field.pointwise_variance_error\"\nvalues = [0.02, 0.05]\n"),
-               Catch::Contains("field.pointwise_variance_error") && Catch::Contains("sweep point"));
+    CHECK_THAT(
+        error_of("[[sweep]]\nkey = \"field.variance_error\"\nvalues = [0.01, 0.04]\n"
+                 "[[sweep]]\nkey = \"field.pointwise_variance_error\"\nvalues = [0.02, 0.05]\n"),
+        Catch::Contains("field.pointwise_variance_error") && Catch::Contains("sweep point"));
     CHECK_THAT(error_of("[[sweep]]\nkey = \"specimen.radius_min_mm\"\nvalues = [0.03, 0.035]\n"
                         "[[sweep]]\nkey = \"specimen.radius_max_mm\"\nvalues = [0.032, 0.04]\n"),
                Catch::Contains("specimen key cannot be swept"));
@@ -256,10 +271,11 @@ TEST_CASE("every combination of the sweep grid is validated, and specimen keys a
                Catch::Contains("specimen key cannot be swept"));
 }
 
-TEST_CASE("a cube too large for its balls and a runaway key are refused with short messages", "[study][errors]") {
+TEST_CASE("a cube too large for its balls and a runaway key are refused with short messages",
+          "[study][errors]") {
     // 28,844 balls fill 0.66 of a 2 mm cube; of a 1e308 mm cube nothing.
-    CHECK_THAT(error_of("[specimen]\nside_mm = 1e308\n"), Catch::Contains("specimen.side_mm") &&
-                                                             Catch::Contains("would fill only"));
+    CHECK_THAT(error_of("[specimen]\nside_mm = 1e308\n"),
+               Catch::Contains("specimen.side_mm") && Catch::Contains("would fill only"));
     CHECK_THAT(error_of("[specimen]\nside_mm = 3.0\n"), Catch::Contains("would fill only"));
     const std::string key(1 << 20, 'k');
     const std::string message = error_of("[field]\n" + key + " = 1\n");
@@ -279,15 +295,18 @@ std::string error_of_set(const std::vector<std::string>& sets) {
 }
 }  // namespace
 
-TEST_CASE("command-line overrides are applied to the file and validated exactly like it", "[study][set]") {
-    auto with = [](const std::vector<std::string>& sets, const std::string& text = "[field]\ncov = 0.3\n") {
+TEST_CASE("command-line overrides are applied to the file and validated exactly like it",
+          "[study][set]") {
+    auto with = [](const std::vector<std::string>& sets,
+                   const std::string& text = "[field]\ncov = 0.3\n") {
         return parse_study(text, "s.toml", sets);
     };
     // A value in the file is replaced; a key the file lacks is added; a section too.
     CHECK(with({"field.cov=0.5"}).field.cov == 0.5);
     CHECK(with({"field.sof_m = 2e-3"}).field.sof_m[0] == 2e-3);
     CHECK(with({"monte_carlo.realizations=7"}).monte_carlo.realizations == 7);
-    CHECK(with({"specimen.diameters_mm=[1.0, 1.5]"}).specimen.diameters_mm == std::vector<double>{1.0, 1.5});
+    CHECK(with({"specimen.diameters_mm=[1.0, 1.5]"}).specimen.diameters_mm ==
+          std::vector<double>{1.0, 1.5});
     // A bare word is a string, a quoted one too.
     CHECK(with({"field.kernel=exponential"}).field.kernel == "exponential");
     CHECK(with({"field.method=\"cholesky\""}).field.method == "cholesky");

@@ -23,8 +23,9 @@ namespace {
 // falls slightly with the moduli; the exponents sum to 1, so scaling all four by s scales
 // sigma_c by s exactly, as the similarity of the real model says. m = 0.75 / COV.
 double true_strength(const uq::Study& s) {
-    return 16.0 * std::pow(s.bond.tensile_strength_pa / 4.5e7, 0.675) * std::pow(s.bond.cohesion_pa / 4.5e7, 0.675) *
-           std::pow(s.bond.modulus_pa / 7e8, -0.175) * std::pow(s.contact.modulus_pa / 2e9, -0.175);
+    return 16.0 * std::pow(s.bond.tensile_strength_pa / 4.5e7, 0.675) *
+           std::pow(s.bond.cohesion_pa / 4.5e7, 0.675) * std::pow(s.bond.modulus_pa / 7e8, -0.175) *
+           std::pow(s.contact.modulus_pa / 2e9, -0.175);
 }
 double true_modulus(const uq::Study& s) { return 0.75 / s.field.cov; }
 
@@ -55,10 +56,14 @@ cov = 0.3
 [calibration]
 target_strength_mpa = 46.37
 target_weibull_modulus = 2.45
-)") + (calibration_keys.find("stage_realizations") == std::string::npos
-                             ? "stage_realizations = [12, 30, 60]\n" : "") +
+)") +
+                               (calibration_keys.find("stage_realizations") == std::string::npos
+                                    ? "stage_realizations = [12, 30, 60]\n"
+                                    : "") +
                                (calibration_keys.find("max_evaluations") == std::string::npos
-                                    ? "max_evaluations = 20\n" : "") + calibration_keys,
+                                    ? "max_evaluations = 20\n"
+                                    : "") +
+                               calibration_keys,
                            "calibration.toml");
 }
 
@@ -86,7 +91,8 @@ TEST_CASE("the similarity route searches the COV for m and scales moduli and str
     CHECK(out.calibrated.contact.modulus_pa == Approx(2e9 * s).epsilon(1e-12));
     CHECK(out.calibrated.bond.tensile_strength_pa == Approx(4.5e7 * s).epsilon(1e-12));
     CHECK(out.calibrated.bond.cohesion_pa == Approx(4.5e7 * s).epsilon(1e-12));
-    CHECK(out.calibrated.loading.plate_velocity_m_per_s == Approx(study.loading.plate_velocity_m_per_s * std::sqrt(s)).epsilon(1e-12));
+    CHECK(out.calibrated.loading.plate_velocity_m_per_s ==
+          Approx(study.loading.plate_velocity_m_per_s * std::sqrt(s)).epsilon(1e-12));
     // The stand-in's sigma_c is exactly linear in s (its exponents sum to 1), so the final
     // estimate divided by s is the unscaled one; s itself is about 46.37 / 16 (the noise of
     // the sample the scale was set from is at most 0.3 * 0.6 / sqrt(12) = 5 %).
@@ -98,8 +104,9 @@ TEST_CASE("the similarity route searches the COV for m and scales moduli and str
     CHECK(out.changes.find("bond.cohesion_pa") != std::string::npos);
 }
 
-TEST_CASE("the Monte Carlo grows stage by stage and a stage ends once the target is inside its interval",
-          "[calibration]") {
+TEST_CASE(
+    "the Monte Carlo grows stage by stage and a stage ends once the target is inside its interval",
+    "[calibration]") {
     const auto out = calibration::calibrate(calibration_study(""), standin);
     int previous_stage = 0;
     for (const auto& e : out.history) {
@@ -121,19 +128,22 @@ TEST_CASE("the Monte Carlo grows stage by stage and a stage ends once the target
     // (the stand-in's noise at N = 12 is at most 0.3 * 0.6 / sqrt(12) = 5 %).
     for (std::size_t k = 1; k < out.history.size(); ++k)
         if (out.history[k].stage == out.history[k - 1].stage)
-            CHECK(out.history[k].statistics.characteristic_strength_mpa == Approx(46.37).epsilon(0.25));
+            CHECK(out.history[k].statistics.characteristic_strength_mpa ==
+                  Approx(46.37).epsilon(0.25));
 }
 
 TEST_CASE("a target m outside the reachable range is reported as unreachable", "[calibration]") {
     // COV <= 0.15 gives m >= 5, whose 60-sample interval (+/- 25 %) cannot reach 2.45.
-    const uq::Study study = calibration_study("parameters = [\"field.cov\"]\nlower = [0.05]\nupper = [0.15]\n");
+    const uq::Study study =
+        calibration_study("parameters = [\"field.cov\"]\nlower = [0.05]\nupper = [0.15]\n");
     const auto out = calibration::calibrate(study, standin);
     CHECK_FALSE(out.converged);
     CHECK(out.stop_reason.find("unreachable") != std::string::npos);
     CHECK(out.calibrated.field.cov == Approx(0.15));
 }
 
-TEST_CASE("a tied strength variable moves both strengths by one factor on the strengths route", "[calibration]") {
+TEST_CASE("a tied strength variable moves both strengths by one factor on the strengths route",
+          "[calibration]") {
     const uq::Study study = calibration_study(R"(route = "strengths"
 parameters = ["bond.tensile_strength_pa+bond.cohesion_pa", "field.cov"]
 lower = [1.0e7, 0.05]
@@ -143,7 +153,8 @@ max_evaluations = 200
     const auto out = calibration::calibrate(study, standin);
     REQUIRE(out.converged);
     // The cohesion followed the tensile strength exactly (both start at 4.5e7 Pa).
-    CHECK(out.calibrated.bond.cohesion_pa == Approx(out.calibrated.bond.tensile_strength_pa).epsilon(1e-12));
+    CHECK(out.calibrated.bond.cohesion_pa ==
+          Approx(out.calibrated.bond.tensile_strength_pa).epsilon(1e-12));
     CHECK(out.calibrated.bond.tensile_strength_pa > 4.5e7);
     // The moduli and the plate velocity were kept.
     CHECK(out.calibrated.bond.modulus_pa == 7e8);
@@ -167,17 +178,24 @@ upper = [5.0e8, 2.0]
 TEST_CASE("calibration inputs that cannot work are refused by the study check", "[calibration]") {
     // An integer key, a non-numeric key, a level key on the similarity route, two scatter
     // variables on it, and a tolerance finer than 60 realizations resolve (+/- 25 %).
-    CHECK_THROWS_WITH(calibration_study("parameters = [\"loading.max_steps\"]\nlower = [1.0]\nupper = [2.0]\n"),
-                      Catch::Contains("integer key"));
-    CHECK_THROWS_WITH(calibration_study("parameters = [\"field.kernel\"]\nlower = [1.0]\nupper = [2.0]\n"),
-                      Catch::Contains("not a numeric study key"));
-    CHECK_THROWS_WITH(calibration_study("parameters = [\"bond.cohesion_pa\"]\nlower = [1.0e7]\nupper = [1.0e9]\n"),
-                      Catch::Contains("similarity scaling"));
-    CHECK_THROWS_WITH(calibration_study("parameters = [\"field.cov\", \"field.sof_m\"]\nlower = [0.05, 1e-4]\n"
-                                        "upper = [2.0, 1e-2]\n"),
-                      Catch::Contains("one scatter variable"));
-    CHECK_THROWS_WITH(calibration_study("tolerance = 0.05\n"), Catch::Contains("finer than 60 realizations"));
-    CHECK_THROWS_WITH(calibration_study("stage_realizations = [30, 12]\n"), Catch::Contains("non-decreasing"));
+    CHECK_THROWS_WITH(
+        calibration_study("parameters = [\"loading.max_steps\"]\nlower = [1.0]\nupper = [2.0]\n"),
+        Catch::Contains("integer key"));
+    CHECK_THROWS_WITH(
+        calibration_study("parameters = [\"field.kernel\"]\nlower = [1.0]\nupper = [2.0]\n"),
+        Catch::Contains("not a numeric study key"));
+    CHECK_THROWS_WITH(
+        calibration_study(
+            "parameters = [\"bond.cohesion_pa\"]\nlower = [1.0e7]\nupper = [1.0e9]\n"),
+        Catch::Contains("similarity scaling"));
+    CHECK_THROWS_WITH(
+        calibration_study("parameters = [\"field.cov\", \"field.sof_m\"]\nlower = [0.05, 1e-4]\n"
+                          "upper = [2.0, 1e-2]\n"),
+        Catch::Contains("one scatter variable"));
+    CHECK_THROWS_WITH(calibration_study("tolerance = 0.05\n"),
+                      Catch::Contains("finer than 60 realizations"));
+    CHECK_THROWS_WITH(calibration_study("stage_realizations = [30, 12]\n"),
+                      Catch::Contains("non-decreasing"));
     CHECK_NOTHROW(calibration_study("tolerance = 0.05\nstage_realizations = [12, 1600]\n"));
 }
 
@@ -206,7 +224,8 @@ TEST_CASE("the history is written as CSV, one row per evaluation", "[calibration
     CHECK(csv.rfind("evaluation,stage,realizations,field.cov,scale,sigma_c_mpa", 0) == 0);
 }
 
-TEST_CASE("the similarity route puts sigma_c on target by rescaling the final evaluation", "[calibration]") {
+TEST_CASE("the similarity route puts sigma_c on target by rescaling the final evaluation",
+          "[calibration]") {
     const uq::Study study = calibration_study("");
     const auto out = calibration::calibrate(study, standin);
     REQUIRE(out.converged);
@@ -218,7 +237,8 @@ TEST_CASE("the similarity route puts sigma_c on target by rescaling the final ev
     const double f = out.best.scale / run.scale;
     CHECK(f == Approx(46.37 / run.statistics.characteristic_strength_mpa).epsilon(1e-12));
     CHECK(out.best.statistics.characteristic_strength_mpa == Approx(46.37).epsilon(1e-12));
-    CHECK(out.best.statistics.strength_interval.lower == Approx(run.statistics.strength_interval.lower * f));
+    CHECK(out.best.statistics.strength_interval.lower ==
+          Approx(run.statistics.strength_interval.lower * f));
     CHECK(out.best.statistics.weibull_modulus == run.statistics.weibull_modulus);
     uq::Study at_scale = calibration::apply_variables(study, out.best.variables, out.best.scale);
     at_scale.monte_carlo.realizations = out.best.realizations;
@@ -229,11 +249,13 @@ parameters = ["bond.tensile_strength_pa+bond.cohesion_pa", "field.cov"]
 lower = [1.0e7, 0.05]
 upper = [5.0e8, 2.0]
 max_evaluations = 200
-)"), standin);
+)"),
+                                           standin);
     CHECK(nl.best.rescaled_from == -1);
 }
 
-TEST_CASE("the history is written as an HDF5 table with the result as its last row", "[calibration]") {
+TEST_CASE("the history is written as an HDF5 table with the result as its last row",
+          "[calibration]") {
     const uq::Study study = calibration_study("");
     const auto out = calibration::calibrate(study, standin);
     const auto path = std::filesystem::temp_directory_path() /

@@ -24,7 +24,9 @@ struct Rng {  // SplitMix64: deterministic, platform-independent
         z ^= z >> 31;
         return lo + (hi - lo) * (static_cast<double>(z >> 11) * 0x1.0p-53);
     }
-    Vec3 vec(double scale) { return {uniform(-scale, scale), uniform(-scale, scale), uniform(-scale, scale)}; }
+    Vec3 vec(double scale) {
+        return {uniform(-scale, scale), uniform(-scale, scale), uniform(-scale, scale)};
+    }
 };
 
 Vec3 tangential(const Vec3& v, const Vec3& n) { return v - n * dot(v, n); }
@@ -51,7 +53,8 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
     for (int k = 0; k < kPairs; ++k) {
         ra[k] = rng.uniform(30e-6, 40e-6);
         rb[k] = rng.uniform(30e-6, 40e-6);
-        const double rest = 1.02 * (ra[k] + rb[k]);  // a small gap: the pair's contact does not touch
+        const double rest =
+            1.02 * (ra[k] + rb[k]);  // a small gap: the pair's contact does not touch
         Vec3 n = rng.vec(1.0);
         n = n * (1.0 / std::sqrt(norm2(n)));
         const Vec3 xa = rng.vec(1e-3), xb = xa + n * (rest * (1 + rng.uniform(-3e-3, 3e-3)));
@@ -67,8 +70,9 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
             spin[6 * k + c] = wa_c[c];
             spin[6 * k + 3 + c] = wb_c[c];
         }
-        const auto p = ParallelBond::make(ra[k], rb[k], rest, 2.3e9, 1.0, 1.0, 1.0, rng.uniform(5e6, 1e8),
-                                          rng.uniform(5e6, 1e8), rng.uniform(0, 0.7));
+        const auto p =
+            ParallelBond::make(ra[k], rb[k], rest, 2.3e9, 1.0, 1.0, 1.0, rng.uniform(5e6, 1e8),
+                               rng.uniform(5e6, 1e8), rng.uniform(0, 0.7));
         // the stored state: the normal of the last step slightly off the current one
         ParallelBond::State s;
         Vec3 n_old = n + rng.vec(1e-3);
@@ -82,8 +86,8 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
         states.push_back(s);
     }
     std::vector<double> force(6 * kPairs, 0.0), torque(6 * kPairs, 0.0);
-    const int failures = ParallelBond::update_all(batch, pos.data(), vel.data(), spin.data(), dt, force.data(),
-                                                  torque.data());
+    const int failures = ParallelBond::update_all(batch, pos.data(), vel.data(), spin.data(), dt,
+                                                  force.data(), torque.data());
 
     int tension = 0, shear = 0;
     for (int k = 0; k < kPairs; ++k) {
@@ -91,19 +95,24 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
             return Vec3{v[3 * ball], v[3 * ball + 1], v[3 * ball + 2]};
         };
         const Vec3 xa = at(pos, 2 * k), xb = at(pos, 2 * k + 1);
-        const Vec3 va = at(vel, 2 * k), vb = at(vel, 2 * k + 1), wa = at(spin, 2 * k), wb = at(spin, 2 * k + 1);
+        const Vec3 va = at(vel, 2 * k), vb = at(vel, 2 * k + 1), wa = at(spin, 2 * k),
+                   wb = at(spin, 2 * k + 1);
         // The scalar law's inputs, from their definitions (docs/model.md 2): the contact point
         // midway in the gap, arms la and lb along the normal.
         const Vec3 d = xb - xa;
         const double dist = std::sqrt(norm2(d));
         const Vec3 n = d * (1 / dist);
-        const double la = 0.5 * dist + 0.5 * (ra[k] - rb[k]), lb = 0.5 * dist - 0.5 * (ra[k] - rb[k]);
+        const double la = 0.5 * dist + 0.5 * (ra[k] - rb[k]),
+                     lb = 0.5 * dist - 0.5 * (ra[k] - rb[k]);
         const Vec3 vrel = vb + cross(wb, n * -lb) - va - cross(wa, n * la);
         const Vec3 shear_increment = tangential(vrel, n) * dt;
         ParallelBond::State s = states[k];
-        ParallelBond::update(params[k], s, n, dist, shear_increment, (wb - wa) * dt, 0.5 * dot(wa + wb, n) * dt);
+        ParallelBond::update(params[k], s, n, dist, shear_increment, (wb - wa) * dt,
+                             0.5 * dot(wa + wb, n) * dt);
         const auto mode = ParallelBond::failure(params[k], s);
-        const int expected = mode == ParallelBond::Failure::tension ? 1 : mode == ParallelBond::Failure::shear ? 2 : 0;
+        const int expected = mode == ParallelBond::Failure::tension ? 1
+                             : mode == ParallelBond::Failure::shear ? 2
+                                                                    : 0;
         REQUIRE(static_cast<int>(batch.failure[k]) == expected);
         tension += expected == 1;
         shear += expected == 2;
@@ -112,7 +121,8 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
         const auto got = batch.state(static_cast<std::size_t>(k), dist);
         CHECK(got.normal_force_n == Approx(s.normal_force_n).epsilon(1e-12));
         CHECK(rel(got.shear_force, s.shear_force, std::sqrt(norm2(s.shear_force)) + 1e-30) < 1e-10);
-        CHECK(rel(got.bending_moment, s.bending_moment, std::sqrt(norm2(s.bending_moment)) + 1e-30) < 1e-10);
+        CHECK(rel(got.bending_moment, s.bending_moment,
+                  std::sqrt(norm2(s.bending_moment)) + 1e-30) < 1e-10);
         CHECK(got.twist_moment_nm == Approx(s.twist_moment_nm).epsilon(1e-12));
         CHECK(rel(got.normal, n, 1.0) < 1e-14);
 

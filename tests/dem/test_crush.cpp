@@ -10,74 +10,85 @@
 using namespace rftdem::dem;
 
 TEST_CASE("one ball between the plates: F = (k_wall/2) displacement", "[dem][crush]") {
-  Specimen sp;
-  const double r = 3.5e-5;
-  sp.diameter_m = 2 * r;
-  sp.x = {0}; sp.y = {0}; sp.z = {0}; sp.radius = {r}; sp.mother_index = {0};
-  CrushSettings cs;
-  cs.plate_velocity_m_per_s = 0.01;
-  cs.max_displacement_ratio = 0.01;
-  const CrushResult res = crush(sp, Material{}, BondProperties::uniform(0), cs);
-  CHECK(res.stop_reason == "displacement limit");
-  CHECK_FALSE(res.failed_by_drop);
-  // the two ball-wall springs k = pi R E act in series
-  const double k = std::numbers::pi * r * 2e9 / 2;
-  REQUIRE(res.curve_force_n.size() > 10);
-  const std::size_t last = res.curve_force_n.size() - 1;
-  // Quasi-static: the inertial lag of the ball is m v / (damped stiffness) ~ 1e-3 of
-  // the final displacement (0.7 um); 1 % bounds it.
-  CHECK(res.curve_force_n[last] == Approx(k * res.curve_displacement_m[last]).epsilon(1e-2));
-  CHECK(res.peak_force_n == Approx(k * cs.max_displacement_ratio * sp.diameter_m).epsilon(1e-2));
-  // docs/model.md 5: sigma = F_p [N] / d [mm]^2
-  CHECK(res.crushing_strength_mpa == Approx(res.peak_force_n / std::pow(2 * r * 1e3, 2)).epsilon(1e-14));
+    Specimen sp;
+    const double r = 3.5e-5;
+    sp.diameter_m = 2 * r;
+    sp.x = {0};
+    sp.y = {0};
+    sp.z = {0};
+    sp.radius = {r};
+    sp.mother_index = {0};
+    CrushSettings cs;
+    cs.plate_velocity_m_per_s = 0.01;
+    cs.max_displacement_ratio = 0.01;
+    const CrushResult res = crush(sp, Material{}, BondProperties::uniform(0), cs);
+    CHECK(res.stop_reason == "displacement limit");
+    CHECK_FALSE(res.failed_by_drop);
+    // the two ball-wall springs k = pi R E act in series
+    const double k = std::numbers::pi * r * 2e9 / 2;
+    REQUIRE(res.curve_force_n.size() > 10);
+    const std::size_t last = res.curve_force_n.size() - 1;
+    // Quasi-static: the inertial lag of the ball is m v / (damped stiffness) ~ 1e-3 of
+    // the final displacement (0.7 um); 1 % bounds it.
+    CHECK(res.curve_force_n[last] == Approx(k * res.curve_displacement_m[last]).epsilon(1e-2));
+    CHECK(res.peak_force_n == Approx(k * cs.max_displacement_ratio * sp.diameter_m).epsilon(1e-2));
+    // docs/model.md 5: sigma = F_p [N] / d [mm]^2
+    CHECK(res.crushing_strength_mpa ==
+          Approx(res.peak_force_n / std::pow(2 * r * 1e3, 2)).epsilon(1e-14));
 }
 
-TEST_CASE("a bonded lattice particle fails by a force drop and records its breaks", "[dem][crush]") {
-  const Specimen sp = carve(testing::cubic_lattice(7, 3.5e-5), 0.45e-3, 0.05);
-  CrushSettings cs;
-  cs.plate_velocity_m_per_s = 0.5;
-  const CrushResult res = crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
-  CHECK(res.failed_by_drop);
-  CHECK(res.stop_reason == "force drop");
-  const int broken = res.bonds_broken_tension + res.bonds_broken_shear;
-  CHECK(broken == static_cast<int>(res.breaks.size()));
-  CHECK(broken > 0);
-  // the drop criterion: the last force is below half the running maximum
-  CHECK(res.curve_force_n.size() <= static_cast<std::size_t>(cs.curve_samples));
-  CHECK(res.displacement_at_peak_m > 0);
-  CHECK(res.displacement_at_peak_m < cs.max_displacement_ratio * sp.diameter_m);
-  // break positions are bond contact points: within d/2 + R of the centre (+1 % for the motion)
-  const double reach = 0.5 * 0.45e-3 + 3.5e-5;
-  for (const BondBreak& b : res.breaks) CHECK(b.x * b.x + b.y * b.y + b.z * b.z <= 1.01 * reach * reach);
-}
-
-TEST_CASE("a failure needs a peak carried by the particle and broken bonds behind the drop", "[dem][crush]") {
-  // Stiff plate and ball contacts (100x the ball modulus) ring at the first touch: the plate
-  // force spikes within nanometres of travel and falls back. That spike is not a peak of the
-  // particle and the fall is not a fracture: a failure is a drop after the arming travel with
-  // at least failure_min_broken_fraction of the bonds broken.
-  const Specimen sp = carve(testing::cubic_lattice(7, 3.5e-5), 0.45e-3, 0.05);
-  for (double ball_modulus : {2e9, 2e11}) {
-    Material m;
-    m.ball_modulus_pa = ball_modulus;
+TEST_CASE("a bonded lattice particle fails by a force drop and records its breaks",
+          "[dem][crush]") {
+    const Specimen sp = carve(testing::cubic_lattice(7, 3.5e-5), 0.45e-3, 0.05);
     CrushSettings cs;
     cs.plate_velocity_m_per_s = 0.5;
-    const CrushResult res = crush(sp, m, BondProperties::uniform(sp.bond_count()), cs);
-    INFO("ball modulus " << ball_modulus << ": " << res.stop_reason << ", peak at "
-                         << res.displacement_at_peak_m << " m, broken "
-                         << res.bonds_broken_tension + res.bonds_broken_shear << " of " << res.bonds_total
-                         << ", drops without breaks " << res.drops_without_breaks);
-    REQUIRE(res.failed_by_drop);
-    CHECK(res.displacement_at_peak_m > cs.failure_arm_displacement_ratio * sp.diameter_m);
-    CHECK(res.bonds_broken_tension + res.bonds_broken_shear >= cs.failure_min_broken_fraction * res.bonds_total);
-  }
-  // The rule itself: with a break fraction no crush can reach, nothing counts as failure and
-  // the crush ends at the displacement limit, with no strength.
-  CrushSettings strict;
-  strict.plate_velocity_m_per_s = 0.5;
-  strict.failure_min_broken_fraction = 1.01;
-  const CrushResult never = crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), strict);
-  CHECK_FALSE(never.failed_by_drop);
-  CHECK(never.stop_reason == "displacement limit");
-  CHECK(never.drops_without_breaks >= 1);
+    const CrushResult res = crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
+    CHECK(res.failed_by_drop);
+    CHECK(res.stop_reason == "force drop");
+    const int broken = res.bonds_broken_tension + res.bonds_broken_shear;
+    CHECK(broken == static_cast<int>(res.breaks.size()));
+    CHECK(broken > 0);
+    // the drop criterion: the last force is below half the running maximum
+    CHECK(res.curve_force_n.size() <= static_cast<std::size_t>(cs.curve_samples));
+    CHECK(res.displacement_at_peak_m > 0);
+    CHECK(res.displacement_at_peak_m < cs.max_displacement_ratio * sp.diameter_m);
+    // break positions are bond contact points: within d/2 + R of the centre (+1 % for the motion)
+    const double reach = 0.5 * 0.45e-3 + 3.5e-5;
+    for (const BondBreak& b : res.breaks)
+        CHECK(b.x * b.x + b.y * b.y + b.z * b.z <= 1.01 * reach * reach);
+}
+
+TEST_CASE("a failure needs a peak carried by the particle and broken bonds behind the drop",
+          "[dem][crush]") {
+    // Stiff plate and ball contacts (100x the ball modulus) ring at the first touch: the plate
+    // force spikes within nanometres of travel and falls back. That spike is not a peak of the
+    // particle and the fall is not a fracture: a failure is a drop after the arming travel with
+    // at least failure_min_broken_fraction of the bonds broken.
+    const Specimen sp = carve(testing::cubic_lattice(7, 3.5e-5), 0.45e-3, 0.05);
+    for (double ball_modulus : {2e9, 2e11}) {
+        Material m;
+        m.ball_modulus_pa = ball_modulus;
+        CrushSettings cs;
+        cs.plate_velocity_m_per_s = 0.5;
+        const CrushResult res = crush(sp, m, BondProperties::uniform(sp.bond_count()), cs);
+        INFO("ball modulus " << ball_modulus << ": " << res.stop_reason << ", peak at "
+                             << res.displacement_at_peak_m << " m, broken "
+                             << res.bonds_broken_tension + res.bonds_broken_shear << " of "
+                             << res.bonds_total << ", drops without breaks "
+                             << res.drops_without_breaks);
+        REQUIRE(res.failed_by_drop);
+        CHECK(res.displacement_at_peak_m > cs.failure_arm_displacement_ratio * sp.diameter_m);
+        CHECK(res.bonds_broken_tension + res.bonds_broken_shear >=
+              cs.failure_min_broken_fraction * res.bonds_total);
+    }
+    // The rule itself: with a break fraction no crush can reach, nothing counts as failure and
+    // the crush ends at the displacement limit, with no strength.
+    CrushSettings strict;
+    strict.plate_velocity_m_per_s = 0.5;
+    strict.failure_min_broken_fraction = 1.01;
+    const CrushResult never =
+        crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), strict);
+    CHECK_FALSE(never.failed_by_drop);
+    CHECK(never.stop_reason == "displacement limit");
+    CHECK(never.drops_without_breaks >= 1);
 }

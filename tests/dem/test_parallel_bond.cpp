@@ -15,205 +15,218 @@ namespace {
 constexpr double kR = 3.5e-5, kRho = 2650, kDt = 1e-8;
 
 struct BondedPair {
-  Scene scene;
-  int a, b, bond;
-  BondSpec spec;
-  explicit BondedPair(const BondSpec& s = {}) : scene(ContactSettings{}), spec(s) {
-    a = scene.add_ball({0, 0, 0}, kR, kRho);
-    b = scene.add_ball({2 * kR, 0, 0}, kR, kRho);  // touching: rest distance = L
-    scene.flags[a] = scene.flags[b] = kFixTranslation | kFixRotation;  // kinematic
-    bond = scene.add_bond(a, b, spec);
-    scene.set_fixed_time_step(kDt);
-  }
-  ParallelBond::State state() const { return scene.bond_state(bond); }
-  const ParallelBond::Params& params() const { return scene.bond_params(bond); }
-  // Steps until the bond breaks; returns the state of the last intact step.
-  ParallelBond::State run_to_break(int max_steps, const std::function<void()>& drive = {}) {
-    ParallelBond::State last = state();
-    for (int i = 0; i < max_steps && scene.bond_intact(bond); ++i) {
-      last = state();
-      if (drive) drive();
-      scene.step();
+    Scene scene;
+    int a, b, bond;
+    BondSpec spec;
+    explicit BondedPair(const BondSpec& s = {}) : scene(ContactSettings{}), spec(s) {
+        a = scene.add_ball({0, 0, 0}, kR, kRho);
+        b = scene.add_ball({2 * kR, 0, 0}, kR, kRho);  // touching: rest distance = L
+        scene.flags[a] = scene.flags[b] = kFixTranslation | kFixRotation;  // kinematic
+        bond = scene.add_bond(a, b, spec);
+        scene.set_fixed_time_step(kDt);
     }
-    return last;
-  }
+    ParallelBond::State state() const { return scene.bond_state(bond); }
+    const ParallelBond::Params& params() const { return scene.bond_params(bond); }
+    // Steps until the bond breaks; returns the state of the last intact step.
+    ParallelBond::State run_to_break(int max_steps, const std::function<void()>& drive = {}) {
+        ParallelBond::State last = state();
+        for (int i = 0; i < max_steps && scene.bond_intact(bond); ++i) {
+            last = state();
+            if (drive) drive();
+            scene.step();
+        }
+        return last;
+    }
 };
 }  // namespace
 
 TEST_CASE("bond stiffnesses follow docs/model.md 2 (k_n = E/L per unit area)", "[dem][bond]") {
-  BondedPair p;
-  const double area = std::numbers::pi * kR * kR, L = 2 * kR;
-  CHECK(p.params().normal_stiffness_n_per_m == Approx(7e8 / L * area).epsilon(1e-14));
-  CHECK(p.params().bending_stiffness_nm_per_rad == Approx(7e8 / L * area * kR * kR / 4).epsilon(1e-14));
-  CHECK(p.params().twist_stiffness_nm_per_rad == Approx(7e8 / L * area * kR * kR / 2).epsilon(1e-14));
+    BondedPair p;
+    const double area = std::numbers::pi * kR * kR, L = 2 * kR;
+    CHECK(p.params().normal_stiffness_n_per_m == Approx(7e8 / L * area).epsilon(1e-14));
+    CHECK(p.params().bending_stiffness_nm_per_rad ==
+          Approx(7e8 / L * area * kR * kR / 4).epsilon(1e-14));
+    CHECK(p.params().twist_stiffness_nm_per_rad ==
+          Approx(7e8 / L * area * kR * kR / 2).epsilon(1e-14));
 }
 
 TEST_CASE("pulled apart, a bond breaks in tension at F = sigma_c A", "[dem][bond]") {
-  BondedPair p;
-  const double v = 1e-2;
-  p.scene.velocity[p.b] = {v, 0, 0};
-  const auto last = p.run_to_break(200000);
-  REQUIRE_FALSE(p.scene.bond_intact(p.bond));
-  REQUIRE(p.scene.breaks.size() == 1);
-  CHECK(p.scene.breaks[0].tension);
-  const double area = std::numbers::pi * kR * kR;
-  const double f_break = 4.5e7 * area;
-  // the last intact force is below sigma_c A by at most one step's increment k_n A v dt
-  const double increment = p.params().normal_stiffness_n_per_m * v * kDt;
-  CHECK(last.normal_force_n <= f_break);
-  CHECK(last.normal_force_n >= f_break - 1.0001 * increment);
-  // linear elastic up to failure: F = (E/L) A (v t), to round-off
-  CHECK(last.normal_force_n == Approx(7e8 / (2 * kR) * area * v * (p.scene.time_s() - kDt)).epsilon(1e-9));
+    BondedPair p;
+    const double v = 1e-2;
+    p.scene.velocity[p.b] = {v, 0, 0};
+    const auto last = p.run_to_break(200000);
+    REQUIRE_FALSE(p.scene.bond_intact(p.bond));
+    REQUIRE(p.scene.breaks.size() == 1);
+    CHECK(p.scene.breaks[0].tension);
+    const double area = std::numbers::pi * kR * kR;
+    const double f_break = 4.5e7 * area;
+    // the last intact force is below sigma_c A by at most one step's increment k_n A v dt
+    const double increment = p.params().normal_stiffness_n_per_m * v * kDt;
+    CHECK(last.normal_force_n <= f_break);
+    CHECK(last.normal_force_n >= f_break - 1.0001 * increment);
+    // linear elastic up to failure: F = (E/L) A (v t), to round-off
+    CHECK(last.normal_force_n ==
+          Approx(7e8 / (2 * kR) * area * v * (p.scene.time_s() - kDt)).epsilon(1e-9));
 }
 
 namespace {
 // Compress the bond to sigma_n (< 0), then shear it by moving B on a circle around A
 // (constant distance, so sigma stays put); returns the shear force at the last intact step.
 double shear_force_at_break(double sigma_n_pa, double& sigma_at_break, bool& tension) {
-  BondedPair p;
-  const double area = std::numbers::pi * kR * kR, v = 1e-2;
-  if (sigma_n_pa < 0) {
-    p.scene.velocity[p.b] = {-v, 0, 0};
-    while (p.state().normal_force_n > sigma_n_pa * area) p.scene.step();
-  }
-  const auto last = p.run_to_break(400000, [&] {
-    const Vec3 n = p.state().normal;
-    p.scene.velocity[p.b] = Vec3{-n.y, n.x, 0} * v;
-  });
-  sigma_at_break = last.normal_force_n / area;
-  tension = p.scene.breaks.at(0).tension;
-  return norm(last.shear_force);
+    BondedPair p;
+    const double area = std::numbers::pi * kR * kR, v = 1e-2;
+    if (sigma_n_pa < 0) {
+        p.scene.velocity[p.b] = {-v, 0, 0};
+        while (p.state().normal_force_n > sigma_n_pa * area) p.scene.step();
+    }
+    const auto last = p.run_to_break(400000, [&] {
+        const Vec3 n = p.state().normal;
+        p.scene.velocity[p.b] = Vec3{-n.y, n.x, 0} * v;
+    });
+    sigma_at_break = last.normal_force_n / area;
+    tension = p.scene.breaks.at(0).tension;
+    return norm(last.shear_force);
 }
 }  // namespace
 
-TEST_CASE("sheared a bond breaks at tau_c = c - sigma tan(phi) and compression raises it", "[dem][bond]") {
-  const double area = std::numbers::pi * kR * kR, c = 4.5e7, tan_phi = std::tan(std::numbers::pi / 6);
-  // one step of shear increment k_s A v dt, relative to the break force
-  const double step_rel = (7e8 / (2 * kR) * area * 1e-2 * kDt) / (c * area);
-  double sigma0, sigma1;
-  bool tension0, tension1;
-  const double f0 = shear_force_at_break(0, sigma0, tension0);
-  const double f1 = shear_force_at_break(-2e7, sigma1, tension1);
-  CHECK_FALSE(tension0);
-  CHECK_FALSE(tension1);
-  CHECK(std::abs(sigma0) < 1e-4 * c);       // the circular path keeps the bond length
-  CHECK(sigma1 == Approx(-2e7).epsilon(2e-3));  // within one compression increment
-  CHECK(f0 == Approx(c * area).epsilon(2 * step_rel));
-  CHECK(f1 == Approx((c - sigma1 * tan_phi) * area).epsilon(2 * step_rel));
-  CHECK(f1 / f0 > 1.2);  // 20 MPa of compression adds 11.5 MPa of shear strength
+TEST_CASE("sheared a bond breaks at tau_c = c - sigma tan(phi) and compression raises it",
+          "[dem][bond]") {
+    const double area = std::numbers::pi * kR * kR, c = 4.5e7,
+                 tan_phi = std::tan(std::numbers::pi / 6);
+    // one step of shear increment k_s A v dt, relative to the break force
+    const double step_rel = (7e8 / (2 * kR) * area * 1e-2 * kDt) / (c * area);
+    double sigma0, sigma1;
+    bool tension0, tension1;
+    const double f0 = shear_force_at_break(0, sigma0, tension0);
+    const double f1 = shear_force_at_break(-2e7, sigma1, tension1);
+    CHECK_FALSE(tension0);
+    CHECK_FALSE(tension1);
+    CHECK(std::abs(sigma0) < 1e-4 * c);           // the circular path keeps the bond length
+    CHECK(sigma1 == Approx(-2e7).epsilon(2e-3));  // within one compression increment
+    CHECK(f0 == Approx(c * area).epsilon(2 * step_rel));
+    CHECK(f1 == Approx((c - sigma1 * tan_phi) * area).epsilon(2 * step_rel));
+    CHECK(f1 / f0 > 1.2);  // 20 MPa of compression adds 11.5 MPa of shear strength
 }
 
 TEST_CASE("a bending moment breaks the bond through the beta term", "[dem][bond]") {
-  const double omega = 10.0;  // rad/s, opposite spins about z: pure bending, no shear
-  auto moment_at_break = [&](double beta, bool& tension) {
-    BondSpec s;
-    s.moment_factor = beta;
-    BondedPair p(s);
-    p.scene.spin[p.a] = {0, 0, -omega};
-    p.scene.spin[p.b] = {0, 0, omega};
-    const auto last = p.run_to_break(2000000);
-    REQUIRE(p.scene.breaks.size() == 1);
-    tension = p.scene.breaks[0].tension;
-    CHECK(norm(last.shear_force) < 1e-12 * norm(last.bending_moment) / kR);  // no shear from pure bending
-    return norm(last.bending_moment);
-  };
-  const double inertia = std::numbers::pi * std::pow(kR, 4) / 4;
-  const double step = 7e8 / (2 * kR) * inertia * 2 * omega * kDt;  // one step of moment increment
-  bool t1, t2;
-  const double m1 = moment_at_break(1.0, t1), m2 = moment_at_break(0.5, t2);
-  CHECK(t1);
-  CHECK(t2);
-  // sigma = beta |M_b| R / I = sigma_c
-  CHECK(m1 == Approx(4.5e7 * inertia / kR).margin(1.0001 * step));
-  CHECK(m2 == Approx(4.5e7 * inertia / (0.5 * kR)).margin(1.0001 * step));
+    const double omega = 10.0;  // rad/s, opposite spins about z: pure bending, no shear
+    auto moment_at_break = [&](double beta, bool& tension) {
+        BondSpec s;
+        s.moment_factor = beta;
+        BondedPair p(s);
+        p.scene.spin[p.a] = {0, 0, -omega};
+        p.scene.spin[p.b] = {0, 0, omega};
+        const auto last = p.run_to_break(2000000);
+        REQUIRE(p.scene.breaks.size() == 1);
+        tension = p.scene.breaks[0].tension;
+        CHECK(norm(last.shear_force) <
+              1e-12 * norm(last.bending_moment) / kR);  // no shear from pure bending
+        return norm(last.bending_moment);
+    };
+    const double inertia = std::numbers::pi * std::pow(kR, 4) / 4;
+    const double step = 7e8 / (2 * kR) * inertia * 2 * omega * kDt;  // one step of moment increment
+    bool t1, t2;
+    const double m1 = moment_at_break(1.0, t1), m2 = moment_at_break(0.5, t2);
+    CHECK(t1);
+    CHECK(t2);
+    // sigma = beta |M_b| R / I = sigma_c
+    CHECK(m1 == Approx(4.5e7 * inertia / kR).margin(1.0001 * step));
+    CHECK(m2 == Approx(4.5e7 * inertia / (0.5 * kR)).margin(1.0001 * step));
 }
 
 TEST_CASE("a twisting moment breaks the bond in shear through the beta term", "[dem][bond]") {
-  BondedPair p;
-  const double omega = 10.0;
-  p.scene.spin[p.a] = {-omega, 0, 0};
-  p.scene.spin[p.b] = {omega, 0, 0};
-  const auto last = p.run_to_break(2000000);
-  REQUIRE(p.scene.breaks.size() == 1);
-  CHECK_FALSE(p.scene.breaks[0].tension);
-  const double polar = std::numbers::pi * std::pow(kR, 4) / 2;
-  const double step = 7e8 / (2 * kR) * polar * 2 * omega * kDt;
-  // tau = |M_t| R / J = c (sigma = 0)
-  CHECK(std::abs(last.twist_moment_nm) == Approx(4.5e7 * polar / kR).margin(1.0001 * step));
+    BondedPair p;
+    const double omega = 10.0;
+    p.scene.spin[p.a] = {-omega, 0, 0};
+    p.scene.spin[p.b] = {omega, 0, 0};
+    const auto last = p.run_to_break(2000000);
+    REQUIRE(p.scene.breaks.size() == 1);
+    CHECK_FALSE(p.scene.breaks[0].tension);
+    const double polar = std::numbers::pi * std::pow(kR, 4) / 2;
+    const double step = 7e8 / (2 * kR) * polar * 2 * omega * kDt;
+    // tau = |M_t| R / J = c (sigma = 0)
+    CHECK(std::abs(last.twist_moment_nm) == Approx(4.5e7 * polar / kR).margin(1.0001 * step));
 }
 
 namespace {
 Vec3 rotate(const Vec3& v, const Vec3& k, double angle) {  // Rodrigues, k unit
-  return v * std::cos(angle) + cross(k, v) * std::sin(angle) + k * (dot(k, v) * (1 - std::cos(angle)));
+    return v * std::cos(angle) + cross(k, v) * std::sin(angle) +
+           k * (dot(k, v) * (1 - std::cos(angle)));
 }
 }  // namespace
 
-TEST_CASE("a rigid rotation of a loaded bonded pair creates no bond force (objectivity)", "[dem][bond]") {
-  BondedPair p;
-  // Load the bond: pull, shear and bend it a little, staying well below failure.
-  p.scene.velocity[p.b] = {1e-3, 2e-3, -1e-3};
-  p.scene.spin[p.b] = {0, 50, 30};
-  p.scene.run(300);
-  p.scene.velocity[p.b] = {};
-  p.scene.spin[p.b] = {};
-  p.scene.run(1);
-  const auto s0 = p.state();
-  REQUIRE(norm(s0.shear_force) > 0);
-  REQUIRE(norm(s0.bending_moment) > 0);
-  // Rigid rotation by 90 deg about an oblique axis through A, 1e-4 rad per step. The
-  // chord velocities put B exactly on the rotated positions. The spins are the rigid
-  // spin of that chord seen from the new bond direction (its tangential part, plus
-  // Omega along the normal), so the relative velocity at the contact point, which the
-  // law integrates, is zero, as for a rigid motion; see the next test for Omega itself.
-  const Vec3 axis = Vec3{1, 2, 3} * (1 / std::sqrt(14.0));
-  const double dtheta = 1e-4;
-  const int steps = static_cast<int>(0.5 * std::numbers::pi / dtheta);
-  const Vec3 xb0 = p.scene.position[p.b];
-  for (int i = 0; i < steps; ++i) {
-    const Vec3 now = rotate(xb0, axis, i * dtheta), next = rotate(xb0, axis, (i + 1) * dtheta);
-    const Vec3 chord_velocity = (next - now) * (1 / kDt), n = next * (1 / norm(next));
-    const Vec3 omega = cross(next, chord_velocity) * (1 / norm2(next)) + n * dot(axis, n) * (dtheta / kDt);
-    p.scene.velocity[p.b] = chord_velocity;
-    p.scene.spin[p.a] = p.scene.spin[p.b] = omega;
-    p.scene.step();
-  }
-  const auto s1 = p.state();
-  const double angle = steps * dtheta;
-  // Magnitudes are carried by exact rotations: invariant to round-off (1e-9 after 1.6e4 steps).
-  CHECK(s1.normal_force_n == Approx(s0.normal_force_n).epsilon(1e-9));
-  CHECK(norm(s1.shear_force) == Approx(norm(s0.shear_force)).epsilon(1e-9));
-  CHECK(norm(s1.bending_moment) == Approx(norm(s0.bending_moment)).epsilon(1e-9));
-  CHECK(s1.twist_moment_nm == Approx(s0.twist_moment_nm).epsilon(1e-9));
-  // Directions turn with the pair. The split into a tilt of the normal and a twist
-  // about it is first order in the step angle, so the direction error is O(dtheta)
-  // accumulated over the rotation: below 1e-3 rad here.
-  const Vec3 fs_expected = rotate(s0.shear_force, axis, angle);
-  const Vec3 mb_expected = rotate(s0.bending_moment, axis, angle);
-  CHECK(norm(s1.shear_force - fs_expected) < 1e-3 * norm(s0.shear_force));
-  CHECK(norm(s1.bending_moment - mb_expected) < 1e-3 * norm(s0.bending_moment));
-}
-
-TEST_CASE("rigid rotation with the exact spin: bond force error is first order in the step angle", "[dem][bond]") {
-  // With spins Omega and chord velocities, the shear increment computed at the
-  // end-of-step geometry differs from zero by (1 - cos dtheta) (k.x)(k_t) |x| per step,
-  // a known property of the explicit incremental update (PFC has it too). Over a
-  // rotation of pi/2 that accumulates to at most (pi/4) dtheta d of shear
-  // displacement: first order in the step angle, 2e-3 % of the bond's shear strength
-  // displacement at dtheta = 1e-4.
-  for (double dtheta : {1e-4, 1e-5}) {
+TEST_CASE("a rigid rotation of a loaded bonded pair creates no bond force (objectivity)",
+          "[dem][bond]") {
     BondedPair p;
+    // Load the bond: pull, shear and bend it a little, staying well below failure.
+    p.scene.velocity[p.b] = {1e-3, 2e-3, -1e-3};
+    p.scene.spin[p.b] = {0, 50, 30};
+    p.scene.run(300);
+    p.scene.velocity[p.b] = {};
+    p.scene.spin[p.b] = {};
+    p.scene.run(1);
+    const auto s0 = p.state();
+    REQUIRE(norm(s0.shear_force) > 0);
+    REQUIRE(norm(s0.bending_moment) > 0);
+    // Rigid rotation by 90 deg about an oblique axis through A, 1e-4 rad per step. The
+    // chord velocities put B exactly on the rotated positions. The spins are the rigid
+    // spin of that chord seen from the new bond direction (its tangential part, plus
+    // Omega along the normal), so the relative velocity at the contact point, which the
+    // law integrates, is zero, as for a rigid motion; see the next test for Omega itself.
     const Vec3 axis = Vec3{1, 2, 3} * (1 / std::sqrt(14.0));
+    const double dtheta = 1e-4;
     const int steps = static_cast<int>(0.5 * std::numbers::pi / dtheta);
     const Vec3 xb0 = p.scene.position[p.b];
     for (int i = 0; i < steps; ++i) {
-      const Vec3 now = rotate(xb0, axis, i * dtheta), next = rotate(xb0, axis, (i + 1) * dtheta);
-      p.scene.velocity[p.b] = (next - now) * (1 / kDt);
-      p.scene.spin[p.a] = p.scene.spin[p.b] = axis * (dtheta / kDt);
-      p.scene.step();
+        const Vec3 now = rotate(xb0, axis, i * dtheta), next = rotate(xb0, axis, (i + 1) * dtheta);
+        const Vec3 chord_velocity = (next - now) * (1 / kDt), n = next * (1 / norm(next));
+        const Vec3 omega =
+            cross(next, chord_velocity) * (1 / norm2(next)) + n * dot(axis, n) * (dtheta / kDt);
+        p.scene.velocity[p.b] = chord_velocity;
+        p.scene.spin[p.a] = p.scene.spin[p.b] = omega;
+        p.scene.step();
     }
-    const double bound = 0.25 * std::numbers::pi * dtheta * 2 * kR * p.params().shear_stiffness_n_per_m;
-    CHECK(norm(p.state().shear_force) <= bound);
-    CHECK(std::abs(p.state().normal_force_n) < 1e-9 * bound);  // exact positions: the length is kept
-    CHECK(norm(p.state().bending_moment) == 0.0);             // equal spins: no relative rotation
-  }
+    const auto s1 = p.state();
+    const double angle = steps * dtheta;
+    // Magnitudes are carried by exact rotations: invariant to round-off (1e-9 after 1.6e4 steps).
+    CHECK(s1.normal_force_n == Approx(s0.normal_force_n).epsilon(1e-9));
+    CHECK(norm(s1.shear_force) == Approx(norm(s0.shear_force)).epsilon(1e-9));
+    CHECK(norm(s1.bending_moment) == Approx(norm(s0.bending_moment)).epsilon(1e-9));
+    CHECK(s1.twist_moment_nm == Approx(s0.twist_moment_nm).epsilon(1e-9));
+    // Directions turn with the pair. The split into a tilt of the normal and a twist
+    // about it is first order in the step angle, so the direction error is O(dtheta)
+    // accumulated over the rotation: below 1e-3 rad here.
+    const Vec3 fs_expected = rotate(s0.shear_force, axis, angle);
+    const Vec3 mb_expected = rotate(s0.bending_moment, axis, angle);
+    CHECK(norm(s1.shear_force - fs_expected) < 1e-3 * norm(s0.shear_force));
+    CHECK(norm(s1.bending_moment - mb_expected) < 1e-3 * norm(s0.bending_moment));
+}
+
+TEST_CASE("rigid rotation with the exact spin: bond force error is first order in the step angle",
+          "[dem][bond]") {
+    // With spins Omega and chord velocities, the shear increment computed at the
+    // end-of-step geometry differs from zero by (1 - cos dtheta) (k.x)(k_t) |x| per step,
+    // a known property of the explicit incremental update (PFC has it too). Over a
+    // rotation of pi/2 that accumulates to at most (pi/4) dtheta d of shear
+    // displacement: first order in the step angle, 2e-3 % of the bond's shear strength
+    // displacement at dtheta = 1e-4.
+    for (double dtheta : {1e-4, 1e-5}) {
+        BondedPair p;
+        const Vec3 axis = Vec3{1, 2, 3} * (1 / std::sqrt(14.0));
+        const int steps = static_cast<int>(0.5 * std::numbers::pi / dtheta);
+        const Vec3 xb0 = p.scene.position[p.b];
+        for (int i = 0; i < steps; ++i) {
+            const Vec3 now = rotate(xb0, axis, i * dtheta),
+                       next = rotate(xb0, axis, (i + 1) * dtheta);
+            p.scene.velocity[p.b] = (next - now) * (1 / kDt);
+            p.scene.spin[p.a] = p.scene.spin[p.b] = axis * (dtheta / kDt);
+            p.scene.step();
+        }
+        const double bound =
+            0.25 * std::numbers::pi * dtheta * 2 * kR * p.params().shear_stiffness_n_per_m;
+        CHECK(norm(p.state().shear_force) <= bound);
+        CHECK(std::abs(p.state().normal_force_n) <
+              1e-9 * bound);                           // exact positions: the length is kept
+        CHECK(norm(p.state().bending_moment) == 0.0);  // equal spins: no relative rotation
+    }
 }

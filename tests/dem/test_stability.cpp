@@ -13,78 +13,79 @@ using namespace rftdem::dem;
 
 namespace {
 Specimen lattice_particle() {
-  const Packing p = testing::cubic_lattice(7, 3.5e-5);  // 0.49 mm cube
-  return carve(p, 0.45e-3, 0.05);
+    const Packing p = testing::cubic_lattice(7, 3.5e-5);  // 0.49 mm cube
+    return carve(p, 0.45e-3, 0.05);
 }
 }  // namespace
 
-TEST_CASE("a time step three times the critical estimate is detected as unstable", "[dem][stability]") {
-  const Specimen sp = lattice_particle();
-  REQUIRE(sp.bond_count() > 0);
-  const BondProperties bp = BondProperties::uniform(sp.bond_count());
-  CrushSettings cs;
-  cs.plate_velocity_m_per_s = 0.5;
-  cs.max_steps = 3000;
-  const CrushResult ok = crush(sp, Material{}, bp, cs);
-  REQUIRE(ok.peak_force_n > 0);
-  const double critical = ok.time_step_s / cs.time_step_safety;
-  cs.fixed_time_step_s = 3 * critical;
-  bool thrown = false;
-  try {
-    crush(sp, Material{}, bp, cs);
-  } catch (const InstabilityError& e) {
-    thrown = true;
-    CHECK(std::string(e.what()).find("unstable at step") != std::string::npos);
-    CHECK(e.step() < cs.max_steps);
-  }
-  CHECK(thrown);
-  // just below the velocity Verlet limit (>= sqrt(2) of the estimate) it still runs
-  cs.fixed_time_step_s = 1.0 * critical;
-  CHECK_NOTHROW(crush(sp, Material{}, bp, cs));
+TEST_CASE("a time step three times the critical estimate is detected as unstable",
+          "[dem][stability]") {
+    const Specimen sp = lattice_particle();
+    REQUIRE(sp.bond_count() > 0);
+    const BondProperties bp = BondProperties::uniform(sp.bond_count());
+    CrushSettings cs;
+    cs.plate_velocity_m_per_s = 0.5;
+    cs.max_steps = 3000;
+    const CrushResult ok = crush(sp, Material{}, bp, cs);
+    REQUIRE(ok.peak_force_n > 0);
+    const double critical = ok.time_step_s / cs.time_step_safety;
+    cs.fixed_time_step_s = 3 * critical;
+    bool thrown = false;
+    try {
+        crush(sp, Material{}, bp, cs);
+    } catch (const InstabilityError& e) {
+        thrown = true;
+        CHECK(std::string(e.what()).find("unstable at step") != std::string::npos);
+        CHECK(e.step() < cs.max_steps);
+    }
+    CHECK(thrown);
+    // just below the velocity Verlet limit (>= sqrt(2) of the estimate) it still runs
+    cs.fixed_time_step_s = 1.0 * critical;
+    CHECK_NOTHROW(crush(sp, Material{}, bp, cs));
 }
 
 TEST_CASE("the same inputs give bit-identical crush results", "[dem][stability]") {
-  const Specimen sp = lattice_particle();
-  const BondProperties bp = BondProperties::uniform(sp.bond_count());
-  CrushSettings cs;
-  cs.plate_velocity_m_per_s = 2.0;  // fast, so bonds break within the run
-  cs.max_steps = 20000;
-  const CrushResult a = crush(sp, Material{}, bp, cs), b = crush(sp, Material{}, bp, cs);
-  REQUIRE(a.breaks.size() > 0);  // the comparison covers the failure path
-  CHECK(a.peak_force_n == b.peak_force_n);
-  CHECK(a.steps == b.steps);
-  CHECK(a.curve_force_n == b.curve_force_n);
-  CHECK(a.curve_displacement_m == b.curve_displacement_m);
-  REQUIRE(a.breaks.size() == b.breaks.size());
-  for (std::size_t i = 0; i < a.breaks.size(); ++i) {
-    CHECK(a.breaks[i].step == b.breaks[i].step);
-    CHECK(a.breaks[i].x == b.breaks[i].x);
-  }
+    const Specimen sp = lattice_particle();
+    const BondProperties bp = BondProperties::uniform(sp.bond_count());
+    CrushSettings cs;
+    cs.plate_velocity_m_per_s = 2.0;  // fast, so bonds break within the run
+    cs.max_steps = 20000;
+    const CrushResult a = crush(sp, Material{}, bp, cs), b = crush(sp, Material{}, bp, cs);
+    REQUIRE(a.breaks.size() > 0);  // the comparison covers the failure path
+    CHECK(a.peak_force_n == b.peak_force_n);
+    CHECK(a.steps == b.steps);
+    CHECK(a.curve_force_n == b.curve_force_n);
+    CHECK(a.curve_displacement_m == b.curve_displacement_m);
+    REQUIRE(a.breaks.size() == b.breaks.size());
+    for (std::size_t i = 0; i < a.breaks.size(); ++i) {
+        CHECK(a.breaks[i].step == b.breaks[i].step);
+        CHECK(a.breaks[i].x == b.breaks[i].x);
+    }
 }
 
 TEST_CASE("the time step follows the actual per-bond stiffness", "[dem][stability]") {
-  // docs/model.md 3: dt from the actual stiffnesses. A bonded pair with a 1 % gap (no linear
-  // contact): K is linear in the bond modulus, so dt scales as 1/sqrt(E) exactly.
-  auto pair_dt = [](double modulus) {
-    Scene s;
-    s.add_ball({0, 0, 0}, 3.5e-5, 2650);
-    s.add_ball({7.07e-5, 0, 0}, 3.5e-5, 2650);
-    BondSpec b;
-    b.modulus_pa = modulus;
-    s.add_bond(0, 1, b);
-    s.initialize();
-    return s.critical_time_step();
-  };
-  CHECK(pair_dt(7e8) / pair_dt(20 * 7e8) == Approx(std::sqrt(20.0)).epsilon(1e-12));
-  // In the lattice particle a ball carries ~6 contacts (k_n + k_s each) and ~6 bonds of
-  // 0.35 k_n + 0.35 k_s: one bond 20 times stiffer adds ~13 k_n, nearly doubling K of
-  // its balls, so dt falls to ~0.7 of the uniform one (any value below 0.8 shows it).
-  const Specimen sp = lattice_particle();
-  BondProperties bp = BondProperties::uniform(sp.bond_count());
-  CrushSettings cs;
-  cs.max_steps = 10;
-  const double uniform_dt = crush(sp, Material{}, bp, cs).time_step_s;
-  bp.modulus_pa[sp.bond_count() / 2] *= 20;
-  const double stiff_dt = crush(sp, Material{}, bp, cs).time_step_s;
-  CHECK(stiff_dt < 0.8 * uniform_dt);
+    // docs/model.md 3: dt from the actual stiffnesses. A bonded pair with a 1 % gap (no linear
+    // contact): K is linear in the bond modulus, so dt scales as 1/sqrt(E) exactly.
+    auto pair_dt = [](double modulus) {
+        Scene s;
+        s.add_ball({0, 0, 0}, 3.5e-5, 2650);
+        s.add_ball({7.07e-5, 0, 0}, 3.5e-5, 2650);
+        BondSpec b;
+        b.modulus_pa = modulus;
+        s.add_bond(0, 1, b);
+        s.initialize();
+        return s.critical_time_step();
+    };
+    CHECK(pair_dt(7e8) / pair_dt(20 * 7e8) == Approx(std::sqrt(20.0)).epsilon(1e-12));
+    // In the lattice particle a ball carries ~6 contacts (k_n + k_s each) and ~6 bonds of
+    // 0.35 k_n + 0.35 k_s: one bond 20 times stiffer adds ~13 k_n, nearly doubling K of
+    // its balls, so dt falls to ~0.7 of the uniform one (any value below 0.8 shows it).
+    const Specimen sp = lattice_particle();
+    BondProperties bp = BondProperties::uniform(sp.bond_count());
+    CrushSettings cs;
+    cs.max_steps = 10;
+    const double uniform_dt = crush(sp, Material{}, bp, cs).time_step_s;
+    bp.modulus_pa[sp.bond_count() / 2] *= 20;
+    const double stiff_dt = crush(sp, Material{}, bp, cs).time_step_s;
+    CHECK(stiff_dt < 0.8 * uniform_dt);
 }

@@ -22,7 +22,8 @@ struct Synthetic {
 };
 
 double gaussian(SplitMix64& g) {
-    return std::sqrt(-2 * std::log(g.uniform_open())) * std::cos(2 * std::numbers::pi * g.uniform_open());
+    return std::sqrt(-2 * std::log(g.uniform_open())) *
+           std::cos(2 * std::numbers::pi * g.uniform_open());
 }
 
 // ln(sigma) = ln(sigma_c) + G / m with G = ln(Exp(1)), the standard Gumbel (minimum): sigma is
@@ -76,10 +77,10 @@ TEST_CASE("control statistics of a particle's ball coefficients") {
     }
     const auto s = control_statistics(c, z, 1e-3);
     REQUIRE(s.size() == control_statistic_names().size());
-    CHECK(s[0] == Approx(0.505));          // mean of 0.01..1.00
-    CHECK(s[1] == Approx(0.01));           // min
-    CHECK(s[2] == Approx(0.03));           // mean of the weakest 5: 0.01..0.05
-    CHECK(s[3] == Approx(0.955));          // mean of 0.91..1.00, the balls with |z| >= d/4
+    CHECK(s[0] == Approx(0.505));  // mean of 0.01..1.00
+    CHECK(s[1] == Approx(0.01));   // min
+    CHECK(s[2] == Approx(0.03));   // mean of the weakest 5: 0.01..0.05
+    CHECK(s[3] == Approx(0.955));  // mean of 0.91..1.00, the balls with |z| >= d/4
     CHECK_THROWS_AS(control_statistics(c, std::vector<double>(3), 1e-3), std::invalid_argument);
 }
 
@@ -157,11 +158,11 @@ TEST_CASE("control variate: falls back to plain when the statistic explains noth
     // Too few crushes for the controls, or no more draws than crushes: plain, with the reason.
     const auto few = make(4, 2000, 0.5, 78);
     settings.controls = {0, 1};
-    CHECK(fit_control_variate(few.strengths, few.crushed, few.draws, settings).reason.find("too few") !=
-          std::string::npos);
+    CHECK(fit_control_variate(few.strengths, few.crushed, few.draws, settings)
+              .reason.find("too few") != std::string::npos);
     const auto same = make(30, 30, 0.5, 79);
-    CHECK(fit_control_variate(same.strengths, same.crushed, same.draws, settings).reason.find("not more") !=
-          std::string::npos);
+    CHECK(fit_control_variate(same.strengths, same.crushed, same.draws, settings)
+              .reason.find("not more") != std::string::npos);
     // Bad input is refused by name.
     auto bad = s;
     bad.draws[3][0] = -1;

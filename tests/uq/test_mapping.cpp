@@ -18,7 +18,8 @@ namespace {
 class KnownField : public field::GaussianSampler {
   public:
     explicit KnownField(std::size_t n) { report_.n = n; }
-    void draw(std::uint64_t, std::uint64_t, std::uint64_t property, std::span<double> out) const override {
+    void draw(std::uint64_t, std::uint64_t, std::uint64_t property,
+              std::span<double> out) const override {
         for (std::size_t i = 0; i < out.size(); ++i)
             out[i] = 0.5 * (static_cast<double>(i) - 1.5) + static_cast<double>(property);
     }
@@ -55,7 +56,8 @@ double normal_at(int ball, int property) {  // the stand-in's value at a specime
 
 }  // namespace
 
-TEST_CASE("the field scales the listed properties by the bonds' mean coefficient", "[uq][mapping]") {
+TEST_CASE("the field scales the listed properties by the bonds' mean coefficient",
+          "[uq][mapping]") {
     const uq::Study study = uq::parse_study("[field]\ncov = 0.5\n", "t.toml");  // strengths only
     const KnownField f(4);
     const auto sp = four_balls();
@@ -64,15 +66,19 @@ TEST_CASE("the field scales the listed properties by the bonds' mean coefficient
     const auto p = uq::realization_properties(study, sp, &f, 1, 0, summary, &balls, &bonds);
     for (int b = 0; b < 3; ++b) {
         INFO("bond " << b);
-        const double expected = 0.5 * (coefficient(0.5, normal_at(b, 0)) + coefficient(0.5, normal_at(b + 1, 0)));
+        const double expected =
+            0.5 * (coefficient(0.5, normal_at(b, 0)) + coefficient(0.5, normal_at(b + 1, 0)));
         CHECK(bonds[b] == Approx(expected).epsilon(1e-14));
-        CHECK(p.tensile_strength_pa[b] == Approx(study.bond.tensile_strength_pa * expected).epsilon(1e-14));
+        CHECK(p.tensile_strength_pa[b] ==
+              Approx(study.bond.tensile_strength_pa * expected).epsilon(1e-14));
         CHECK(p.cohesion_pa[b] == Approx(study.bond.cohesion_pa * expected).epsilon(1e-14));
         // not listed: uniform
         CHECK(p.modulus_pa[b] == study.bond.modulus_pa);
-        CHECK(p.friction_angle_rad[b] == Approx(study.bond.friction_angle_deg * std::numbers::pi / 180));
+        CHECK(p.friction_angle_rad[b] ==
+              Approx(study.bond.friction_angle_deg * std::numbers::pi / 180));
     }
-    for (int i = 0; i < 4; ++i) CHECK(balls[i] == Approx(coefficient(0.5, normal_at(i, 0))).epsilon(1e-14));
+    for (int i = 0; i < 4; ++i)
+        CHECK(balls[i] == Approx(coefficient(0.5, normal_at(i, 0))).epsilon(1e-14));
     // The summary is over the specimen's balls: two of the four coefficients are <= 1.
     CHECK(summary.weak_count == 2);
     CHECK(summary.min == Approx(coefficient(0.5, normal_at(3, 0))));
@@ -81,12 +87,14 @@ TEST_CASE("the field scales the listed properties by the bonds' mean coefficient
 
 TEST_CASE("independent fields give each property its own stream", "[uq][mapping]") {
     const uq::Study study = uq::parse_study(
-        "[field]\ncov = 0.5\nindependent = true\nproperties = [\"modulus\", \"cohesion\"]\n", "t.toml");
+        "[field]\ncov = 0.5\nindependent = true\nproperties = [\"modulus\", \"cohesion\"]\n",
+        "t.toml");
     const KnownField f(4);
     uq::FieldSummary summary;
     const auto p = uq::realization_properties(study, four_balls(), &f, 1, 0, summary);
     auto bond_coef = [](int b, int stream) {
-        return 0.5 * (coefficient(0.5, normal_at(b, stream)) + coefficient(0.5, normal_at(b + 1, stream)));
+        return 0.5 * (coefficient(0.5, normal_at(b, stream)) +
+                      coefficient(0.5, normal_at(b + 1, stream)));
     };
     for (int b = 0; b < 3; ++b) {
         // streams in the order modulus, tensile strength, cohesion, friction angle: 0 and 2
@@ -97,16 +105,19 @@ TEST_CASE("independent fields give each property its own stream", "[uq][mapping]
 }
 
 TEST_CASE("the harmonic bond average and the friction cap", "[uq][mapping]") {
-    const uq::Study study = uq::parse_study("[bond]\nfriction_angle_deg = 75.0\n[field]\ncov = 0.5\n"
-                                            "bond_averaging = \"harmonic\"\nproperties = [\"friction_angle\"]\n",
-                                            "t.toml");
+    const uq::Study study = uq::parse_study(
+        "[bond]\nfriction_angle_deg = 75.0\n[field]\ncov = 0.5\n"
+        "bond_averaging = \"harmonic\"\nproperties = [\"friction_angle\"]\n",
+        "t.toml");
     const KnownField f(4);
     uq::FieldSummary summary;
     std::vector<double> bonds;
-    const auto p = uq::realization_properties(study, four_balls(), &f, 1, 0, summary, nullptr, &bonds);
+    const auto p =
+        uq::realization_properties(study, four_balls(), &f, 1, 0, summary, nullptr, &bonds);
     int capped = 0;
     for (int b = 0; b < 3; ++b) {
-        const double ca = coefficient(0.5, normal_at(b, 0)), cb = coefficient(0.5, normal_at(b + 1, 0));
+        const double ca = coefficient(0.5, normal_at(b, 0)),
+                     cb = coefficient(0.5, normal_at(b + 1, 0));
         CHECK(bonds[b] == Approx(2 / (1 / ca + 1 / cb)).epsilon(1e-14));
         const double raw = 75.0 * bonds[b];
         const double expected = std::min(raw, study.field.friction_angle_max_deg);
@@ -118,11 +129,13 @@ TEST_CASE("the harmonic bond average and the friction cap", "[uq][mapping]") {
     CHECK(summary.bounded_friction_bonds == static_cast<std::uint64_t>(capped));
 }
 
-TEST_CASE("COV 0 is the homogeneous particle: no field, every coefficient exactly 1", "[uq][mapping]") {
+TEST_CASE("COV 0 is the homogeneous particle: no field, every coefficient exactly 1",
+          "[uq][mapping]") {
     const uq::Study study = uq::parse_study("[field]\ncov = 0.0\n", "t.toml");
     uq::FieldSummary summary;
     std::vector<double> bonds;
-    const auto p = uq::realization_properties(study, four_balls(), nullptr, 1, 0, summary, nullptr, &bonds);
+    const auto p =
+        uq::realization_properties(study, four_balls(), nullptr, 1, 0, summary, nullptr, &bonds);
     CHECK(bonds == std::vector<double>(3, 1.0));
     CHECK(p.tensile_strength_pa == std::vector<double>(3, study.bond.tensile_strength_pa));
     CHECK(summary.weak_count == 4);

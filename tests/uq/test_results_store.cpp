@@ -99,9 +99,9 @@ bool same(const RealizationRecord& a, const RealizationRecord& b) {
            std::equal(a.breaks.begin(), a.breaks.end(), b.breaks.begin(), b.breaks.end(),
                       [](const BreakRecord& x, const BreakRecord& y) {
                           return x.step == y.step && x.time_s == y.time_s &&
-                                 x.plate_displacement_m == y.plate_displacement_m && x.x_m == y.x_m &&
-                                 x.y_m == y.y_m && x.z_m == y.z_m && x.tension == y.tension &&
-                                 x.coefficient == y.coefficient;
+                                 x.plate_displacement_m == y.plate_displacement_m &&
+                                 x.x_m == y.x_m && x.y_m == y.y_m && x.z_m == y.z_m &&
+                                 x.tension == y.tension && x.coefficient == y.coefficient;
                       });
 }
 
@@ -270,7 +270,8 @@ TEST_CASE("a different study is refused and the file left untouched", "[results_
     CHECK(ResultsStore::open(path, study_text, "v").size() == 1);
 }
 
-TEST_CASE("a text the caller judges the same study resumes the file under the new text", "[results_store]") {
+TEST_CASE("a text the caller judges the same study resumes the file under the new text",
+          "[results_store]") {
     ScratchFolder scratch;
     const fs::path path = scratch.path / "results.h5";
     {
@@ -285,15 +286,16 @@ TEST_CASE("a text the caller judges the same study resumes the file under the ne
             asked = stored;
             return true;
         });
-        CHECK(asked == study_text);        // the predicate saw the stored text
+        CHECK(asked == study_text);  // the predicate saw the stored text
         CHECK(store.study_text() == longer);
-        CHECK(store.size() == 1);           // the records are kept
-        CHECK(store.summaries().empty());   // they summarised the old text's runs
+        CHECK(store.size() == 1);          // the records are kept
+        CHECK(store.summaries().empty());  // they summarised the old text's runs
     }
     CHECK(ResultsStore::read(path).study_text == longer);  // durable
     // A predicate that says no is the plain refusal.
-    CHECK_THROWS_WITH(ResultsStore::open(path, study_text, "v", [](const std::string&) { return false; }),
-                      Catch::Contains("holds results of a different study"));
+    CHECK_THROWS_WITH(
+        ResultsStore::open(path, study_text, "v", [](const std::string&) { return false; }),
+        Catch::Contains("holds results of a different study"));
 }
 
 TEST_CASE("a file that is not a results file is refused and left untouched", "[results_store]") {

@@ -13,7 +13,8 @@ using namespace rftdem::uq;
 namespace {
 
 Study one_cell(int realizations) {
-    Study s = parse_study("[monte_carlo]\nrealizations = " + std::to_string(realizations) + "\n", "s.toml");
+    Study s = parse_study("[monte_carlo]\nrealizations = " + std::to_string(realizations) + "\n",
+                          "s.toml");
     return s;
 }
 
@@ -90,7 +91,8 @@ TEST_CASE("paired size-effect slope: each realization's own slope across the siz
     // level c_i (the field's) and slope deviations e_i of mean 0. The paired slope is the mean
     // of the b + e_i exactly (each realization's points lie on a line), and its t interval
     // the one of those 8 values; c_i, however large, does not enter.
-    Study s = parse_study("[specimen]\ndiameters_mm = [1.0, 1.2, 1.5]\n[monte_carlo]\nrealizations = 8\n", "s.toml");
+    Study s = parse_study(
+        "[specimen]\ndiameters_mm = [1.0, 1.2, 1.5]\n[monte_carlo]\nrealizations = 8\n", "s.toml");
     const double b = -0.3;
     const double dev[8] = {0.05, -0.05, 0.1, -0.1, 0.02, -0.02, 0.0, 0.0};
     std::vector<RealizationRecord> recs;

@@ -226,7 +226,8 @@ TEST_CASE("the least-squares bias factor matches an independent Monte Carlo", "[
         double sum = 0;
         std::vector<double> s(static_cast<std::size_t>(n));
         for (int r = 0; r < replicates; ++r) {
-            for (auto& v : s) v = 46.0 * std::pow(-std::log(1.0 - uniform(engine)), 1 / true_modulus);
+            for (auto& v : s)
+                v = 46.0 * std::pow(-std::log(1.0 - uniform(engine)), 1 / true_modulus);
             std::sort(s.begin(), s.end());
             double sx = 0, sy = 0, sxx = 0, sxy = 0;
             for (int i = 0; i < n; ++i) {
