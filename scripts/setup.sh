@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  build-essential cmake pkg-config git
+  build-essential cmake pkg-config git clang-format
   libeigen3-dev libopenblas-dev
   libtrilinos-anasazi-dev libtrilinos-teuchos-dev libtrilinos-epetra-dev
   libtrilinos-kokkos-dev libtrilinos-kokkos-kernels-dev libtrilinos-belos-dev
