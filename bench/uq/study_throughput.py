@@ -30,6 +30,9 @@ if "[monte_carlo]" in text:
     text = re.sub(r"realizations\s*=\s*\d+", f"realizations = {args.realizations}", text)
 else:
     text += f"\n[monte_carlo]\nrealizations = {args.realizations}\n"
+# A base study named relative to the original file must still be found from the copy.
+text = re.sub(r'(base\s*=\s*")([^"/][^"]*)"',
+              lambda m: m.group(1) + os.path.join(os.path.dirname(os.path.abspath(args.study)), m.group(2)) + '"', text)
 study = os.path.join(work, "bench.toml")
 open(study, "w").write(text)
 
