@@ -48,6 +48,11 @@ def study_section(name, title, r):
     lines = [f"### {title}", "",
              f"`results/{name}.h5`: {len(r['realizations'])} crushes; wall time "
              f"{fmt(m0.get('run.total_wall_seconds'), '{:.0f}')} s over every run that wrote the file.", ""]
+    for c in r["cells"]:  # a run in progress: cells without records have no fits yet
+        c.setdefault("metrics", {})
+        c.setdefault("size_effect", {})
+        c.setdefault("lsq", {})
+        c.setdefault("mle", {})
     cv = any("cv.used" in c["metrics"] for c in r["cells"])
     head = "| cell | N | sigma_c LSQ [95 %] MPa | m LSQ [95 %] | m ML |"
     rule = "|---|---|---|---|---|"
@@ -59,8 +64,9 @@ def study_section(name, title, r):
     lines += [head, rule]
     for c in r["cells"]:
         m, l, se = c["metrics"], c["lsq"], c["size_effect"]
-        row = (f"| {c['label']} | {c['failures']} | {fmt(l['sigma_c_mpa'])}{ci(l['sigma_c_lower_mpa'], l['sigma_c_upper_mpa'])} "
-               f"| {fmt(l['m'])}{ci(l['m_lower'], l['m_upper'])} | {fmt(c['mle']['m'])} |")
+        row = (f"| {c['label']} | {c.get('failures', 0)} | {fmt(l.get('sigma_c_mpa'))}"
+               f"{ci(l.get('sigma_c_lower_mpa'), l.get('sigma_c_upper_mpa'))} "
+               f"| {fmt(l.get('m'))}{ci(l.get('m_lower'), l.get('m_upper'))} | {fmt(c['mle'].get('m'))} |")
         if cv:
             used = m.get("cv.used")
             est = "-" if used is None else ("control variate" if used == 1 else "plain (fallback)")
