@@ -49,6 +49,17 @@ std::string format_duration(double s) {
     return fmt::format("{}h{:02d}m", static_cast<int>(s / 3600), static_cast<int>(s / 60) % 60);
 }
 
+// The mean of a sample and the half-width of its t interval at `confidence` (n >= 2).
+std::pair<double, double> mean_with_t_half_width(const std::vector<double>& v, double confidence) {
+    const auto n = static_cast<double>(v.size());
+    double mean = 0, ss = 0;
+    for (double x : v) mean += x;
+    mean /= n;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    const double se = std::sqrt(ss / (n - 1) / n);
+    return {mean, student_t_quantile(0.5 * (1 + confidence), static_cast<int>(v.size()) - 1) * se};
+}
+
 // ---- record codec for MPI: fixed little-endian layout of the plain fields ----
 template <class T>
 void put(std::vector<char>& out, const T& v) {
@@ -358,19 +369,12 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 if (sxx > 0) slopes.push_back(sxy / sxx);
             }
             if (slopes.size() < 3 || study.monte_carlo.independent_streams) continue;
-            double mean = 0, ss = 0;
-            for (double b : slopes) mean += b;
-            mean /= static_cast<double>(slopes.size());
-            for (double b : slopes) ss += (b - mean) * (b - mean);
-            const double se = std::sqrt(ss / static_cast<double>(slopes.size() - 1) /
-                                        static_cast<double>(slopes.size()));
-            const double t = student_t_quantile(0.5 * (1 + study.monte_carlo.confidence),
-                                                static_cast<int>(slopes.size()) - 1);
+            const auto [mean, half] = mean_with_t_half_width(slopes, study.monte_carlo.confidence);
             for (std::size_t k = 0; k < n_sizes; ++k) {
                 auto& m = out[g * n_sizes + k].metrics;
                 m.push_back({"size_effect.paired_slope", mean});
-                m.push_back({"size_effect.paired_slope_lower", mean - t * se});
-                m.push_back({"size_effect.paired_slope_upper", mean + t * se});
+                m.push_back({"size_effect.paired_slope_lower", mean - half});
+                m.push_back({"size_effect.paired_slope_upper", mean + half});
                 m.push_back(
                     {"size_effect.paired_realizations", static_cast<double>(slopes.size())});
             }
@@ -558,15 +562,9 @@ std::string cost_table(const Study& study, const std::vector<RealizationRecord>&
         }
         std::string ratio = logs.size() == 1 ? num(std::exp(logs[0])) : "-";
         if (logs.size() >= 2) {
-            double mean = 0, ss = 0;
-            for (double l : logs) mean += l;
-            mean /= static_cast<double>(logs.size());
-            for (double l : logs) ss += (l - mean) * (l - mean);
-            const double se = std::sqrt(ss / static_cast<double>(logs.size() - 1) /
-                                        static_cast<double>(logs.size()));
-            const double t = student_t_quantile(0.975, static_cast<int>(logs.size()) - 1);
-            ratio = fmt::format("{} [{}, {}]", num(std::exp(mean)), num(std::exp(mean - t * se)),
-                                num(std::exp(mean + t * se)));
+            const auto [mean, half] = mean_with_t_half_width(logs, 0.95);
+            ratio = fmt::format("{} [{}, {}]", num(std::exp(mean)), num(std::exp(mean - half)),
+                                num(std::exp(mean + half)));
         }
         out += fmt::format("{:<{}}  {:>5}  {:>22}  {:>10}  {:>10}  {:>12}  {:>10}\n", c.label, w,
                            logs.size(), ratio, logs.empty() ? "-" : num(100 * worst, "{:.1f} %"),
