@@ -21,7 +21,9 @@ grep -q "^control variate" one.txt || { echo "no control-variate table"; cat one
 "$BIN" run tiny.toml -j 2 "${SET[@]}" -o later.h5 > later.txt
 grep -q "0 realization(s) run, 12 resumed" later.txt || { echo "the estimator switch re-ran crushes"; cat later.txt; exit 1; }
 "$PY" "$SRC/compare_results.py" one.h5 later.h5
-"$BIN" -q run tiny.toml -j 2 "${SET[@]}" --set field.cov=1e-5 -o weak.h5 > /dev/null
+# The threshold is raised as well: at COV 1e-5 what little correlation round-off leaves
+# depends on the build (a Debug build without -march=native found an adjusted R^2 of 0.39).
+"$BIN" -q run tiny.toml -j 2 "${SET[@]}" --set field.cov=1e-5 --set monte_carlo.control_min_r2=0.95 -o weak.h5 > /dev/null
 "$BIN" report weak.h5 > weak.txt
 grep -q "plain (weak correlation)" weak.txt || { echo "no fallback reported"; cat weak.txt; exit 1; }
 "$PY" - <<'PY'
