@@ -586,7 +586,7 @@ H5::FileAccPropList file_access() {
 
 // The sweep coordinates of each realization row (its sweep point's key values and its
 // diameter), so that a partial file maps onto the grid without rebuilding it. From the stored
-// study text; none when it is not a study (the store's own tests write placeholder texts).
+// study text; none when it is not a study (the store's unit tests store other texts).
 void write_row_coordinates(const H5::Group& realizations, const ResultsFile& contents) {
     std::vector<SweepPoint> points;
     std::size_t sizes = 0;

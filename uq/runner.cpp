@@ -809,12 +809,12 @@ std::vector<std::pair<int, int>> missing_draws(const std::vector<Cell>& cells,
     return {out.begin(), out.end()};
 }
 
-// Draws the fields of `todo` (one cube draw serves every size of its grid point) and returns
+// Draws the fields of `wanted` (one cube draw serves every size of its grid point) and returns
 // each size's statistics, in `threads` threads. Deterministic: a draw depends only on its
 // stream, whatever thread computes it.
 std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<Cell>& cells,
                                          const std::vector<SweepPoint>& points, const Scene& scene,
-                                         const std::vector<std::pair<int, int>>& todo,
+                                         const std::vector<std::pair<int, int>>& wanted,
                                          const std::set<std::pair<int, int>>& have,
                                          std::int64_t threads) {
     const std::size_t n_sizes = study.specimen.diameters_mm.size();
@@ -826,8 +826,8 @@ std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<C
     auto work = [&](std::size_t t) {
         std::vector<double> normal, cube, balls;
         try {
-            for (std::size_t k; !failed.load() && (k = next.fetch_add(1)) < todo.size();) {
-                const auto [g, i] = todo[k];
+            for (std::size_t k; !failed.load() && (k = next.fetch_add(1)) < wanted.size();) {
+                const auto [g, i] = wanted[k];
                 const Study& ps = points[static_cast<std::size_t>(g)].study;
                 const auto* sampler = scene.sampler_of_point[static_cast<std::size_t>(g)];
                 if (!sampler) continue;
