@@ -165,6 +165,10 @@ int realizations_of(const Study& s) {
     return has_field(s) ? static_cast<int>(s.monte_carlo.realizations) : 1;
 }
 
+// Thrown from a crush's progress hook to abandon it when the caller stops the run (not a
+// std::exception, so no handler of real errors takes it for one).
+struct AbandonedCrush {};
+
 struct Unit {
     int cell = 0;
     int realization = 0;
@@ -668,8 +672,9 @@ struct Scene {
     std::vector<const field::GaussianSampler*> sampler_of_point;  // null: no field (COV 0)
 };
 
+// `only_point` >= 0: the field factor of that grid point only (a single crush needs no other).
 Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Transport& net,
-                  Console& console) {
+                  Console& console, int only_point = -1) {
     const bool root = net.rank() == 0;
     Scene scene(points.size());
     const auto log = [&](const std::string& line) {
@@ -695,7 +700,7 @@ Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Tra
     }
     const field::PointSet cube = cube_points(packing);
     for (const auto& p : points) {
-        if (!has_field(p.study)) continue;
+        if (!has_field(p.study) || (only_point >= 0 && p.index != only_point)) continue;
         const std::string key = field_key(p.study);
         auto it = scene.samplers.find(key);
         if (it == scene.samplers.end()) {
@@ -973,6 +978,12 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
                 : fmt::format(", {} already in {}", done.size(), outcome.results_path.string())));
     }
 
+    // A caller that stops before anything starts keeps the file as it is.
+    if (root && options.progress && !options.progress(RunProgress{0, total, nullptr}))
+        throw RunStopped(
+            fmt::format("stopped on request: {} finished realization(s) are kept in {}",
+                        done.size(), outcome.results_path.string()));
+
     // 3. The scene, once per study: the mother cube, the particles, a field factor per kernel
     //    and SOF.
     const Scene scene =
@@ -997,6 +1008,8 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     std::deque<std::vector<char>> finished;  // encoded records (or errors) of this rank
     std::atomic<std::size_t> next{0};
     std::atomic<bool> stop{false};
+    // Set when options.progress asks the run to stop: the crushes in progress are abandoned.
+    std::atomic<bool> abandon{false};
     std::atomic<int> workers_left{mine.empty() ? 0 : static_cast<int>(threads)};
 
     // 5. Workers crush; rank 0 stores every record as it arrives (durable before the next),
@@ -1015,8 +1028,10 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
             const Unit u = mine[k];
             const Cell& cell = cells[static_cast<std::size_t>(u.cell)];
             std::function<void(double, double, double)> report;
-            if (live)
+            if (live || options.progress)
                 report = [&, slot, u](double ratio, double f, double fmax) {
+                    if (abandon.load()) throw AbandonedCrush{};
+                    if (!live) return;
                     std::lock_guard lock(status_mutex);
                     status[slot] =
                         fmt::format("{} r{} at {:.1f} % of d, F/Fmax {:.2f}",
@@ -1029,6 +1044,8 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
                     crush_realization(cell, points[static_cast<std::size_t>(cell.grid_point)].study,
                                       u.realization, scene, options, outcome.results_path, report);
                 message = encode(rec);
+            } catch (const AbandonedCrush&) {
+                continue;  // stopped on request: nothing to store, nothing failed
             } catch (const std::exception& e) {
                 message = encode_error(fmt::format("realization {} of '{}' failed: {}",
                                                    u.realization, cell.label, e.what()));
@@ -1059,6 +1076,7 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
                            elapsed > 0 ? 3600.0 * stored / elapsed : 0.0, format_duration(eta));
     };
     std::string first_error;
+    bool stop_requested = false;
     const auto handle = [&](const std::vector<char>& message) {
         if (message.size() >= sizeof(int)) {
             int tag;
@@ -1077,6 +1095,11 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
                                 cells[static_cast<std::size_t>(rec.sweep_point)].label,
                                 rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
         console.progress(last_line + "  " + pace(), stored == total);
+        if (options.progress && !options.progress(RunProgress{stored, total, &rec})) {
+            stop_requested = true;  // at once: no worker takes another realization
+            stop.store(true);
+            abandon.store(true);
+        }
     };
 
     bool aborting = false;
@@ -1106,9 +1129,13 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
                 if (!st.empty()) line += " | " + st;
             console.progress(line);
         }
-        if (!first_error.empty() && !aborting) {
+        if (options.progress && !stop_requested && stored < total &&
+            !options.progress(RunProgress{stored, total, nullptr}))
+            stop_requested = true;
+        if ((!first_error.empty() || stop_requested) && !aborting) {
             aborting = true;
             stop.store(true);
+            if (stop_requested) abandon.store(true);
         }
         const bool local_done = workers_left.load() == 0 && [&] {
             std::lock_guard lock(queue_mutex);
@@ -1129,6 +1156,10 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
                                  fmt::format("; {} finished realization(s) are kept in {}",
                                              store->size(), outcome.results_path.string()));
     }
+    if (stop_requested && stored < total)  // a request after the last crush changes nothing
+        throw RunStopped(
+            fmt::format("stopped on request: {} finished realization(s) are kept in {}",
+                        store->size(), outcome.results_path.string()));
     outcome.realizations_run = total;
 
     // 5b. The control variate's field draws: rank 0, after the crushes (cheap: a field draw
@@ -1192,6 +1223,8 @@ bool meets_targets(const MonteCarloSection& mc, const SweepPointSummary& s) {
 }  // namespace
 
 StudyOutcome run_study(const Study& study, const RunOptions& options) {
+    if (options.progress && options.transport && options.transport->size() > 1)
+        throw std::invalid_argument("run_study: a progress hook needs a serial run (one rank)");
     const auto& mc = study.monte_carlo;
     if (mc.max_realizations <= 0) return run_pass(study, options, {});
     // Sequential Monte Carlo. Every cell starts at the first checkpoint; after each pass the
@@ -1261,6 +1294,38 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
     }
     total.wall_seconds = seconds_since(t0);
     return total;
+}
+
+}  // namespace rftdem::uq
+
+namespace rftdem::uq {
+
+RealizationRecord crush_one(const Study& study, int cell, int realization,
+                            const RunOptions& options) {
+    const auto cells = study_cells(study);
+    if (cell < 0 || static_cast<std::size_t>(cell) >= cells.size())
+        throw std::out_of_range(
+            fmt::format("cell {} is not in the study (it has {})", cell, cells.size()));
+    if (realization < 0)
+        throw std::out_of_range(fmt::format("realization {} is negative", realization));
+    Console quiet(Console::Level::quiet);
+    Console& console = options.console ? *options.console : quiet;
+    struct Alone final : Transport {
+        int rank() const override { return 0; }
+        int size() const override { return 1; }
+        void broadcast(std::vector<char>&) override {}
+        void send_to_root(const std::vector<char>&) override {}
+        bool try_receive(std::vector<char>&) override { return false; }
+        void barrier() override {}
+        [[noreturn]] void abort(int code) override { std::exit(code); }
+    } alone;
+    const Cell& c = cells[static_cast<std::size_t>(cell)];
+    const auto points = sweep_points(study);
+    const Scene scene = build_scene(study, points, alone, console, c.grid_point);
+    const std::filesystem::path results =
+        options.output.empty() ? study.output_path() : options.output;
+    return crush_realization(c, points[static_cast<std::size_t>(c.grid_point)].study, realization,
+                             scene, options, results);
 }
 
 }  // namespace rftdem::uq

@@ -4,6 +4,8 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -13,6 +15,21 @@
 #include "uq/transport.hpp"
 
 namespace rftdem::uq {
+
+// Where a run stands, for a caller's own display (the Python interface's progress callback).
+struct RunProgress {
+    int stored = 0;  // realizations stored so far by this pass
+    int total = 0;   // realizations this pass runs
+    // The realization just stored; null for a heartbeat (the run is waiting for crushes).
+    const RealizationRecord* record = nullptr;
+};
+
+// Thrown by run_study when RunOptions::progress asked it to stop. Every realization that finished
+// is in the results file, so running the study again resumes it.
+class RunStopped : public std::runtime_error {
+  public:
+    using std::runtime_error::runtime_error;
+};
 
 struct RunOptions {
     std::int64_t threads = -1;        // -1: the study's monte_carlo.threads
@@ -24,6 +41,12 @@ struct RunOptions {
     // the schema's bound of 1. For verification only (a step above the stable limit must be
     // caught as an instability); no study file can set it.
     double time_step_safety_override = 0;
+    // Optional: called on the thread that called run_study, once before the first crush, after
+    // every stored realization and at least every half second while it waits. Returning false
+    // stops the run: no realization starts, the crushes in progress are abandoned, and run_study
+    // throws RunStopped once the finished ones are stored. Serial runs only (no transport of more
+    // than one rank: std::invalid_argument).
+    std::function<bool(const RunProgress&)> progress;
 };
 
 // One (sweep point, size) cell of the study.
@@ -50,6 +73,14 @@ StudyOutcome run_study(const Study& study, const RunOptions& options);
 
 // The cells of a study: grid points x sizes, in the store's sweep_point order.
 std::vector<Cell> study_cells(const Study& study);
+
+// One crush: realization `realization` of cell `cell` (study_cells order), computed exactly as
+// run_study computes it (the same record, bit for bit, but for wall_seconds), with no results
+// file. Builds the scene of that cell's grid point only. Uses options.console and
+// options.time_step_safety_override. Throws std::out_of_range for a cell outside the study or a
+// negative realization, StudyError for a field the sampler refuses.
+RealizationRecord crush_one(const Study& study, int cell, int realization,
+                            const RunOptions& options = {});
 
 // Statistics of each cell from its records (Weibull LSQ and MLE with bootstrap intervals,
 // size effect across the sizes of each grid point).
