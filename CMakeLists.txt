@@ -45,6 +45,7 @@ find_package(NLopt REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(ZLIB REQUIRED)  # the compressed ParaView output
 find_package(Catch2 REQUIRED)
 
 include_directories(${CMAKE_CURRENT_SOURCE_DIR})
@@ -61,3 +62,15 @@ if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
 add_subdirectory(bench)
+
+# The Python interface (python/): built when Debian's pybind11-dev is installed, skipped
+# otherwise so the C++ build never depends on it. Debian's interpreter is the one it targets.
+if(NOT PYTHON_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(PYTHON_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(pybind11 CONFIG QUIET)
+if(pybind11_FOUND)
+  add_subdirectory(python)
+else()
+  message(STATUS "pybind11 not found (Debian: pybind11-dev): the Python module is not built")
+endif()

@@ -9,7 +9,7 @@ add_library(dem
   vtk.cpp
 )
 target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(dem PUBLIC Threads::Threads)
+target_link_libraries(dem PUBLIC Threads::Threads PRIVATE fmt::fmt ZLIB::ZLIB)
 # sqrt without errno lets the bond and contact kernels vectorise. IEEE semantics are
 # kept (no fast-math): NaN detection and bit-reproducibility depend on it.
 # -fopenmp-simd: only the `omp simd` reductions of the integrator (no OpenMP runtime).

@@ -5,7 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "dem/scene.hpp"
 #include "dem/vtk.hpp"
@@ -78,20 +81,25 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     const std::size_t capacity = static_cast<std::size_t>(cs.curve_samples);
     cd.reserve(capacity + 1);
     cf.reserve(capacity + 1);
+    // ParaView moments: the listed ratios and the regular interval, merged and in order.
     std::vector<double> vtk_marks = cs.vtk_displacement_ratios;
+    if (cs.vtk_interval_ratio > 0)
+        for (int k = 0; k * cs.vtk_interval_ratio <= cs.max_displacement_ratio + 1e-12; ++k)
+            vtk_marks.push_back(k * cs.vtk_interval_ratio);
     std::sort(vtk_marks.begin(), vtk_marks.end());
+    vtk_marks.erase(std::unique(vtk_marks.begin(), vtk_marks.end(),
+                                [](double a, double b) { return std::abs(a - b) < 1e-9; }),
+                    vtk_marks.end());
     std::size_t next_vtk = 0;
     const bool vtk = !cs.vtk_directory.empty();
-    if (vtk) std::filesystem::create_directories(cs.vtk_directory);
-    auto write_vtk = [&](const std::string& tag) {
-        write_vtk_balls(scene,
-                        std::filesystem::path(cs.vtk_directory) /
-                            (std::string("balls_").append(tag).append(".vtk")),
-                        sp.coefficient);
-        write_vtk_bonds(scene, std::filesystem::path(cs.vtk_directory) /
-                                   (std::string("bonds_").append(tag).append(".vtk")));
-    };
-
+    std::optional<VtkSeries> series;
+    if (vtk) series.emplace(cs.vtk_directory);
+    // The peak is known only once the force has fallen, so the state at the running maximum is
+    // kept, copied at most every vtk_peak_stride steps (its own force is in its field data and
+    // in moments.csv).
+    const std::int64_t peak_stride = std::max<std::int64_t>(1, cs.vtk_peak_stride);
+    std::optional<Snapshot> peak_snapshot;
+    std::int64_t peak_captured_step = -peak_stride;
     const double max_disp = cs.max_displacement_ratio * d,
                  arm_disp = cs.failure_arm_displacement_ratio * d;
     const double min_breaks =
@@ -122,6 +130,10 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
             running_max = f;
             r.peak_force_n = f;
             r.displacement_at_peak_m = disp;
+            if (vtk && cs.vtk_at_peak && scene.steps_done() - peak_captured_step >= peak_stride) {
+                peak_snapshot = capture(scene, sp.coefficient, "peak", disp, f);
+                peak_captured_step = scene.steps_done();
+            }
         }
         if (scene.steps_done() % stride == 0) {
             cd.push_back(disp);
@@ -140,8 +152,9 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
         if (cs.progress && scene.steps_done() % cs.progress_stride == 0)
             cs.progress(disp / d, f, running_max);
         if (vtk)
-            while (next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d)
-                write_vtk(std::to_string(next_vtk++));
+            for (; next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d; ++next_vtk)
+                series->add(capture(scene, sp.coefficient,
+                                    fmt::format("d{:.4f}", vtk_marks[next_vtk]), disp, f));
         // docs/model.md 3: no silent number from an unstable run. The plates are the only
         // source of energy: kinetic (checked every step, it comes free with the step) and
         // kinetic + strain energy (every 128 steps and at the stop) can never exceed the
@@ -171,7 +184,10 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
         }
     }
     check_total(1.5 * (initial_energy + plate_work) + 1e-15);
-    if (vtk && cs.vtk_at_stop) write_vtk("stop");
+    if (vtk && cs.vtk_at_stop)
+        series->add(capture(scene, sp.coefficient, r.failed_by_drop ? "failure" : "stop",
+                            v * scene.time_s(), scene.walls[top].force_on_wall.z));
+    if (peak_snapshot) series->add(*peak_snapshot);
     r.steps = scene.steps_done();
     r.curve_displacement_m = std::move(cd);
     r.curve_force_n = std::move(cf);

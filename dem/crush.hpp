@@ -37,11 +37,17 @@ struct CrushSettings {
     double fixed_time_step_s = 0;                 // > 0 overrides the stiffness-based time step
     int curve_samples = defaults::curve_samples;  // the recorded curve has at most this many points
     std::int64_t max_steps = defaults::max_steps;
-    // Optional VTK output (legacy .vtk, one file per moment) into vtk_directory:
-    // at each listed plate displacement / d, and at the peak and at the stop if asked.
+    // Optional ParaView output (dem/vtk.hpp: .vtp files and a .pvd series) into vtk_directory:
+    // at each listed plate displacement / d, every vtk_interval_ratio of d (0: none), at the
+    // peak and at the end (tagged "failure" after a force drop, else "stop") if asked.
     std::string vtk_directory;
     std::vector<double> vtk_displacement_ratios;
+    double vtk_interval_ratio = 0;
+    bool vtk_at_peak = false;
     bool vtk_at_stop = false;
+    // The state at the running maximum is copied at most every this many steps, so the peak
+    // moment lies within that many steps of the peak (1: exactly at it, at a copy per rise).
+    std::int64_t vtk_peak_stride = 8;
     bool profile = false;  // time the phases of the step (CrushResult::profile_*)
     // Optional: called every progress_stride steps with the plate travel / d, the plate force
     // and its running maximum (N), for progress displays. Must be cheap; it runs on the

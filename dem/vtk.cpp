@@ -1,59 +1,309 @@
 #include "dem/vtk.hpp"
 
+#include <zlib.h>
+
+#include <algorithm>
+#include <cstring>
 #include <fstream>
 #include <stdexcept>
+
+#include <fmt/format.h>
 
 #include "dem/scene.hpp"
 
 namespace rftdem::dem {
 
 namespace {
-std::ofstream open_vtk(const std::filesystem::path& path, const char* title) {
-    std::ofstream out(path);
-    if (!out) throw std::runtime_error("cannot write VTK file " + path.string());
-    out.precision(9);
-    out << "# vtk DataFile Version 3.0\n" << title << "\nASCII\nDATASET POLYDATA\n";
-    return out;
+
+// VTK's default block size for compressed arrays.
+constexpr std::size_t kBlockBytes = 1 << 15;
+
+void append_u64(std::string& out, std::uint64_t v) {
+    char b[8];
+    std::memcpy(b, &v, 8);  // the host's order: the files declare LittleEndian (x86-64, ARM64)
+    out.append(b, 8);
 }
-void write_points(std::ofstream& out, const Scene& s) {
-    out << "POINTS " << s.ball_count() << " double\n";
-    for (const Vec3& p : s.position) out << p.x << ' ' << p.y << ' ' << p.z << '\n';
+
+std::uint64_t read_u64(const std::string& s, std::size_t at) {
+    if (at + 8 > s.size()) throw std::runtime_error("VTK block: header truncated");
+    std::uint64_t v;
+    std::memcpy(&v, s.data() + at, 8);
+    return v;
 }
+
+// One array of the appended section: its XML element and its offset in the binary blob.
+struct Array {
+    std::string name, type;
+    int components;
+    std::size_t offset;
+};
+
+class Writer {
+  public:
+    template <class T>
+    Array add(std::string name, const char* type, int components, const std::vector<T>& values) {
+        Array a{std::move(name), type, components, blob_.size()};
+        blob_ += compress_vtk_block(values.data(), values.size() * sizeof(T));
+        return a;
+    }
+    Array add_vec3(std::string name, const std::vector<Vec3>& values);
+    const std::string& blob() const { return blob_; }
+
+  private:
+    std::string blob_;
+};
+
+std::vector<double> flatten(const std::vector<Vec3>& values);
+
+Array Writer::add_vec3(std::string name, const std::vector<Vec3>& values) {
+    return add(std::move(name), "Float64", 3, flatten(values));
+}
+
+// tuples > 0 is written out: field data has no piece to take its length from.
+std::string element(const Array& a, const char* indent, std::size_t tuples = 0) {
+    std::string name = a.name.empty() ? "" : fmt::format(" Name=\"{}\"", a.name);
+    if (tuples > 0) name += fmt::format(" NumberOfTuples=\"{}\"", tuples);
+    return fmt::format(
+        "{}<DataArray type=\"{}\"{} NumberOfComponents=\"{}\" format=\"appended\" "
+        "offset=\"{}\"/>\n",
+        indent, a.type, name, a.components, a.offset);
+}
+
+void write_file(const std::filesystem::path& path, const std::string& xml,
+                const std::string& blob) {
+    const auto tmp = std::filesystem::path(path).concat(".part");
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        if (!out) throw std::runtime_error("cannot write VTK file " + path.string());
+        out << xml << "  <AppendedData encoding=\"raw\">\n   _";
+        out.write(blob.data(), static_cast<std::streamsize>(blob.size()));
+        out << "\n  </AppendedData>\n</VTKFile>\n";
+        if (!out) throw std::runtime_error("cannot write VTK file " + path.string());
+    }
+    std::filesystem::rename(tmp, path);  // a reader never sees half a file
+}
+
+std::string header() {
+    return "<?xml version=\"1.0\"?>\n"
+           "<VTKFile type=\"PolyData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+           "header_type=\"UInt64\" compressor=\"vtkZLibDataCompressor\">\n"
+           "  <PolyData>\n";
+}
+
+// Field data: the moment's time (TimeValue is the name ParaView reads as time), plate travel
+// and force, one tuple each.
+std::string field_data(Writer& w, const Snapshot& s) {
+    std::string xml = "    <FieldData>\n";
+    for (const auto& [name, value] : {std::pair<const char*, double>{"TimeValue", s.time_s},
+                                      {"plate_displacement_m", s.plate_displacement_m},
+                                      {"plate_force_n", s.plate_force_n}})
+        xml += element(w.add(name, "Float64", 1, std::vector<double>{value}), "      ", 1);
+    return xml + "    </FieldData>\n";
+}
+
+std::vector<double> flatten(const std::vector<Vec3>& values) {
+    std::vector<double> flat;
+    flat.reserve(3 * values.size());
+    for (const Vec3& v : values) flat.insert(flat.end(), {v.x, v.y, v.z});
+    return flat;
+}
+
+// Vertices with point data; `field` is the FieldData element ("" for none).
+void write_point_cloud(const std::filesystem::path& path, Writer& w, std::string field,
+                       const std::vector<Vec3>& points, const std::vector<PointArray>& arrays) {
+    const std::size_t n = points.size();
+    std::string xml = header() + field;
+    xml += fmt::format(
+        "    <Piece NumberOfPoints=\"{0}\" NumberOfVerts=\"{0}\" NumberOfLines=\"0\" "
+        "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
+        n);
+    std::string roles;
+    for (const PointArray& a : arrays) {
+        if (a.values->size() != n * static_cast<std::size_t>(a.components))
+            throw std::invalid_argument("VTK output: array " + a.name + " has " +
+                                        std::to_string(a.values->size()) + " values for " +
+                                        std::to_string(n) + " points");
+        // The first scalar and the first vector are the ones a reader shows by default.
+        const char* role = a.components == 1 ? " Scalars=" : " Vectors=";
+        if (roles.find(role) == std::string::npos) roles += fmt::format("{}\"{}\"", role, a.name);
+    }
+    xml += "      <PointData" + roles + ">\n";
+    for (const PointArray& a : arrays)
+        xml += element(w.add(a.name, "Float64", a.components, *a.values), "        ");
+    xml += "      </PointData>\n      <Points>\n";
+    xml += element(w.add_vec3("", points), "        ");
+    xml += "      </Points>\n      <Verts>\n";
+    std::vector<std::int64_t> ids(n), offsets(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        ids[i] = static_cast<std::int64_t>(i);
+        offsets[i] = static_cast<std::int64_t>(i + 1);
+    }
+    xml += element(w.add("connectivity", "Int64", 1, ids), "        ");
+    xml += element(w.add("offsets", "Int64", 1, offsets), "        ");
+    xml += "      </Verts>\n    </Piece>\n  </PolyData>\n";
+    write_file(path, xml, w.blob());
+}
+
+void write_balls(const Snapshot& s, const std::filesystem::path& path) {
+    Writer w;
+    const std::vector<double> velocity = flatten(s.velocity), spin = flatten(s.spin);
+    std::vector<PointArray> arrays{
+        {"radius", 1, &s.radius}, {"velocity", 3, &velocity}, {"spin", 3, &spin}};
+    if (s.coefficient.size() == s.position.size())
+        arrays.push_back({"coefficient", 1, &s.coefficient});
+    std::string field = field_data(w, s);
+    write_point_cloud(path, w, std::move(field), s.position, arrays);
+}
+
+void write_bonds(const Snapshot& s, const std::filesystem::path& path) {
+    Writer w;
+    const std::size_t n = s.position.size(), m = s.bond_ball_a.size();
+    std::string xml = header() + field_data(w, s);
+    xml += fmt::format(
+        "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" "
+        "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
+        n, m);
+    xml += "      <CellData Scalars=\"state\">\n";
+    xml += element(w.add("state", "Int32", 1, s.bond_state), "        ");
+    xml += element(w.add("normal_force_n", "Float64", 1, s.bond_normal_force_n), "        ");
+    xml += "      </CellData>\n      <Points>\n";
+    xml += element(w.add_vec3("", s.position), "        ");
+    xml += "      </Points>\n      <Lines>\n";
+    std::vector<std::int64_t> ids(2 * m), offsets(m);
+    for (std::size_t k = 0; k < m; ++k) {
+        ids[2 * k] = s.bond_ball_a[k];
+        ids[2 * k + 1] = s.bond_ball_b[k];
+        offsets[k] = static_cast<std::int64_t>(2 * k + 2);
+    }
+    xml += element(w.add("connectivity", "Int64", 1, ids), "        ");
+    xml += element(w.add("offsets", "Int64", 1, offsets), "        ");
+    xml += "      </Lines>\n    </Piece>\n  </PolyData>\n";
+    write_file(path, xml, w.blob());
+}
+
 }  // namespace
 
-void write_vtk_balls(const Scene& s, const std::filesystem::path& path,
-                     const std::vector<double>& coefficient) {
-    auto out = open_vtk(path, "rftdem balls");
-    write_points(out, s);
-    const std::size_t n = s.ball_count();
-    out << "VERTICES " << n << ' ' << 2 * n << '\n';
-    for (std::size_t i = 0; i < n; ++i) out << "1 " << i << '\n';
-    out << "POINT_DATA " << n << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
-    for (double r : s.radius) out << r << '\n';
-    out << "VECTORS velocity double\n";
-    for (const Vec3& v : s.velocity) out << v.x << ' ' << v.y << ' ' << v.z << '\n';
-    out << "VECTORS spin double\n";
-    for (const Vec3& w : s.spin) out << w.x << ' ' << w.y << ' ' << w.z << '\n';
-    if (coefficient.size() == n) {
-        out << "SCALARS coefficient double 1\nLOOKUP_TABLE default\n";
-        for (double c : coefficient) out << c << '\n';
+std::string compress_vtk_block(const void* data, std::size_t bytes) {
+    const std::size_t blocks = (bytes + kBlockBytes - 1) / kBlockBytes;
+    std::string head, body;
+    append_u64(head, blocks);
+    append_u64(head, kBlockBytes);
+    append_u64(head, bytes % kBlockBytes);  // the last block's size if partial, else 0
+    const auto* p = static_cast<const unsigned char*>(data);
+    std::vector<unsigned char> out(compressBound(kBlockBytes));
+    for (std::size_t b = 0; b < blocks; ++b) {
+        const std::size_t size = std::min(kBlockBytes, bytes - b * kBlockBytes);
+        uLongf out_size = static_cast<uLongf>(out.size());
+        // Level 1: most of the gain (the connectivity and state arrays shrink 5-20x) at a
+        // fraction of the default level's time.
+        if (compress2(out.data(), &out_size, p + b * kBlockBytes, static_cast<uLong>(size), 1) !=
+            Z_OK)
+            throw std::runtime_error("VTK output: zlib compression failed");
+        append_u64(head, out_size);
+        body.append(reinterpret_cast<const char*>(out.data()), out_size);
     }
+    return head + body;
 }
 
-void write_vtk_bonds(const Scene& s, const std::filesystem::path& path) {
-    auto out = open_vtk(path, "rftdem bonds");
-    write_points(out, s);
-    const std::size_t m = s.bond_count();
-    out << "LINES " << m << ' ' << 3 * m << '\n';
-    for (std::size_t k = 0; k < m; ++k)
-        out << "2 " << s.bond_ball_a(k) << ' ' << s.bond_ball_b(k) << '\n';
-    std::vector<int> state(m, 0);
-    for (const BondEvent& e : s.breaks) state[e.bond] = e.tension ? 1 : 2;
-    out << "CELL_DATA " << m << "\nSCALARS state int 1\nLOOKUP_TABLE default\n";
-    for (int v : state) out << v << '\n';
-    out << "SCALARS normal_force_n double 1\nLOOKUP_TABLE default\n";
-    for (std::size_t k = 0; k < m; ++k)
-        out << (s.bond_intact(k) ? s.bond_state(k).normal_force_n : 0.0) << '\n';
+std::string decompress_vtk_block(const std::string& encoded) {
+    const std::uint64_t blocks = read_u64(encoded, 0), block = read_u64(encoded, 8),
+                        last = read_u64(encoded, 16);
+    std::size_t at = 24 + 8 * blocks;
+    std::string out;
+    for (std::uint64_t b = 0; b < blocks; ++b) {
+        const std::uint64_t csize = read_u64(encoded, 24 + 8 * b);
+        const std::uint64_t usize = (b + 1 == blocks && last != 0) ? last : block;
+        if (at + csize > encoded.size()) throw std::runtime_error("VTK block: data truncated");
+        std::string chunk(usize, '\0');
+        uLongf got = static_cast<uLongf>(usize);
+        if (uncompress(reinterpret_cast<unsigned char*>(chunk.data()), &got,
+                       reinterpret_cast<const unsigned char*>(encoded.data() + at),
+                       static_cast<uLong>(csize)) != Z_OK ||
+            got != usize)
+            throw std::runtime_error("VTK block: corrupt compressed data");
+        out += chunk;
+        at += csize;
+    }
+    return out;
+}
+
+Snapshot capture(const Scene& scene, const std::vector<double>& coefficient, std::string tag,
+                 double plate_displacement_m, double plate_force_n) {
+    Snapshot s;
+    s.tag = std::move(tag);
+    s.time_s = scene.time_s();
+    s.plate_displacement_m = plate_displacement_m;
+    s.plate_force_n = plate_force_n;
+    s.position = scene.position;
+    s.velocity = scene.velocity;
+    s.spin = scene.spin;
+    s.radius = scene.radius;
+    if (coefficient.size() == scene.ball_count()) s.coefficient = coefficient;
+    const std::size_t m = scene.bond_count();
+    s.bond_ball_a.resize(m);
+    s.bond_ball_b.resize(m);
+    s.bond_normal_force_n.resize(m);
+    s.bond_state.assign(m, 0);
+    for (std::size_t k = 0; k < m; ++k) {
+        s.bond_ball_a[k] = scene.bond_ball_a(k);
+        s.bond_ball_b[k] = scene.bond_ball_b(k);
+        s.bond_normal_force_n[k] = scene.bond_intact(k) ? scene.bond_state(k).normal_force_n : 0.0;
+    }
+    for (const BondEvent& e : scene.breaks) s.bond_state[e.bond] = e.tension ? 1 : 2;
+    return s;
+}
+
+void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>& points,
+                      const std::vector<PointArray>& arrays) {
+    Writer w;
+    write_point_cloud(path, w, "", points, arrays);
+}
+
+void write_vtp(const Snapshot& s, const std::filesystem::path& directory) {
+    write_balls(s, directory / ("balls_" + s.tag + ".vtp"));
+    write_bonds(s, directory / ("bonds_" + s.tag + ".vtp"));
+}
+
+VtkSeries::VtkSeries(std::filesystem::path directory) : directory_(std::move(directory)) {
+    std::filesystem::create_directories(directory_);
+}
+
+void VtkSeries::add(const Snapshot& s) {
+    write_vtp(s, directory_);
+    auto same = std::find_if(moments_.begin(), moments_.end(),
+                             [&](const Moment& m) { return m.tag == s.tag; });
+    const Moment m{s.tag, s.time_s, s.plate_displacement_m, s.plate_force_n};
+    if (same != moments_.end())
+        *same = m;
+    else
+        moments_.push_back(m);
+    std::stable_sort(moments_.begin(), moments_.end(),
+                     [](const Moment& a, const Moment& b) { return a.time_s < b.time_s; });
+    write_collections();
+}
+
+void VtkSeries::write_collections() const {
+    for (const char* kind : {"balls", "bonds"}) {
+        std::string xml =
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
+            "byte_order=\"LittleEndian\">\n  <Collection>\n";
+        for (const Moment& m : moments_)
+            xml += fmt::format(
+                "    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}_{}.vtp\"/>\n",
+                m.time_s, kind, m.tag);
+        xml += "  </Collection>\n</VTKFile>\n";
+        const auto path = directory_ / (std::string(kind) + ".pvd");
+        std::ofstream out(path);
+        out << xml;
+        if (!out) throw std::runtime_error("cannot write " + path.string());
+    }
+    const auto path = directory_ / "moments.csv";
+    std::ofstream out(path);
+    out << "tag,time_s,plate_displacement_m,plate_force_n\n";
+    for (const Moment& m : moments_)
+        out << fmt::format("{},{:.9g},{:.9g},{:.9g}\n", m.tag, m.time_s, m.displacement_m,
+                           m.force_n);
+    if (!out) throw std::runtime_error("cannot write " + path.string());
 }
 
 }  // namespace rftdem::dem

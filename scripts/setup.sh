@@ -5,7 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake pkg-config git clang-format
-  libeigen3-dev libopenblas-dev
+  libeigen3-dev libopenblas-dev zlib1g-dev
   libtrilinos-anasazi-dev libtrilinos-teuchos-dev libtrilinos-epetra-dev
   libtrilinos-kokkos-dev libtrilinos-kokkos-kernels-dev libtrilinos-belos-dev
   libtrilinos-aztecoo-dev libtrilinos-xpetra-dev libtrilinos-thyra-dev
@@ -16,6 +16,7 @@ PACKAGES=(
   catch2 libtomlplusplus-dev libcli11-dev libfmt-dev libspdlog-dev
   python3 python3-matplotlib python3-h5py python3-numpy
   python3-vtk9  # VTK's own reader checks the VTK output (tests/app/check_vtk.py)
+  pybind11-dev python3-dev python3-pytest python3-openturns python3-pandas  # the Python module (python/), its tests and the OpenTURNS example
 )
 
 missing=()

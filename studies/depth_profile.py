@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Coordination and bond density against depth below the particle surface, from the VTK
 snapshots a study writes at the start of loading (output.vtk = true: <stem>-vtk/cellNNN/
-balls_*.vtk and bonds_*.vtk, realization 0 of each cell).
+balls_d0.0000.vtp and bonds_d0.0000.vtp, realization 0 of each cell).
 
     /usr/bin/python3 studies/depth_profile.py DIR [DIR ...]
 
@@ -17,14 +17,12 @@ import os
 import sys
 
 from vtkmodules.vtkCommonCore import vtkOutputWindow
-from vtkmodules.vtkIOLegacy import vtkPolyDataReader
+from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
 
 
 def read(path):
-    r = vtkPolyDataReader()
+    r = vtkXMLPolyDataReader()
     r.SetFileName(path)
-    r.ReadAllScalarsOn()
-    r.ReadAllVectorsOn()
     r.Update()
     if r.GetErrorCode() != 0:
         sys.exit(f"{path}: VTK reader error {r.GetErrorCode()}")
@@ -67,10 +65,10 @@ def main(folders):
     vtkOutputWindow.GetInstance().SetDisplayMode(0)
     paths = []
     for folder in folders:
-        paths += sorted(glob.glob(os.path.join(folder, "*", "balls_0.vtk")) +
-                        glob.glob(os.path.join(folder, "balls_0.vtk")))
+        paths += sorted(glob.glob(os.path.join(folder, "*", "balls_d0.0000.vtp")) +
+                        glob.glob(os.path.join(folder, "balls_d0.0000.vtp")))
     if not paths:
-        sys.exit("no balls_0.vtk found (run the study with output.vtk = true)")
+        sys.exit("no balls_d0.0000.vtp found (run the study with output.vtk = true)")
     print(f"{'snapshot':<48} {'balls':>6} {'D mm':>6} {'ball d mm':>9}  bonds per ball by depth shell "
           f"(ball diameters below the surface; share of balls)")
     for p in paths:

@@ -12,6 +12,7 @@
 
 #include "dem/packing.hpp"
 #include "dem/specimen.hpp"
+#include "dem/vtk.hpp"
 #include "field/lognormal.hpp"
 #include "field/sampler.hpp"
 #include "uq/scene.hpp"
@@ -67,25 +68,6 @@ void write_ints(H5::Group& group, const std::string& name, const std::vector<int
 }
 
 }  // namespace
-
-void write_vtk_points(const std::filesystem::path& path, const std::vector<double>& x,
-                      const std::vector<double>& y, const std::vector<double>& z,
-                      const std::vector<double>& radius, const std::vector<double>& coefficient) {
-    std::ofstream out(path);
-    if (!out) throw std::runtime_error(fmt::format("{}: cannot be written", path.string()));
-    const std::size_t n = x.size();
-    out << "# vtk DataFile Version 3.0\nrftdem random field\nASCII\nDATASET POLYDATA\n";
-    out << "POINTS " << n << " double\n";
-    for (std::size_t i = 0; i < n; ++i)
-        out << fmt::format("{:.9g} {:.9g} {:.9g}\n", x[i], y[i], z[i]);
-    out << "VERTICES " << n << " " << 2 * n << "\n";
-    for (std::size_t i = 0; i < n; ++i) out << "1 " << i << "\n";
-    out << "POINT_DATA " << n << "\nSCALARS radius double 1\nLOOKUP_TABLE default\n";
-    for (double r : radius) out << fmt::format("{:.9g}\n", r);
-    out << "SCALARS coefficient double 1\nLOOKUP_TABLE default\n";
-    for (double c : coefficient) out << fmt::format("{:.9g}\n", c);
-    if (!out) throw std::runtime_error(fmt::format("{}: write failed", path.string()));
-}
 
 std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOptions& options) {
     using Clock = std::chrono::steady_clock;
@@ -216,10 +198,14 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
         }
         if (options.vtk) {
             const auto vtk = out_path.parent_path() /
-                             fmt::format("{}-p{}.vtk", out_path.stem().string(), p.index);
-            write_vtk_points(vtk, packing.x, packing.y, packing.z, packing.radius,
-                             std::vector<double>(coefficient.begin(),
-                                                 coefficient.begin() + static_cast<long>(n)));
+                             fmt::format("{}-p{}.vtp", out_path.stem().string(), p.index);
+            std::vector<dem::Vec3> centres(n);
+            for (std::size_t i = 0; i < n; ++i)
+                centres[i] = {packing.x[i], packing.y[i], packing.z[i]};
+            const std::vector<double> first(coefficient.begin(),
+                                            coefficient.begin() + static_cast<long>(n));
+            dem::write_vtp_points(vtk, centres,
+                                  {{"coefficient", 1, &first}, {"radius", 1, &packing.radius}});
             console.detail(fmt::format("wrote {}", vtk.string()));
         }
     }

@@ -58,9 +58,4 @@ struct FieldRunOptions {
 std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOptions& options);
 std::string field_table(const std::vector<FieldSizeRow>& rows);
 
-// Legacy VTK POLYDATA of points with radius and coefficient scalars, for ParaView.
-void write_vtk_points(const std::filesystem::path& path, const std::vector<double>& x,
-                      const std::vector<double>& y, const std::vector<double>& z,
-                      const std::vector<double>& radius, const std::vector<double>& coefficient);
-
 }  // namespace rftdem::uq

@@ -757,8 +757,10 @@ RealizationRecord crush_realization(
         dir /= fmt::format("cell{:03d}", cell.index);
         std::filesystem::create_directories(dir);
         settings.vtk_directory = dir.string();
-        settings.vtk_displacement_ratios = {0.0};
-        settings.vtk_at_stop = true;
+        settings.vtk_displacement_ratios = ps.output.vtk_ratios;
+        settings.vtk_interval_ratio = ps.output.vtk_interval;
+        settings.vtk_at_peak = ps.output.vtk_peak;
+        settings.vtk_at_stop = ps.output.vtk_end;
         result = dem::crush(with_coefficient, material(ps), props, settings);
     } else {
         result = dem::crush(base, material(ps), props, settings);

@@ -369,6 +369,19 @@ const std::vector<Entry>& schema() {
         s.push_back(text(
             "output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },
             "VTK folder (default: <output stem>-vtk)"));
+        s.push_back(real_list(
+            "output.vtk_ratios",
+            [](Study& x) -> std::vector<double>& { return x.output.vtk_ratios; }, "-",
+            "ParaView moments at these plate displacements / d", unit_interval, 0));
+        s.push_back(real(
+            "output.vtk_interval", [](Study& x) -> double& { return x.output.vtk_interval; }, "-",
+            "a ParaView moment every this plate displacement / d (0: none)", {0, 1, false, true}));
+        s.push_back(boolean(
+            "output.vtk_peak", [](Study& x) -> bool& { return x.output.vtk_peak; },
+            "a ParaView moment at the peak force"));
+        s.push_back(boolean(
+            "output.vtk_end", [](Study& x) -> bool& { return x.output.vtk_end; },
+            "a ParaView moment at the end: \"failure\" after the force drop, else \"stop\""));
         // [calibration]
         s.push_back(real(
             "calibration.target_strength_mpa",

@@ -138,6 +138,12 @@ struct OutputSection {
     bool breaks = true;  // the crack record: every bond break
     bool vtk = false;
     std::string vtk_dir;  // empty: <output stem>-vtk beside the results
+    // The moments of the ParaView series (realization 0 of each cell): these plate
+    // displacements / d, one every vtk_interval of d (0: none), the peak, and the end.
+    std::vector<double> vtk_ratios{0.0};
+    double vtk_interval = 0;
+    bool vtk_peak = true;
+    bool vtk_end = true;
 };
 
 // Calibration (docs/model.md 7.1). Route "similarity": search the one listed variable that sets
