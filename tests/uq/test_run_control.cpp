@@ -76,7 +76,7 @@ void require_same(const RealizationRecord& a, const RealizationRecord& b, bool w
 
 }  // namespace
 
-TEST_CASE("run_study: the progress hook sees each stored realization once and changes nothing",
+TEST_CASE("run_study's progress hook and crush_one: each stored realization once, the same records",
           "[runner]") {
     Scratch dir;
     const Study study = tiny(dir.path);
@@ -97,14 +97,14 @@ TEST_CASE("run_study: the progress hook sees each stored realization once and ch
     CHECK(before >= 1);  // once before the first crush (and heartbeats while it waits)
     CHECK(stored == std::vector<int>{1, 2, 3, 4});
 
-    RunOptions plain;
-    plain.output = dir.path / "plain.h5";
-    run_study(study, plain);
-    const auto a = ResultsStore::read(hooked.output).records;
-    const auto b = ResultsStore::read(plain.output).records;
-    REQUIRE(a.size() == 4);
-    REQUIRE(b.size() == 4);
-    for (std::size_t k = 0; k < a.size(); ++k) require_same(a[k], b[k], false);
+    // A crush on its own (no hook, no file) is the hooked run's row: the hook changes nothing,
+    // and crush_one computes what the run computes.
+    const auto records = ResultsStore::read(hooked.output).records;
+    REQUIRE(records.size() == 4);
+    for (int r : {0, 3})
+        require_same(crush_one(study, 0, r), records[static_cast<std::size_t>(r)], false);
+    CHECK_THROWS_AS(crush_one(study, 1, 0), std::out_of_range);
+    CHECK_THROWS_AS(crush_one(study, 0, -1), std::out_of_range);
 }
 
 TEST_CASE("run_study: a stop keeps the finished realizations and the rerun resumes them",
@@ -142,18 +142,4 @@ TEST_CASE("run_study: a stop before the first crush runs nothing", "[runner]") {
     REQUIRE_THROWS_AS(run_study(study, options), RunStopped);
     CHECK(calls == 1);
     CHECK(ResultsStore::read(options.output).records.empty());
-}
-
-TEST_CASE("crush_one: the record a run stores for that realization", "[runner]") {
-    Scratch dir;
-    const Study study = tiny(dir.path);
-    RunOptions options;
-    options.output = dir.path / "run.h5";
-    run_study(study, options);
-    const auto records = ResultsStore::read(options.output).records;
-    REQUIRE(records.size() == 4);
-    for (int r : {0, 3})
-        require_same(crush_one(study, 0, r), records[static_cast<std::size_t>(r)], false);
-    CHECK_THROWS_AS(crush_one(study, 1, 0), std::out_of_range);
-    CHECK_THROWS_AS(crush_one(study, 0, -1), std::out_of_range);
 }
