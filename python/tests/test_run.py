@@ -129,3 +129,21 @@ def test_one_crush_is_the_run_s_record(work):
         assert c.ending == ("force drop" if res.failed[r] else "displacement or step limit")
     with pytest.raises(IndexError):
         rftdem.crush(study, cell=5, realization=0)
+
+
+def test_sweep_coordinates_per_row_are_the_file_s(work):
+    h5py = pytest.importorskip("h5py")
+    study = rftdem.Study.load(work / "tiny.toml")
+    study.update({"monte_carlo.realizations": 2,
+                  "sweep": [{"key": "field.cov", "values": [0.3, 0.5]}]})
+    res = rftdem.run(study, output=work / "sweep.h5")
+    assert len(res) == 4 and len(res.cells) == 2
+    assert list(res.coordinates["field.cov"]) == [0.3, 0.3, 0.5, 0.5]
+    with h5py.File(work / "sweep.h5", "r") as f:
+        for name, values in res.coordinates.items():
+            assert np.array_equal(f[f"realizations/coordinates/{name}"][:], values), name
+    assert [c["coordinates"]["field.cov"] for c in res.cells] == [0.3, 0.5]
+    # paired streams: realization k of both points sees the same underlying field, so the
+    # coefficient's spread grows with the COV, row by row
+    cov = res["field_cov"]
+    assert np.all(cov[2:] > cov[:2])
