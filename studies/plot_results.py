@@ -73,6 +73,11 @@ class SweepPoint:
 def open_hdf5(path):
     try:
         return h5py.File(path, "r")
+    except OSError:
+        pass
+    # A file a run is appending to, or whose run was killed, opens only as a SWMR reader.
+    try:
+        return h5py.File(path, "r", swmr=True)
     except OSError as e:
         sys.exit(f"{path}: cannot open as HDF5 ({e})")
 

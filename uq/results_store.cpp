@@ -106,6 +106,13 @@ void write_scalar_attribute(const H5::H5Object& object, const std::string& name,
     attribute.write(Hdf5Type<T>::memory(), &value);
 }
 
+// Overwrites an existing scalar attribute in place (allowed while appending in SWMR mode, where
+// no attribute may be created).
+template <class T>
+void update_scalar_attribute(const H5::H5Object& object, const char* name, T value) {
+    object.openAttribute(name).write(Hdf5Type<T>::memory(), &value);
+}
+
 template <class T>
 T read_scalar_attribute(const H5::H5Object& object, const char* name) {
     T value{};
@@ -175,37 +182,88 @@ void write_column(const H5::Group& group, const std::string& name, const std::ve
     write_string_attribute(dataset, "description", description);
 }
 
+// The first `expected_length` values (all of them for max()). A growing dataset may hold more
+// than its group's count says: the start of a row whose append did not finish, which is not
+// part of the file.
 template <class T>
 std::vector<T> read_column(const H5::Group& group, const std::string& name,
                            std::size_t expected_length) {
     H5::DataSet dataset = group.openDataSet(name);
     const hsize_t length = rank_one_length(dataset, name);
-    if (expected_length != std::numeric_limits<std::size_t>::max() && length != expected_length) {
+    if (expected_length != std::numeric_limits<std::size_t>::max() && length < expected_length) {
         throw std::runtime_error("dataset " + name + " has " + std::to_string(length) +
                                  " rows, expected " + std::to_string(expected_length));
     }
-    std::vector<T> values(length);
-    if (length > 0) dataset.read(values.data(), Hdf5Type<T>::memory());
+    const hsize_t n =
+        expected_length == std::numeric_limits<std::size_t>::max() ? length : expected_length;
+    std::vector<T> values(n);
+    if (n == 0) return values;
+    H5::DataSpace file_space = dataset.getSpace();
+    const hsize_t start = 0;
+    file_space.selectHyperslab(H5S_SELECT_SET, &n, &start);
+    const H5::DataSpace memory_space(1, &n);
+    dataset.read(values.data(), Hdf5Type<T>::memory(), memory_space, file_space);
     return values;
+}
+
+// ---- growing datasets: /realizations and /field_draws append in place ----
+// Chunked with an unlimited extent. Chunks of 256 rows (2 KiB of doubles) for the per-row
+// columns, 8192 values for the concatenated curves and breaks: a small file stays small and a
+// 10^4-row file is a few hundred chunks per column.
+constexpr hsize_t kRowChunk = 256, kValueChunk = 8192;
+
+template <class T>
+void create_growing(const H5::Group& group, const std::string& name, hsize_t chunk,
+                    const char* unit, const char* description) {
+    const hsize_t zero = 0, unlimited = H5S_UNLIMITED;
+    const H5::DataSpace space(1, &zero, &unlimited);
+    H5::DSetCreatPropList properties;
+    properties.setChunk(1, &chunk);
+    H5::DataSet dataset = group.createDataSet(name, Hdf5Type<T>::file(), space, properties);
+    write_string_attribute(dataset, "unit", unit);
+    write_string_attribute(dataset, "description", description);
+}
+
+// Writes `values` at [at, at + n) of a growing dataset and sets its extent to at + n, so the
+// unfinished row a failed append left behind is overwritten or cut off.
+template <class T>
+void put(const H5::Group& group, const std::string& name, hsize_t at,
+         const std::vector<T>& values) {
+    H5::DataSet dataset = group.openDataSet(name);
+    const hsize_t n = values.size(), end = at + n;
+    if (H5Dset_extent(dataset.getId(), &end) < 0)
+        throw H5::DataSetIException("put", "cannot set the extent of " + name);
+    if (n == 0) return;
+    H5::DataSpace file_space = dataset.getSpace();
+    file_space.selectHyperslab(H5S_SELECT_SET, &n, &at);
+    const H5::DataSpace memory_space(1, &n);
+    dataset.write(values.data(), Hdf5Type<T>::memory(), memory_space, file_space);
 }
 
 // ---- /realizations: the record's columns (uq/record.hpp lists them once) ----
 // HDF5 has no bool: flags are stored as uint8.
+template <class T>
+using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
+
 template <class Record, class T>
-void write_field_column(const H5::Group& group, const std::vector<Record>& rows,
-                        const FieldColumn<T, Record>& c) {
-    using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
-    std::vector<Stored> values;
+void create_field_column(const H5::Group& group, const FieldColumn<T, Record>& c, hsize_t chunk) {
+    create_growing<Stored<T>>(group, c.name, chunk, c.unit, c.description);
+}
+
+// Rows [at, at + rows.size()) of the column.
+template <class Record, class T>
+void put_field_column(const H5::Group& group, const std::vector<Record>& rows,
+                      const FieldColumn<T, Record>& c, hsize_t at) {
+    std::vector<Stored<T>> values;
     values.reserve(rows.size());
-    for (const auto& r : rows) values.push_back(static_cast<Stored>(c.get(r)));
-    write_column(group, c.name, values, c.unit, c.description);
+    for (const auto& r : rows) values.push_back(static_cast<Stored<T>>(c.get(r)));
+    put(group, c.name, at, values);
 }
 
 template <class Record, class T>
 void read_field_column(const H5::Group& group, std::vector<Record>& rows,
                        const FieldColumn<T, Record>& c) {
-    using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
-    const std::vector<Stored> values = read_column<Stored>(group, c.name, rows.size());
+    const std::vector<Stored<T>> values = read_column<Stored<T>>(group, c.name, rows.size());
     for (std::size_t k = 0; k < rows.size(); ++k) {
         if constexpr (std::is_same_v<T, bool>)
             c.field(rows[k]) = values[k] != 0;
@@ -218,56 +276,139 @@ void read_field_column(const H5::Group& group, std::vector<Record>& rows,
 std::vector<std::uint64_t> read_offsets(const H5::Group& group, const char* name, std::size_t rows,
                                         std::size_t total) {
     const auto offsets = read_column<std::uint64_t>(group, name, rows + 1);
-    if (offsets.front() != 0 || offsets.back() != total ||
+    if (offsets.front() != 0 || offsets.back() > total ||
         !std::is_sorted(offsets.begin(), offsets.end()))
         throw std::runtime_error(std::string(name) + " do not index their datasets");
     return offsets;
 }
 
-// The crack records: every break of every realization, concatenated, indexed like the curves.
-void write_breaks(const H5::Group& group, const std::vector<RealizationRecord>& records) {
-    std::vector<std::uint64_t> offsets(records.size() + 1, 0);
-    std::vector<BreakRecord> all;
-    for (std::size_t k = 0; k < records.size(); ++k) {
-        all.insert(all.end(), records[k].breaks.begin(), records[k].breaks.end());
-        offsets[k + 1] = all.size();
+std::string dataset_name(const std::string& name);
+std::pair<std::string, std::string> unit_and_description(const std::string& name,
+                                                         const char* fallback);
+
+// The sweep coordinates of each realization row (its sweep point's key values and its
+// diameter), so that a partial file maps onto the grid without rebuilding it. From the stored
+// study text; none when it is not a study (the store's unit tests store other texts).
+struct RowCoordinates {
+    std::vector<SweepPoint> points;
+    std::size_t sizes = 0;
+    std::vector<std::string> keys;  // the sweep's keys, in the points' order
+
+    explicit RowCoordinates(const std::string& study_text) {
+        try {
+            const Study study = parse_study(study_text, "results.toml");
+            points = sweep_points(study);
+            sizes = study.specimen.diameters_mm.size();
+        } catch (const std::exception&) {
+            return;
+        }
+        if (points.empty() || sizes == 0) {
+            points.clear();
+            return;
+        }
+        for (const auto& [key, value] : points.front().assignments) keys.push_back(key);
     }
-    write_column(
-        group, "break_offsets", offsets, "1",
+    bool any() const { return !points.empty(); }
+    // Column `key` (or "diameter_mm") of the rows.
+    std::vector<double> column(const std::string& key,
+                               const std::vector<RealizationRecord>& rows) const {
+        std::vector<double> values;
+        values.reserve(rows.size());
+        for (const auto& r : rows) {
+            if (key == "diameter_mm") {
+                values.push_back(r.diameter_m * 1e3);
+                continue;
+            }
+            double v = not_a_number;
+            const auto g = static_cast<std::size_t>(r.sweep_point) / sizes;
+            if (g < points.size())
+                for (const auto& [k, value] : points[g].assignments)
+                    if (k == key) v = value;
+            values.push_back(v);
+        }
+        return values;
+    }
+};
+
+// What the growing datasets of /realizations hold: rows, curve points and breaks.
+struct RealizationExtent {
+    hsize_t rows = 0, curve_values = 0, breaks = 0;
+};
+
+void create_realizations(const H5::Group& group, const RowCoordinates& coordinates) {
+    write_scalar_attribute<std::int64_t>(group, "count", 0);
+    realization_columns().for_each(
+        [&](const auto& c) { create_field_column(group, c, kRowChunk); });
+    create_growing<std::uint64_t>(
+        group, "curve_offsets", kRowChunk, "1",
+        "row k's curve is [curve_offsets[k], curve_offsets[k+1]) of the curve_ datasets");
+    create_growing<double>(group, "curve_displacement_m", kValueChunk, "m",
+                           "plate displacement of the down-sampled curves, concatenated");
+    create_growing<double>(group, "curve_force_n", kValueChunk, "N",
+                           "plate force of the down-sampled curves, concatenated");
+    create_growing<std::uint64_t>(
+        group, "break_offsets", kRowChunk, "1",
         "row k's bond breaks are [break_offsets[k], break_offsets[k+1]) of the break_ datasets");
-    break_columns().for_each([&](const auto& c) { write_field_column(group, all, c); });
+    break_columns().for_each([&](const auto& c) { create_field_column(group, c, kValueChunk); });
+    const std::vector<std::uint64_t> zero{0};
+    put(group, "curve_offsets", 0, zero);
+    put(group, "break_offsets", 0, zero);
+    if (!coordinates.any()) return;
+    const H5::Group coords = group.createGroup("coordinates");
+    create_growing<double>(coords, "diameter_mm", kRowChunk, "mm",
+                           "particle diameter d of the row");
+    for (const auto& key : coordinates.keys) {
+        const auto [unit, description] = unit_and_description(key, "sweep coordinate");
+        const std::string text = description + " of the row's sweep point";
+        create_growing<double>(coords, dataset_name(key), kRowChunk, unit.c_str(), text.c_str());
+    }
+}
+
+// Writes `rows` after what the file holds (`extent`, advanced), then the count: a reader that
+// finds count = n reads rows [0, n), whatever a later unfinished append has begun to write.
+void put_realizations(const H5::Group& group, const std::vector<RealizationRecord>& rows,
+                      const RowCoordinates& coordinates, RealizationExtent& extent) {
+    realization_columns().for_each(
+        [&](const auto& c) { put_field_column(group, rows, c, extent.rows); });
+    std::vector<std::uint64_t> curve_offsets, break_offsets;
+    std::vector<double> displacement, force;
+    std::vector<BreakRecord> breaks;
+    for (const auto& r : rows) {
+        displacement.insert(displacement.end(), r.curve_displacement_m.begin(),
+                            r.curve_displacement_m.end());
+        force.insert(force.end(), r.curve_force_n.begin(), r.curve_force_n.end());
+        breaks.insert(breaks.end(), r.breaks.begin(), r.breaks.end());
+        curve_offsets.push_back(extent.curve_values + displacement.size());
+        break_offsets.push_back(extent.breaks + breaks.size());
+    }
+    put(group, "curve_offsets", extent.rows + 1, curve_offsets);
+    put(group, "curve_displacement_m", extent.curve_values, displacement);
+    put(group, "curve_force_n", extent.curve_values, force);
+    put(group, "break_offsets", extent.rows + 1, break_offsets);
+    break_columns().for_each(
+        [&](const auto& c) { put_field_column(group, breaks, c, extent.breaks); });
+    if (coordinates.any()) {
+        const H5::Group coords = group.openGroup("coordinates");
+        put(coords, "diameter_mm", extent.rows, coordinates.column("diameter_mm", rows));
+        for (const auto& key : coordinates.keys)
+            put(coords, dataset_name(key), extent.rows, coordinates.column(key, rows));
+    }
+    extent.rows += rows.size();
+    extent.curve_values += displacement.size();
+    extent.breaks += breaks.size();
+    update_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(extent.rows));
 }
 
 // Files written before the crack records have none: their records read with no breaks.
 void read_breaks(const H5::Group& group, std::vector<RealizationRecord>& records) {
     if (!group.nameExists("break_offsets")) return;
-    const std::size_t total = rank_one_length(group.openDataSet("break_step"), "break_step");
-    const auto offsets = read_offsets(group, "break_offsets", records.size(), total);
-    std::vector<BreakRecord> all(total);
+    const std::size_t stored = rank_one_length(group.openDataSet("break_step"), "break_step");
+    const auto offsets = read_offsets(group, "break_offsets", records.size(), stored);
+    std::vector<BreakRecord> all(offsets.back());
     break_columns().for_each([&](const auto& c) { read_field_column(group, all, c); });
     for (std::size_t k = 0; k < records.size(); ++k)
         records[k].breaks.assign(all.begin() + static_cast<std::ptrdiff_t>(offsets[k]),
                                  all.begin() + static_cast<std::ptrdiff_t>(offsets[k + 1]));
-}
-
-void write_realizations(const H5::Group& group, const std::vector<RealizationRecord>& records) {
-    write_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(records.size()));
-    realization_columns().for_each([&](const auto& c) { write_field_column(group, records, c); });
-    std::vector<std::uint64_t> offsets(records.size() + 1, 0);
-    std::vector<double> displacement, force;
-    for (std::size_t k = 0; k < records.size(); ++k) {
-        displacement.insert(displacement.end(), records[k].curve_displacement_m.begin(),
-                            records[k].curve_displacement_m.end());
-        force.insert(force.end(), records[k].curve_force_n.begin(), records[k].curve_force_n.end());
-        offsets[k + 1] = displacement.size();
-    }
-    write_column(group, "curve_offsets", offsets, "1",
-                 "row k's curve is [curve_offsets[k], curve_offsets[k+1]) of the curve_ datasets");
-    write_column(group, "curve_displacement_m", displacement, "m",
-                 "plate displacement of the down-sampled curves, concatenated");
-    write_column(group, "curve_force_n", force, "N",
-                 "plate force of the down-sampled curves, concatenated");
-    write_breaks(group, records);
 }
 
 std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
@@ -275,10 +416,11 @@ std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
     if (count < 0) throw std::runtime_error("negative realization count");
     std::vector<RealizationRecord> records(static_cast<std::size_t>(count));
     realization_columns().for_each([&](const auto& c) { read_field_column(group, records, c); });
-    const auto displacement =
-        read_column<double>(group, "curve_displacement_m", std::numeric_limits<std::size_t>::max());
-    const auto force = read_column<double>(group, "curve_force_n", displacement.size());
-    const auto offsets = read_offsets(group, "curve_offsets", records.size(), displacement.size());
+    const std::size_t stored =
+        rank_one_length(group.openDataSet("curve_displacement_m"), "curve_displacement_m");
+    const auto offsets = read_offsets(group, "curve_offsets", records.size(), stored);
+    const auto displacement = read_column<double>(group, "curve_displacement_m", offsets.back());
+    const auto force = read_column<double>(group, "curve_force_n", offsets.back());
     for (std::size_t k = 0; k < records.size(); ++k) {
         const auto begin = static_cast<std::ptrdiff_t>(offsets[k]);
         const auto end = static_cast<std::ptrdiff_t>(offsets[k + 1]);
@@ -577,48 +719,31 @@ std::vector<SweepPointSummary> read_summary(const H5::Group& group,
 // HDF5's own flock of each file adds nothing to the rename protocol (nobody opens the .tmp but
 // its writer; readers of <path> never see it change) and fails on file systems without flock
 // (some cluster file systems), so it is off.
-H5::FileAccPropList file_access() {
+// Results files use the HDF5 1.10 format, which single-writer/multiple-reader (SWMR) appends
+// need; h5py and every HDF5 since 1.10 read it.
+H5::FileAccPropList file_access(bool results_file = false) {
     H5::FileAccPropList access;
     access.setFcloseDegree(H5F_CLOSE_STRONG);
     access.setFileLocking(false, true);
+    if (results_file) access.setLibverBounds(H5F_LIBVER_V110, H5F_LIBVER_V110);
     return access;
 }
 
-// The sweep coordinates of each realization row (its sweep point's key values and its
-// diameter), so that a partial file maps onto the grid without rebuilding it. From the stored
-// study text; none when it is not a study (the store's unit tests store other texts).
-void write_row_coordinates(const H5::Group& realizations, const ResultsFile& contents) {
-    std::vector<SweepPoint> points;
-    std::size_t sizes = 0;
-    try {
-        const Study study = parse_study(contents.study_text, "results.toml");
-        points = sweep_points(study);
-        sizes = study.specimen.diameters_mm.size();
-    } catch (const std::exception&) {
-        return;
-    }
-    if (points.empty() || sizes == 0) return;
-    std::map<std::string, std::vector<double>> columns;
-    for (const auto& [key, value] : points.front().assignments)
-        columns[key].assign(contents.records.size(), not_a_number);
-    for (std::size_t k = 0; k < contents.records.size(); ++k) {
-        const auto g = static_cast<std::size_t>(contents.records[k].sweep_point) / sizes;
-        if (g >= points.size()) continue;
-        for (const auto& [key, value] : points[g].assignments) columns[key][k] = value;
-    }
-    std::vector<double> diameter_mm;
-    for (const auto& r : contents.records) diameter_mm.push_back(r.diameter_m * 1e3);
-    const H5::Group group = realizations.createGroup("coordinates");
-    write_column(group, "diameter_mm", diameter_mm, "mm", "particle diameter d of the row");
-    for (const auto& [key, values] : columns) {
-        const auto [unit, description] = unit_and_description(key, "sweep coordinate");
-        const std::string text = description + " of the row's sweep point";
-        write_column(group, dataset_name(key), values, unit.c_str(), text.c_str());
-    }
+void create_field_draws(const H5::Group& group) {
+    write_scalar_attribute<std::int64_t>(group, "count", 0);
+    field_draw_columns().for_each([&](const auto& c) { create_field_column(group, c, kRowChunk); });
+}
+
+// Draws [at, at + draws.size()), then the count.
+void put_field_draws(const H5::Group& group, const std::vector<FieldDrawRecord>& draws,
+                     hsize_t at) {
+    field_draw_columns().for_each([&](const auto& c) { put_field_column(group, draws, c, at); });
+    update_scalar_attribute<std::int64_t>(group, "count",
+                                          static_cast<std::int64_t>(at + draws.size()));
 }
 
 void write_file(const std::filesystem::path& path, const ResultsFile& contents) {
-    const H5::FileAccPropList access = file_access();
+    const H5::FileAccPropList access = file_access(true);
     H5::H5File file(path.string(), H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
     write_scalar_attribute<int>(file, "schema_version", schema_version);
     write_string_dataset(file, "study_text", contents.study_text);
@@ -626,26 +751,36 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
     write_string_column(file, "rftdem_versions", contents.rftdem_versions,
                         "rftdem versions that wrote into this file, in order of first use");
     {
+        const RowCoordinates coordinates(contents.study_text);
         const H5::Group realizations = file.createGroup("realizations");
-        write_realizations(realizations, contents.records);
-        write_row_coordinates(realizations, contents);
+        create_realizations(realizations, coordinates);
+        RealizationExtent extent;
+        put_realizations(realizations, contents.records, coordinates, extent);
     }
     if (!contents.summaries.empty() || !contents.study_metrics.empty()) {
         write_summary(file.createGroup("summary"), contents.summaries, contents.study_metrics);
     }
-    if (!contents.field_draws.empty()) {
-        const H5::Group group = file.createGroup("field_draws");
-        write_scalar_attribute<std::int64_t>(
-            group, "count", static_cast<std::int64_t>(contents.field_draws.size()));
-        field_draw_columns().for_each(
-            [&](const auto& c) { write_field_column(group, contents.field_draws, c); });
-    }
+    const H5::Group draws = file.createGroup("field_draws");
+    create_field_draws(draws);
+    put_field_draws(draws, contents.field_draws, 0);
     file.close();
 }
 
-ResultsFile read_file(const std::filesystem::path& path) {
+// A file another process is appending to, or one whose writer was killed, is marked open for
+// writing in its superblock; HDF5 then opens it only as a SWMR reader, which sees the state of
+// its last completed append.
+H5::H5File open_for_reading(const std::filesystem::path& path) {
     const H5::FileAccPropList access = file_access();
-    H5::H5File file(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
+    try {
+        return H5::H5File(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
+    } catch (const H5::Exception&) {
+        return H5::H5File(path.string(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ,
+                          H5::FileCreatPropList::DEFAULT, access);
+    }
+}
+
+ResultsFile read_file(const std::filesystem::path& path) {
+    H5::H5File file = open_for_reading(path);
     if (!file.attrExists("schema_version") || !file.nameExists("study_text") ||
         !file.nameExists("realizations")) {
         throw std::runtime_error("not an rftdem results file");
@@ -672,6 +807,12 @@ ResultsFile read_file(const std::filesystem::path& path) {
             [&](const auto& c) { read_field_column(group, contents.field_draws, c); });
     }
     file.close();
+    // Rows appended during a run follow in the order they finished.
+    const auto key = [](const auto& r) { return std::pair{r.sweep_point, r.realization}; };
+    std::stable_sort(contents.records.begin(), contents.records.end(),
+                     [&](const auto& a, const auto& b) { return key(a) < key(b); });
+    std::stable_sort(contents.field_draws.begin(), contents.field_draws.end(),
+                     [&](const auto& a, const auto& b) { return key(a) < key(b); });
     return contents;
 }
 
@@ -724,22 +865,110 @@ bool record_key_less(const RealizationRecord& a, const RealizationRecord& b) {
 
 }  // namespace
 
+// The file open for appending in SWMR mode: HDF5 orders its metadata writes so that the file
+// on disk is at every instant a consistent file (a reader, or a kill, sees the last completed
+// flush), and the count attributes, written after the rows, say which rows are complete.
+struct Appender {
+    H5::H5File file;
+    H5::Group realizations, draws;
+    RowCoordinates coordinates;
+    RealizationExtent extent;
+    hsize_t draw_count = 0;
+    int fd = -1;
+
+    Appender(const std::filesystem::path& path, const ResultsFile& contents)
+        : file(path.string(), H5F_ACC_RDWR, H5::FileCreatPropList::DEFAULT, file_access(true)),
+          coordinates(contents.study_text) {
+        if (H5Fstart_swmr_write(file.getId()) < 0)
+            throw H5::FileIException("H5Fstart_swmr_write", "cannot append in SWMR mode");
+        realizations = file.openGroup("realizations");
+        draws = file.openGroup("field_draws");
+        extent.rows = contents.records.size();
+        for (const auto& r : contents.records) {
+            extent.curve_values += r.curve_displacement_m.size();
+            extent.breaks += r.breaks.size();
+        }
+        draw_count = contents.field_draws.size();
+        void* handle = nullptr;
+        if (H5Fget_vfd_handle(file.getId(), H5P_DEFAULT, &handle) < 0 || handle == nullptr)
+            throw H5::FileIException("H5Fget_vfd_handle", "no file descriptor to sync");
+        fd = *static_cast<int*>(handle);
+    }
+    // Flushes HDF5's caches (in SWMR order) and the kernel's: the append is durable.
+    void sync(const std::filesystem::path& path) {
+        file.flush(H5F_SCOPE_LOCAL);
+        if (::fsync(fd) != 0) throw system_error("cannot sync " + path.string());
+    }
+};
+
 struct ResultsStore::Impl {
     std::filesystem::path path;
     int lock_fd = -1;
     ResultsFile contents;
+    std::unique_ptr<Appender> appender;  // while appending in place
     mutable std::mutex mutex;
 
     ~Impl() {
-        if (lock_fd >= 0) ::close(lock_fd);  // releases the flock
+        // Only a store that has appended holds an appender; one that open() gives up on is
+        // destroyed under hdf5_mutex(), which must not be taken twice.
+        if (appender) {
+            std::lock_guard hdf5_lock(hdf5_mutex());
+            try {
+                appender.reset();  // closes the file cleanly (its superblock mark is cleared)
+            } catch (...) {
+            }
+        }
+        if (lock_fd >= 0) ::close(lock_fd);  // releases the flock, after the file is closed
     }
 
     std::filesystem::path temporary_path() const { return path.string() + ".tmp"; }
 
-    // Caller holds hdf5_mutex().
-    void commit() const {
+    // The whole file, rewritten by the rename protocol. Caller holds hdf5_mutex().
+    void commit() {
+        appender.reset();
         commit_atomically(path,
                           [this](const std::filesystem::path& t) { write_file(t, contents); });
+    }
+
+    // Appends go in place from here on: one rewrite (which also drops the summaries, since new
+    // rows make them stale, and compacts whatever a killed writer left), then SWMR mode.
+    // Caller holds hdf5_mutex().
+    Appender& appending() {
+        if (appender) return *appender;
+        contents.summaries.clear();
+        contents.study_metrics.clear();
+        commit();
+        try {
+            appender = std::make_unique<Appender>(path, contents);
+        } catch (const H5::Exception& e) {
+            throw hdf5_error(path, "cannot open the results file for appending", e);
+        }
+        return *appender;
+    }
+
+    // Runs one in-place append. On failure the file keeps its previous count (the partial rows
+    // past it are not part of the file) and the appender is dropped: the next append starts
+    // from a rewrite of what memory holds. Caller holds hdf5_mutex().
+    template <class Write>
+    void append_in_place(const Write& write) {
+        Appender& a = appending();
+        try {
+            write(a);
+            a.sync(path);
+        } catch (const H5::Exception& e) {
+            drop_appender();
+            throw hdf5_error(path, "cannot append to the results file", e);
+        } catch (...) {
+            drop_appender();
+            throw;
+        }
+    }
+    void drop_appender() {
+        try {
+            appender.reset();
+        } catch (...) {
+            appender.release();  // a file HDF5 cannot close is left to the process exit
+        }
     }
 
     std::vector<RealizationRecord>::const_iterator find(int sweep_point, int realization) const {
@@ -880,17 +1109,15 @@ void ResultsStore::append(const RealizationRecord& record) {
                                     std::to_string(record.sweep_point) + ", realization " +
                                     std::to_string(record.realization) + " is already stored");
     }
-    const auto position = records.insert(it, record);
-    auto saved_summaries = std::move(impl_->contents.summaries);
-    auto saved_metrics = std::move(impl_->contents.study_metrics);
-    impl_->contents.summaries.clear();
-    impl_->contents.study_metrics.clear();
+    impl_->appending();  // before the record joins memory: a first append rewrites the file
+    const auto position =
+        records.insert(impl_->find(record.sweep_point, record.realization), record);
     try {
-        impl_->commit();
+        impl_->append_in_place([&](Appender& a) {
+            put_realizations(a.realizations, {record}, a.coordinates, a.extent);
+        });
     } catch (...) {
         records.erase(position);
-        impl_->contents.summaries = std::move(saved_summaries);
-        impl_->contents.study_metrics = std::move(saved_metrics);
         throw;
     }
 }
@@ -912,9 +1139,13 @@ void ResultsStore::append_field_draws(const std::vector<FieldDrawRecord>& draws)
         }) != merged.end())
         throw std::invalid_argument(
             "ResultsStore::append_field_draws: a (sweep point, realization) is already stored");
+    impl_->appending();
     std::swap(all, merged);
     try {
-        impl_->commit();
+        impl_->append_in_place([&](Appender& a) {
+            put_field_draws(a.draws, draws, a.draw_count);
+            a.draw_count += draws.size();
+        });
     } catch (...) {
         std::swap(all, merged);
         throw;

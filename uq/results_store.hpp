@@ -1,16 +1,28 @@
 // The results store: one HDF5 file per study, crash-safe and resumable.
 //
-// Crash safety. The store keeps every record in memory. After each append it writes the whole
-// file to "<path>.tmp", fsyncs it, rename()s it over <path> (atomic on POSIX) and fsyncs the
-// directory. So <path> is at every instant either the previous complete file or the new
-// complete file: a SIGKILL (or power loss) at any moment leaves a readable file holding every
-// realization whose append() returned. A stale "<path>.tmp" from a killed run is ignored and
-// removed by the next open. An advisory lock (flock on "<path>.lock", released by the kernel
-// when the process dies) refuses a second process writing the same store at the same time,
-// which would otherwise lose records (on a file system without flock the guard is skipped;
-// HDF5's own file locking is off, see results_store.cpp). Files are small (hundreds of realizations
-// with ~200-point curves: a few MB), so rewriting them per realization costs little: measured 12 ms
-// per append at 100 records and ~30 ms at 600 records with 200-point curves (2 MB, ext4).
+// Crash safety. The store keeps every record in memory. Appends go into the file in place:
+// the /realizations and /field_draws datasets are chunked and grow, and the file is open in
+// HDF5's single-writer/multiple-reader (SWMR) mode, in which HDF5 orders its metadata writes so
+// that the file on disk is at every instant a consistent file. Each append writes its row,
+// then the group's count attribute, then flushes and fsyncs: a SIGKILL (or power loss) at any
+// moment leaves a readable file holding every realization whose append() returned, and a
+// concurrent reader sees the same. The rows past `count` that an unfinished append may have
+// begun are not part of the file (readers take the first `count`). Whole rewrites by the
+// rename protocol (write "<path>.tmp", fsync, rename() over <path>, fsync the folder) happen
+// only when the store starts appending (which compacts the file and drops its summaries) and
+// when it writes the summaries. A stale "<path>.tmp" from a killed run is ignored and removed
+// by the next open. An advisory lock (flock on "<path>.lock", released by the kernel when the
+// process dies) refuses a second process writing the same store at the same time (on a file
+// system without flock the guard is skipped; HDF5's own file locking is off, see
+// results_store.cpp). Measured (bench/uq/store_append, records with a 200-point curve and 300
+// breaks, ext4): 3 ms per append whatever the size, 32 s for 10,000 records; rewriting the
+// whole file per append cost 0.2 ms per stored record (200 ms at 1,000).
+//
+// While a run appends, or after one was killed, the file is marked open for writing: HDF5
+// opens it only as a SWMR reader (h5py: h5py.File(path, "r", swmr=True); ResultsStore::read
+// and `rftdem report` do so by themselves). Resuming the run, or its end, clears the mark.
+// Rows appended during a run follow in the order they finished; the rewrite with the
+// summaries at the end of a run sorts them by (sweep_point, realization).
 //
 // HDF5 schema (schema_version 1). Units in each dataset's "unit" attribute ("1" for
 // dimensionless), a sentence in its "description" attribute. Strings are variable-length
@@ -22,8 +34,8 @@
 //   /rftdem_versions        1-D strings: every version that opened the file for writing, in
 //                           order of first use (more than one entry = a run resumed by another
 //                           build)
-//   /realizations/          one row per finished realization, sorted by (sweep_point,
-//                           realization); attribute count (int64) = number of rows
+//   /realizations/          one row per finished realization (see above for the order);
+//                           attribute count (int64) = number of rows
 //     sweep_point, realization                       int32
 //     seed                                           uint64  random stream of the realization
 //     diameter_m                                     float64 m
@@ -56,9 +68,8 @@
 //     break_tension                                  uint8   1 = tension, 0 = shear
 //     break_coefficient                              float64 1, the bond's field coefficient
 //                                                    (files without break_offsets: no breaks)
-//   /field_draws/           present when the study's estimator is control_variate: one row per
-//                           field draw of a cell (no crush), sorted by (sweep_point,
-//                           realization); attribute count (int64)
+//   /field_draws/           one row per field draw of a cell (no crush; empty unless the
+//                           study's estimator is control_variate); attribute count (int64)
 //     sweep_point, realization                       int32
 //     mean, min, low_mean, cap_mean                  float64 1  statistics of the particle's
 //                                                    ball coefficients (uq/control_variate.hpp)
@@ -159,9 +170,10 @@ class ResultsStore {
     // Sorted by (sweep_point, realization).
     std::vector<RealizationRecord> records() const;
 
-    // Adds field draws (the control variate's cheap statistics) in one durable write. They do
-    // not discard the summaries. Throws std::invalid_argument for a (sweep_point, realization)
-    // already stored, std::runtime_error if the file cannot be written (nothing is added).
+    // Adds field draws (the control variate's cheap statistics) in one durable write. Like
+    // append(), they discard the summaries. Throws std::invalid_argument for a (sweep_point,
+    // realization) already stored, std::runtime_error if the file cannot be written (nothing is
+    // added).
     void append_field_draws(const std::vector<FieldDrawRecord>& draws);
     std::vector<FieldDrawRecord> field_draws() const;  // sorted by (sweep_point, realization)
 

@@ -19,9 +19,12 @@ kill -9 $pid || true
 wait $pid 2>/dev/null || true
 "$PY" - <<'PY'
 import h5py
-with h5py.File("killed.h5", "r") as f:
-    n = f["realizations/crushing_strength_mpa"].shape[0]
+# A writer killed while appending leaves the file marked open for writing: HDF5 (and h5py)
+# then read it as a SWMR reader, which sees its last completed append.
+with h5py.File("killed.h5", "r", swmr=True) as f:
+    n = int(f["realizations"].attrs["count"])
     assert 1 <= n < 4, f"killed file holds {n} realizations"
+    assert f["realizations/crushing_strength_mpa"].shape[0] >= n
     print(f"after SIGKILL: {n} realization(s) stored, file readable")
 PY
 "$BIN" run tiny.toml -j 1 -o killed.h5 > log2.txt
