@@ -10,7 +10,8 @@ so the model is a smooth function of X and the Monte Carlo noise does not pass f
 The Sobol indices come from a polynomial chaos of degree 2 (1 when the design is too small for
 the 10 coefficients) fitted by least squares to a Latin hypercube design: far fewer evaluations
 than a pick-freeze (Saltelli) estimate, whose first-order indices need (3 + 2) x n runs. Their
-95 % intervals are the spread over bootstrap resamples of the design, refitted.
+95 % intervals are a residual bootstrap: the chaos refitted to its own values plus resampled
+residuals, so they say how far the misfit (Monte Carlo noise, truncation) moves the indices.
 
 Each evaluation is its own results file in --work, named by its study text: a second run of
 this script replays the finished evaluations and runs only what is missing.
@@ -88,7 +89,8 @@ class Model:
 
 
 def chaos_first_order(X, Y, distribution, degree):
-    """First-order Sobol indices of each output from a least-squares polynomial chaos."""
+    """First-order Sobol indices of each output from a least-squares polynomial chaos, with the
+    chaos's fitted values at the design points and its number of terms."""
     dim = distribution.getDimension()
     enum = ot.LinearEnumerateFunction(dim)
     basis = ot.OrthogonalProductPolynomialFactory(
@@ -100,7 +102,8 @@ def chaos_first_order(X, Y, distribution, degree):
     result = algo.getResult()
     sobol = ot.FunctionalChaosSobolIndices(result)
     first = np.array([[sobol.getSobolIndex(i, j) for i in range(dim)] for j in range(Y.getDimension())])
-    return first, np.array(result.getRelativeErrors())
+    fitted = np.array(result.getMetaModel()(X))
+    return first, fitted, terms
 
 
 def main():
@@ -145,27 +148,28 @@ def main():
 
     # degree 2 needs 10 coefficients: with fewer than 15 points, the linear chaos (4)
     degree = 2 if design >= 15 else 1
-    first, errors = chaos_first_order(X, Y, distribution, degree)
+    first, fitted, terms = chaos_first_order(X, Y, distribution, degree)
+    # Intervals by a residual bootstrap: the design is kept (a resample of 16 points has about
+    # 10 distinct ones, too few for 10 coefficients) and the outputs are the chaos's values plus
+    # residuals drawn again, inflated by sqrt(n / (n - terms)) for the fitted degrees of freedom.
+    # They carry what the chaos does not explain (Monte Carlo noise and truncation), not the
+    # design's luck.
+    ys = np.array(Y)
+    residuals = (ys - fitted) * math.sqrt(design / max(design - terms, 1))
     rng = np.random.default_rng(2)
-    boot = []
-    xs, ys = np.array(X), np.array(Y)
-    for _ in range(args.bootstrap):
-        k = rng.integers(0, design, design)
-        try:
-            boot.append(chaos_first_order(ot.Sample(xs[k]), ot.Sample(ys[k]), distribution, degree)[0])
-        except Exception:  # a resample too degenerate for the least-squares fit
-            continue
-    boot = np.array(boot)
+    boot = np.array([chaos_first_order(X, ot.Sample(fitted + residuals[rng.integers(0, design, design)]),
+                                       distribution, degree)[0] for _ in range(args.bootstrap)])
+    errors = np.sqrt(((ys - fitted) ** 2).mean(axis=0)) / ys.std(axis=0)
 
     print(f"\nfirst-order Sobol indices (polynomial chaos of degree {degree}, {design} points; "
-          f"95 % bootstrap intervals over {len(boot)} resamples)")
-    print(f"{'output':<14}" + "".join(f"{n:>26}" for n in NAMES) + f"{'chaos rel. error':>18}")
+          f"95 % residual-bootstrap intervals over {len(boot)} resamples)")
+    print(f"{'output':<14}" + "".join(f"{n:>26}" for n in NAMES) + f"{'rms misfit / sd':>18}")
     for j, out in enumerate(OUTPUTS):
         cells = []
         for i in range(3):
-            lo, hi = (np.percentile(boot[:, j, i], [2.5, 97.5]) if len(boot) else (math.nan,) * 2)
+            lo, hi = np.percentile(boot[:, j, i], [2.5, 97.5])
             cells.append(f"{first[j, i]:.2f} [{lo:.2f}, {hi:.2f}]")
-        print(f"{out:<14}" + "".join(f"{c:>26}" for c in cells) + f"{errors[j]:>18.2e}")
+        print(f"{out:<14}" + "".join(f"{c:>26}" for c in cells) + f"{errors[j]:>18.2f}")
     print(f"\ncost: {COST['evaluations']} evaluations, {COST['crushes_run']} crushes run now "
           f"({design * realizations - COST['crushes_run']} replayed from {args.work}), {seconds:.1f} s")
 
