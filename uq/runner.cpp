@@ -990,6 +990,11 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     //    and SOF.
     const Scene scene =
         total > 0 || need_draws ? build_scene(study, points, net, console) : Scene(points.size());
+    // A stop asked for while the scene was built (a packing build takes a minute) is heard here.
+    if (root && options.progress && total > 0 && !options.progress(RunProgress{0, total, nullptr}))
+        throw RunStopped(
+            fmt::format("stopped on request: {} finished realization(s) are kept in {}",
+                        done.size(), outcome.results_path.string()));
 
     // 4. This rank's share (pending[k] for k = rank, rank + size, ...) and its threads.
     std::vector<Unit> mine;
