@@ -43,10 +43,9 @@ struct RunOptions {
     double time_step_safety_override = 0;
     // Optional: called on the thread that called run_study, before and after the scene is built
     // (packing, field factors), after every stored realization and at least every half second
-    // while it waits for crushes. Returning false
-    // stops the run: no realization starts, the crushes in progress are abandoned, and run_study
-    // throws RunStopped once the finished ones are stored. Serial runs only (no transport of more
-    // than one rank: std::invalid_argument).
+    // while it waits for crushes. Returning false stops the run: no realization starts, the
+    // crushes in progress are abandoned, and run_study throws RunStopped once the finished ones
+    // are stored. Serial runs only (no transport of more than one rank: std::invalid_argument).
     std::function<bool(const RunProgress&)> progress;
 };
 
