@@ -3,7 +3,9 @@ add_library(dem
   packing.cpp
   specimen.cpp
   scene.cpp
+  bond_laws.cpp
   parallel_bond.cpp
+  contact_bond.cpp
   linear_contact.cpp
   crush.cpp
   vtk.cpp

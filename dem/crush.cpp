@@ -60,6 +60,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
         b.tensile_strength_pa = bp.tensile_strength_pa[k];
         b.cohesion_pa = bp.cohesion_pa[k];
         b.friction_angle_rad = bp.friction_angle_rad[k];
+        b.law = mat.bond_law;
         scene.add_bond(sp.bond_a[k], sp.bond_b[k], b);
     }
     const double v = cs.plate_velocity_m_per_s, d = sp.diameter_m;

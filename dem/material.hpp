@@ -18,6 +18,7 @@ struct Material {
     double bond_stiffness_ratio = defaults::bond_stiffness_ratio;
     double bond_radius_multiplier = defaults::bond_radius_multiplier;
     double moment_contribution_factor = defaults::moment_contribution;
+    int bond_law = 0;  // index in bond_laws() (dem/bond_law.hpp): 0 the parallel bond
 };
 
 struct BondProperties {

@@ -233,4 +233,100 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     return failures;
 }
 
+namespace {
+
+// The parallel bond behind the plug-in interface: the Batch kernel for the step, the scalar
+// Params (by bond id) for the queries.
+class ParallelBondLaw final : public BondLaw {
+    using Params = ParallelBond::Params;
+    using State = ParallelBond::State;
+    using Batch = ParallelBond::Batch;
+
+  public:
+    void add(int id, int a, int b, double ra, double rb, double rest_distance_m, const Vec3& normal,
+             const BondSpec& s, const LinearContact::Params& contact) override {
+        const Params p = ParallelBond::make(
+            ra, rb, rest_distance_m, s.modulus_pa, s.stiffness_ratio, s.radius_multiplier,
+            s.moment_factor, s.tensile_strength_pa, s.cohesion_pa, s.friction_angle_rad);
+        State st;
+        st.normal = normal;
+        batch_.push(a, b, id, ra, rb, p, st, contact);
+        if (params_.size() <= static_cast<std::size_t>(id)) params_.resize(id + 1);
+        params_[id] = p;
+    }
+    std::size_t size() const override { return batch_.size(); }
+    int ball_a(std::size_t slot) const override { return batch_.a[slot]; }
+    int ball_b(std::size_t slot) const override { return batch_.b[slot]; }
+    int id(std::size_t slot) const override { return batch_.id[slot]; }
+    int update_all(const double* pos, const double* vel, const double* spin, double dt,
+                   double* force, double* torque) override {
+        return ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque);
+    }
+    int failure(std::size_t slot) const override { return batch_.failure[slot]; }
+    void remove_failed() override { batch_.remove_failed(); }
+    BondState state(std::size_t slot, double distance_m) const override {
+        return batch_.state(slot, distance_m);
+    }
+    BondConstants constants(int id) const override {
+        const Params& p = params_.at(id);
+        return {p.normal_stiffness_n_per_m,
+                p.shear_stiffness_n_per_m,
+                p.bending_stiffness_nm_per_rad,
+                p.twist_stiffness_nm_per_rad,
+                p.rest_distance_m,
+                p.radius_m,
+                p.area_m2,
+                p.tensile_strength_pa,
+                p.cohesion_pa,
+                p.tan_friction};
+    }
+    double strain_energy(std::size_t slot, double distance_m) const override {
+        double e = ParallelBond::strain_energy(params_.at(batch_.id[slot]),
+                                               batch_.state(slot, distance_m));
+        const double overlap = batch_.sum_of_radii(slot) - distance_m;  // its linear contact
+        if (overlap > 0)
+            e += LinearContact::strain_energy(batch_.contact_params(slot), overlap,
+                                              batch_.contact_shear_force(slot));
+        return e;
+    }
+    void add_stiffness(const std::vector<Vec3>& position, const std::vector<double>& radius,
+                       std::vector<double>& kt, std::vector<double>& kr) const override {
+        for (std::size_t slot = 0; slot < batch_.size(); ++slot) {
+            const Params& p = params_.at(batch_.id[slot]);
+            const auto s = ParallelBond::stiffness(p);
+            const int a = batch_.a[slot], b = batch_.b[slot];
+            const double sum = batch_.sum_of_radii(slot);
+            const bool touching = norm2(position[b] - position[a]) < sum * sum;
+            const auto c = LinearContact::stiffness(batch_.contact_params(slot));
+            for (int i : {a, b}) {
+                kt[i] += s.translational_n_per_m;
+                // the shear spring at the contact point (arm ~ R) also resists rotation
+                kr[i] +=
+                    s.rotational_nm_per_rad + p.shear_stiffness_n_per_m * radius[i] * radius[i];
+                if (touching) {  // its linear contact, in parallel
+                    kt[i] += c.normal_n_per_m + c.shear_n_per_m;
+                    kr[i] += c.shear_n_per_m * radius[i] * radius[i];
+                }
+            }
+        }
+    }
+    LinearContact::Params contact_params(std::size_t slot) const override {
+        return batch_.contact_params(slot);
+    }
+    Vec3 contact_shear_force(std::size_t slot) const override {
+        return batch_.contact_shear_force(slot);
+    }
+    double half_radius_difference(std::size_t slot) const override {
+        return batch_.half_radius_difference(slot);
+    }
+
+  private:
+    Batch batch_;
+    std::vector<Params> params_;  // by bond id
+};
+
+}  // namespace
+
+std::unique_ptr<BondLaw> make_parallel_bond_law() { return std::make_unique<ParallelBondLaw>(); }
+
 }  // namespace rftdem::dem

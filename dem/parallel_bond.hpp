@@ -16,10 +16,14 @@
 #include <stdexcept>
 #include <vector>
 
+#include "dem/bond_law.hpp"
 #include "dem/linear_contact.hpp"
 #include "dem/vec3.hpp"
 
 namespace rftdem::dem {
+
+// The law's entry in dem/bond_laws.cpp: the Batch kernel behind the BondLaw interface.
+std::unique_ptr<BondLaw> make_parallel_bond_law();
 
 struct ParallelBond {
     struct Params {
@@ -33,13 +37,7 @@ struct ParallelBond {
         // precomputed for the step loop: 1/A, beta R/I, beta R/J
         double inverse_area_per_m2, bending_stress_per_nm, twist_stress_per_nm;
     };
-    struct State {
-        double normal_force_n = 0;   // tension positive
-        Vec3 shear_force;            // on ball B
-        double twist_moment_nm = 0;  // on ball B, along the normal
-        Vec3 bending_moment;         // on ball B
-        Vec3 normal;                 // unit A -> B of the last update
-    };
+    using State = BondState;  // on ball B, tension positive
     struct Stiffness {
         double translational_n_per_m, rotational_nm_per_rad;
     };

@@ -67,22 +67,32 @@ int Scene::add_bond(int a, int b, const BondSpec& s) {
         !(s.friction_angle_rad >= 0 && s.friction_angle_rad < 0.5 * std::numbers::pi))
         throw std::invalid_argument("add_bond: bond property out of range (bond " +
                                     std::to_string(bond_a_.size()) + ")");
+    if (s.law < 0 || s.law >= static_cast<int>(bond_laws().size()))
+        throw std::invalid_argument("add_bond: no bond law " + std::to_string(s.law));
     const Vec3 d = position[b] - position[a];
     const double dist = norm(d);
     const int id = static_cast<int>(bond_a_.size());
+    if (laws_.size() < bond_laws().size()) laws_.resize(bond_laws().size());
+    auto& law = laws_[static_cast<std::size_t>(s.law)];
+    if (!law) law = bond_laws()[static_cast<std::size_t>(s.law)].make();
     bond_a_.push_back(a);
     bond_b_.push_back(b);
-    bond_params_.push_back(ParallelBond::make(
-        radius[a], radius[b], dist, s.modulus_pa, s.stiffness_ratio, s.radius_multiplier,
-        s.moment_factor, s.tensile_strength_pa, s.cohesion_pa, s.friction_angle_rad));
-    ParallelBond::State st;
+    law_of_.push_back(s.law);
+    BondState st;
     st.normal = d * (1.0 / dist);
     broken_state_.push_back(st);
-    slot_of_.push_back(static_cast<int>(bonds_.size()));
-    bonds_.push(a, b, id, radius[a], radius[b], bond_params_.back(), st,
-                LinearContact::ball_ball(settings_.ball_modulus_pa, settings_.ball_stiffness_ratio,
-                                         settings_.friction_coefficient, radius[a], radius[b]));
+    slot_of_.push_back(static_cast<int>(law->size()));
+    law->add(id, a, b, radius[a], radius[b], dist, st.normal, s,
+             LinearContact::ball_ball(settings_.ball_modulus_pa, settings_.ball_stiffness_ratio,
+                                      settings_.friction_coefficient, radius[a], radius[b]));
     return id;
+}
+
+std::size_t Scene::intact_bond_count() const {
+    std::size_t n = 0;
+    for (const auto& law : laws_)
+        if (law) n += law->size();
+    return n;
 }
 
 int Scene::add_wall(const Vec3& point, const Vec3& normal, const Vec3& vel) {
@@ -110,8 +120,7 @@ void Scene::prepare() {
     wall_shear_.assign(walls.size(), std::vector<Vec3>(n));
     wall_sliding_.assign(walls.size(), std::vector<std::uint8_t>(n, 0));
     wall_candidates_.assign(walls.size(), {});
-    breaks.reserve(
-        bond_params_.size());  // at most one event per bond: no allocation when they break
+    breaks.reserve(bond_a_.size());  // at most one event per bond: no allocation when they break
     flags_seen_.clear();
     refresh_ball_factors();
     prepared_ = true;
@@ -155,16 +164,20 @@ void Scene::rebuild_neighbours() {
     }
     // Intact bonded pairs carry their linear contact in the bond kernel: leave them out.
     bond_partner_start_.assign(n + 1, 0);
-    for (std::size_t k = 0; k < bonds_.size(); ++k)
-        ++bond_partner_start_[std::min(bonds_.a[k], bonds_.b[k]) + 1];
+    for (const auto& law : laws_)
+        if (law)
+            for (std::size_t k = 0; k < law->size(); ++k)
+                ++bond_partner_start_[std::min(law->ball_a(k), law->ball_b(k)) + 1];
     for (std::size_t i = 0; i < n; ++i) bond_partner_start_[i + 1] += bond_partner_start_[i];
-    bond_partner_.resize(bonds_.size());
+    bond_partner_.resize(static_cast<std::size_t>(bond_partner_start_[n]));
     {
         std::vector<int>& fill = partners_scratch_;
         fill.assign(bond_partner_start_.begin(), bond_partner_start_.end() - 1);
-        for (std::size_t k = 0; k < bonds_.size(); ++k)
-            bond_partner_[fill[std::min(bonds_.a[k], bonds_.b[k])]++] =
-                std::max(bonds_.a[k], bonds_.b[k]);
+        for (const auto& law : laws_)
+            if (law)
+                for (std::size_t k = 0; k < law->size(); ++k)
+                    bond_partner_[fill[std::min(law->ball_a(k), law->ball_b(k))]++] =
+                        std::max(law->ball_a(k), law->ball_b(k));
     }
     auto bonded = [&](int i, int j) {  // i < j; listed under the smaller index
         for (int q = bond_partner_start_[i]; q < bond_partner_start_[i + 1]; ++q)
@@ -247,23 +260,8 @@ double Scene::critical_time_step() const {
     std::vector<double>& kr = stiffness_scratch_r_;
     kt.assign(n, 0.0);
     kr.assign(n, 0.0);
-    for (std::size_t slot = 0; slot < bonds_.size(); ++slot) {
-        const int k = bonds_.id[slot];
-        const auto& p = bond_params_[k];
-        const auto s = ParallelBond::stiffness(p);
-        const double sum = bonds_.sum_of_radii(slot);
-        const bool touching = norm2(position[bond_b_[k]] - position[bond_a_[k]]) < sum * sum;
-        const auto c = LinearContact::stiffness(bonds_.contact_params(slot));
-        for (int i : {bond_a_[k], bond_b_[k]}) {
-            kt[i] += s.translational_n_per_m;
-            // the shear spring at the contact point (arm ~ R) also resists rotation
-            kr[i] += s.rotational_nm_per_rad + p.shear_stiffness_n_per_m * radius[i] * radius[i];
-            if (touching) {  // its linear contact, in parallel
-                kt[i] += c.normal_n_per_m + c.shear_n_per_m;
-                kr[i] += c.shear_n_per_m * radius[i] * radius[i];
-            }
-        }
-    }
+    for (const auto& law : laws_)
+        if (law) law->add_stiffness(position, radius, kt, kr);
     for (std::size_t c = 0; c < pairs_.size(); ++c) {
         const int a = pairs_.a[c], b = pairs_.b[c];
         const double sum = radius[a] + radius[b];
@@ -309,29 +307,27 @@ void Scene::compute_forces(double dt) {
     const double* pos = &position[0].x;
     const double* vel = &velocity[0].x;
     const double* spn = &spin[0].x;
-    // Parallel bonds (docs/model.md 2): the vectorised kernel, which also adds the forces.
-    const int failures =
-        ParallelBond::update_all(bonds_, pos, vel, spn, dt, &force[0].x, &torque[0].x);
-    if (failures > 0) {
+    // Bonds (docs/model.md 2): each law's batched kernel, which also adds the forces.
+    for (const auto& law : laws_) {
+        if (!law || law->update_all(pos, vel, spn, dt, &force[0].x, &torque[0].x) == 0) continue;
         // docs/model.md 2: removed at once, the pair continues as a linear contact
-        for (std::size_t k = 0; k < bonds_.size(); ++k) {
-            if (!bonds_.failure[k]) continue;
-            const int id = bonds_.id[k], a = bonds_.a[k];
-            const double dist = norm(position[bonds_.b[k]] - position[a]);
-            const ParallelBond::State st = bonds_.state(k, dist);
+        for (std::size_t k = 0; k < law->size(); ++k) {
+            if (!law->failure(k)) continue;
+            const int id = law->id(k), a = law->ball_a(k), b = law->ball_b(k);
+            const double dist = norm(position[b] - position[a]);
+            const BondState st = law->state(k, dist);
             const Vec3 contact_point =
-                position[a] + st.normal * (0.5 * dist + bonds_.half_radius_difference(k));
-            breaks.push_back({step_, time_, contact_point, bonds_.failure[k] == 1, id});
+                position[a] + st.normal * (0.5 * dist + law->half_radius_difference(k));
+            breaks.push_back({step_, time_, contact_point, law->failure(k) == 1, id});
             broken_state_[id] = st;
             slot_of_[id] = -1;
             const double touching =
-                bonds_.sum_of_radii(k) > dist ? 1.0 : 0.0;  // as the kernel saw it this step
-            pending_pairs_.push_back({a, bonds_.b[k], bonds_.contact_params(k),
-                                      bonds_.contact_shear_force(k), st.normal, touching});
+                radius[a] + radius[b] > dist ? 1.0 : 0.0;  // as the kernel saw it this step
+            pending_pairs_.push_back(
+                {a, b, law->contact_params(k), law->contact_shear_force(k), st.normal, touching});
         }
-        bonds_.remove_failed();
-        for (std::size_t k = 0; k < bonds_.size(); ++k)
-            slot_of_[bonds_.id[k]] = static_cast<int>(k);
+        law->remove_failed();
+        for (std::size_t k = 0; k < law->size(); ++k) slot_of_[law->id(k)] = static_cast<int>(k);
     }
     if (profiling_) {
         const auto t1 = Clock::now();
@@ -519,14 +515,11 @@ double Scene::kinetic_energy() const {
 
 double Scene::strain_energy() const {
     double e = 0;
-    for (std::size_t k = 0; k < bonds_.size(); ++k) {
-        const double dist = norm(position[bonds_.b[k]] - position[bonds_.a[k]]);
-        e += ParallelBond::strain_energy(bond_params_[bonds_.id[k]], bonds_.state(k, dist));
-        const double overlap = bonds_.sum_of_radii(k) - dist;
-        if (overlap > 0)
-            e += LinearContact::strain_energy(bonds_.contact_params(k), overlap,
-                                              bonds_.contact_shear_force(k));
-    }
+    for (const auto& law : laws_)
+        if (law)
+            for (std::size_t k = 0; k < law->size(); ++k)
+                e += law->strain_energy(k,
+                                        norm(position[law->ball_b(k)] - position[law->ball_a(k)]));
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
         const int a = pairs_.a[k], b = pairs_.b[k];
         const double sum = radius[a] + radius[b];

@@ -1,14 +1,16 @@
 #pragma once
-// The DEM engine: spheres, parallel bonds, linear contacts and rigid plane walls,
+// The DEM engine: spheres, bonds (of the laws in dem/bond_laws.cpp), linear contacts and rigid
+// plane walls,
 // advanced by velocity Verlet with local non-viscous damping (docs/model.md 2-3).
 // Per-ball data is one flat array per quantity; the step loop has no virtual call
 // and does not allocate (except when the neighbour list is rebuilt).
 #include <cstdint>
+#include <memory>
 #include <vector>
 
+#include "dem/bond_law.hpp"
 #include "dem/defaults.hpp"
 #include "dem/linear_contact.hpp"
-#include "dem/parallel_bond.hpp"
 #include "dem/vec3.hpp"
 
 namespace rftdem::dem {
@@ -18,16 +20,6 @@ struct ContactSettings {
     double ball_stiffness_ratio = defaults::ball_stiffness_ratio;
     double friction_coefficient = defaults::friction_coefficient;
     double local_damping = defaults::local_damping;  // docs/model.md 3: beta
-};
-
-// What a bond needs beyond its two balls (one entry of the per-bond arrays).
-struct BondSpec {
-    double modulus_pa = defaults::bond_modulus_pa, stiffness_ratio = defaults::bond_stiffness_ratio;
-    double radius_multiplier = defaults::bond_radius_multiplier,
-           moment_factor = defaults::moment_contribution;
-    double tensile_strength_pa = defaults::bond_tensile_strength_pa,
-           cohesion_pa = defaults::bond_cohesion_pa;
-    double friction_angle_rad = defaults::bond_friction_angle_rad;
 };
 
 // Fixed: the velocity (or spin) is prescribed and forces do not change it.
@@ -79,16 +71,18 @@ class Scene {
     double strain_energy() const;  // bonds + linear contacts (elastic part)
 
     std::size_t ball_count() const { return position.size(); }
-    std::size_t bond_count() const { return bond_params_.size(); }
-    std::size_t intact_bond_count() const { return bonds_.size(); }
+    std::size_t bond_count() const { return bond_a_.size(); }
+    std::size_t intact_bond_count() const;
     bool bond_intact(int k) const { return slot_of_[k] >= 0; }
     // The current state of bond k (its state at the step it broke, if broken).
-    ParallelBond::State bond_state(int k) const {
-        return slot_of_[k] >= 0 ? bonds_.state(static_cast<std::size_t>(slot_of_[k]),
-                                               norm(position[bond_b_[k]] - position[bond_a_[k]]))
-                                : broken_state_[k];
+    BondState bond_state(int k) const {
+        return slot_of_[k] >= 0
+                   ? laws_[law_of_[k]]->state(static_cast<std::size_t>(slot_of_[k]),
+                                              norm(position[bond_b_[k]] - position[bond_a_[k]]))
+                   : broken_state_[k];
     }
-    const ParallelBond::Params& bond_params(int k) const { return bond_params_[k]; }
+    BondConstants bond_params(int k) const { return laws_[law_of_[k]]->constants(k); }
+    int bond_law(int k) const { return law_of_[k]; }  // index in bond_laws()
     int bond_ball_a(int k) const { return bond_a_[k]; }
     int bond_ball_b(int k) const { return bond_b_[k]; }
     std::size_t neighbour_pair_count() const { return pairs_.size(); }
@@ -131,12 +125,11 @@ class Scene {
     std::vector<double> density_;
     std::vector<Vec3> acceleration_, angular_acceleration_, reference_position_;
     std::vector<Vec3> wall_reference_point_;
-    // bonds: the parameters of every bond as added (AoS, for queries), the intact ones
-    // as structure-of-arrays slots for the kernel
-    std::vector<int> bond_a_, bond_b_, slot_of_;
-    std::vector<ParallelBond::Params> bond_params_;
-    std::vector<ParallelBond::State> broken_state_;
-    ParallelBond::Batch bonds_;
+    // bonds: every bond as added (its balls, its law, its slot in the law's batch, -1 once
+    // broken); each law used holds its intact bonds (laws_[i]: bond_laws()[i], or null)
+    std::vector<int> bond_a_, bond_b_, slot_of_, law_of_;
+    std::vector<BondState> broken_state_;
+    std::vector<std::unique_ptr<BondLaw>> laws_;
     LinearContact::Batch pairs_, pairs_scratch_;
     std::vector<LinearContact::Params> wall_params_;  // per ball
     std::vector<std::vector<int>> wall_candidates_;

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "dem/bond_law.hpp"
 #include "field/lognormal.hpp"
 
 namespace rftdem::uq {
@@ -33,6 +34,7 @@ dem::Material material(const Study& s) {
     m.bond_stiffness_ratio = s.bond.stiffness_ratio;
     m.bond_radius_multiplier = s.bond.radius_multiplier;
     m.moment_contribution_factor = s.bond.moment_contribution;
+    m.bond_law = dem::bond_law_index(s.bond.law);
     return m;
 }
 

@@ -2,6 +2,8 @@
 #include "uq/study.hpp"
 #include "uq/control_variate.hpp"
 
+#include "dem/bond_law.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -204,7 +206,14 @@ const std::vector<Entry>& schema() {
         s.push_back(real(
             "bond.moment_contribution",
             [](Study& x) -> double& { return x.bond.moment_contribution; }, "-",
-            "moment contribution factor beta_bar in the bond stresses", unit_interval));
+            "moment contribution factor beta_bar in the bond stresses (parallel bond)",
+            unit_interval));
+        s.push_back(text(
+            "bond.law", [](Study& x) -> std::string& { return x.bond.law; },
+            "bond law (docs/model.md 2): parallel_bond, PFC's cemented disc with "
+            "moments; contact_bond, PFC's linear contact bond (point springs, force "
+            "strengths sigma_c A and c A, no moments)",
+            dem::bond_law_names()));
         // [motion]
         s.push_back(real("motion.local_damping",
                          [](Study& x) -> double& { return x.motion.local_damping; }, "-",

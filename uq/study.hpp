@@ -70,6 +70,7 @@ struct BondSection {
     double stiffness_ratio = dem::defaults::bond_stiffness_ratio;
     double radius_multiplier = dem::defaults::bond_radius_multiplier;
     double moment_contribution = dem::defaults::moment_contribution;
+    std::string law = "parallel_bond";  // dem/bond_laws.cpp
 };
 
 // docs/model.md 3.

@@ -16,10 +16,13 @@ def load(path):
         for c in COLUMNS:
             v = g[c][:]
             out[c] = v if c.startswith("curve") else v[key]
-        # the control variate's field draws, where the study has them (stored sorted)
-        if "field_draws" in f:
-            for c in f["field_draws"]:
-                out["draw_" + c] = f["field_draws"][c][:]
+        # the control variate's field draws, where the study has them (an empty group, or
+        # none in files written before it was always created, means none)
+        if "field_draws" in f and int(f["field_draws"].attrs.get("count", 0)) > 0:
+            d = f["field_draws"]
+            key = np.lexsort((d["realization"][:], d["sweep_point"][:]))
+            for c in d:
+                out["draw_" + c] = d[c][:][key]
         return out
 
 ref = load(sys.argv[1])

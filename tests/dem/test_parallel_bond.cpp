@@ -25,11 +25,11 @@ struct BondedPair {
         bond = scene.add_bond(a, b, spec);
         scene.set_fixed_time_step(kDt);
     }
-    ParallelBond::State state() const { return scene.bond_state(bond); }
-    const ParallelBond::Params& params() const { return scene.bond_params(bond); }
+    BondState state() const { return scene.bond_state(bond); }
+    BondConstants params() const { return scene.bond_params(bond); }
     // Steps until the bond breaks; returns the state of the last intact step.
-    ParallelBond::State run_to_break(int max_steps, const std::function<void()>& drive = {}) {
-        ParallelBond::State last = state();
+    BondState run_to_break(int max_steps, const std::function<void()>& drive = {}) {
+        BondState last = state();
         for (int i = 0; i < max_steps && scene.bond_intact(bond); ++i) {
             last = state();
             if (drive) drive();

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# The bond law is the study's choice (bond.law). The contact bond carries no moment, so the
+# moment contribution factor cannot change a single bit of its crushes, while it changes the
+# parallel bond's (so the first check is not vacuous); every contact-bond crush fails by a
+# force drop like the parallel bond's.
+set -euo pipefail
+BIN="$1"; SRC="$2"; WORK="$3"
+PY=/usr/bin/python3; [ -x "$PY" ] || PY=python3
+rm -rf "$WORK"; mkdir -p "$WORK"
+cp "$SRC/studies/tiny.toml" "$WORK/tiny.toml"
+cd "$WORK"
+run() { "$BIN" -q run tiny.toml -j 2 -o "$1" "${@:2}" > /dev/null; }
+run cb1.h5 --set bond.law=contact_bond
+run cb2.h5 --set bond.law=contact_bond --set bond.moment_contribution=0.3
+run pb1.h5
+run pb2.h5 --set bond.moment_contribution=0.3
+"$PY" "$SRC/compare_results.py" cb1.h5 cb2.h5
+if "$PY" "$SRC/compare_results.py" pb1.h5 pb2.h5 > /dev/null 2>&1; then
+  echo "the parallel bond ignored its moment contribution factor"; exit 1
+fi
+if "$PY" "$SRC/compare_results.py" cb1.h5 pb1.h5 > /dev/null 2>&1; then
+  echo "bond.law made no difference"; exit 1
+fi
+"$PY" - <<'PY'
+import h5py
+with h5py.File("cb1.h5", "r") as f:
+    r = f["realizations"]
+    failed = r["failed_by_drop"][:]
+    assert len(failed) == 4 and failed.all(), f"contact-bond crushes without failure: {failed}"
+    assert 'law = "contact_bond"' in f["study_text"].asstr()[()], "the study text lost its law"
+    print("contact bond: 4 crushes failed by a force drop, sigma =",
+          ", ".join(f"{s:.2f}" for s in r["crushing_strength_mpa"][:]), "MPa")
+PY
