@@ -364,8 +364,9 @@ void create_realizations(const H5::Group& group, const RowCoordinates& coordinat
     }
 }
 
-// Writes `rows` after what the file holds (`extent`, advanced), then the count: a reader that
-// finds count = n reads rows [0, n), whatever a later unfinished append has begun to write.
+// Writes `rows` after what the file holds (`extent`, advanced). The caller then makes them
+// durable and only then writes the count (Appender::commit_count): a reader that finds
+// count = n reads rows [0, n), whatever a later unfinished append has begun to write.
 void put_realizations(const H5::Group& group, const std::vector<RealizationRecord>& rows,
                       const RowCoordinates& coordinates, RealizationExtent& extent) {
     realization_columns().for_each(
@@ -396,7 +397,6 @@ void put_realizations(const H5::Group& group, const std::vector<RealizationRecor
     extent.rows += rows.size();
     extent.curve_values += displacement.size();
     extent.breaks += breaks.size();
-    update_scalar_attribute<std::int64_t>(group, "count", static_cast<std::int64_t>(extent.rows));
 }
 
 // Files written before the crack records have none: their records read with no breaks.
@@ -734,12 +734,10 @@ void create_field_draws(const H5::Group& group) {
     field_draw_columns().for_each([&](const auto& c) { create_field_column(group, c, kRowChunk); });
 }
 
-// Draws [at, at + draws.size()), then the count.
+// Draws [at, at + draws.size()); the count as for the realizations.
 void put_field_draws(const H5::Group& group, const std::vector<FieldDrawRecord>& draws,
                      hsize_t at) {
     field_draw_columns().for_each([&](const auto& c) { put_field_column(group, draws, c, at); });
-    update_scalar_attribute<std::int64_t>(group, "count",
-                                          static_cast<std::int64_t>(at + draws.size()));
 }
 
 void write_file(const std::filesystem::path& path, const ResultsFile& contents) {
@@ -756,6 +754,8 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
         create_realizations(realizations, coordinates);
         RealizationExtent extent;
         put_realizations(realizations, contents.records, coordinates, extent);
+        update_scalar_attribute<std::int64_t>(realizations, "count",
+                                              static_cast<std::int64_t>(extent.rows));
     }
     if (!contents.summaries.empty() || !contents.study_metrics.empty()) {
         write_summary(file.createGroup("summary"), contents.summaries, contents.study_metrics);
@@ -763,6 +763,8 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
     const H5::Group draws = file.createGroup("field_draws");
     create_field_draws(draws);
     put_field_draws(draws, contents.field_draws, 0);
+    update_scalar_attribute<std::int64_t>(draws, "count",
+                                          static_cast<std::int64_t>(contents.field_draws.size()));
     file.close();
 }
 
@@ -877,10 +879,11 @@ struct Appender {
     int fd = -1;
 
     Appender(const std::filesystem::path& path, const ResultsFile& contents)
-        : file(path.string(), H5F_ACC_RDWR, H5::FileCreatPropList::DEFAULT, file_access(true)),
+        // Opened in SWMR mode at once (not opened, then switched): in between, the file would
+        // be marked open for writing but not for SWMR, which no reader can open.
+        : file(path.string(), H5F_ACC_RDWR | H5F_ACC_SWMR_WRITE, H5::FileCreatPropList::DEFAULT,
+               file_access(true)),
           coordinates(contents.study_text) {
-        if (H5Fstart_swmr_write(file.getId()) < 0)
-            throw H5::FileIException("H5Fstart_swmr_write", "cannot append in SWMR mode");
         realizations = file.openGroup("realizations");
         draws = file.openGroup("field_draws");
         extent.rows = contents.records.size();
@@ -894,10 +897,19 @@ struct Appender {
             throw H5::FileIException("H5Fget_vfd_handle", "no file descriptor to sync");
         fd = *static_cast<int*>(handle);
     }
-    // Flushes HDF5's caches (in SWMR order) and the kernel's: the append is durable.
+    // Flushes HDF5's caches (in SWMR order) and the kernel's.
     void sync(const std::filesystem::path& path) {
         file.flush(H5F_SCOPE_LOCAL);
         if (::fsync(fd) != 0) throw system_error("cannot sync " + path.string());
+    }
+    // The commit of an append: its rows durable first, then the count that admits them, then
+    // that. HDF5 orders the metadata of one object in SWMR mode, not of several, so without the
+    // first sync the count could reach the disk before a dataset's new extent.
+    void commit_count(const std::filesystem::path& path, const H5::Group& group,
+                      std::int64_t count) {
+        sync(path);
+        update_scalar_attribute<std::int64_t>(group, "count", count);
+        sync(path);
     }
 };
 
@@ -954,7 +966,6 @@ struct ResultsStore::Impl {
         Appender& a = appending();
         try {
             write(a);
-            a.sync(path);
         } catch (const H5::Exception& e) {
             drop_appender();
             throw hdf5_error(path, "cannot append to the results file", e);
@@ -1115,6 +1126,7 @@ void ResultsStore::append(const RealizationRecord& record) {
     try {
         impl_->append_in_place([&](Appender& a) {
             put_realizations(a.realizations, {record}, a.coordinates, a.extent);
+            a.commit_count(impl_->path, a.realizations, static_cast<std::int64_t>(a.extent.rows));
         });
     } catch (...) {
         records.erase(position);
@@ -1145,6 +1157,7 @@ void ResultsStore::append_field_draws(const std::vector<FieldDrawRecord>& draws)
         impl_->append_in_place([&](Appender& a) {
             put_field_draws(a.draws, draws, a.draw_count);
             a.draw_count += draws.size();
+            a.commit_count(impl_->path, a.draws, static_cast<std::int64_t>(a.draw_count));
         });
     } catch (...) {
         std::swap(all, merged);

@@ -4,7 +4,9 @@
 // the /realizations and /field_draws datasets are chunked and grow, and the file is open in
 // HDF5's single-writer/multiple-reader (SWMR) mode, in which HDF5 orders its metadata writes so
 // that the file on disk is at every instant a consistent file. Each append writes its row,
-// then the group's count attribute, then flushes and fsyncs: a SIGKILL (or power loss) at any
+// flushes and fsyncs, and only then writes the group's count attribute and syncs again (HDF5
+// orders the metadata of one object, not of several, so the count must not be written with
+// the rows it admits): a SIGKILL (or power loss) at any
 // moment leaves a readable file holding every realization whose append() returned, and a
 // concurrent reader sees the same. The rows past `count` that an unfinished append may have
 // begun are not part of the file (readers take the first `count`). Whole rewrites by the
@@ -15,7 +17,7 @@
 // process dies) refuses a second process writing the same store at the same time (on a file
 // system without flock the guard is skipped; HDF5's own file locking is off, see
 // results_store.cpp). Measured (bench/uq/store_append, records with a 200-point curve and 300
-// breaks, ext4): 3 ms per append whatever the size, 32 s for 10,000 records; rewriting the
+// breaks, ext4): 3.6 ms per append whatever the size, 36 s for 10,000 records; rewriting the
 // whole file per append cost 0.2 ms per stored record (200 ms at 1,000).
 //
 // While a run appends, or after one was killed, the file is marked open for writing: HDF5

@@ -901,15 +901,7 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
     const auto t0 = Clock::now();
     Console quiet_console(Console::Level::quiet);
     Console& console = options.console ? *options.console : quiet_console;
-    struct NoTransport final : Transport {
-        int rank() const override { return 0; }
-        int size() const override { return 1; }
-        void broadcast(std::vector<char>&) override {}
-        void send_to_root(const std::vector<char>&) override {}
-        bool try_receive(std::vector<char>&) override { return false; }
-        void barrier() override {}
-        [[noreturn]] void abort(int code) override { std::exit(code); }
-    } serial;
+    SerialTransport serial;
     Transport& net = options.transport ? *options.transport : serial;
     const bool root = net.rank() == 0;
 
@@ -1317,15 +1309,7 @@ RealizationRecord crush_one(const Study& study, int cell, int realization,
         throw std::out_of_range(fmt::format("realization {} is negative", realization));
     Console quiet(Console::Level::quiet);
     Console& console = options.console ? *options.console : quiet;
-    struct Alone final : Transport {
-        int rank() const override { return 0; }
-        int size() const override { return 1; }
-        void broadcast(std::vector<char>&) override {}
-        void send_to_root(const std::vector<char>&) override {}
-        bool try_receive(std::vector<char>&) override { return false; }
-        void barrier() override {}
-        [[noreturn]] void abort(int code) override { std::exit(code); }
-    } alone;
+    SerialTransport alone;
     const Cell& c = cells[static_cast<std::size_t>(cell)];
     const auto points = sweep_points(study);
     const Scene scene = build_scene(study, points, alone, console, c.grid_point);

@@ -2,7 +2,9 @@
 // (not started by mpirun) gets the serial transport and never initialises MPI.
 #pragma once
 
+#include <cstdlib>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 namespace rftdem::uq {
@@ -21,6 +23,20 @@ class Transport {
     virtual void barrier() = 0;
     // Stops every rank (after a fatal error on one of them).
     [[noreturn]] virtual void abort(int code) = 0;
+};
+
+// One process alone: rank 0 of 1, nothing to send or receive.
+class SerialTransport final : public Transport {
+  public:
+    int rank() const override { return 0; }
+    int size() const override { return 1; }
+    void broadcast(std::vector<char>&) override {}
+    void send_to_root(const std::vector<char>&) override {
+        throw std::logic_error("serial transport: nothing to send to");
+    }
+    bool try_receive(std::vector<char>&) override { return false; }
+    void barrier() override {}
+    [[noreturn]] void abort(int code) override { std::exit(code); }
 };
 
 // MPI when the process was started by mpirun/mpiexec (and the world has more than one

@@ -9,19 +9,6 @@
 namespace rftdem::uq {
 namespace {
 
-class SerialTransport final : public Transport {
-  public:
-    int rank() const override { return 0; }
-    int size() const override { return 1; }
-    void broadcast(std::vector<char>&) override {}
-    void send_to_root(const std::vector<char>&) override {
-        throw std::logic_error("serial transport: nothing to send to");
-    }
-    bool try_receive(std::vector<char>&) override { return false; }
-    void barrier() override {}
-    [[noreturn]] void abort(int code) override { std::exit(code); }
-};
-
 constexpr int kRecordTag = 17;
 
 class MpiTransport final : public Transport {

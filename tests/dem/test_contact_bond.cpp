@@ -8,36 +8,21 @@
 #include <numbers>
 #include <random>
 
+#include "bonded_pair.hpp"
 #include "dem/contact_bond.hpp"
 #include "dem/scene.hpp"
 
 using namespace rftdem::dem;
 
 namespace {
-constexpr double kR = 3.5e-5, kRho = 2650, kDt = 1e-8;
+constexpr double kR = testing::kPairRadius, kDt = testing::kPairTimeStep;
 const int kContactBond = bond_law_index("contact_bond");
 
-struct BondedPair {
-    Scene scene;
-    int a, b, bond;
-    explicit BondedPair(BondSpec spec = {}) : scene(ContactSettings{}) {
-        spec.law = kContactBond;
-        a = scene.add_ball({0, 0, 0}, kR, kRho);
-        b = scene.add_ball({2 * kR, 0, 0}, kR, kRho);  // touching: rest distance = L
-        scene.flags[a] = scene.flags[b] = kFixTranslation | kFixRotation;  // kinematic
-        bond = scene.add_bond(a, b, spec);
-        scene.set_fixed_time_step(kDt);
-    }
-    BondState state() const { return scene.bond_state(bond); }
-    BondConstants params() const { return scene.bond_params(bond); }
-    BondState run_to_break(int max_steps, const std::function<void()>& drive = {}) {
-        BondState last = state();
-        for (int i = 0; i < max_steps && scene.bond_intact(bond); ++i) {
-            last = state();
-            if (drive) drive();
-            scene.step();
-        }
-        return last;
+struct BondedPair : testing::BondedPair {
+    explicit BondedPair(BondSpec spec = {}) : testing::BondedPair(with_law(spec)) {}
+    static BondSpec with_law(BondSpec s) {
+        s.law = kContactBond;
+        return s;
     }
 };
 }  // namespace
@@ -74,26 +59,17 @@ TEST_CASE("contact bond: compressed and stretched it is the same linear spring",
 TEST_CASE("contact bond: pulled apart it breaks in tension at F = sigma_c A",
           "[dem][contact_bond]") {
     BondedPair p;
-    const double v = 1e-2;
-    p.scene.velocity[p.b] = {v, 0, 0};
-    const auto last = p.run_to_break(200000);
-    REQUIRE_FALSE(p.scene.bond_intact(p.bond));
-    REQUIRE(p.scene.breaks.size() == 1);
-    CHECK(p.scene.breaks[0].tension);
-    const double area = std::numbers::pi * kR * kR;
-    const double f_break = 4.5e7 * area;
-    // the last intact force is below sigma_c A by at most one step's increment k_n v dt
-    const double increment = p.params().normal_stiffness_n_per_m * v * kDt;
-    CHECK(last.normal_force_n <= f_break);
-    CHECK(last.normal_force_n >= f_break - 1.0001 * increment);
+    const double v = 1e-2, area = std::numbers::pi * kR * kR;
+    testing::pull_to_break(p, v, 4.5e7 * area);
     // once broken and apart, the pair carries no force
     for (int i = 0; i < 10; ++i) p.scene.step();
     CHECK(p.scene.force[p.b].x == 0);
 }
 
-TEST_CASE("contact bond: sheared it breaks at F_s = c A - F_n tan(phi), and compression raises "
-          "it",
-          "[dem][contact_bond]") {
+TEST_CASE(
+    "contact bond: sheared it breaks at F_s = c A - F_n tan(phi), and compression raises "
+    "it",
+    "[dem][contact_bond]") {
     const double area = std::numbers::pi * kR * kR, c = 4.5e7,
                  tan_phi = std::tan(std::numbers::pi / 6), v = 1e-2;
     auto shear_at_break = [&](double compression_n, double& normal_at_break) {
@@ -188,7 +164,8 @@ TEST_CASE("contact bond: the batched kernel equals the reference form, bond by b
         radius_b.push_back(rb);
         const Vec3 xa{u(rng) * 1e-3, u(rng) * 1e-3, u(rng) * 1e-3};
         // moved since bonding: stretched or compressed by up to 0.1 %, turned a little
-        const Vec3 xb = xa + (n + Vec3{u(rng), u(rng), u(rng)} * 1e-3) * (rest * (1 + 1e-3 * u(rng)));
+        const Vec3 xb =
+            xa + (n + Vec3{u(rng), u(rng), u(rng)} * 1e-3) * (rest * (1 + 1e-3 * u(rng)));
         for (int c = 0; c < 3; ++c) {
             pos[6 * k + c] = (&xa.x)[c];
             pos[6 * k + 3 + c] = (&xb.x)[c];

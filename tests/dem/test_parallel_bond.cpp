@@ -7,37 +7,14 @@
 #include <functional>
 #include <numbers>
 
+#include "bonded_pair.hpp"
 #include "dem/scene.hpp"
 
 using namespace rftdem::dem;
 
 namespace {
-constexpr double kR = 3.5e-5, kRho = 2650, kDt = 1e-8;
-
-struct BondedPair {
-    Scene scene;
-    int a, b, bond;
-    BondSpec spec;
-    explicit BondedPair(const BondSpec& s = {}) : scene(ContactSettings{}), spec(s) {
-        a = scene.add_ball({0, 0, 0}, kR, kRho);
-        b = scene.add_ball({2 * kR, 0, 0}, kR, kRho);  // touching: rest distance = L
-        scene.flags[a] = scene.flags[b] = kFixTranslation | kFixRotation;  // kinematic
-        bond = scene.add_bond(a, b, spec);
-        scene.set_fixed_time_step(kDt);
-    }
-    BondState state() const { return scene.bond_state(bond); }
-    BondConstants params() const { return scene.bond_params(bond); }
-    // Steps until the bond breaks; returns the state of the last intact step.
-    BondState run_to_break(int max_steps, const std::function<void()>& drive = {}) {
-        BondState last = state();
-        for (int i = 0; i < max_steps && scene.bond_intact(bond); ++i) {
-            last = state();
-            if (drive) drive();
-            scene.step();
-        }
-        return last;
-    }
-};
+constexpr double kR = testing::kPairRadius, kDt = testing::kPairTimeStep;
+using testing::BondedPair;
 }  // namespace
 
 TEST_CASE("bond stiffnesses follow docs/model.md 2 (k_n = E/L per unit area)", "[dem][bond]") {
@@ -52,18 +29,8 @@ TEST_CASE("bond stiffnesses follow docs/model.md 2 (k_n = E/L per unit area)", "
 
 TEST_CASE("pulled apart, a bond breaks in tension at F = sigma_c A", "[dem][bond]") {
     BondedPair p;
-    const double v = 1e-2;
-    p.scene.velocity[p.b] = {v, 0, 0};
-    const auto last = p.run_to_break(200000);
-    REQUIRE_FALSE(p.scene.bond_intact(p.bond));
-    REQUIRE(p.scene.breaks.size() == 1);
-    CHECK(p.scene.breaks[0].tension);
-    const double area = std::numbers::pi * kR * kR;
-    const double f_break = 4.5e7 * area;
-    // the last intact force is below sigma_c A by at most one step's increment k_n A v dt
-    const double increment = p.params().normal_stiffness_n_per_m * v * kDt;
-    CHECK(last.normal_force_n <= f_break);
-    CHECK(last.normal_force_n >= f_break - 1.0001 * increment);
+    const double v = 1e-2, area = std::numbers::pi * kR * kR;
+    const auto last = testing::pull_to_break(p, v, 4.5e7 * area);
     // linear elastic up to failure: F = (E/L) A (v t), to round-off
     CHECK(last.normal_force_n ==
           Approx(7e8 / (2 * kR) * area * v * (p.scene.time_s() - kDt)).epsilon(1e-9));
