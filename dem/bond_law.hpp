@@ -67,7 +67,7 @@ class BondLaw {
     virtual int update_all(const double* pos, const double* vel, const double* spin, double dt,
                            double* force, double* torque) = 0;
     virtual int failure(std::size_t slot) const = 0;  // this step: 0 none, 1 tension, 2 shear
-    virtual void remove_failed() = 0;                  // drops the failed slots, keeps the order
+    virtual void remove_failed() = 0;                 // drops the failed slots, keeps the order
 
     // The forces of the bond in `slot` at centre distance distance_m.
     virtual BondState state(std::size_t slot, double distance_m) const = 0;

@@ -29,16 +29,15 @@ namespace {
 
 class ContactBondLaw final : public BondLaw {
   public:
-    void add(int id, int a, int b, double ra, double rb, double rest_distance_m,
-             const Vec3& normal, const BondSpec& s, const LinearContact::Params& contact) override {
+    void add(int id, int a, int b, double ra, double rb, double rest_distance_m, const Vec3& normal,
+             const BondSpec& s, const LinearContact::Params& contact) override {
         a_.push_back(a);
         b_.push_back(b);
         id_.push_back(id);
         half_radius_difference_.push_back(0.5 * (ra - rb));
-        params_.push_back(ContactBond::make(ra, rb, rest_distance_m, s.modulus_pa,
-                                            s.stiffness_ratio, s.radius_multiplier,
-                                            s.tensile_strength_pa, s.cohesion_pa,
-                                            s.friction_angle_rad));
+        params_.push_back(ContactBond::make(
+            ra, rb, rest_distance_m, s.modulus_pa, s.stiffness_ratio, s.radius_multiplier,
+            s.tensile_strength_pa, s.cohesion_pa, s.friction_angle_rad));
         State st;
         st.normal = normal;
         state_.push_back(st);
@@ -122,8 +121,8 @@ class ContactBondLaw final : public BondLaw {
 
     BondState state(std::size_t slot, double distance_m) const override {
         State s = state_[slot];
-        s.normal_force_n = params_[slot].normal_stiffness_n_per_m *
-                           (distance_m - params_[slot].rest_distance_m);
+        s.normal_force_n =
+            params_[slot].normal_stiffness_n_per_m * (distance_m - params_[slot].rest_distance_m);
         return s;
     }
     BondConstants constants(int id) const override { return constants_.at(id); }
@@ -139,9 +138,7 @@ class ContactBondLaw final : public BondLaw {
                 kr[i] += params_[k].shear_stiffness_n_per_m * radius[i] * radius[i];
             }
     }
-    LinearContact::Params contact_params(std::size_t slot) const override {
-        return contact_[slot];
-    }
+    LinearContact::Params contact_params(std::size_t slot) const override { return contact_[slot]; }
     Vec3 contact_shear_force(std::size_t slot) const override { return state_[slot].shear_force; }
     double half_radius_difference(std::size_t slot) const override {
         return half_radius_difference_[slot];

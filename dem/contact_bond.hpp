@@ -27,8 +27,8 @@ struct ContactBond {
     using State = BondState;  // no moments: twist and bending stay 0
 
     static Params make(double ra, double rb, double rest_distance_m, double modulus_pa,
-                       double stiffness_ratio, double radius_multiplier,
-                       double tensile_strength_pa, double cohesion_pa, double friction_angle_rad);
+                       double stiffness_ratio, double radius_multiplier, double tensile_strength_pa,
+                       double cohesion_pa, double friction_angle_rad);
 
     // The reference form, one bond and one step: n the current unit normal A->B, distance_m
     // |x_B - x_A|, shear_increment_m the tangential displacement of B relative to A at the
