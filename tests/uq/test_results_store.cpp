@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "scratch_folder.hpp"
 #include "uq/results_store.hpp"
 #include "uq/study.hpp"
 
@@ -25,20 +26,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// A fresh folder per test case, removed at the end.
-struct ScratchFolder {
-    fs::path path;
-    ScratchFolder() {
-        static int counter = 0;
-        path = fs::temp_directory_path() / ("rftdem_test_results_" + std::to_string(::getpid()) +
-                                            "_" + std::to_string(counter++));
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~ScratchFolder() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
+struct ScratchFolder : testing::ScratchFolder {
+    ScratchFolder() : testing::ScratchFolder("rftdem_test_results") {}
 };
 
 const std::string study_text = "[study]\nname = \"test\"\nrealizations = 30\n";

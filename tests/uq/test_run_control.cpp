@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "scratch_folder.hpp"
 #include "uq/record.hpp"
 #include "uq/results_store.hpp"
 #include "uq/runner.hpp"
@@ -19,20 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Scratch {
-    fs::path path;
-    Scratch() {
-        static int counter = 0;
-        path =
-            fs::temp_directory_path() / ("rftdem_test_run_control_" + std::to_string(::getpid()) +
-                                         "_" + std::to_string(counter++));
-        fs::remove_all(path);
-        fs::create_directories(path);
-    }
-    ~Scratch() {
-        std::error_code ignored;
-        fs::remove_all(path, ignored);
-    }
+struct Scratch : testing::ScratchFolder {
+    Scratch() : testing::ScratchFolder("rftdem_test_run_control") {}
 };
 
 // One thread, so that a stop after the first stored crush leaves the others unfinished.
