@@ -895,310 +895,359 @@ void add_field_metrics(std::vector<SweepPointSummary>& summaries, const std::vec
     }
 }
 
-// One pass: runs what is missing of each cell below its cap (caps by cell; empty: the study's
-// own number), stores it, and summarises the capped records.
-StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::vector<int>& caps) {
-    const auto t0 = Clock::now();
-    Console quiet_console(Console::Level::quiet);
-    Console& console = options.console ? *options.console : quiet_console;
-    SerialTransport serial;
-    Transport& net = options.transport ? *options.transport : serial;
-    const bool root = net.rank() == 0;
+// One pass of a study: runs what is missing of each cell below its cap (caps by cell; empty:
+// the study's own number), stores it, and summarises the capped records. The steps are the
+// member functions, in the order run_pass() calls them.
+class Pass {
+  public:
+    Pass(const Study& study, const RunOptions& options, const std::vector<int>& caps)
+        : study_(study),
+          options_(options),
+          caps_(caps),
+          console_(options.console ? *options.console : quiet_),
+          net_(options.transport ? *options.transport : serial_),
+          root_(net_.rank() == 0),
+          study_text_(to_toml(study)),
+          cells_(study_cells(study)),
+          points_(sweep_points(study)) {
+        outcome_.results_path = options.output.empty() ? study.output_path() : options.output;
+    }
 
-    StudyOutcome outcome;
-    outcome.results_path = options.output.empty() ? study.output_path() : options.output;
-    const std::string study_text = to_toml(study);
-    const auto cells = study_cells(study);
-    const auto points = sweep_points(study);
-    const std::size_t n_sizes = study.specimen.diameters_mm.size();
-
-    // 1. Open the results store (rank 0) and learn what is already in it.
-    std::optional<ResultsStore> store;
-    std::vector<char> done_bytes;
-    // What an earlier run recorded about its numerical error and time: a rerun or resume that
-    // does not rebuild a field factor keeps these instead of losing them.
-    std::vector<SweepPointSummary> prior_summaries;
-    std::vector<NamedValue> prior_metrics;
-    std::set<std::pair<int, int>> drawn;           // (cell, realization) with a field draw
-    std::vector<std::pair<int, int>> draws_to_do;  // (grid point, realization), rank 0
-    if (root) {
-        store.emplace(ResultsStore::open(
-            outcome.results_path, study_text, options.version,
-            [&](const std::string& stored) { return same_runs(stored, study, study_text); }));
-        prior_summaries = store->summaries();
-        prior_metrics = store->study_metrics();
-        for (const auto& r : store->records()) {
-            put(done_bytes, r.sweep_point);
-            put(done_bytes, r.realization);
+    // 1. Open the results store (rank 0) and learn what is already in it; every rank learns
+    //    the finished (cell, realization) pairs and whether field draws are to be made.
+    void open_store() {
+        std::vector<char> done_bytes, draw_flag;
+        if (root_) {
+            store_.emplace(ResultsStore::open(
+                outcome_.results_path, study_text_, options_.version,
+                [&](const std::string& stored) { return same_runs(stored, study_, study_text_); }));
+            prior_summaries_ = store_->summaries();
+            prior_metrics_ = store_->study_metrics();
+            for (const auto& r : store_->records()) {
+                put(done_bytes, r.sweep_point);
+                put(done_bytes, r.realization);
+            }
+            for (const auto& d : store_->field_draws())
+                drawn_.insert({d.sweep_point, d.realization});
+            draws_to_do_ = missing_draws(cells_, points_, drawn_);
+            put<int>(draw_flag, draws_to_do_.empty() ? 0 : 1);
         }
-        for (const auto& d : store->field_draws()) drawn.insert({d.sweep_point, d.realization});
-        draws_to_do = missing_draws(cells, points, drawn);
+        net_.broadcast(draw_flag);
+        std::size_t flag_pos = 0;
+        need_draws_ = take<int>(draw_flag, flag_pos) == 1;
+        net_.broadcast(done_bytes);
+        for (std::size_t pos = 0; pos < done_bytes.size();) {
+            const int c = take<int>(done_bytes, pos);
+            const int r = take<int>(done_bytes, pos);
+            done_.insert({c, r});
+        }
+        outcome_.realizations_resumed = static_cast<int>(done_.size());
     }
-    // Whether rank 0 has field draws to make (every rank builds the scene with it).
-    std::vector<char> draw_flag;
-    if (root) put<int>(draw_flag, draws_to_do.empty() ? 0 : 1);
-    net.broadcast(draw_flag);
-    std::size_t flag_pos = 0;
-    const bool need_draws = take<int>(draw_flag, flag_pos) == 1;
-    net.broadcast(done_bytes);
-    std::set<std::pair<int, int>> done;
-    for (std::size_t pos = 0; pos < done_bytes.size();) {
-        int c = take<int>(done_bytes, pos);
-        int r = take<int>(done_bytes, pos);
-        done.insert({c, r});
-    }
-    outcome.realizations_resumed = static_cast<int>(done.size());
 
     // 2. What is left to run, realization-major: a run stopped early has every cell about
     //    equally advanced.
-    std::vector<Unit> pending;
-    int max_r = 0;
-    auto cap_of = [&](const Cell& c) {
-        const Study& ps = points[static_cast<std::size_t>(c.grid_point)].study;
-        if (caps.empty() || !has_field(ps)) return realizations_of(ps);
-        return caps[static_cast<std::size_t>(c.index)];
-    };
-    for (const auto& c : cells) max_r = std::max(max_r, cap_of(c));
-    for (int r = 0; r < max_r; ++r)
-        for (const auto& c : cells)
-            if (r < cap_of(c) && !done.count({c.index, r})) pending.push_back({c.index, r});
-    const int total = static_cast<int>(pending.size());
-    if (root) {
-        console.info(fmt::format(
-            "study '{}': {} sweep point(s) x {} size(s), {} realization(s) to run{}",
-            study.study.name, points.size(), n_sizes, total,
-            done.empty()
-                ? ""
-                : fmt::format(", {} already in {}", done.size(), outcome.results_path.string())));
+    void list_pending() {
+        auto cap_of = [&](const Cell& c) {
+            const Study& ps = points_[static_cast<std::size_t>(c.grid_point)].study;
+            if (caps_.empty() || !has_field(ps)) return realizations_of(ps);
+            return caps_[static_cast<std::size_t>(c.index)];
+        };
+        int max_r = 0;
+        for (const auto& c : cells_) max_r = std::max(max_r, cap_of(c));
+        for (int r = 0; r < max_r; ++r)
+            for (const auto& c : cells_)
+                if (r < cap_of(c) && !done_.count({c.index, r})) pending_.push_back({c.index, r});
+        total_ = static_cast<int>(pending_.size());
+        if (root_)
+            console_.info(fmt::format(
+                "study '{}': {} sweep point(s) x {} size(s), {} realization(s) to run{}",
+                study_.study.name, points_.size(), study_.specimen.diameters_mm.size(), total_,
+                done_.empty() ? ""
+                              : fmt::format(", {} already in {}", done_.size(),
+                                            outcome_.results_path.string())));
+        // A caller that stops before anything starts keeps the file as it is.
+        check_stop(true);
     }
-
-    // A caller that stops before anything starts keeps the file as it is.
-    if (root && options.progress && !options.progress(RunProgress{0, total, nullptr}))
-        throw RunStopped(
-            fmt::format("stopped on request: {} finished realization(s) are kept in {}",
-                        done.size(), outcome.results_path.string()));
 
     // 3. The scene, once per study: the mother cube, the particles, a field factor per kernel
     //    and SOF.
-    const Scene scene =
-        total > 0 || need_draws ? build_scene(study, points, net, console) : Scene(points.size());
-    // A stop asked for while the scene was built (a packing build takes a minute) is heard here.
-    if (root && options.progress && total > 0 && !options.progress(RunProgress{0, total, nullptr}))
-        throw RunStopped(
-            fmt::format("stopped on request: {} finished realization(s) are kept in {}",
-                        done.size(), outcome.results_path.string()));
+    void build() {
+        scene_ = total_ > 0 || need_draws_ ? build_scene(study_, points_, net_, console_)
+                                           : Scene(points_.size());
+        // A stop asked for while the scene was built (a packing takes a minute) is heard here.
+        check_stop(total_ > 0);
+    }
 
     // 4. This rank's share (pending[k] for k = rank, rank + size, ...) and its threads.
-    std::vector<Unit> mine;
-    for (int k = net.rank(); k < total; k += net.size())
-        mine.push_back(pending[static_cast<std::size_t>(k)]);
-
-    std::int64_t threads = options.threads >= 0 ? options.threads : study.monte_carlo.threads;
-    if (threads <= 0) {
-        const int hw = std::max(1u, std::thread::hardware_concurrency());
-        threads = net.size() > 1 ? 1 : hw;
+    void share_work() {
+        for (int k = net_.rank(); k < total_; k += net_.size())
+            mine_.push_back(pending_[static_cast<std::size_t>(k)]);
+        threads_ = options_.threads >= 0 ? options_.threads : study_.monte_carlo.threads;
+        if (threads_ <= 0) {
+            const int hw = std::max(1u, std::thread::hardware_concurrency());
+            threads_ = net_.size() > 1 ? 1 : hw;
+        }
+        draw_threads_ = threads_;
+        threads_ = std::max<std::int64_t>(
+            1, std::min<std::int64_t>(threads_, static_cast<std::int64_t>(mine_.size())));
     }
-    const std::int64_t draw_threads = threads;
-    threads = std::max<std::int64_t>(
-        1, std::min<std::int64_t>(threads, static_cast<std::int64_t>(mine.size())));
-
-    std::mutex queue_mutex;
-    std::condition_variable queue_cv;
-    std::deque<std::vector<char>> finished;  // encoded records (or errors) of this rank
-    std::atomic<std::size_t> next{0};
-    std::atomic<bool> stop{false};
-    // Set when options.progress asks the run to stop: the crushes in progress are abandoned.
-    std::atomic<bool> abandon{false};
-    std::atomic<int> workers_left{mine.empty() ? 0 : static_cast<int>(threads)};
 
     // 5. Workers crush; rank 0 stores every record as it arrives (durable before the next),
-    //    other ranks forward theirs.
-    // On a terminal, each worker's crush in progress (plate travel, force against its running
-    // maximum) joins the progress line, so a long crush is not minutes of silence.
-    const bool live = root && console.is_terminal() && console.level() != Console::Level::quiet;
-    std::mutex status_mutex;
-    std::vector<std::string> status(static_cast<std::size_t>(threads));
-    std::atomic<std::size_t> next_slot{0};
-    const auto work = [&]() {
-        const std::size_t slot = next_slot.fetch_add(1);
-        while (!stop.load()) {
-            const std::size_t k = next.fetch_add(1);
-            if (k >= mine.size()) break;
-            const Unit u = mine[k];
-            const Cell& cell = cells[static_cast<std::size_t>(u.cell)];
+    //    other ranks forward theirs. A failed crush stops the run (the finished ones are kept);
+    //    so does the caller's progress hook.
+    void crush_and_store() {
+        workers_left_ = mine_.empty() ? 0 : static_cast<int>(threads_);
+        live_ = root_ && console_.is_terminal() && console_.level() != Console::Level::quiet;
+        status_.assign(static_cast<std::size_t>(threads_), {});
+        last_line_ = fmt::format("[0/{}]", total_);
+        std::vector<std::thread> pool;
+        if (!mine_.empty())
+            for (std::int64_t t = 0; t < threads_; ++t) pool.emplace_back([this] { work(); });
+        coordinate();
+        for (auto& t : pool) t.join();
+        if (!first_error_.empty()) {
+            const std::string kept =
+                fmt::format("; {} finished realization(s) are kept in {}",
+                            store_ ? store_->size() : 0, outcome_.results_path.string());
+            if (net_.size() > 1) {
+                console_.warn(first_error_ + kept);
+                net_.abort(1);
+            }
+            throw std::runtime_error(first_error_ + kept);
+        }
+        if (stop_requested_ && stored_ < total_)  // a request after the last crush changes nothing
+            throw RunStopped(
+                fmt::format("stopped on request: {} finished realization(s) are kept in {}",
+                            store_->size(), outcome_.results_path.string()));
+        outcome_.realizations_run = total_;
+    }
+
+    // 5b. The control variate's field draws: rank 0, after the crushes (cheap: a field draw
+    //     each, no crush), stored in one write.
+    void draw_control_fields() {
+        if (root_ && !draws_to_do_.empty()) {
+            const auto td = Clock::now();
+            const auto new_draws =
+                draw_fields(study_, cells_, points_, scene_, draws_to_do_, drawn_, draw_threads_);
+            store_->append_field_draws(new_draws);
+            console_.info(
+                fmt::format("field draws for the control variate: {} statistics rows in {:.1f} s",
+                            new_draws.size(), seconds_since(td)));
+        }
+        net_.barrier();
+    }
+
+    // 6. Summaries: the fits of each cell, its numerical errors, the run's time.
+    StudyOutcome summarize_and_finish() {
+        if (root_) {
+            outcome_.summaries = summarize(study_, store_->records(), caps_, store_->field_draws());
+            add_field_metrics(outcome_.summaries, cells_, scene_, prior_summaries_);
+            outcome_.wall_seconds = seconds_since(t0_);
+            // The total over every invocation that worked on this file (a resumed run adds its
+            // own time); run.wall_seconds is this invocation's.
+            double earlier = 0;
+            for (const auto& m : prior_metrics_)
+                if (m.name == "run.total_wall_seconds") earlier = m.value;
+            outcome_.metrics = {
+                {"run.wall_seconds", outcome_.wall_seconds},
+                {"run.total_wall_seconds", earlier + outcome_.wall_seconds},
+                {"run.realizations_run", static_cast<double>(outcome_.realizations_run)},
+                {"run.realizations_resumed", static_cast<double>(outcome_.realizations_resumed)},
+                {"run.ranks", static_cast<double>(net_.size())},
+                {"run.threads_per_rank", static_cast<double>(threads_)},
+                {"loading.plate_velocity_m_per_s", study_.loading.plate_velocity_m_per_s}};
+            store_->write_summaries(outcome_.summaries, outcome_.metrics);
+        }
+        outcome_.wall_seconds = seconds_since(t0_);
+        return outcome_;
+    }
+
+  private:
+    void check_stop(bool applies) {
+        if (root_ && applies && options_.progress &&
+            !options_.progress(RunProgress{0, total_, nullptr}))
+            throw RunStopped(
+                fmt::format("stopped on request: {} finished realization(s) are kept in {}",
+                            done_.size(), outcome_.results_path.string()));
+    }
+
+    // A worker thread: takes this rank's units in turn, crushes, queues the encoded record (or
+    // the error) for the coordinator. On a terminal, its crush in progress (plate travel,
+    // force against its running maximum) joins the progress line, so a long crush is not
+    // minutes of silence.
+    void work() {
+        const std::size_t slot = next_slot_.fetch_add(1);
+        while (!stop_.load()) {
+            const std::size_t k = next_.fetch_add(1);
+            if (k >= mine_.size()) break;
+            const Unit u = mine_[k];
+            const Cell& cell = cells_[static_cast<std::size_t>(u.cell)];
             std::function<void(double, double, double)> report;
-            if (live || options.progress)
-                report = [&, slot, u](double ratio, double f, double fmax) {
-                    if (abandon.load()) throw AbandonedCrush{};
-                    if (!live) return;
-                    std::lock_guard lock(status_mutex);
-                    status[slot] =
+            if (live_ || options_.progress)
+                report = [this, slot, u](double ratio, double f, double fmax) {
+                    if (abandon_.load()) throw AbandonedCrush{};
+                    if (!live_) return;
+                    std::lock_guard lock(status_mutex_);
+                    status_[slot] =
                         fmt::format("{} r{} at {:.1f} % of d, F/Fmax {:.2f}",
-                                    cells[static_cast<std::size_t>(u.cell)].label, u.realization,
+                                    cells_[static_cast<std::size_t>(u.cell)].label, u.realization,
                                     100 * ratio, fmax > 0 ? f / fmax : 0.0);
                 };
             std::vector<char> message;
             try {
-                const RealizationRecord rec =
-                    crush_realization(cell, points[static_cast<std::size_t>(cell.grid_point)].study,
-                                      u.realization, scene, options, outcome.results_path, report);
+                const RealizationRecord rec = crush_realization(
+                    cell, points_[static_cast<std::size_t>(cell.grid_point)].study, u.realization,
+                    scene_, options_, outcome_.results_path, report);
                 message = encode(rec);
             } catch (const AbandonedCrush&) {
                 continue;  // stopped on request: nothing to store, nothing failed
             } catch (const std::exception& e) {
                 message = encode_error(fmt::format("realization {} of '{}' failed: {}",
                                                    u.realization, cell.label, e.what()));
-                stop.store(true);
+                stop_.store(true);
             }
             {
-                std::lock_guard lock(queue_mutex);
-                finished.push_back(std::move(message));
+                std::lock_guard lock(queue_mutex_);
+                finished_.push_back(std::move(message));
             }
-            queue_cv.notify_one();
+            queue_cv_.notify_one();
         }
-        workers_left.fetch_sub(1);
-        queue_cv.notify_one();
-    };
+        workers_left_.fetch_sub(1);
+        queue_cv_.notify_one();
+    }
 
-    std::vector<std::thread> pool;
-    if (!mine.empty())
-        for (std::int64_t t = 0; t < threads; ++t) pool.emplace_back(work);
-
-    // The coordinator.
-    int stored = 0;
-    std::string last_line = fmt::format("[0/{}]", total);
     // Elapsed time, rate and ETA of the run so far.
-    const auto pace = [&]() {
-        const double elapsed = seconds_since(t0);
-        const double eta = stored > 0 ? elapsed / stored * (total - stored) : kNaN;
+    std::string pace() const {
+        const double elapsed = seconds_since(t0_);
+        const double eta = stored_ > 0 ? elapsed / stored_ * (total_ - stored_) : kNaN;
         return fmt::format("elapsed {}, {:.0f}/h, ETA {}", format_duration(elapsed),
-                           elapsed > 0 ? 3600.0 * stored / elapsed : 0.0, format_duration(eta));
-    };
-    std::string first_error;
-    bool stop_requested = false;
-    const auto handle = [&](const std::vector<char>& message) {
+                           elapsed > 0 ? 3600.0 * stored_ / elapsed : 0.0, format_duration(eta));
+    }
+
+    // Rank 0: one finished crush (or error) from any rank.
+    void handle(const std::vector<char>& message) {
         if (message.size() >= sizeof(int)) {
             int tag;
             std::memcpy(&tag, message.data(), sizeof(int));
             if (tag == -1) {
-                if (first_error.empty())
-                    first_error.assign(message.begin() + sizeof(int), message.end());
-                ++stored;  // counted so the coordinator does not wait for it
+                if (first_error_.empty())
+                    first_error_.assign(message.begin() + sizeof(int), message.end());
+                ++stored_;  // counted so the coordinator does not wait for it
                 return;
             }
         }
         RealizationRecord rec = decode(message);
-        store->append(rec);  // durable before the next is taken (crash-safe resume)
-        ++stored;
-        last_line = fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored, total,
-                                cells[static_cast<std::size_t>(rec.sweep_point)].label,
-                                rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
-        console.progress(last_line + "  " + pace(), stored == total);
-        if (options.progress && !options.progress(RunProgress{stored, total, &rec})) {
-            stop_requested = true;  // at once: no worker takes another realization
-            stop.store(true);
-            abandon.store(true);
+        store_->append(rec);  // durable before the next is taken (crash-safe resume)
+        ++stored_;
+        last_line_ = fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored_, total_,
+                                 cells_[static_cast<std::size_t>(rec.sweep_point)].label,
+                                 rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
+        console_.progress(last_line_ + "  " + pace(), stored_ == total_);
+        if (options_.progress && !options_.progress(RunProgress{stored_, total_, &rec})) {
+            stop_requested_ = true;  // at once: no worker takes another realization
+            stop_.store(true);
+            abandon_.store(true);
         }
-    };
+    }
 
-    bool aborting = false;
-    while (true) {
-        std::deque<std::vector<char>> batch;
-        {
-            std::unique_lock lock(queue_mutex);
-            queue_cv.wait_for(lock, std::chrono::milliseconds(root && net.size() > 1 ? 20 : 500),
-                              [&] { return !finished.empty() || workers_left.load() == 0; });
-            batch.swap(finished);
-        }
-        for (auto& m : batch) {
-            if (root) {
-                handle(m);
-            } else {
-                net.send_to_root(m);
+    // The coordinator (this thread): rank 0 stores what its workers and the other ranks
+    // finish; another rank forwards its workers' messages to rank 0.
+    void coordinate() {
+        bool aborting = false;
+        while (true) {
+            std::deque<std::vector<char>> batch;
+            {
+                std::unique_lock lock(queue_mutex_);
+                queue_cv_.wait_for(lock,
+                                   std::chrono::milliseconds(root_ && net_.size() > 1 ? 20 : 500),
+                                   [&] { return !finished_.empty() || workers_left_.load() == 0; });
+                batch.swap(finished_);
             }
+            for (auto& m : batch) {
+                if (root_)
+                    handle(m);
+                else
+                    net_.send_to_root(m);
+            }
+            if (root_) {
+                std::vector<char> incoming;
+                while (net_.try_receive(incoming)) handle(incoming);
+            }
+            if (live_ && batch.empty() && stored_ < total_) {
+                std::string line = last_line_ + "  " + pace();
+                std::lock_guard lock(status_mutex_);
+                for (const auto& st : status_)
+                    if (!st.empty()) line += " | " + st;
+                console_.progress(line);
+            }
+            if (options_.progress && !stop_requested_ && stored_ < total_ &&
+                !options_.progress(RunProgress{stored_, total_, nullptr}))
+                stop_requested_ = true;
+            if ((!first_error_.empty() || stop_requested_) && !aborting) {
+                aborting = true;
+                stop_.store(true);
+                if (stop_requested_) abandon_.store(true);
+            }
+            const bool local_done = workers_left_.load() == 0 && [&] {
+                std::lock_guard lock(queue_mutex_);
+                return finished_.empty();
+            }();
+            if (!root_ && local_done) break;
+            if (root_ && local_done && (stored_ >= total_ || (aborting && net_.size() == 1))) break;
         }
-        if (root) {
-            std::vector<char> incoming;
-            while (net.try_receive(incoming)) handle(incoming);
-        }
-        if (live && batch.empty() && stored < total) {
-            std::string line = last_line + "  " + pace();
-            std::lock_guard lock(status_mutex);
-            for (const auto& st : status)
-                if (!st.empty()) line += " | " + st;
-            console.progress(line);
-        }
-        if (options.progress && !stop_requested && stored < total &&
-            !options.progress(RunProgress{stored, total, nullptr}))
-            stop_requested = true;
-        if ((!first_error.empty() || stop_requested) && !aborting) {
-            aborting = true;
-            stop.store(true);
-            if (stop_requested) abandon.store(true);
-        }
-        const bool local_done = workers_left.load() == 0 && [&] {
-            std::lock_guard lock(queue_mutex);
-            return finished.empty();
-        }();
-        if (!root && local_done) break;
-        if (root && local_done && (stored >= total || (aborting && net.size() == 1))) break;
     }
-    for (auto& t : pool) t.join();
-    if (!first_error.empty()) {
-        if (net.size() > 1) {
-            console.warn(first_error + fmt::format("; {} finished realization(s) are kept in {}",
-                                                   store ? store->size() : 0,
-                                                   outcome.results_path.string()));
-            net.abort(1);
-        }
-        throw std::runtime_error(first_error +
-                                 fmt::format("; {} finished realization(s) are kept in {}",
-                                             store->size(), outcome.results_path.string()));
-    }
-    if (stop_requested && stored < total)  // a request after the last crush changes nothing
-        throw RunStopped(
-            fmt::format("stopped on request: {} finished realization(s) are kept in {}",
-                        store->size(), outcome.results_path.string()));
-    outcome.realizations_run = total;
 
-    // 5b. The control variate's field draws: rank 0, after the crushes (cheap: a field draw
-    //     each, no crush), stored in one write.
-    if (root && !draws_to_do.empty()) {
-        const auto td = Clock::now();
-        const auto new_draws =
-            draw_fields(study, cells, points, scene, draws_to_do, drawn, draw_threads);
-        store->append_field_draws(new_draws);
-        console.info(
-            fmt::format("field draws for the control variate: {} statistics rows in {:.1f} s",
-                        new_draws.size(), seconds_since(td)));
-    }
-    net.barrier();
+    const Clock::time_point t0_ = Clock::now();
+    const Study& study_;
+    const RunOptions& options_;
+    const std::vector<int>& caps_;
+    Console quiet_{Console::Level::quiet};
+    Console& console_;
+    SerialTransport serial_;
+    Transport& net_;
+    const bool root_;
+    const std::string study_text_;
+    const std::vector<Cell> cells_;
+    const std::vector<SweepPoint> points_;
+    StudyOutcome outcome_;
 
-    // 6. Summaries: the fits of each cell, its numerical errors, the run's time.
-    if (root) {
-        outcome.summaries = summarize(study, store->records(), caps, store->field_draws());
-        add_field_metrics(outcome.summaries, cells, scene, prior_summaries);
-        outcome.wall_seconds = seconds_since(t0);
-        // The total over every invocation that worked on this file (a resumed run adds its own
-        // time); run.wall_seconds is this invocation's.
-        double earlier = 0;
-        for (const auto& m : prior_metrics)
-            if (m.name == "run.total_wall_seconds") earlier = m.value;
-        outcome.metrics = {
-            {"run.wall_seconds", outcome.wall_seconds},
-            {"run.total_wall_seconds", earlier + outcome.wall_seconds},
-            {"run.realizations_run", static_cast<double>(outcome.realizations_run)},
-            {"run.realizations_resumed", static_cast<double>(outcome.realizations_resumed)},
-            {"run.ranks", static_cast<double>(net.size())},
-            {"run.threads_per_rank", static_cast<double>(threads)},
-            {"loading.plate_velocity_m_per_s", study.loading.plate_velocity_m_per_s}};
-        store->write_summaries(outcome.summaries, outcome.metrics);
-    }
-    outcome.wall_seconds = seconds_since(t0);
-    return outcome;
+    // 1: what the file holds
+    std::optional<ResultsStore> store_;
+    std::vector<SweepPointSummary> prior_summaries_;  // an earlier run's numerical errors, kept
+    std::vector<NamedValue> prior_metrics_;           // by a rerun that rebuilds no field
+    std::set<std::pair<int, int>> done_, drawn_;      // (cell, realization) crushed / drawn
+    std::vector<std::pair<int, int>> draws_to_do_;    // (grid point, realization), rank 0
+    bool need_draws_ = false;
+    // 2-4: what is left, the scene, this rank's share
+    std::vector<Unit> pending_, mine_;
+    int total_ = 0;
+    Scene scene_{0};
+    std::int64_t threads_ = 1, draw_threads_ = 1;
+    // 5: the workers and the coordinator
+    std::mutex queue_mutex_, status_mutex_;
+    std::condition_variable queue_cv_;
+    std::deque<std::vector<char>> finished_;  // encoded records (or errors) of this rank
+    std::atomic<std::size_t> next_{0}, next_slot_{0};
+    std::atomic<bool> stop_{false};
+    std::atomic<bool> abandon_{false};  // a stop on request: crushes in progress are abandoned
+    std::atomic<int> workers_left_{0};
+    bool live_ = false, stop_requested_ = false;
+    std::vector<std::string> status_;
+    std::string last_line_, first_error_;
+    int stored_ = 0;
+};
+
+StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::vector<int>& caps) {
+    Pass pass(study, options, caps);
+    pass.open_store();                   // 1. what the results file already holds
+    pass.list_pending();                 // 2. what is left to run
+    pass.build();                        // 3. packing, particles, field factors
+    pass.share_work();                   // 4. this rank's realizations and threads
+    pass.crush_and_store();              // 5. crush, store each record durably
+    pass.draw_control_fields();          // 5b. the control variate's cheap field draws
+    return pass.summarize_and_finish();  // 6. fits, errors, times into the file
 }
 
-// Whether a cell's intervals meet the study's targets (a missing interval does not).
 bool meets_targets(const MonteCarloSection& mc, const SweepPointSummary& s) {
     auto relative = [](const ConfidenceInterval& iv, double value) {
         return std::isfinite(iv.lower) && std::isfinite(iv.upper) && value > 0
