@@ -91,6 +91,9 @@ struct BondLawEntry {
     const char* name;         // the study's bond.law
     const char* description;  // one line, for the schema
     std::unique_ptr<BondLaw> (*make)();
+    // The study keys (bond.<name>) whose BondSpec fields the law reads; the schema lists, for
+    // each bond key, the laws that read it.
+    std::vector<std::string> parameters;
 };
 
 // The table of laws (dem/bond_laws.cpp); index 0 is the default.

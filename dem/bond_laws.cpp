@@ -12,11 +12,15 @@ const std::vector<BondLawEntry>& bond_laws() {
         {"parallel_bond",
          "PFC's parallel bond: a cemented disc carrying forces and moments, beside the linear "
          "contact",
-         &make_parallel_bond_law},
+         &make_parallel_bond_law,
+         {"modulus_pa", "stiffness_ratio", "radius_multiplier", "moment_contribution",
+          "tensile_strength_pa", "cohesion_pa", "friction_angle_deg"}},
         {"contact_bond",
          "PFC's linear contact bond: point springs in tension and compression, force strengths, "
          "no moments",
-         &make_contact_bond_law},
+         &make_contact_bond_law,
+         {"modulus_pa", "stiffness_ratio", "radius_multiplier", "tensile_strength_pa",
+          "cohesion_pa", "friction_angle_deg"}},
     };
     return table;
 }

@@ -206,8 +206,7 @@ const std::vector<Entry>& schema() {
         s.push_back(real(
             "bond.moment_contribution",
             [](Study& x) -> double& { return x.bond.moment_contribution; }, "-",
-            "moment contribution factor beta_bar in the bond stresses (parallel bond)",
-            unit_interval));
+            "moment contribution factor beta_bar in the bond stresses", unit_interval));
         s.push_back(text(
             "bond.law", [](Study& x) -> std::string& { return x.bond.law; },
             "bond law (docs/model.md 2): parallel_bond, PFC's cemented disc with "
@@ -447,6 +446,16 @@ const std::vector<Entry>& schema() {
         s.push_back(text(
             "calibration.output", [](Study& x) -> std::string& { return x.calibration.output; },
             "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
+        // Each bond key says which bond laws read it (dem/bond_laws.cpp lists their keys).
+        for (Entry& e : s) {
+            if (e.key.rfind("bond.", 0) != 0 || e.key == "bond.law") continue;
+            std::string readers;
+            for (const auto& law : dem::bond_laws())
+                if (std::find(law.parameters.begin(), law.parameters.end(), e.key.substr(5)) !=
+                    law.parameters.end())
+                    readers += std::string(readers.empty() ? "" : ", ") + law.name;
+            e.meaning += " [" + (readers.empty() ? std::string("no law reads it") : readers) + "]";
+        }
         return s;
     }();
     return entries;

@@ -3,9 +3,12 @@
 
 #include <cmath>
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
+#include <set>
 #include <string>
 
+#include "dem/bond_law.hpp"
 #include "uq/study.hpp"
 
 using rftdem::uq::parse_study;
@@ -341,4 +344,24 @@ TEST_CASE("command-line overrides are applied to the file and validated exactly 
     CHECK_THAT(error({"sweep.key=1"}), Catch::Contains("[[sweep]]"));
     // A cross-key check sees the override: radius_min above radius_max.
     CHECK_THAT(error({"specimen.radius_min_mm=0.05"}), Catch::Contains("radius"));
+}
+
+TEST_CASE("every bond law names real bond keys, and every bond key has a law that reads it",
+          "[study][bond_law]") {
+    const auto keys = rftdem::uq::schema_keys();
+    std::set<std::string> read;
+    for (const auto& law : rftdem::dem::bond_laws())
+        for (const auto& p : law.parameters) {
+            INFO(law.name << " reads bond." << p);
+            CHECK(std::find(keys.begin(), keys.end(), "bond." + p) != keys.end());
+            read.insert("bond." + p);
+        }
+    for (const auto& k : keys)
+        if (k.rfind("bond.", 0) == 0 && k != "bond.law") {
+            INFO(k);
+            CHECK(read.count(k) == 1);
+        }
+    // the schema table shows who reads what
+    CHECK(rftdem::uq::schema_markdown().find("[parallel_bond]") !=
+          std::string::npos);  // moment factor
 }
