@@ -14,6 +14,7 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 # run:sequential crushes about 120 tiny particles, minutes under the sanitizers; the code it
 # adds over run:report_formats (the checkpoint loop) is covered by the fast pass.
 # run:science_regression crushes four full-size particles (a quarter of an hour under the
-# sanitizers) through code the other runs cover.
+# sanitizers) through code the other runs cover; run:bond_laws (16 tiny crushes, 4 minutes
+# under the sanitizers) adds a law whose kernel the unit tests cover in test_dem.
 ctest --test-dir build-asan --output-on-failure -j 2 -L "app|uq|calibration|dem" -LE "slow|mpi|plot" \
-  -E "^studies:|^run:sequential$|^run:science_regression$"
+  -E "^studies:|^run:sequential$|^run:science_regression$|^run:bond_laws$"
