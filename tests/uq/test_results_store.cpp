@@ -389,27 +389,26 @@ TEST_CASE("SIGKILL at any moment leaves a readable prefix and resumes", "[result
             }
             ::_exit(0);
         }
-        auto deadline =
+        const auto deadline =
             std::chrono::steady_clock::now() + std::chrono::milliseconds(40 + delays.below(150));
         // The last round first waits (up to 20 s) for the child to store a record of its own,
         // so a heavily loaded machine cannot leave the file empty throughout.
         const bool wait_for_growth = round == rounds - 1;
         const auto patience = std::chrono::steady_clock::now() + std::chrono::seconds(20);
         int reads = 0, good_reads = 0;
-        while (std::chrono::steady_clock::now() < deadline) {
+        bool grown = false;  // a read saw more records than the last round ended with
+        // (The wait is a condition of the loop, not a deadline pushed forward by a millisecond:
+        // a loaded machine can deschedule this thread for longer than that.)
+        while (std::chrono::steady_clock::now() < deadline ||
+               (wait_for_growth && !grown && std::chrono::steady_clock::now() < patience)) {
             if (fs::exists(path)) {
                 ++reads;
                 try {
                     const ResultsFile file = ResultsStore::read(path);
                     good_reads += check_prefix(file);
-                    if (wait_for_growth && file.records.size() <= previous &&
-                        std::chrono::steady_clock::now() < patience) {
-                        deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(1);
-                    }
+                    grown = grown || file.records.size() > previous;
                 } catch (const std::exception&) {
                 }
-            } else if (wait_for_growth && std::chrono::steady_clock::now() < patience) {
-                deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(1);
             }
         }
         ::kill(child, SIGKILL);
