@@ -113,9 +113,12 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
             what, energy, budget, scene.time_step());
         throw InstabilityError(scene.steps_done(), msg);
     };
+    // The damping loss as Scene::damping_activity counts it: within a few per cent of the true
+    // loss in a stable run, far above it once the time step is beyond the stability limit.
+    auto loss = [&] { return scene.damping_activity(); };
     auto check_total = [&](double budget) {
-        const double e = scene.last_kinetic_energy() + scene.strain_energy();
-        if (!(e <= budget)) unstable("kinetic + strain energy", e, budget);
+        const double e = scene.last_kinetic_energy() + scene.strain_energy() + loss();
+        if (!(e <= budget)) unstable("kinetic + strain energy + damping loss", e, budget);
     };
     while (true) {
         const double dt = scene.time_step();
@@ -157,13 +160,16 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
                 series->add(capture(scene, sp.coefficient,
                                     fmt::format("d{:.4f}", vtk_marks[next_vtk]), disp, f));
         // docs/model.md 3: no silent number from an unstable run. The plates are the only
-        // source of energy: kinetic (checked every step, it comes free with the step) and
-        // kinetic + strain energy (every 128 steps and at the stop) can never exceed the
-        // initial energy plus the plate work. An unstable mode breaks this by orders of
-        // magnitude within a few steps; a stable run stays below it by the dissipation.
+        // source of energy: what the balls hold (kinetic, checked every step, and strain,
+        // every 128 steps and at the stop) plus what the damping has removed can never
+        // exceed the initial energy plus the plate work (friction and bond breakage only
+        // dissipate more). A violently unstable mode breaks this by orders of magnitude within
+        // a few steps; a marginally unstable one, whose growth the damping eats, shows as a
+        // damping loss the plates never paid for. A stable run stays below it by the
+        // dissipation of friction and breakage.
         const double budget = 1.5 * (initial_energy + plate_work) + 1e-15;
-        if (!(scene.last_kinetic_energy() <= budget))
-            unstable("kinetic energy", scene.last_kinetic_energy(), budget);
+        if (!(scene.last_kinetic_energy() + loss() <= budget))
+            unstable("kinetic energy + damping loss", scene.last_kinetic_energy() + loss(), budget);
         if (scene.steps_done() % 128 == 0) check_total(budget);
         if (disp > arm_disp && f < cs.failure_drop_fraction * running_max) {
             if (static_cast<double>(scene.breaks.size()) >= min_breaks) {

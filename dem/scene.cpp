@@ -26,9 +26,8 @@ std::string format_seconds(double s) {
     return b;
 }
 
-inline double damped(double f, double v, double beta) {
-    return f - beta * std::abs(f) * ((v > 0 ? 1.0 : 0.0) - (v < 0 ? 1.0 : 0.0));
-}
+inline double sign(double v) { return (v > 0 ? 1.0 : 0.0) - (v < 0 ? 1.0 : 0.0); }
+inline double damped(double f, double v, double beta) { return f - beta * std::abs(f) * sign(v); }
 }  // namespace
 
 Scene::Scene(const ContactSettings& settings) : settings_(settings) {
@@ -489,8 +488,8 @@ void Scene::step() {
     double* __restrict aacc_out = &angular_acceleration_[0].x;
     const double* __restrict mq = mass3_.data();
     const double* __restrict iq = inertia3_.data();
-    double twice_ke = 0;
-#pragma omp simd reduction(+ : twice_ke)
+    double twice_ke = 0, damping_power = 0, damping_bound = 0;
+#pragma omp simd reduction(+ : twice_ke, damping_power, damping_bound)
     for (std::size_t q = 0; q < n3; ++q) {
         const double a = damped(f[q], v[q], beta) * im[q];
         const double b = damped(m[q], w[q], beta) * ii[q];
@@ -498,11 +497,21 @@ void Scene::step() {
         aacc_out[q] = b;
         const double vq = v[q] + a * half;
         const double wq = w[q] + b * half;
+        // The damping force beta |F| sign(v(t+dt/2)) acts over the kicks on either side of t+dt,
+        // while the ball moves by about v(t+dt) dt: its loss is that product (negative in the
+        // rare step where the velocity changes sign between the two). A fixed component
+        // (inverse mass 0) is not damped: its motion is prescribed.
+        damping_power += (im[q] > 0 ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
+                         (ii[q] > 0 ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
+        damping_bound += (im[q] > 0 ? std::abs(f[q] * v[q]) : 0.0) +
+                         (ii[q] > 0 ? std::abs(m[q] * w[q]) : 0.0);
         v[q] = vq;
         w[q] = wq;
         twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
     }
     kinetic_energy_ = 0.5 * twice_ke;
+    damping_dissipation_ += beta * damping_power * dt;
+    damping_activity_ += beta * damping_bound * dt;
     if (profiling_) profile_.integration += seconds_since(t0);
 }
 

@@ -68,6 +68,18 @@ class Scene {
     double kinetic_energy() const;
     // Kinetic energy after the last step, computed by the step itself (no extra pass).
     double last_kinetic_energy() const { return kinetic_energy_; }
+    // Energy removed by the local damping since the start (docs/model.md 3), summed by the
+    // step itself: each free component loses beta |F| |v| dt, with F at t+dt and v at t+dt/2.
+    // With the plate work it closes the energy balance that exposes an unstable time step.
+    double damping_dissipation() const { return damping_dissipation_; }
+    // The same loss with the half-step velocity in place of the displacement: beta |F| |v| dt
+    // summed over the free components. A stable run's modes change their velocity little
+    // within a step, so it stays within a few per cent of the loss (4 % of the energy in
+    // tests/dem/test_energy.cpp); a time step beyond the stability limit drives modes whose
+    // velocity reverses every step at growing amplitude, and this sum grows with them while
+    // the true loss need not (the damping then pumps about as much as it removes). The crush's
+    // instability check counts it as the loss.
+    double damping_activity() const { return damping_activity_; }
     double strain_energy() const;  // bonds + linear contacts (elastic part)
 
     std::size_t ball_count() const { return position.size(); }
@@ -116,7 +128,7 @@ class Scene {
 
     ContactSettings settings_;
     static constexpr std::int64_t kTimeStepRefreshSteps = 256;
-    double kinetic_energy_ = 0;
+    double kinetic_energy_ = 0, damping_dissipation_ = 0, damping_activity_ = 0;
     double safety_ = 0.8, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;
     bool prepared_ = false, profiling_ = false;

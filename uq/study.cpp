@@ -219,7 +219,11 @@ const std::vector<Entry>& schema() {
                          "local non-viscous damping coefficient", {0, 1, false, true}));
         s.push_back(real("motion.time_step_safety",
                          [](Study& x) -> double& { return x.motion.time_step_safety; }, "-",
-                         "time step = safety * critical estimate", {0, 1, true, false}));
+                         "time step = safety * critical estimate (per ball sqrt(m/K) and "
+                         "sqrt(I/K_r)); the velocity Verlet limit lies near 1.4 of it on a "
+                         "regular lattice and near 2 on the packing: a run beyond it stops as "
+                         "unstable",
+                         {0, 2, true, false}));
         // [loading]
         s.push_back(real("loading.plate_velocity_m_per_s",
                          [](Study& x) -> double& { return x.loading.plate_velocity_m_per_s; },

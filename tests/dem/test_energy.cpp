@@ -1,5 +1,5 @@
 // Verification 5, energy half: an undamped bonded cluster conserves energy
-// over 1e5 steps.
+// over 1e5 steps; a damped one conserves it once the damping loss is counted.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -10,10 +10,10 @@
 
 using namespace rftdem::dem;
 
-TEST_CASE("undamped bonded cluster conserves energy over 1e5 steps", "[dem][energy]") {
-    ContactSettings cs;
-    cs.local_damping = 0;
-    Scene s(cs);
+namespace {
+// A 3 x 3 x 3 bonded cluster with 1 % gaps (only the bonds act), two ball sizes, random
+// velocities and spins: energy moves between kinetic and strain at many frequencies.
+void bonded_cluster(Scene& s) {
     const double r = 3.5e-5, spacing = 2.02 * r;  // 1 % gaps: only the bonds act
     const int m = 3;
     auto id = [&](int i, int j, int k) { return (k * m + j) * m + i; };
@@ -35,6 +35,14 @@ TEST_CASE("undamped bonded cluster conserves energy over 1e5 steps", "[dem][ener
         s.velocity[i] = {1e-2 * u(rng), 1e-2 * u(rng), 1e-2 * u(rng)};
         s.spin[i] = {300 * u(rng), 300 * u(rng), 300 * u(rng)};
     }
+}
+}  // namespace
+
+TEST_CASE("undamped bonded cluster conserves energy over 1e5 steps", "[dem][energy]") {
+    ContactSettings cs;
+    cs.local_damping = 0;
+    Scene s(cs);
+    bonded_cluster(s);
     s.set_time_step_safety(0.3);
     s.initialize();
     const double e0 = s.kinetic_energy() + s.strain_energy();
@@ -54,4 +62,37 @@ TEST_CASE("undamped bonded cluster conserves energy over 1e5 steps", "[dem][ener
     // incremental (rotated) shear update is not exactly conservative, so the bound
     // over 1e5 steps is set at 1 %.
     CHECK(worst < 1e-2);
+}
+
+TEST_CASE("with local damping, kinetic + strain energy + damping loss is conserved",
+          "[dem][energy]") {
+    // docs/model.md 3: the damping force -beta |F_i| sign(v_i) removes beta |F_i v_i| per unit
+    // time; the step sums it (Scene::damping_dissipation), and the crush's instability check
+    // relies on the balance E_k + E_s + D = E_0 (no plates, no friction, no breakage here).
+    ContactSettings cs;
+    cs.local_damping = 0.5;
+    Scene s(cs);
+    bonded_cluster(s);
+    s.set_time_step_safety(0.3);
+    s.initialize();
+    const double e0 = s.kinetic_energy() + s.strain_energy();
+    double worst = 0;
+    for (int i = 0; i < 200; ++i) {
+        s.run(100);
+        const double held = s.kinetic_energy() + s.strain_energy();
+        worst = std::max(worst, std::abs(held + s.damping_dissipation() - e0) / e0);
+    }
+    REQUIRE(s.intact_bond_count() == s.bond_count());
+    // the damping has removed nearly all of the energy: the balance is not trivially E_0 = E_0
+    CHECK(s.damping_dissipation() > 0.9 * e0);
+    // The loss is summed as the damping force times the displacement it acts over, the
+    // discrete work of the scheme; what remains is velocity Verlet's own bounded energy error,
+    // O((omega dt)^2) ~ 1e-3 at this safety factor, as in the undamped case (measured: 5e-4).
+    // An unstable step's spurious energy is a multiple of E_0.
+    CHECK(worst < 5e-3);
+    // The instability check's count of the loss (beta |F| |v(t+dt/2)| dt) stays close to it
+    // in this stable run (measured: 3.9 % of E_0 above): far inside the 50 % margin of the
+    // crush's energy budget, so it raises no false alarm.
+    CHECK(s.damping_activity() >= s.damping_dissipation());
+    CHECK(s.damping_activity() - s.damping_dissipation() < 0.06 * e0);
 }

@@ -89,3 +89,31 @@ TEST_CASE("the time step follows the actual per-bond stiffness", "[dem][stabilit
     const double stiff_dt = crush(sp, Material{}, bp, cs).time_step_s;
     CHECK(stiff_dt < 0.8 * uniform_dt);
 }
+
+TEST_CASE("a marginally unstable time step, whose growth the damping absorbs, is detected",
+          "[dem][stability]") {
+    // On this regular lattice the velocity Verlet limit lies between 1.4 and 1.7 times the
+    // critical estimate (Gershgorin's bound, sqrt(2), is nearly tight on a lattice). At 2x
+    // the unstable modes grow only slowly against the local damping: the energy held by the
+    // balls stayed within its budget, and the run returned a peak force with spurious bond
+    // breaks. The damping loss those modes cost is what gives them away.
+    const Specimen sp = lattice_particle();
+    const BondProperties bp = BondProperties::uniform(sp.bond_count());
+    CrushSettings cs;
+    cs.plate_velocity_m_per_s = 0.5;
+    cs.max_steps = 3000;
+    const double critical = crush(sp, Material{}, bp, cs).time_step_s / cs.time_step_safety;
+    cs.fixed_time_step_s = critical;  // the reference: 3000 steps of the critical estimate
+    const CrushResult ok = crush(sp, Material{}, bp, cs);
+    REQUIRE(ok.breaks.empty());  // the reference stays elastic: any break would be spurious
+    cs.fixed_time_step_s = 2.0 * critical;
+    cs.max_steps = 1500;  // the same plate travel
+    CHECK_THROWS_AS(crush(sp, Material{}, bp, cs), InstabilityError);
+    // 1.4x is stable: the same elastic peak over the same travel (the time step changes the
+    // sampling of the force, 0.1 % here)
+    cs.fixed_time_step_s = 1.4 * critical;
+    cs.max_steps = static_cast<long long>(3000 / 1.4);
+    const CrushResult fast = crush(sp, Material{}, bp, cs);
+    CHECK(fast.breaks.empty());
+    CHECK(fast.peak_force_n == Approx(ok.peak_force_n).epsilon(2e-3));
+}
