@@ -503,8 +503,8 @@ void Scene::step() {
         // (inverse mass 0) is not damped: its motion is prescribed.
         damping_power += (im[q] > 0 ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
                          (ii[q] > 0 ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
-        damping_bound += (im[q] > 0 ? std::abs(f[q] * v[q]) : 0.0) +
-                         (ii[q] > 0 ? std::abs(m[q] * w[q]) : 0.0);
+        damping_bound +=
+            (im[q] > 0 ? std::abs(f[q] * v[q]) : 0.0) + (ii[q] > 0 ? std::abs(m[q] * w[q]) : 0.0);
         v[q] = vq;
         w[q] = wq;
         twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
