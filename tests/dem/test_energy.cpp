@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "dem/scene.hpp"
@@ -12,8 +13,13 @@ using namespace rftdem::dem;
 
 namespace {
 // A 3 x 3 x 3 bonded cluster with 1 % gaps (only the bonds act), two ball sizes, random
-// velocities and spins: energy moves between kinetic and strain at many frequencies.
-void bonded_cluster(Scene& s) {
+// velocities and spins: energy moves between kinetic and strain at many frequencies. Time step
+// 0.3 of the critical estimate.
+std::unique_ptr<Scene> bonded_cluster(double local_damping) {
+    ContactSettings cs;
+    cs.local_damping = local_damping;
+    auto scene = std::make_unique<Scene>(cs);
+    Scene& s = *scene;
     const double r = 3.5e-5, spacing = 2.02 * r;  // 1 % gaps: only the bonds act
     const int m = 3;
     auto id = [&](int i, int j, int k) { return (k * m + j) * m + i; };
@@ -35,16 +41,15 @@ void bonded_cluster(Scene& s) {
         s.velocity[i] = {1e-2 * u(rng), 1e-2 * u(rng), 1e-2 * u(rng)};
         s.spin[i] = {300 * u(rng), 300 * u(rng), 300 * u(rng)};
     }
+    s.set_time_step_safety(0.3);
+    s.initialize();
+    return scene;
 }
 }  // namespace
 
 TEST_CASE("undamped bonded cluster conserves energy over 1e5 steps", "[dem][energy]") {
-    ContactSettings cs;
-    cs.local_damping = 0;
-    Scene s(cs);
-    bonded_cluster(s);
-    s.set_time_step_safety(0.3);
-    s.initialize();
+    const auto scene = bonded_cluster(0);
+    Scene& s = *scene;
     const double e0 = s.kinetic_energy() + s.strain_energy();
     double worst = 0, ke_min = e0, ke_max = 0;
     for (int i = 0; i < 1000; ++i) {
@@ -68,13 +73,9 @@ TEST_CASE("with local damping, kinetic + strain energy + damping loss is conserv
           "[dem][energy]") {
     // docs/model.md 3: the damping force -beta |F_i| sign(v_i) removes beta |F_i v_i| per unit
     // time; the step sums it (Scene::damping_dissipation), and the crush's instability check
-    // relies on the balance E_k + E_s + D = E_0 (no plates, no friction, no breakage here).
-    ContactSettings cs;
-    cs.local_damping = 0.5;
-    Scene s(cs);
-    bonded_cluster(s);
-    s.set_time_step_safety(0.3);
-    s.initialize();
+    // counts it in the balance E_k + E_s + D = E_0 (no plates, no friction, no breakage here).
+    const auto scene = bonded_cluster(0.5);
+    Scene& s = *scene;
     const double e0 = s.kinetic_energy() + s.strain_energy();
     double worst = 0;
     for (int i = 0; i < 200; ++i) {
