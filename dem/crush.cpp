@@ -113,11 +113,11 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
             what, energy, budget, scene.time_step());
         throw InstabilityError(scene.steps_done(), msg);
     };
-    // The damping loss as Scene::damping_activity counts it: within a few per cent of the true
-    // loss in a stable run, far above it once the time step is beyond the stability limit.
-    auto loss = [&] { return scene.damping_activity(); };
+    // The damping loss is counted as Scene::damping_activity does: within a few per cent of the
+    // true loss in a stable run, far above it once the time step is beyond the stability limit.
     auto check_total = [&](double budget) {
-        const double e = scene.last_kinetic_energy() + scene.strain_energy() + loss();
+        const double e =
+            scene.last_kinetic_energy() + scene.strain_energy() + scene.damping_activity();
         if (!(e <= budget)) unstable("kinetic + strain energy + damping loss", e, budget);
     };
     while (true) {
@@ -168,8 +168,8 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
         // damping loss the plates never paid for. A stable run stays below it by the
         // dissipation of friction and breakage.
         const double budget = 1.5 * (initial_energy + plate_work) + 1e-15;
-        if (!(scene.last_kinetic_energy() + loss() <= budget))
-            unstable("kinetic energy + damping loss", scene.last_kinetic_energy() + loss(), budget);
+        const double moving = scene.last_kinetic_energy() + scene.damping_activity();
+        if (!(moving <= budget)) unstable("kinetic energy + damping loss", moving, budget);
         if (scene.steps_done() % 128 == 0) check_total(budget);
         if (disp > arm_disp && f < cs.failure_drop_fraction * running_max) {
             if (static_cast<double>(scene.breaks.size()) >= min_breaks) {

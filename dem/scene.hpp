@@ -69,8 +69,8 @@ class Scene {
     // Kinetic energy after the last step, computed by the step itself (no extra pass).
     double last_kinetic_energy() const { return kinetic_energy_; }
     // Energy removed by the local damping since the start (docs/model.md 3), summed by the
-    // step itself: each free component loses beta |F| |v| dt, with F at t+dt and v at t+dt/2.
-    // With the plate work it closes the energy balance that exposes an unstable time step.
+    // step itself: the scheme's discrete work, beta |F| sign(v(t+dt/2)) v(t+dt) dt per free
+    // component, with F at t+dt. With the plate work it closes the energy balance.
     double damping_dissipation() const { return damping_dissipation_; }
     // The same loss with the half-step velocity in place of the displacement: beta |F| |v| dt
     // summed over the free components. A stable run's modes change their velocity little
