@@ -47,9 +47,13 @@ int run_command(const Options& opt) {
     std::fputs(uq::error_table(outcome.summaries).c_str(), stdout);
     if (const std::string cv = uq::control_variate_table(outcome.summaries); !cv.empty())
         std::fputs(("\n" + cv).c_str(), stdout);
-    std::fprintf(stdout, "\n%d realization(s) run, %d resumed, %.1f s; results in %s\n",
-                 outcome.realizations_run, outcome.realizations_resumed, outcome.wall_seconds,
-                 outcome.results_path.string().c_str());
+    const std::string reused =
+        outcome.realizations_reused > 0
+            ? fmt::format(", {} taken from study.reuse", outcome.realizations_reused)
+            : std::string();
+    std::fprintf(stdout, "\n%d realization(s) run, %d resumed%s, %.1f s; results in %s\n",
+                 outcome.realizations_run, outcome.realizations_resumed, reused.c_str(),
+                 outcome.wall_seconds, outcome.results_path.string().c_str());
     const auto missing = uq::cells_without_fit(study, outcome.summaries);
     for (const auto& m : missing) console.warn("error: " + m);
     return missing.empty() ? 0 : 1;

@@ -159,6 +159,27 @@ std::uint64_t stream_seed(const Study& s, int grid_point) {
     return mix.next();
 }
 
+// What decides a cell's crushes: its grid point's study with everything that does not enter a
+// crush cleared (labels, paths, the Monte Carlo counts, targets and estimator, the sweep, the
+// calibration), its streams' seed and its one size. Realization k of two cells with the same
+// identity is the same crush, bit for bit: the stream (seed, k) draws the same field for the
+// same field settings, on the same particle carved from the same packing.
+std::string crush_identity(const Study& point, int grid_point, double diameter_mm) {
+    Study s;
+    s.specimen = point.specimen;
+    s.specimen.diameters_mm = {diameter_mm};
+    s.specimen.cache_dir.clear();
+    s.contact = point.contact;
+    s.bond = point.bond;
+    s.motion = point.motion;
+    s.loading = point.loading;
+    s.field = point.field;
+    s.study.seed = stream_seed(point, grid_point);
+    s.output.curves = point.output.curves;  // what a record holds
+    s.output.breaks = point.output.breaks;
+    return to_toml(s);
+}
+
 // A homogeneous point (COV = 0) is deterministic: every realization would be the same
 // crush, so it runs once.
 int realizations_of(const Study& s) {
@@ -645,6 +666,8 @@ bool same_runs(const std::string& stored, const Study& study, const std::string&
         o.field_draws = n.field_draws;
         o.controls = n.controls;
         o.control_min_r2 = n.control_min_r2;
+        // Crushes copied from other files are the crushes this study would run.
+        old.study.reuse = study.study.reuse;
         return to_toml(old) == text;
     } catch (const std::exception&) {
         return false;  // unparsable: the store's own refusal says why
@@ -923,10 +946,13 @@ class Pass {
                 [&](const std::string& stored) { return same_runs(stored, study_, study_text_); }));
             prior_summaries_ = store_->summaries();
             prior_metrics_ = store_->study_metrics();
-            for (const auto& r : store_->records()) {
-                put(done_bytes, r.sweep_point);
-                put(done_bytes, r.realization);
+            for (const auto& r : store_->records()) done_.insert({r.sweep_point, r.realization});
+            reuse_crushes();
+            for (const auto& [c, r] : done_) {
+                put(done_bytes, c);
+                put(done_bytes, r);
             }
+            done_.clear();
             for (const auto& d : store_->field_draws())
                 drawn_.insert({d.sweep_point, d.realization});
             draws_to_do_ = missing_draws(cells_, points_, drawn_);
@@ -941,17 +967,13 @@ class Pass {
             const int r = take<int>(done_bytes, pos);
             done_.insert({c, r});
         }
-        outcome_.realizations_resumed = static_cast<int>(done_.size());
+        outcome_.realizations_resumed = static_cast<int>(done_.size()) - reused_;
+        outcome_.realizations_reused = reused_;
     }
 
     // 2. What is left to run, realization-major: a run stopped early has every cell about
     //    equally advanced.
     void list_pending() {
-        auto cap_of = [&](const Cell& c) {
-            const Study& ps = points_[static_cast<std::size_t>(c.grid_point)].study;
-            if (caps_.empty() || !has_field(ps)) return realizations_of(ps);
-            return caps_[static_cast<std::size_t>(c.index)];
-        };
         int max_r = 0;
         for (const auto& c : cells_) max_r = std::max(max_r, cap_of(c));
         for (int r = 0; r < max_r; ++r)
@@ -1053,6 +1075,7 @@ class Pass {
                 {"run.total_wall_seconds", earlier + outcome_.wall_seconds},
                 {"run.realizations_run", static_cast<double>(outcome_.realizations_run)},
                 {"run.realizations_resumed", static_cast<double>(outcome_.realizations_resumed)},
+                {"run.realizations_reused", static_cast<double>(outcome_.realizations_reused)},
                 {"run.ranks", static_cast<double>(net_.size())},
                 {"run.threads_per_rank", static_cast<double>(threads_)},
                 {"loading.plate_velocity_m_per_s", study_.loading.plate_velocity_m_per_s}};
@@ -1063,6 +1086,74 @@ class Pass {
     }
 
   private:
+    // The realizations this pass runs of a cell.
+    int cap_of(const Cell& c) const {
+        const Study& ps = points_[static_cast<std::size_t>(c.grid_point)].study;
+        if (caps_.empty() || !has_field(ps)) return realizations_of(ps);
+        return caps_[static_cast<std::size_t>(c.index)];
+    }
+
+    // study.reuse (rank 0): every crush this pass would run that a listed file holds for a cell
+    // of the same identity is copied into this file, as if run here (its wall time is the
+    // original's), and counts as done.
+    void reuse_crushes() {
+        const auto own = std::filesystem::weakly_canonical(outcome_.results_path);
+        std::map<std::string, int> cell_of;  // identity -> this study's cell
+        for (const auto& c : cells_) {
+            const auto& ps = points_[static_cast<std::size_t>(c.grid_point)].study;
+            cell_of[crush_identity(
+                ps, c.grid_point,
+                study_.specimen.diameters_mm[static_cast<std::size_t>(c.size_index)])] = c.index;
+        }
+        for (const auto& path : study_.reuse_paths()) {
+            std::error_code ec;
+            if (std::filesystem::weakly_canonical(path, ec) == own)
+                throw StudyError(fmt::format(
+                    "{}: key 'study.reuse' = \"{}\": that is this study's own results file",
+                    study_.source.string(), path.string()));
+            if (!std::filesystem::exists(path))
+                throw StudyError(fmt::format(
+                    "{}: key 'study.reuse' = \"{}\": no such results file (run the study that "
+                    "writes it first, or remove it from the list)",
+                    study_.source.string(), path.string()));
+            ResultsFile other;
+            Study theirs;
+            try {
+                other = ResultsStore::read(path);
+                theirs = parse_study(other.study_text, path);
+            } catch (const std::exception& e) {
+                throw StudyError(fmt::format("{}: key 'study.reuse' = \"{}\": {}",
+                                             study_.source.string(), path.string(), e.what()));
+            }
+            const auto their_points = sweep_points(theirs);
+            std::map<int, int> mine_of;  // their cell -> this study's
+            for (const auto& c : study_cells(theirs)) {
+                const auto& ps = their_points[static_cast<std::size_t>(c.grid_point)].study;
+                const auto it = cell_of.find(crush_identity(
+                    ps, c.grid_point,
+                    theirs.specimen.diameters_mm[static_cast<std::size_t>(c.size_index)]));
+                if (it != cell_of.end()) mine_of[c.index] = it->second;
+            }
+            int copied = 0;
+            for (auto r : other.records) {
+                const auto it = mine_of.find(r.sweep_point);
+                if (it == mine_of.end()) continue;
+                const auto& cell = cells_[static_cast<std::size_t>(it->second)];
+                if (r.realization >= cap_of(cell) || done_.count({cell.index, r.realization}))
+                    continue;
+                r.sweep_point = cell.index;
+                store_->append(r);
+                done_.insert({cell.index, r.realization});
+                ++copied;
+            }
+            reused_ += copied;
+            if (copied > 0)
+                console_.info(fmt::format("study '{}': {} crush(es) of {} cell(s) taken from {}",
+                                          study_.study.name, copied, mine_of.size(),
+                                          path.string()));
+        }
+    }
+
     void check_stop(bool applies) {
         if (root_ && applies && options_.progress &&
             !options_.progress(RunProgress{0, total_, nullptr}))
@@ -1217,6 +1308,7 @@ class Pass {
     std::vector<NamedValue> prior_metrics_;           // by a rerun that rebuilds no field
     std::set<std::pair<int, int>> done_, drawn_;      // (cell, realization) crushed / drawn
     std::vector<std::pair<int, int>> draws_to_do_;    // (grid point, realization), rank 0
+    int reused_ = 0;                                  // of done_, copied from study.reuse
     bool need_draws_ = false;
     // 2-4: what is left, the scene, this rank's share
     std::vector<Unit> pending_, mine_;
@@ -1297,6 +1389,7 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
         total.results_path = pass.results_path;
         total.realizations_run += pass.realizations_run;
         if (total.realizations_resumed == 0) total.realizations_resumed = pass.realizations_resumed;
+        total.realizations_reused += pass.realizations_reused;
         // Rank 0 decides; the others learn the new caps.
         std::vector<char> bytes;
         if (root) {

@@ -64,6 +64,7 @@ struct StudyOutcome {
     std::filesystem::path results_path;
     int realizations_run = 0;      // by this invocation (all ranks)
     int realizations_resumed = 0;  // found finished in the results file
+    int realizations_reused = 0;   // copied from the study.reuse files by this invocation
     double wall_seconds = 0;
 };
 

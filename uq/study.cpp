@@ -138,8 +138,13 @@ const std::vector<Entry>& schema() {
         s.push_back(text(
             "study.base", [](Study& x) -> std::string& { return x.study.base; },
             "base study file (relative to this one): this file starts from its keys and "
-            "overrides some; study.name and study.output are not inherited, [[sweep]] "
-            "tables only when this file has none"));
+            "overrides some; study.name, study.output and study.reuse are not inherited, "
+            "[[sweep]] tables only when this file has none"));
+        s.push_back(text_list(
+            "study.reuse", [](Study& x) -> std::vector<std::string>& { return x.study.reuse; },
+            "results files (relative to the study file) whose crushes of the same cell (same "
+            "parameters, field, seed and size) are copied instead of run again",
+            {}, 0));
         // [specimen]
         s.push_back(real(
             "specimen.side_mm", [](Study& x) -> double& { return x.specimen.side_mm; }, "mm",
@@ -890,6 +895,15 @@ std::filesystem::path Study::output_path() const {
     return out;
 }
 
+std::vector<std::filesystem::path> Study::reuse_paths() const {
+    std::vector<std::filesystem::path> out;
+    for (const auto& r : study.reuse) {
+        std::filesystem::path p = r;
+        out.push_back(p.is_relative() ? source.parent_path() / p : p);
+    }
+    return out;
+}
+
 std::string SweepPoint::label() const {
     if (assignments.empty()) return "base";
     std::string out;
@@ -1033,6 +1047,7 @@ Study parse_study_in_chain(const std::string& text_in, const std::filesystem::pa
         // A base's identity is its own: the name and the results file come from this file.
         study.study.name.clear();
         study.study.output.clear();
+        study.study.reuse.clear();
         std::error_code ec;
         study.bases.insert(study.bases.begin(),
                            std::filesystem::weakly_canonical(study.source, ec));

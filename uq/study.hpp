@@ -39,6 +39,10 @@ struct StudySection {
     // A base study file (relative to this one) whose keys this file starts from and may
     // override. Resolved at load time: a loaded Study holds the merged keys and an empty base.
     std::string base;
+    // Results files (relative to this one) whose crushes this study takes instead of running
+    // them again, where a cell of theirs describes the same crush (the same parameters,
+    // field, stream seed and size; uq/runner.hpp). Not inherited from a base.
+    std::vector<std::string> reuse;
 };
 
 // docs/model.md 1: the mother cube and the particles carved from it.
@@ -193,6 +197,8 @@ struct Study {
 
     // The results file: study.output resolved against the study file's folder.
     std::filesystem::path output_path() const;
+    // study.reuse, each resolved the same way.
+    std::vector<std::filesystem::path> reuse_paths() const;
 };
 
 // One point of the sweep grid: the study with the sweep values applied.

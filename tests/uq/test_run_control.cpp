@@ -132,3 +132,105 @@ TEST_CASE("run_study: a stop before the first crush runs nothing", "[runner]") {
     CHECK(calls == 1);
     CHECK(ResultsStore::read(options.output).records.empty());
 }
+
+TEST_CASE(
+    "run_study with study.reuse: the same cell's crushes are copied, bit for bit what a run "
+    "computes; any other setting reuses nothing",
+    "[runner]") {
+    Scratch dir;
+    // Study A: two COVs at two sizes.
+    const std::string common = R"([loading]
+plate_velocity_m_per_s = 0.2
+[monte_carlo]
+realizations = 3
+bootstrap_resamples = 100
+threads = 1
+)";
+    const Study a = parse_study(common + R"([study]
+seed = 5
+[specimen]
+side_mm = 0.6
+ball_count = 700
+cache_dir = "cache"
+diameters_mm = [0.4, 0.3]
+[field]
+sof_m = 2e-4
+[[sweep]]
+key = "field.cov"
+values = [0.5, 0.3]
+)",
+                                dir.path / "a.toml");
+    RunOptions oa;
+    oa.output = dir.path / "a.h5";
+    REQUIRE(run_study(a, oa).realizations_run == 12);
+    const auto a_records = ResultsStore::read(oa.output).records;  // cell = 2 x cov + size
+
+    // Study B: two SOFs at COV 0.5 and the smaller size only; its SOF 2e-4 cell is A's
+    // (COV 0.5, 0.3 mm) cell, index 1, written in another order of keys and cells.
+    const std::string b_text = common + R"([study]
+seed = 5
+reuse = ["a.h5"]
+[specimen]
+side_mm = 0.6
+ball_count = 700
+cache_dir = "cache"
+diameters_mm = [0.3]
+[field]
+cov = 0.5
+[[sweep]]
+key = "field.sof_m"
+values = [1e-4, 2e-4]
+)";
+    const Study b = parse_study(b_text, dir.path / "b.toml");
+    RunOptions ob;
+    ob.output = dir.path / "b.h5";
+    const auto outcome = run_study(b, ob);
+    CHECK(outcome.realizations_reused == 3);
+    CHECK(outcome.realizations_run == 3);  // only the SOF 1e-4 cell is crushed
+    const auto b_records = ResultsStore::read(ob.output).records;
+    REQUIRE(b_records.size() == 6);
+    for (int r = 0; r < 3; ++r) {
+        const auto& copied = b_records[static_cast<std::size_t>(3 + r)];
+        CHECK(copied.sweep_point == 1);
+        require_same(copied, a_records[static_cast<std::size_t>(3 + r)], true);
+    }
+
+    // The copy is what B computes without it: the identity claims nothing more than the truth.
+    Study b_alone = parse_study(b_text, dir.path / "b.toml", {"study.reuse=[]"});
+    RunOptions alone;
+    alone.output = dir.path / "b_alone.h5";
+    CHECK(run_study(b_alone, alone).realizations_reused == 0);
+    const auto computed = ResultsStore::read(alone.output).records;
+    REQUIRE(computed.size() == 6);
+    for (std::size_t k = 0; k < 6; ++k) require_same(b_records[k], computed[k], false);
+
+    // A rerun of B resumes its own file and copies nothing more.
+    const auto again = run_study(b, ob);
+    CHECK(again.realizations_run == 0);
+    CHECK(again.realizations_reused == 0);
+    CHECK(again.realizations_resumed == 6);
+
+    // Any setting that enters a crush (the plate speed, the seed) makes another cell.
+    for (const std::string& change :
+         {std::string("loading.plate_velocity_m_per_s=0.25"), std::string("study.seed=6")}) {
+        INFO(change);
+        Study c = parse_study(b_text, dir.path / "b.toml", {change});
+        c.sweeps.clear();
+        set_numeric(c, "field.sof_m", 2e-4);
+        c.monte_carlo.realizations = 1;
+        RunOptions oc;
+        oc.output = dir.path / ("c_" + std::to_string(change.size()) + ".h5");
+        const auto o = run_study(c, oc);
+        CHECK(o.realizations_reused == 0);
+        CHECK(o.realizations_run == 1);
+    }
+
+    // A missing file and the study's own file are refused before anything runs.
+    Study missing = parse_study(b_text, dir.path / "b.toml", {"study.reuse=[\"none.h5\"]"});
+    RunOptions om;
+    om.output = dir.path / "m.h5";
+    CHECK_THROWS_WITH(run_study(missing, om),
+                      Catch::Contains("study.reuse") && Catch::Contains("no such results file"));
+    Study self = parse_study(b_text, dir.path / "b.toml", {"study.reuse=[\"b.h5\"]"});
+    CHECK_THROWS_WITH(run_study(self, ob), Catch::Contains("this study's own results file"));
+}
