@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <fmt/ranges.h>
@@ -29,6 +30,11 @@ int check_command(const Options& opt) {
     return 0;
 }
 
+namespace {
+volatile std::sig_atomic_t stop_signal = 0;
+extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
+}  // namespace
+
 int run_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     uq::Console console(opt.level);
@@ -38,7 +44,29 @@ int run_command(const Options& opt) {
     run.version = opt.version;
     run.console = &console;
     run.transport = opt.transport;
-    const uq::StudyOutcome outcome = uq::run_study(study, run);
+    // A serial run stops cleanly on SIGINT or SIGTERM: the crushes in progress are abandoned,
+    // every finished one stays in the file with this invocation's wall time, and the same
+    // command resumes. (Under MPI the launcher owns the signals; a killed run resumes too, but
+    // its time is not counted.)
+    const bool serial = !opt.transport || opt.transport->size() == 1;
+    if (serial) {
+        stop_signal = 0;
+        std::signal(SIGINT, on_stop_signal);
+        std::signal(SIGTERM, on_stop_signal);
+        run.progress = [](const uq::RunProgress&) { return stop_signal == 0; };
+    }
+    uq::StudyOutcome outcome;
+    try {
+        outcome = uq::run_study(study, run);
+    } catch (const uq::RunStopped& e) {
+        console.warn(fmt::format("{} ({}); run the same command to resume", e.what(),
+                                 stop_signal == SIGINT ? "SIGINT" : "SIGTERM"));
+        return 128 + (stop_signal != 0 ? static_cast<int>(stop_signal) : SIGTERM);
+    }
+    if (serial) {
+        std::signal(SIGINT, SIG_DFL);
+        std::signal(SIGTERM, SIG_DFL);
+    }
     if (opt.transport && opt.transport->rank() != 0) return 0;
     // The summary is the result: printed even with --quiet.
     std::fputs("\n", stdout);

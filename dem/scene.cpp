@@ -386,8 +386,10 @@ void Scene::refresh_ball_factors() {
     mass3_.resize(3 * n);
     inertia3_.resize(3 * n);
     const double beta = settings_.local_damping;
+    any_fixed_ = false;
     for (std::size_t i = 0; i < n; ++i) {
         const bool free_t = !(flags[i] & kFixTranslation), free_r = !(flags[i] & kFixRotation);
+        any_fixed_ = any_fixed_ || !free_t || !free_r;
         for (std::size_t c = 0; c < 3; ++c) {
             inverse_mass_[3 * i + c] = free_t ? 1.0 / mass[i] : 0.0;
             inverse_inertia_[3 * i + c] = free_r ? 1.0 / inertia[i] : 0.0;
@@ -412,6 +414,54 @@ void Scene::refresh_ball_factors() {
         }
     }
     flags_seen_ = flags;
+}
+
+// Damped forces at t+dt with the sign of v(t+dt/2) (docs/model.md 3); second half kick;
+// kinetic energy; the damping's activity and, when tracked, its exact loss. The exact loss is a
+// third reduction in the step's last loop, which costs about a tenth of a crush's time at
+// 1.8 mm: only the energy tests ask for it.
+template <bool kExactLoss, bool kAnyFixed>
+void Scene::finish_step() {
+    const std::size_t n3 = 3 * position.size();
+    const double dt = dt_, half = 0.5 * dt;
+    const double beta = settings_.local_damping;
+    double* __restrict v = &velocity[0].x;
+    double* __restrict w = &spin[0].x;
+    const double* __restrict f = &force[0].x;
+    const double* __restrict m = &torque[0].x;
+    const double* __restrict im = inverse_mass_.data();
+    const double* __restrict ii = inverse_inertia_.data();
+    double* __restrict acc_out = &acceleration_[0].x;
+    double* __restrict aacc_out = &angular_acceleration_[0].x;
+    const double* __restrict mq = mass3_.data();
+    const double* __restrict iq = inertia3_.data();
+    double twice_ke = 0, damping_power = 0, damping_bound = 0;
+#pragma omp simd reduction(+ : twice_ke, damping_power, damping_bound)
+    for (std::size_t q = 0; q < n3; ++q) {
+        const double a = damped(f[q], v[q], beta) * im[q];
+        const double b = damped(m[q], w[q], beta) * ii[q];
+        acc_out[q] = a;
+        aacc_out[q] = b;
+        const double vq = v[q] + a * half;
+        const double wq = w[q] + b * half;
+        // The damping force beta |F| sign(v(t+dt/2)) acts over the kicks on either side of t+dt,
+        // while the ball moves by about v(t+dt) dt: its loss is that product (negative in the
+        // rare step where the velocity changes sign between the two). A fixed component
+        // (inverse mass 0) is not damped: its motion is prescribed.
+        // (A crush fixes no ball: the plates are walls; the test is left out then.)
+        const bool free_t = !kAnyFixed || im[q] > 0, free_r = !kAnyFixed || ii[q] > 0;
+        if constexpr (kExactLoss)
+            damping_power += (free_t ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
+                             (free_r ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
+        damping_bound +=
+            (free_t ? std::abs(f[q] * v[q]) : 0.0) + (free_r ? std::abs(m[q] * w[q]) : 0.0);
+        v[q] = vq;
+        w[q] = wq;
+        twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
+    }
+    kinetic_energy_ = 0.5 * twice_ke;
+    if constexpr (kExactLoss) damping_dissipation_ += beta * damping_power * dt;
+    damping_activity_ += beta * damping_bound * dt;
 }
 
 void Scene::step() {
@@ -477,41 +527,10 @@ void Scene::step() {
         refresh_time_step();
     compute_forces(dt);
     t0 = Clock::now();
-    // Damped forces at t+dt with the sign of v(t+dt/2) (docs/model.md 3); second half kick;
-    // kinetic energy.
-    const double beta = settings_.local_damping;
-    const double* __restrict f = &force[0].x;
-    const double* __restrict m = &torque[0].x;
-    const double* __restrict im = inverse_mass_.data();
-    const double* __restrict ii = inverse_inertia_.data();
-    double* __restrict acc_out = &acceleration_[0].x;
-    double* __restrict aacc_out = &angular_acceleration_[0].x;
-    const double* __restrict mq = mass3_.data();
-    const double* __restrict iq = inertia3_.data();
-    double twice_ke = 0, damping_power = 0, damping_bound = 0;
-#pragma omp simd reduction(+ : twice_ke, damping_power, damping_bound)
-    for (std::size_t q = 0; q < n3; ++q) {
-        const double a = damped(f[q], v[q], beta) * im[q];
-        const double b = damped(m[q], w[q], beta) * ii[q];
-        acc_out[q] = a;
-        aacc_out[q] = b;
-        const double vq = v[q] + a * half;
-        const double wq = w[q] + b * half;
-        // The damping force beta |F| sign(v(t+dt/2)) acts over the kicks on either side of t+dt,
-        // while the ball moves by about v(t+dt) dt: its loss is that product (negative in the
-        // rare step where the velocity changes sign between the two). A fixed component
-        // (inverse mass 0) is not damped: its motion is prescribed.
-        damping_power += (im[q] > 0 ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
-                         (ii[q] > 0 ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
-        damping_bound +=
-            (im[q] > 0 ? std::abs(f[q] * v[q]) : 0.0) + (ii[q] > 0 ? std::abs(m[q] * w[q]) : 0.0);
-        v[q] = vq;
-        w[q] = wq;
-        twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
-    }
-    kinetic_energy_ = 0.5 * twice_ke;
-    damping_dissipation_ += beta * damping_power * dt;
-    damping_activity_ += beta * damping_bound * dt;
+    if (track_dissipation_)
+        any_fixed_ ? finish_step<true, true>() : finish_step<true, false>();
+    else
+        any_fixed_ ? finish_step<false, true>() : finish_step<false, false>();
     if (profiling_) profile_.integration += seconds_since(t0);
 }
 

@@ -6,6 +6,7 @@
 // and does not allocate (except when the neighbour list is rebuilt).
 #include <cstdint>
 #include <memory>
+#include <limits>
 #include <vector>
 
 #include "dem/bond_law.hpp"
@@ -70,8 +71,13 @@ class Scene {
     double last_kinetic_energy() const { return kinetic_energy_; }
     // Energy removed by the local damping since the start (docs/model.md 3), summed by the
     // step itself: the scheme's discrete work, beta |F| sign(v(t+dt/2)) v(t+dt) dt per free
-    // component, with F at t+dt. With the plate work it closes the energy balance.
-    double damping_dissipation() const { return damping_dissipation_; }
+    // component, with F at t+dt. With the plate work it closes the energy balance. Summed only
+    // after track_damping_dissipation(true) (it costs a reduction per step); NaN otherwise.
+    double damping_dissipation() const {
+        return track_dissipation_ ? damping_dissipation_ : std::numeric_limits<double>::quiet_NaN();
+    }
+    // Sums damping_dissipation() from the next step on (from 0 if no step was taken yet).
+    void track_damping_dissipation(bool on) { track_dissipation_ = on; }
     // The same loss with the half-step velocity in place of the displacement: beta |F| |v| dt
     // summed over the free components. A stable run's modes change their velocity little
     // within a step, so it stays within a few per cent of the loss (4 % of the energy in
@@ -125,13 +131,16 @@ class Scene {
     void refresh_time_step();
     void compute_forces(double increment_dt_s);
     void refresh_ball_factors();  // per-component inverse masses (0 where fixed)
+    template <bool kExactLoss, bool kAnyFixed>
+    void finish_step();  // the step's last loop: damped kick, energies
 
     ContactSettings settings_;
     static constexpr std::int64_t kTimeStepRefreshSteps = 256;
     double kinetic_energy_ = 0, damping_dissipation_ = 0, damping_activity_ = 0;
     double safety_ = 0.8, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;
-    bool prepared_ = false, profiling_ = false;
+    bool prepared_ = false, profiling_ = false, track_dissipation_ = false;
+    bool any_fixed_ = false;  // some ball component has prescribed motion
     Profile profile_;
 
     std::vector<double> density_;

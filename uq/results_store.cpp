@@ -942,13 +942,16 @@ struct ResultsStore::Impl {
                           [this](const std::filesystem::path& t) { write_file(t, contents); });
     }
 
-    // Appends go in place from here on: one rewrite (which also drops the summaries, since new
-    // rows make them stale, and compacts whatever a killed writer left), then SWMR mode.
+    // Appends go in place from here on: one rewrite (which also drops the summaries and the
+    // study metrics, since new rows make them stale, and compacts whatever a killed writer
+    // left), then SWMR mode. The running total of the invocations' wall time stays: it is still
+    // what the rows before cost, and a writer killed before its summaries leaves it for the next.
     // Caller holds hdf5_mutex().
     Appender& appending() {
         if (appender) return *appender;
         contents.summaries.clear();
-        contents.study_metrics.clear();
+        std::erase_if(contents.study_metrics,
+                      [](const NamedValue& m) { return m.name != "run.total_wall_seconds"; });
         commit();
         try {
             appender = std::make_unique<Appender>(path, contents);

@@ -1037,10 +1037,12 @@ class Pass {
             }
             throw std::runtime_error(first_error_ + kept);
         }
-        if (stop_requested_ && stored_ < total_)  // a request after the last crush changes nothing
+        if (stop_requested_ && stored_ < total_) {  // a request after the last one changes nothing
+            record_stopped_time();
             throw RunStopped(
                 fmt::format("stopped on request: {} finished realization(s) are kept in {}",
                             store_->size(), outcome_.results_path.string()));
+        }
         outcome_.realizations_run = total_;
     }
 
@@ -1154,12 +1156,29 @@ class Pass {
         }
     }
 
+    // A stopped pass writes no summaries, but its wall time joins the file's total, so that a
+    // study run in several stopped and resumed invocations still reports what it cost.
+    void record_stopped_time() {
+        if (!root_ || !store_) return;
+        double earlier = 0;
+        for (const auto& m : prior_metrics_)
+            if (m.name == "run.total_wall_seconds") earlier = m.value;
+        try {
+            store_->write_summaries({}, {{"run.total_wall_seconds", earlier + seconds_since(t0_)},
+                                         {"run.stopped", 1.0}});
+        } catch (const std::exception& e) {
+            console_.warn(fmt::format("could not record the stopped run's time: {}", e.what()));
+        }
+    }
+
     void check_stop(bool applies) {
         if (root_ && applies && options_.progress &&
-            !options_.progress(RunProgress{0, total_, nullptr}))
+            !options_.progress(RunProgress{0, total_, nullptr})) {
+            record_stopped_time();
             throw RunStopped(
                 fmt::format("stopped on request: {} finished realization(s) are kept in {}",
                             done_.size(), outcome_.results_path.string()));
+        }
     }
 
     // A worker thread: takes this rank's units in turn, crushes, queues the encoded record (or

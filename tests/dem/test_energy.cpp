@@ -76,6 +76,7 @@ TEST_CASE("with local damping, kinetic + strain energy + damping loss is conserv
     // counts it in the balance E_k + E_s + D = E_0 (no plates, no friction, no breakage here).
     const auto scene = bonded_cluster(0.5);
     Scene& s = *scene;
+    s.track_damping_dissipation(true);
     const double e0 = s.kinetic_energy() + s.strain_energy();
     double worst = 0;
     for (int i = 0; i < 200; ++i) {

@@ -109,13 +109,31 @@ TEST_CASE("run_study: a stop keeps the finished realizations and the rerun resum
     // (too short to reach a progress call) or be abandoned; no later one starts.
     REQUIRE(kept.size() >= 1);
     REQUIRE(kept.size() <= 2);
+    // The stopped invocation's time is in the file (a run in several invocations reports its
+    // whole cost), and it says it stopped.
+    auto metric = [](const std::vector<NamedValue>& ms, const std::string& name) {
+        for (const auto& m : ms)
+            if (m.name == name) return m.value;
+        return -1.0;
+    };
+    const auto stopped = ResultsStore::read(options.output).study_metrics;
+    const double first = metric(stopped, "run.total_wall_seconds");
+    CHECK(first > 0);
+    CHECK(metric(stopped, "run.stopped") == 1.0);
 
     RunOptions again;
     again.output = options.output;
     const auto outcome = run_study(study, again);
     CHECK(outcome.realizations_resumed == static_cast<int>(kept.size()));
     CHECK(outcome.realizations_run == 4 - static_cast<int>(kept.size()));
-    const auto all = ResultsStore::read(options.output).records;
+    const auto resumed = ResultsStore::read(options.output);
+    // The total is the stopped invocation's time plus the rerun's (its own passes' time, at
+    // most the whole call's).
+    const double total = metric(resumed.study_metrics, "run.total_wall_seconds");
+    CHECK(total > first);
+    CHECK(total <= first + outcome.wall_seconds + 1e-9);
+    CHECK(metric(resumed.study_metrics, "run.stopped") == -1.0);
+    const auto& all = resumed.records;
     REQUIRE(all.size() == 4);
     // Not recomputed: the kept rows are there unchanged, their wall time included.
     for (const auto& k : kept) require_same(all[static_cast<std::size_t>(k.realization)], k, true);
