@@ -2,7 +2,9 @@
 # The campaign (docs/model.md 7): the calibration's validation, the size effect, the COV and SOF
 # sweeps at the calibrated set, and the field statistics, into results/; then the tables and
 # figures of results/README.md. Resumable: every study keeps each finished crush, so after a
-# kill the same command goes on where it stopped (a finished study costs a second).
+# kill the same command goes on where it stopped (a finished study costs a second). Stop it with
+# Ctrl-C or SIGTERM rather than SIGKILL: the run in progress then adds its wall time to its
+# file's total, so the campaign's cost over several invocations stays complete.
 #
 #   bash scripts/campaign.sh            (RFTDEM_THREADS=N to set the worker threads)
 set -euo pipefail
