@@ -90,4 +90,15 @@ Specimen carve(const Packing& p, double diameter_m, double bond_gap_ratio) {
     return s;
 }
 
+Specimen rotated(const Specimen& sp, const std::array<double, 9>& r) {
+    Specimen out = sp;
+    for (std::size_t i = 0; i < sp.ball_count(); ++i) {
+        const double x = sp.x[i], y = sp.y[i], z = sp.z[i];
+        out.x[i] = r[0] * x + r[1] * y + r[2] * z;
+        out.y[i] = r[3] * x + r[4] * y + r[5] * z;
+        out.z[i] = r[6] * x + r[7] * y + r[8] * z;
+    }
+    return out;
+}
+
 }  // namespace rftdem::dem

@@ -1,5 +1,6 @@
 #pragma once
 // docs/model.md 1.2-1.3: bonding and carving a particle out of the mother cube.
+#include <array>
 #include <vector>
 
 #include "dem/packing.hpp"
@@ -20,5 +21,10 @@ struct Specimen {
 // gap < bond_gap_ratio * (R_A + R_B) (or overlapping) is bonded. Throws
 // std::invalid_argument if d exceeds the cube or the ratio is negative.
 Specimen carve(const Packing&, double diameter_m, double bond_gap_ratio = 0.05);
+
+// The same particle turned about its centre by the rotation matrix r (row-major): the balls,
+// bonds and per-ball values are kept, only the centres move, so the plates (normal to z) load
+// it along r^T z.
+Specimen rotated(const Specimen&, const std::array<double, 9>& r);
 
 }  // namespace rftdem::dem

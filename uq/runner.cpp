@@ -183,7 +183,7 @@ std::string crush_identity(const Study& point, int grid_point, double diameter_m
 // A homogeneous point (COV = 0) is deterministic: every realization would be the same
 // crush, so it runs once.
 int realizations_of(const Study& s) {
-    return has_field(s) ? static_cast<int>(s.monte_carlo.realizations) : 1;
+    return is_random(s) ? static_cast<int>(s.monte_carlo.realizations) : 1;
 }
 
 // Thrown from a crush's progress hook to abandon it when the caller stops the run (not a
@@ -498,7 +498,7 @@ std::vector<std::string> cells_without_fit(const Study& study,
     const std::size_t sizes = study.specimen.diameters_mm.size();
     for (const auto& s : summaries) {
         const auto& point = points[static_cast<std::size_t>(s.sweep_point) / sizes].study;
-        const bool wanted = has_field(point) && point.monte_carlo.realizations >= 2;
+        const bool wanted = is_random(point) && point.monte_carlo.realizations >= 2;
         if ((wanted && !std::isfinite(s.lsq.weibull_modulus)) ||
             !std::isfinite(s.lsq.characteristic_strength))
             out.push_back(fmt::format("{}: {} real failure(s), not enough for {}", s.label,
@@ -744,6 +744,25 @@ Scene build_scene(const Study& study, const std::vector<SweepPoint>& points, Tra
     return scene;
 }
 
+}  // namespace
+
+// Realization k's loading direction: a rotation uniform over SO(3) (a uniform unit quaternion,
+// Shoemake's construction), from a stream of its own (seed, k), apart from the field's.
+std::array<double, 9> loading_rotation(std::uint64_t seed, std::uint64_t realization) {
+    SplitMix64 mix(seed ^ 0x6f7269656e74ULL ^ (0x9e3779b97f4a7c15ULL * (realization + 1)));
+    mix.next();
+    const double u1 = mix.uniform_open(), u2 = mix.uniform_open(), u3 = mix.uniform_open();
+    constexpr double kTwoPi = 6.283185307179586;
+    const double a = std::sqrt(1 - u1), b = std::sqrt(u1);
+    const double w = a * std::sin(kTwoPi * u2), x = a * std::cos(kTwoPi * u2),
+                 y = b * std::sin(kTwoPi * u3), z = b * std::cos(kTwoPi * u3);
+    return {1 - 2 * (y * y + z * z), 2 * (x * y - w * z),     2 * (x * z + w * y),
+            2 * (x * y + w * z),     1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+            2 * (x * z - w * y),     2 * (y * z + w * x),     1 - 2 * (x * x + y * y)};
+}
+
+namespace {
+
 // One realization of one cell: its field, its bond properties, its crush, its record.
 RealizationRecord crush_realization(
     const Cell& cell, const Study& ps, int realization, const Scene& scene,
@@ -755,7 +774,13 @@ RealizationRecord crush_realization(
     rec.realization = realization;
     rec.seed = stream_seed(ps, cell.grid_point);
     rec.diameter_m = cell.diameter_m;
-    const dem::Specimen& base = scene.specimens[static_cast<std::size_t>(cell.size_index)];
+    const dem::Specimen& carved = scene.specimens[static_cast<std::size_t>(cell.size_index)];
+    const dem::Specimen oriented =
+        ps.loading.random_orientation
+            ? dem::rotated(carved,
+                           loading_rotation(rec.seed, static_cast<std::uint64_t>(realization)))
+            : dem::Specimen{};
+    const dem::Specimen& base = ps.loading.random_orientation ? oriented : carved;
     std::vector<double> coefficient, bond_coefficient;
     const bool vtk = ps.output.vtk && realization == 0;
     const auto props = realization_properties(
@@ -1091,7 +1116,7 @@ class Pass {
     // The realizations this pass runs of a cell.
     int cap_of(const Cell& c) const {
         const Study& ps = points_[static_cast<std::size_t>(c.grid_point)].study;
-        if (caps_.empty() || !has_field(ps)) return realizations_of(ps);
+        if (caps_.empty() || !is_random(ps)) return realizations_of(ps);
         return caps_[static_cast<std::size_t>(c.index)];
     }
 
@@ -1416,7 +1441,7 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
             for (const auto& s : pass.summaries) {
                 const auto k = static_cast<std::size_t>(s.sweep_point);
                 // A homogeneous cell is one deterministic crush: nothing to grow.
-                if (!has_field(points_of[k])) continue;
+                if (!is_random(points_of[k])) continue;
                 if (!meets_targets(mc, s) && level[k] + 1 < static_cast<int>(steps.size()))
                     moved.push_back(s.sweep_point);
             }
@@ -1443,7 +1468,7 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
         // grow (a homogeneous cell: one deterministic crush).
         for (auto& s : total.summaries) {
             const bool met = meets_targets(mc, s);
-            const bool field = has_field(points_of[static_cast<std::size_t>(s.sweep_point)]);
+            const bool field = is_random(points_of[static_cast<std::size_t>(s.sweep_point)]);
             s.metrics.push_back({"mc.stop_rule", !field ? 0.0 : met ? 1.0 : 2.0});
             s.metrics.push_back(
                 {"mc.checkpoint_realizations",

@@ -2,6 +2,7 @@
 // N realizations of draw-field, carve, assign, crush, record; then the statistics.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -71,6 +72,11 @@ struct StudyOutcome {
 // Runs or resumes the study. Throws StudyError for bad input discovered late (an unknown
 // kernel, say), std::runtime_error for a failed realization (the finished ones are kept).
 StudyOutcome run_study(const Study& study, const RunOptions& options);
+
+// Realization `realization`'s rotation of the particle when loading.random_orientation is set
+// (row-major, uniform over all rotations), from the stream seed of its cell: the same for
+// every size of the realization.
+std::array<double, 9> loading_rotation(std::uint64_t seed, std::uint64_t realization);
 
 // The cells of a study: grid points x sizes, in the store's sweep_point order.
 std::vector<Cell> study_cells(const Study& study);

@@ -34,6 +34,9 @@ RandomProperties random_properties(const Study&);
 
 // The field is "off" when COV = 0 (docs/model.md 4: homogeneous, no field step).
 inline bool has_field(const Study& s) { return s.field.cov > 0; }
+// Whether realizations differ: a field, or a random loading direction. A cell that is not
+// random is one deterministic crush.
+inline bool is_random(const Study& s) { return has_field(s) || s.loading.random_orientation; }
 
 // Per-bond properties of one realization of a specimen. `sampler` draws on the mother
 // cube's ball centres (null when has_field is false); `seed` and `realization` select

@@ -240,6 +240,11 @@ const std::vector<Entry>& schema() {
             "true: the plate speed of a particle of d is plate_velocity * d / "
             "reference_diameter_mm "
             "(the same strain rate at every size); false: the same speed"));
+        s.push_back(boolean(
+            "loading.random_orientation",
+            [](Study& x) -> bool& { return x.loading.random_orientation; },
+            "true: each realization loads the particle along its own uniformly random "
+            "direction (the same for every size); false: along the cube's z axis"));
         s.push_back(real(
             "loading.reference_diameter_mm",
             [](Study& x) -> double& { return x.loading.reference_diameter_mm; }, "mm",

@@ -91,6 +91,12 @@ struct LoadingSection {
     // plate_velocity_m_per_s * d / reference_diameter_mm (the speed holds at that size).
     bool constant_strain_rate = false;
     double reference_diameter_mm = 1.18;
+    // true: realization i loads the particle along its own uniformly random direction (a
+    // random rotation of the particle about its centre, the same for every size of the
+    // realization, so the sizes stay nested and paired): each realization then sees its own
+    // arrangement of balls against the plates, as grains are crushed in every orientation.
+    // false: every realization loads along the mother cube's z axis.
+    bool random_orientation = false;
     double failure_drop_fraction =
         dem::defaults::failure_drop_fraction;  // failure when F < fraction * running max
     double max_displacement_ratio =

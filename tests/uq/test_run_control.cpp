@@ -5,10 +5,12 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "dem/specimen.hpp"
 #include "scratch_folder.hpp"
 #include "uq/record.hpp"
 #include "uq/results_store.hpp"
@@ -251,4 +253,70 @@ values = [1e-4, 2e-4]
                       Catch::Contains("study.reuse") && Catch::Contains("no such results file"));
     Study self = parse_study(b_text, dir.path / "b.toml", {"study.reuse=[\"b.h5\"]"});
     CHECK_THROWS_WITH(run_study(self, ob), Catch::Contains("this study's own results file"));
+}
+
+TEST_CASE("loading.random_orientation: a uniform rotation per realization, the same at every size",
+          "[runner]") {
+    // Each draw is a proper rotation (orthonormal rows, determinant +1, to round-off).
+    // Uniform over all rotations means the loading axis in the particle's frame (the matrix's
+    // third row) is uniform on the sphere: each component has mean 0 and E[z^2] = 1/3. Over
+    // 20,000 draws the mean's standard error is 0.577/sqrt(2e4) = 0.004 and that of the mean
+    // square 0.298/sqrt(2e4) = 0.0021 (the variance of z^2 is 1/5 - 1/9); 5 of them each.
+    const int n = 20000;
+    double mean[3] = {0, 0, 0}, square[3] = {0, 0, 0};
+    for (int k = 0; k < n; ++k) {
+        const auto r = loading_rotation(73, static_cast<std::uint64_t>(k));
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) {
+                double d = 0;
+                for (int c = 0; c < 3; ++c) d += r[3 * i + c] * r[3 * j + c];
+                REQUIRE(std::abs(d - (i == j ? 1.0 : 0.0)) < 1e-12);
+            }
+        const double det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+                           r[2] * (r[3] * r[7] - r[4] * r[6]);
+        REQUIRE(std::abs(det - 1) < 1e-12);
+        for (int c = 0; c < 3; ++c) {
+            mean[c] += r[6 + c] / n;
+            square[c] += r[6 + c] * r[6 + c] / n;
+        }
+    }
+    for (int c = 0; c < 3; ++c) {
+        CHECK(std::abs(mean[c]) < 5 * 0.004);
+        CHECK(std::abs(square[c] - 1.0 / 3) < 5 * 0.0021);
+    }
+    // A realization's rotation depends on (seed, realization) only: every size gets the same.
+    CHECK(loading_rotation(73, 5) == loading_rotation(73, 5));
+    CHECK(loading_rotation(73, 5) != loading_rotation(73, 6));
+    CHECK(loading_rotation(73, 5) != loading_rotation(74, 5));
+
+    // A homogeneous particle loaded along random directions is no longer one deterministic
+    // crush: every realization runs, and its arrangement of balls against the plates differs.
+    Scratch dir;
+    Study study = tiny(dir.path);
+    study.field.cov = 0;
+    study.loading.random_orientation = true;
+    study.monte_carlo.realizations = 3;
+    RunOptions options;
+    options.output = dir.path / "oriented.h5";
+    CHECK(run_study(study, options).realizations_run == 3);
+    const auto records = ResultsStore::read(options.output).records;
+    REQUIRE(records.size() == 3);
+    CHECK(records[0].crushing_strength_mpa != records[1].crushing_strength_mpa);
+    CHECK(records[1].crushing_strength_mpa != records[2].crushing_strength_mpa);
+    // Turning the particle keeps its bonds' lengths (a rigid rotation).
+    const auto r = loading_rotation(1, 0);
+    rftdem::dem::Specimen sp;
+    sp.x = {0.0, 1e-4, -3e-5};
+    sp.y = {0.0, 2e-5, 7e-5};
+    sp.z = {0.0, -4e-5, 1e-5};
+    sp.radius = {4e-5, 3e-5, 3.5e-5};
+    const auto turned = rftdem::dem::rotated(sp, r);
+    for (std::size_t i = 0; i < 3; ++i)
+        for (std::size_t j = 0; j < 3; ++j) {
+            auto dist = [](const rftdem::dem::Specimen& s, std::size_t a, std::size_t b) {
+                return std::hypot(s.x[a] - s.x[b], s.y[a] - s.y[b], s.z[a] - s.z[b]);
+            };
+            CHECK(std::abs(dist(turned, i, j) - dist(sp, i, j)) < 1e-12 * 1e-4);
+        }
+    CHECK(turned.radius == sp.radius);
 }
