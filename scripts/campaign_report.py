@@ -110,17 +110,6 @@ def main():
                        check=True, capture_output=True)
         pngs = sorted(p for p in os.listdir(figures) if p.endswith(".png"))
         body += ["Figures: " + ", ".join(f"[{p[:-4]}](figures/{name}/{p})" for p in pngs), ""]
-        # The same crushes at the reference time step (the campaign's first run, safety 1.0),
-        # where they exist: the time step's bias on this study's own cells, pair by pair.
-        reference = os.path.join(folder, "reference_safety_1.0", name + ".h5")
-        if os.path.exists(reference):
-            out = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "scripts", "paired_ratio.py"),
-                                  reference, path], capture_output=True, text=True, cwd=ROOT)
-            if out.returncode == 0:
-                body += ["Against the same crushes at time-step safety 1.0 (`results/reference_safety_1.0/`, "
-                         "made by the campaign's first run): "
-                         + out.stdout.strip().split("\n", 1)[0], ""]
-                body += out.stdout.strip().split("\n", 1)[1].strip().split("\n") + [""]
     field = os.path.join(folder, "field_statistics.txt")
     body += field_section(field) if os.path.exists(field) else ["### Field statistics per size", "", "not run yet.", ""]
     readme = os.path.join(folder, "README.md")
