@@ -52,10 +52,17 @@ TEST_CASE("a bonded lattice particle fails by a force drop and records its break
     CHECK(res.curve_force_n.size() <= static_cast<std::size_t>(cs.curve_samples));
     CHECK(res.displacement_at_peak_m > 0);
     CHECK(res.displacement_at_peak_m < cs.max_displacement_ratio * sp.diameter_m);
-    // break positions are bond contact points: within d/2 + R of the centre (+1 % for the motion)
+    // Break positions are bond contact points: within d/2 + R of the centre, plus the edge's
+    // outward motion by the time of the break. Squeezed by the plate travel u = v t, the
+    // particle widens by at most half its axial strain if it keeps its volume, a third more if
+    // it dilates as a failing bonded assembly does: a radius factor 1 + (2/3) u/d. (Measured:
+    // 1.1 % beyond d/2 + R in a Debug build, where a fixed 1 % allowance failed.)
     const double reach = 0.5 * 0.45e-3 + 3.5e-5;
-    for (const BondBreak& b : res.breaks)
-        CHECK(b.x * b.x + b.y * b.y + b.z * b.z <= 1.01 * reach * reach);
+    for (const BondBreak& b : res.breaks) {
+        const double travel = cs.plate_velocity_m_per_s * b.time_s;
+        const double widened = reach * (1 + (2.0 / 3.0) * travel / sp.diameter_m);
+        CHECK(b.x * b.x + b.y * b.y + b.z * b.z <= widened * widened);
+    }
 }
 
 TEST_CASE("a failure needs a peak carried by the particle and broken bonds behind the drop",
