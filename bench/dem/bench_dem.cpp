@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <ctime>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,29 @@ double peak_rss_mib() {
     rusage u;
     getrusage(RUSAGE_SELF, &u);
     return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+// The processor and the vector instructions the build uses: the same machine kind has come
+// with processors whose throughput differs 2-3x, so a rate is quoted with them.
+std::string machine_line() {
+    std::ifstream in("/proc/cpuinfo");
+    std::string line, model = "unknown processor", family, number;
+    auto value = [](const std::string& l) {
+        const auto c = l.find(':');
+        return c == std::string::npos ? std::string() : l.substr(std::min(c + 2, l.size()));
+    };
+    while (std::getline(in, line)) {
+        if (line.rfind("model name", 0) == 0 && model == "unknown processor") model = value(line);
+        if (line.rfind("cpu family", 0) == 0 && family.empty()) family = value(line);
+        if (line.rfind("model\t", 0) == 0 && number.empty()) number = value(line);
+    }
+#if defined(__AVX512F__)
+    const char* isa = "AVX-512";
+#elif defined(__AVX2__)
+    const char* isa = "AVX2";
+#else
+    const char* isa = "SSE2";
+#endif
+    return model + " (family " + family + ", model " + number + "), built for " + isa;
 }
 std::vector<double> parse_list(const std::string& s) {
     std::vector<double> v;
@@ -105,6 +129,7 @@ int main(int argc, char** argv) {
         pp.ball_count, packing.cell_side_m * 1e3, packing.solid_fraction,
         100 * packing.mean_overlap_ratio, packing.unbalanced_force_ratio,
         packing.coordination_number, packing.build_seconds, cpu_seconds() - c0);
+    std::printf("machine: %s\n", machine_line().c_str());
     std::printf("plate velocity %.4g m/s, time step safety %.2f\n\n",
                 settings.plate_velocity_m_per_s, settings.time_step_safety);
     std::printf("%6s %6s %6s %10s %9s %9s %8s %8s %10s %8s %8s | %5s %5s %5s %5s %5s\n", "d_mm",
