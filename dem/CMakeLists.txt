@@ -16,3 +16,9 @@ target_link_libraries(dem PUBLIC Threads::Threads PRIVATE fmt::fmt ZLIB::ZLIB)
 # kept (no fast-math): NaN detection and bit-reproducibility depend on it.
 # -fopenmp-simd: only the `omp simd` reductions of the integrator (no OpenMP runtime).
 target_compile_options(dem PRIVATE -fno-math-errno -fopenmp-simd)
+# The bond and pair kernels' loops hold conditional products (the Coulomb cap, a pair that
+# does not touch): without masked vector division (AVX2 and older), GCC keeps such a loop
+# scalar unless it may assume that no floating-point operation traps. The values are IEEE's
+# either way; only the traps, which rftdem never enables, are given up.
+set_source_files_properties(parallel_bond.cpp linear_contact.cpp
+  PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
