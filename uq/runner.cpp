@@ -1094,12 +1094,9 @@ class Pass {
             outcome_.wall_seconds = seconds_since(t0_);
             // The total over every invocation that worked on this file (a resumed run adds its
             // own time); run.wall_seconds is this invocation's.
-            double earlier = 0;
-            for (const auto& m : prior_metrics_)
-                if (m.name == "run.total_wall_seconds") earlier = m.value;
             outcome_.metrics = {
                 {"run.wall_seconds", outcome_.wall_seconds},
-                {"run.total_wall_seconds", earlier + outcome_.wall_seconds},
+                {"run.total_wall_seconds", earlier_wall_seconds() + outcome_.wall_seconds},
                 {"run.realizations_run", static_cast<double>(outcome_.realizations_run)},
                 {"run.realizations_resumed", static_cast<double>(outcome_.realizations_resumed)},
                 {"run.realizations_reused", static_cast<double>(outcome_.realizations_reused)},
@@ -1181,16 +1178,21 @@ class Pass {
         }
     }
 
+    // The wall time of the earlier invocations that worked on this file (0 for a new file).
+    double earlier_wall_seconds() const {
+        for (const auto& m : prior_metrics_)
+            if (m.name == "run.total_wall_seconds") return m.value;
+        return 0;
+    }
+
     // A stopped pass writes no summaries, but its wall time joins the file's total, so that a
     // study run in several stopped and resumed invocations still reports what it cost.
     void record_stopped_time() {
         if (!root_ || !store_) return;
-        double earlier = 0;
-        for (const auto& m : prior_metrics_)
-            if (m.name == "run.total_wall_seconds") earlier = m.value;
         try {
-            store_->write_summaries({}, {{"run.total_wall_seconds", earlier + seconds_since(t0_)},
-                                         {"run.stopped", 1.0}});
+            store_->write_summaries(
+                {}, {{"run.total_wall_seconds", earlier_wall_seconds() + seconds_since(t0_)},
+                     {"run.stopped", 1.0}});
         } catch (const std::exception& e) {
             console_.warn(fmt::format("could not record the stopped run's time: {}", e.what()));
         }
