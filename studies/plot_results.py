@@ -8,7 +8,11 @@ writes figures (PNG at 150 dpi by default) into DIR:
                      Weibull laws (least squares and maximum likelihood)
   weibull_plot.png   ln(ln(1/P_s)) against ln(sigma) with the least-squares line (docs/model.md 5)
   size_effect.png    sigma_c against d on log-log axes with the fitted slope b (several sizes)
+                     and, where the file has it, the paired slope with its interval
   trend_<key>.png    sigma_c and m against each other swept key, e.g. field.cov, field.sof_m
+The size-effect and trend plots show the study's own estimator: the control variate's
+sigma_c and m with its intervals where a sweep point used it, else the least-squares fit
+with its bootstrap intervals; the axis labels say which.
   curves.png         force-displacement curves
   coefficients.png   histograms of the random-field coefficient statistics per realization
   cracks.png         the crack record of the first realization of each sweep point: where the
@@ -117,6 +121,9 @@ def read_results(path):
             labels = summary["label"].asstr()[()]
             names = [n for n in summary if isinstance(summary[n], h5py.Dataset) and n != "label"]
             values = {n: summary[n][()] for n in names}
+            metrics = summary.get("metrics", {})
+            values.update({n: metrics[n][()] for n in metrics
+                           if isinstance(metrics[n], h5py.Dataset)})
             coordinates = {n: summary["coordinates"][n][()] for n in summary.get("coordinates", {})}
             for row, index in enumerate(values["sweep_point"]):
                 point = points.setdefault(int(index), SweepPoint(int(index)))
@@ -294,6 +301,20 @@ def interval(p, name):
     return (lower, upper) if math.isfinite(lower) and math.isfinite(upper) else None
 
 
+def estimate(p, name):
+    """The study's estimate of `name` (characteristic_strength_mpa or weibull_modulus) at
+    sweep point p: (value, interval or None, tag), the control variate's where p used it."""
+    if p.get("cv.used") == 1 and math.isfinite(p.get(f"cv.{name}")):
+        return p.get(f"cv.{name}"), interval(p, f"cv.{name}"), "cv"
+    return p.get(f"lsq_{name}"), interval(p, f"lsq_{name}"), "LSQ"
+
+
+def estimator_label(tags):
+    """Axis-label note for the estimators behind a plot's points."""
+    names = {"cv": "control variate", "LSQ": "LSQ, bootstrap interval"}
+    return "; ".join(names[t] for t in sorted(set(tags)))
+
+
 def error_bars(values, intervals):
     """matplotlib yerr from (lower, upper) pairs; zero where an interval is missing."""
     below = [v - iv[0] if iv else 0 for v, iv in zip(values, intervals)]
@@ -307,20 +328,29 @@ def plot_size_effect(points, out, written):
         return
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     series_index = 0
+    tags = []
     for key, members in groups.items():
-        members = [p for p in members if math.isfinite(p.get("lsq_characteristic_strength_mpa"))]
+        members = [p for p in members
+                   if math.isfinite(estimate(p, "characteristic_strength_mpa")[0])]
         if len({p.diameter_mm for p in members}) < 2:
             continue
         d = np.array([p.diameter_mm for p in members])
-        sc = np.array([p.get("lsq_characteristic_strength_mpa") for p in members])
-        yerr = error_bars(sc, [interval(p, "lsq_characteristic_strength_mpa") for p in members])
-        b = members[0].get("size_effect_slope")
-        if not math.isfinite(b):
-            b = np.polyfit(np.log(d), np.log(sc), 1)[0]
+        fits = [estimate(p, "characteristic_strength_mpa") for p in members]
+        sc = np.array([f[0] for f in fits])
+        yerr = error_bars(sc, [f[1] for f in fits])
+        tags += [f[2] for f in fits]
+        # The line is the fit through the plotted sigma_c; the file's own slope is over the
+        # least-squares sigma_c, so it is quoted only where those are what is plotted.
+        b = np.polyfit(np.log(d), np.log(sc), 1)[0]
         label = group_title(key) + f": b = {b:.3f}"
         b_interval = interval(members[0], "size_effect_slope")
-        if b_interval:
+        if b_interval and all(f[2] == "LSQ" for f in fits):
             label += f" [{b_interval[0]:.3f}, {b_interval[1]:.3f}]"
+        paired = members[0].get("size_effect.paired_slope")
+        paired_interval = interval(members[0], "size_effect.paired_slope")
+        if math.isfinite(paired) and paired_interval:
+            label += (f", paired {paired:.3f} [{paired_interval[0]:.3f}, "
+                      f"{paired_interval[1]:.3f}]")
         # Small sideways offsets keep the series apart at a shared diameter.
         dodge = 1 + 0.006 * (series_index - 0.5 * (len(groups) - 1))
         series_index += 1
@@ -340,7 +370,7 @@ def plot_size_effect(points, out, written):
     ax.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
     ax.yaxis.set_minor_formatter(ticker.FormatStrFormatter("%g"))
     ax.set_xlabel("particle diameter d [mm]")
-    ax.set_ylabel("characteristic strength σc [MPa] (LSQ, bootstrap interval)")
+    ax.set_ylabel(f"characteristic strength σc [MPa] ({estimator_label(tags)})")
     ax.set_title("size effect: ln σc = a + b ln d", fontsize=10)
     legend(ax, fontsize=7)
     ax.grid(True, which="both", lw=0.3)
@@ -365,19 +395,22 @@ def plot_trends(points, out, written):
         fig, (ax_sc, ax_m) = plt.subplots(1, 2, figsize=(13, 4.4))
         colours = size_colours(points)
         rests = sorted({rest for _, rest in series})
+        tags = {"characteristic_strength_mpa": [], "weibull_modulus": []}
         styles = ["o-", "s--", "^:", "d-.", "v-", "p--"]
         for (d, rest), members in sorted(series.items()):
             members.sort(key=lambda p: p.coordinates[key])
             x = np.array([p.coordinates[key] for p in members])
             style = styles[rests.index(rest) % len(styles)]
             label = f"d = {d:g} mm" + (", " + group_title(rest) if rest else "")
-            for ax, name, estimate in ((ax_sc, "characteristic_strength_mpa", "σc [MPa]"),
+            for ax, name, quantity in ((ax_sc, "characteristic_strength_mpa", "σc [MPa]"),
                                        (ax_m, "weibull_modulus", "Weibull modulus m")):
-                y = np.array([p.get(f"lsq_{name}") for p in members])
-                yerr = error_bars(y, [interval(p, f"lsq_{name}") for p in members])
+                fits = [estimate(p, name) for p in members]
+                y = np.array([f[0] for f in fits])
+                yerr = error_bars(y, [f[1] for f in fits])
+                tags[name] += [f[2] for f in fits]
                 ax.errorbar(x, y, yerr=yerr, fmt=style, ms=4, capsize=3, lw=1, label=label,
                             color=colours[d])
-                ax.set_ylabel(estimate + " (LSQ, bootstrap interval)")
+                ax.set_ylabel(f"{quantity} ({estimator_label(tags[name])})")
         for ax in (ax_sc, ax_m):
             ax.set_xlabel(pretty(key))
             if min(values) > 0 and max(values) / min(values) >= 10:
