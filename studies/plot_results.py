@@ -10,14 +10,14 @@ writes figures (PNG at 150 dpi by default) into DIR:
   size_effect.png    sigma_c against d on log-log axes with the fitted slope b (several sizes)
                      and, where the file has it, the paired slope with its interval
   trend_<key>.png    sigma_c and m against each other swept key, e.g. field.cov, field.sof_m
-The size-effect and trend plots show the study's own estimator: the control variate's
-sigma_c and m with its intervals where a sweep point used it, else the least-squares fit
-with its bootstrap intervals; the axis labels say which.
   curves.png         force-displacement curves
   coefficients.png   histograms of the random-field coefficient statistics per realization
   cracks.png         the crack record of the first realization of each sweep point: where the
                      bonds broke (x-z projection, tension and shear), and the broken bonds
                      against plate travel with the force curve
+The size-effect and trend plots show the study's own estimator: the control variate's
+sigma_c and m with its intervals where a sweep point used it, else the least-squares fit
+with its bootstrap intervals; the axis labels say which.
 
 Given a field file of `rftdem field` instead (docs/model.md 7.5: /grid_points/p<k>/coefficient),
 it writes field_histograms.png: the coefficient of the balls of each particle size, per
