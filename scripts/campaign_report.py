@@ -61,6 +61,10 @@ def study_section(name, title, r):
         rule += "---|---|---|"
     head += " b over sizes [95 %] | b paired [95 %] |"
     rule += "---|---|"
+    bcv = any("size_effect.paired_slope_cv_used" in c["metrics"] for c in r["cells"])
+    if bcv:
+        head += " b paired cv [95 %] |"
+        rule += "---|"
     lines += [head, rule]
     for c in r["cells"]:
         m, l, se = c["metrics"], c["lsq"], c["size_effect"]
@@ -77,6 +81,12 @@ def study_section(name, title, r):
         row += (f" {fmt(se.get('slope'), '{:.3f}')}{ci(se.get('slope_lower'), se.get('slope_upper'), '{:.3f}')} "
                 f"| {fmt(m.get('size_effect.paired_slope'), '{:.3f}')}"
                 f"{ci(m.get('size_effect.paired_slope_lower'), m.get('size_effect.paired_slope_upper'), '{:.3f}')} |")
+        if bcv:
+            used = m.get("size_effect.paired_slope_cv_used")
+            row += (" - |" if used is None else " plain (fallback) |" if used != 1 else
+                    f" {fmt(m.get('size_effect.paired_slope_cv'), '{:.3f}')}"
+                    f"{ci(m.get('size_effect.paired_slope_cv_lower'), m.get('size_effect.paired_slope_cv_upper'), '{:.3f}')}, "
+                    f"adj. R² {fmt(m.get('size_effect.paired_slope_cv_adjusted_r_squared'))} |")
         lines.append(row)
     errs = [(c["metrics"].get("field.mean_variance_error"), c["metrics"].get("field.max_pointwise_variance_error"))
             for c in r["cells"] if c["metrics"].get("field.mean_variance_error") is not None]

@@ -9,6 +9,8 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
+#include "uq/size_effect.hpp"
+
 namespace rftdem::uq {
 
 namespace {
@@ -369,6 +371,101 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
             ratio(fit.plain.weibull_modulus_interval, fit.controlled.weibull_modulus_interval);
     }
     return fit;
+}
+
+MeanEstimate control_variate_mean(std::span<const double> y,
+                                  const std::vector<std::vector<double>>& x,
+                                  const std::vector<std::vector<double>>& draws, double confidence,
+                                  double min_adjusted_r_squared) {
+    const std::size_t n = y.size(), m_draws = draws.size();
+    if (n < 2 || x.size() != n)
+        throw std::invalid_argument(fmt::format(
+            "control_variate_mean: needs n >= 2 values and one row of controls each, got {} and {}",
+            n, x.size()));
+    if (!(confidence > 0 && confidence < 1))
+        throw std::invalid_argument("control_variate_mean: confidence must lie in (0, 1)");
+    const std::size_t p = x[0].size();
+    if (p == 0) throw std::invalid_argument("control_variate_mean: no control");
+    auto check = [&](const std::vector<std::vector<double>>& rows, const char* what) {
+        for (std::size_t r = 0; r < rows.size(); ++r) {
+            if (rows[r].size() != p)
+                throw std::invalid_argument(
+                    fmt::format("control_variate_mean: {} row {} has {} controls, not {}", what, r,
+                                rows[r].size(), p));
+            for (double v : rows[r])
+                if (!std::isfinite(v))
+                    throw std::invalid_argument(fmt::format(
+                        "control_variate_mean: {} row {} holds a non-finite control", what, r));
+        }
+    };
+    check(x, "sample");
+    check(draws, "draw");
+    for (double v : y)
+        if (!std::isfinite(v))
+            throw std::invalid_argument("control_variate_mean: a value is not finite");
+
+    MeanEstimate e;
+    e.samples = static_cast<int>(n);
+    e.draws = static_cast<int>(m_draws);
+    double ybar = 0, tss = 0;
+    for (double v : y) ybar += v;
+    ybar /= static_cast<double>(n);
+    for (double v : y) tss += (v - ybar) * (v - ybar);
+    const double t_plain = student_t_quantile(0.5 * (1 + confidence), static_cast<int>(n) - 1);
+    const double half_plain = t_plain * std::sqrt(tss / static_cast<double>(n - 1) / n);
+    e.plain = e.value = ybar;
+    e.plain_interval = e.interval = {ybar - half_plain, ybar + half_plain};
+    if (n < p + 3) {
+        e.reason = fmt::format("{} samples are too few to regress on {} control(s)", n, p);
+        return e;
+    }
+    if (m_draws <= n) {
+        e.reason = fmt::format("{} draws are not more than the {} samples", m_draws, n);
+        return e;
+    }
+    if (!(tss > 0)) {
+        e.reason = "the values do not vary";
+        return e;
+    }
+    std::vector<int> cols(p);
+    for (std::size_t j = 0; j < p; ++j) cols[j] = static_cast<int>(j);
+    std::vector<std::size_t> rows_n(n), rows_m(m_draws);
+    for (std::size_t k = 0; k < n; ++k) rows_n[k] = k;
+    for (std::size_t k = 0; k < m_draws; ++k) rows_m[k] = k;
+    Eigen::VectorXd xbar_n, xbar_m;
+    Eigen::MatrixXd s_n, s_m;
+    moments(x, rows_n, cols, xbar_n, s_n);
+    moments(draws, rows_m, cols, xbar_m, s_m);
+    const auto pp = static_cast<Eigen::Index>(p);
+    Eigen::VectorXd sxy = Eigen::VectorXd::Zero(pp), dk(pp);
+    for (std::size_t k = 0; k < n; ++k) {
+        for (Eigen::Index j = 0; j < pp; ++j) dk[j] = x[k][static_cast<std::size_t>(j)] - xbar_n[j];
+        sxy += dk * (y[k] - ybar);
+    }
+    const Eigen::MatrixXd sxx = s_n * static_cast<double>(n - 1);
+    const auto cod = sxx.completeOrthogonalDecomposition();
+    const Eigen::VectorXd beta = cod.solve(sxy);
+    const Eigen::VectorXd d = xbar_m - xbar_n;
+    const double rss = std::max(tss - beta.dot(sxy), 0.0);
+    const double dof = static_cast<double>(n - p - 1);
+    e.adjusted_r_squared = 1 - (rss / dof) / (tss / static_cast<double>(n - 1));
+    if (!beta.allFinite() || cod.rank() < pp) {
+        e.reason = "the controls are collinear over the samples";
+        return e;
+    }
+    if (!(e.adjusted_r_squared >= min_adjusted_r_squared)) {
+        e.reason = fmt::format("adjusted R^2 = {:.2f} is below {:.2f}", e.adjusted_r_squared,
+                               min_adjusted_r_squared);
+        return e;
+    }
+    const double se2 = rss / dof * (1.0 / static_cast<double>(n) + d.dot(cod.solve(d))) +
+                       beta.dot(s_m * beta) / static_cast<double>(m_draws);
+    const double half =
+        student_t_quantile(0.5 * (1 + confidence), static_cast<int>(n - p - 1)) * std::sqrt(se2);
+    e.used = true;
+    e.value = ybar + beta.dot(d);
+    e.interval = {e.value - half, e.value + half};
+    return e;
 }
 
 }  // namespace rftdem::uq

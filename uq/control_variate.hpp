@@ -113,4 +113,34 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
                                       const std::vector<std::vector<double>>& draw_statistics,
                                       const ControlVariateSettings& settings);
 
+// The regression estimate of a mean (the regression estimator of survey sampling): y over n
+// realizations regressed on p controls x (row k holds realization k's controls, used as they
+// are), whose mean is known from M > n draws of the same controls:
+//
+//     mean(y) = ybar_n + beta'd,   d = xbar_M - xbar_n
+//     se^2    = s_e^2 (1/n + d' Sxx^-1 d) + beta' S_M beta / M
+//
+// with Sxx the centred cross-products of the n rows of x, s_e^2 = RSS / (n - p - 1) and S_M the
+// covariance of the draws; the interval is Student's t on n - p - 1 degrees of freedom. For a
+// linear relation with normal residuals it is exact given the controls, but for the draws' own
+// error (the last term, which only widens it). The plain mean and its t interval on n - 1
+// degrees of freedom come beside it, from the same data. Falls back to the plain mean (and says
+// why) for n < p + 3, M <= n, no spread in y, or an adjusted R^2 below min_adjusted_r_squared.
+// Throws std::invalid_argument for n < 2, rows of unequal or zero width, non-finite values or
+// a confidence outside (0, 1).
+struct MeanEstimate {
+    bool used = false;
+    std::string reason;  // why it fell back (empty when used)
+    int samples = 0, draws = 0;
+    double adjusted_r_squared = std::numeric_limits<double>::quiet_NaN();
+    double plain = std::numeric_limits<double>::quiet_NaN();
+    ConfidenceInterval plain_interval;
+    double value = std::numeric_limits<double>::quiet_NaN();  // equal to plain when not used
+    ConfidenceInterval interval;
+};
+MeanEstimate control_variate_mean(std::span<const double> y,
+                                  const std::vector<std::vector<double>>& x,
+                                  const std::vector<std::vector<double>>& draws, double confidence,
+                                  double min_adjusted_r_squared);
+
 }  // namespace rftdem::uq

@@ -222,6 +222,78 @@ std::vector<Cell> study_cells(const Study& study) {
     return cells;
 }
 
+namespace {
+
+// Slope of the least-squares line of y on x (x not all equal).
+double least_squares_slope(const std::vector<double>& x, const std::vector<double>& y) {
+    const auto n = static_cast<double>(x.size());
+    double mx = 0, my = 0;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        mx += x[k];
+        my += y[k];
+    }
+    mx /= n;
+    my /= n;
+    double sxy = 0, sxx = 0;
+    for (std::size_t k = 0; k < x.size(); ++k) {
+        sxy += (x[k] - mx) * (y[k] - my);
+        sxx += (x[k] - mx) * (x[k] - mx);
+    }
+    return sxy / sxx;
+}
+
+// The paired size-effect slope with the control variate (docs/model.md 5.3). A realization's
+// slope b_i follows the slope, across the same sizes, of the logarithms of its own field
+// statistics (a draw whose small particle sits on a strong patch has a steep b_i), and those
+// cost a field draw: the cell's draws of realization r at every size are one field, so each
+// draw gives the statistics' slopes too. The regression estimate of mean b corrects the crushed
+// realizations' luck in their fields. The sizes' cells are first_cell, first_cell + 1, ...;
+// nullopt when the draws do not cover every crushed realization at every size.
+std::optional<MeanEstimate> paired_slope_control_variate(
+    const Study& ps, const std::vector<double>& slopes, const std::vector<int>& realizations,
+    const std::vector<double>& ln_d, const std::vector<FieldDrawRecord>& draws, int first_cell) {
+    const std::size_t n_sizes = ln_d.size();
+    const auto& names = control_statistic_names();
+    std::vector<std::size_t> cols;
+    for (const auto& name : ps.monte_carlo.controls)
+        cols.push_back(
+            static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin()));
+    // ln(statistic) per realization: [realization][control][size]
+    std::map<int, std::vector<std::vector<double>>> logs;
+    for (const auto& d : draws) {
+        const int k = d.sweep_point - first_cell;
+        if (k < 0 || k >= static_cast<int>(n_sizes) || d.realization >= ps.monte_carlo.field_draws)
+            continue;
+        auto& v = logs[d.realization];
+        if (v.empty()) v.assign(cols.size(), std::vector<double>(n_sizes, kNaN));
+        const auto st = d.statistics();
+        for (std::size_t j = 0; j < cols.size(); ++j)
+            v[j][static_cast<std::size_t>(k)] = st[cols[j]] > 0 ? std::log(st[cols[j]]) : kNaN;
+    }
+    auto row = [&](const std::vector<std::vector<double>>& v, std::vector<double>& out) {
+        out.clear();
+        for (const auto& ys : v) {
+            for (double y : ys)
+                if (!std::isfinite(y)) return false;
+            out.push_back(least_squares_slope(ln_d, ys));
+        }
+        return true;
+    };
+    std::vector<std::vector<double>> x, all;
+    std::vector<double> r;
+    for (int i : realizations) {
+        auto it = logs.find(i);
+        if (it == logs.end() || !row(it->second, r)) return std::nullopt;
+        x.push_back(r);
+    }
+    for (const auto& [i, v] : logs)
+        if (row(v, r)) all.push_back(r);
+    return control_variate_mean(slopes, x, all, ps.monte_carlo.confidence,
+                                ps.monte_carlo.control_min_r2);
+}
+
+}  // namespace
+
 std::vector<SweepPointSummary> summarize(const Study& study,
                                          const std::vector<RealizationRecord>& records,
                                          const std::vector<int>& caps,
@@ -368,41 +440,45 @@ std::vector<SweepPointSummary> summarize(const Study& study,
         // is carved from the same field, so each realization has its own slope b_i of ln sigma
         // on ln d; their mean, with a t interval over the realizations, resolves b far better
         // than the t interval over a handful of sizes.
+        std::vector<double> ln_d(n_sizes);
+        for (std::size_t k = 0; k < n_sizes; ++k) ln_d[k] = std::log(out[k].diameter_m * 1e3);
         for (std::size_t g = 0; g < points.size(); ++g) {
-            std::map<int, std::vector<std::pair<double, double>>>
-                by_realization;  // (ln d, ln sigma)
+            std::map<int, std::vector<double>> ln_sigma;  // per realization, in size order
             for (std::size_t k = 0; k < n_sizes; ++k)
                 for (const auto* r : by_cell[static_cast<int>(g * n_sizes + k)])
-                    if (r->failed_by_drop && r->crushing_strength_mpa > 0)
-                        by_realization[r->realization].push_back(
-                            {std::log(r->diameter_m * 1e3), std::log(r->crushing_strength_mpa)});
+                    if (r->failed_by_drop && r->crushing_strength_mpa > 0) {
+                        auto& v = ln_sigma[r->realization];
+                        if (v.size() == k) v.push_back(std::log(r->crushing_strength_mpa));
+                    }
             std::vector<double> slopes;
-            for (const auto& [i, xy] : by_realization) {
-                if (xy.size() != n_sizes) continue;  // every size, or the slopes are not comparable
-                double mx = 0, my = 0;
-                for (const auto& [x, y] : xy) {
-                    mx += x;
-                    my += y;
+            std::vector<int> sloped;
+            for (const auto& [i, ys] : ln_sigma)
+                if (ys.size() == n_sizes) {  // every size, or the slopes are not comparable
+                    slopes.push_back(least_squares_slope(ln_d, ys));
+                    sloped.push_back(i);
                 }
-                mx /= static_cast<double>(xy.size());
-                my /= static_cast<double>(xy.size());
-                double sxy = 0, sxx = 0;
-                for (const auto& [x, y] : xy) {
-                    sxy += (x - mx) * (y - my);
-                    sxx += (x - mx) * (x - mx);
-                }
-                if (sxx > 0) slopes.push_back(sxy / sxx);
-            }
             if (slopes.size() < 3 || study.monte_carlo.independent_streams) continue;
             const auto [mean, half] = mean_with_t_half_width(slopes, study.monte_carlo.confidence);
-            for (std::size_t k = 0; k < n_sizes; ++k) {
-                auto& m = out[g * n_sizes + k].metrics;
-                m.push_back({"size_effect.paired_slope", mean});
-                m.push_back({"size_effect.paired_slope_lower", mean - half});
-                m.push_back({"size_effect.paired_slope_upper", mean + half});
-                m.push_back(
-                    {"size_effect.paired_realizations", static_cast<double>(slopes.size())});
+            std::vector<NamedValue> pm{
+                {"size_effect.paired_slope", mean},
+                {"size_effect.paired_slope_lower", mean - half},
+                {"size_effect.paired_slope_upper", mean + half},
+                {"size_effect.paired_realizations", static_cast<double>(slopes.size())}};
+            const Study& ps = points[g].study;
+            if (ps.monte_carlo.estimator == "control_variate" && has_field(ps)) {
+                const auto cv = paired_slope_control_variate(ps, slopes, sloped, ln_d, draws,
+                                                             static_cast<int>(g * n_sizes));
+                if (cv) {
+                    pm.push_back({"size_effect.paired_slope_cv_used", cv->used ? 1.0 : 0.0});
+                    pm.push_back({"size_effect.paired_slope_cv", cv->value});
+                    pm.push_back({"size_effect.paired_slope_cv_lower", cv->interval.lower});
+                    pm.push_back({"size_effect.paired_slope_cv_upper", cv->interval.upper});
+                    pm.push_back(
+                        {"size_effect.paired_slope_cv_adjusted_r_squared", cv->adjusted_r_squared});
+                }
             }
+            for (std::size_t k = 0; k < n_sizes; ++k)
+                for (const auto& m : pm) out[g * n_sizes + k].metrics.push_back(m);
         }
     }
     return out;
@@ -422,7 +498,7 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
         fmt::format("{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>36}\n",
                     "sweep point", w, "N", "sigma mean(sd)", "sigma_c LSQ [CI] MPa", "m LSQ [CI]",
                     "R2", "sigma_c ML", "m ML", "size slope b");
-    bool paired = false;
+    bool paired = false, paired_cv = false;
     for (const auto& s : summaries) {
         std::string b = "-";
         if (s.size_effect) {
@@ -430,15 +506,26 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
             if (std::isfinite(s.size_effect->slope_interval.lower))
                 b += fmt::format(" +-{:.3f}", 0.5 * s.size_effect->slope_interval.width());
         }
-        double pb = kNaN, lo = kNaN, hi = kNaN;
+        double pb = kNaN, lo = kNaN, hi = kNaN, cb = kNaN, clo = kNaN, chi = kNaN, used = kNaN;
         for (const auto& m : s.metrics) {
             if (m.name == "size_effect.paired_slope") pb = m.value;
             if (m.name == "size_effect.paired_slope_lower") lo = m.value;
             if (m.name == "size_effect.paired_slope_upper") hi = m.value;
+            if (m.name == "size_effect.paired_slope_cv") cb = m.value;
+            if (m.name == "size_effect.paired_slope_cv_lower") clo = m.value;
+            if (m.name == "size_effect.paired_slope_cv_upper") chi = m.value;
+            if (m.name == "size_effect.paired_slope_cv_used") used = m.value;
         }
         if (std::isfinite(pb)) {
             b += fmt::format(", paired {:.3f} +-{:.3f}", pb, 0.5 * (hi - lo));
             paired = true;
+        }
+        if (used == 1) {
+            b += fmt::format(", cv {:.3f} +-{:.3f}", cb, 0.5 * (chi - clo));
+            paired_cv = true;
+        } else if (used == 0) {
+            b += ", cv: plain";
+            paired_cv = true;
         }
         out += fmt::format(
             "{:<{}}  {:>4}  {:>14}  {:>24}  {:>20}  {:>6}  {:>9}  {:>6}  {:>36}\n", s.label, w,
@@ -454,6 +541,11 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
             "(size slope b: over the sizes' sigma_c, t interval; paired: the mean of each "
             "realization's own slope "
             "across the sizes, t interval over the realizations)\n";
+    if (paired_cv)
+        out +=
+            "(cv: the paired slope corrected by the control variate, each realization's slope "
+            "regressed on the slopes of its field statistics across the sizes; 'plain' where "
+            "they explain too little)\n";
     const auto notes = summary_notes(summaries);
     if (!notes.empty()) out += "\n";
     for (const auto& n : notes) out += "note: " + n + "\n";

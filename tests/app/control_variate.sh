@@ -90,4 +90,55 @@ set +e
 "$BIN" report pair.h5 --cost --reference 2 > bad.txt 2>&1; code=$?
 set -e
 [ "$code" = 2 ] && grep -q "sweep points 0 to 1" bad.txt || { echo "a bad --reference was not refused ($code)"; cat bad.txt; exit 1; }
-echo "control variate: draws stored and reproducible, consistent with the crushes, falls back by itself"
+# Two sizes: the paired slope with the control variate. Recomputed here from the file alone
+# (each realization's slope of ln sigma on ln d, regressed on the slopes of the logarithms of
+# its field statistics, the draws' slopes giving their mean): the adjusted R^2, the estimate
+# and its t interval agree with the stored ones to round-off (1e-9), whether the estimate is
+# used or falls back.
+"$BIN" -q run tiny.toml -j 2 "${SET[@]}" --set 'specimen.diameters_mm=[0.3, 0.4]' -o sizes.h5 > /dev/null
+"$BIN" report sizes.h5 > sizes.txt
+grep -q "paired .*, cv" sizes.txt || { echo "no paired control variate in the summary"; cat sizes.txt; exit 1; }
+"$PY" - <<'PY'
+import h5py, numpy as np
+# Student's t 0.975 quantiles (n - p - 1 = 9 with two controls, n - 1 = 11, for n = 12)
+T975 = {9: 2.2621571627409915, 11: 2.200985160082949}
+with h5py.File("sizes.h5", "r") as f:
+    r, d, m = f["realizations"], f["field_draws"], f["summary/metrics"]
+    diam = f["summary/diameter_m"][:] * 1e3
+    sizes = {int(p): diam[int(p)] for p in set(r["sweep_point"][:])}
+    lnd = np.log([sizes[p] for p in sorted(sizes)])
+    def slopes(rows):  # rows: sweep point -> value per realization
+        return {i: np.polyfit(lnd, np.log([rows[p][i] for p in sorted(sizes)]), 1)[0]
+                for i in set.intersection(*(set(rows[p]) for p in sizes))}
+    y = slopes({p: {int(i): s for i, s, q in zip(r["realization"][:], r["crushing_strength_mpa"][:],
+                                                 r["sweep_point"][:]) if q == p} for p in sizes})
+    ctl = {}
+    for col in ("mean", "low_mean"):  # the default controls
+        ctl[col] = slopes({p: {int(i): v for i, v, q in zip(d["realization"][:], d[col][:], d["sweep_point"][:])
+                               if q == p} for p in sizes})
+    keys = sorted(y)
+    Y = np.array([y[i] for i in keys])
+    X = np.array([[ctl[c][i] for c in ctl] for i in keys])
+    XM = np.array([[ctl[c][i] for c in ctl] for i in sorted(ctl["mean"])])
+    n, p = X.shape
+    Xc = X - X.mean(0)
+    beta = np.linalg.lstsq(Xc, Y - Y.mean(), rcond=None)[0]
+    rss = np.sum((Y - Y.mean() - Xc @ beta) ** 2)
+    tss = np.sum((Y - Y.mean()) ** 2)
+    adj = 1 - (rss / (n - p - 1)) / (tss / (n - 1))
+    dlt = XM.mean(0) - X.mean(0)
+    se = np.sqrt(rss / (n - p - 1) * (1 / n + dlt @ np.linalg.solve(Xc.T @ Xc, dlt))
+                 + beta @ np.cov(XM.T) @ beta / len(XM))
+    used = adj >= 0.3
+    est = Y.mean() + beta @ dlt if used else Y.mean()
+    assert n == 12 and p == 2, (n, p)
+    half = T975[n - p - 1] * se if used else T975[n - 1] * Y.std(ddof=1) / np.sqrt(n)
+    got = {k: m["size_effect.paired_slope_cv" + k][0] for k in ("", "_lower", "_upper", "_adjusted_r_squared", "_used")}
+    for k in ("", "_lower", "_upper", "_adjusted_r_squared", "_used"):
+        assert m["size_effect.paired_slope_cv" + k].attrs["description"], k
+    want = {"": est, "_lower": est - half, "_upper": est + half, "_adjusted_r_squared": adj, "_used": float(used)}
+    for k in want:
+        assert abs(got[k] - want[k]) < 1e-9, (k, got[k], want[k])
+    print(f"sizes.h5: paired b {Y.mean():.3f}, cv {est:.3f} +- {half:.3f}, adjusted R^2 {adj:.2f}, used {used}")
+PY
+echo "control variate: draws stored and reproducible, consistent with the crushes, falls back by itself; the paired slope's control variate recomputed"

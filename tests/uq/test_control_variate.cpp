@@ -169,3 +169,78 @@ TEST_CASE("control variate: falls back to plain when the statistic explains noth
     CHECK_THROWS_WITH(fit_control_variate(bad.strengths, bad.crushed, bad.draws, settings),
                       Catch::Contains("statistic 'mean'"));
 }
+
+// The regression estimate of a mean (the paired size-effect slope's control variate): y = mu +
+// beta x + e with x, e normal, the first n of M draws of x being the samples'. Given the
+// controls the interval is an exact t interval up to the draws' own error, so over 3000
+// replicates a 95 % interval covers mu 95 % of the time; the binomial standard error of that
+// share is 0.4 %, and 2 % allows 5 standard errors. With corr(x, y) = rho the estimate's
+// scatter is sqrt(1 - rho^2) of the plain mean's, times a small-sample factor of about
+// sqrt((n - 2) / (n - 3)) at one control: the measured ratio of standard deviations over the
+// replicates must lie within 10 % of that (3000 replicates give the ratio to about 2 %).
+TEST_CASE("control variate of a mean: t intervals that cover, and the scatter it removes") {
+    constexpr double mu = -0.4, beta = 0.5, rho = 0.8;
+    const double sd_e = beta * std::sqrt(1 - rho * rho) / rho;  // corr(x, y) = rho, sd(x) = 1
+    for (int n : {8, 12, 30}) {
+        SplitMix64 g(1000 + static_cast<std::uint64_t>(n));
+        int covered = 0, covered_plain = 0, used = 0;
+        double s_cv = 0, s_plain = 0;
+        constexpr int reps = 3000, m = 2000;
+        for (int rep = 0; rep < reps; ++rep) {
+            std::vector<double> y;
+            std::vector<std::vector<double>> x, draws;
+            for (int i = 0; i < m; ++i) {
+                const double xi = gaussian(g);
+                draws.push_back({xi});
+                if (i < n) {
+                    x.push_back({xi});
+                    y.push_back(mu + beta * xi + sd_e * gaussian(g));
+                }
+            }
+            const auto e = control_variate_mean(y, x, draws, 0.95, -1e9);
+            used += e.used ? 1 : 0;
+            covered += e.interval.contains(mu) ? 1 : 0;
+            covered_plain += e.plain_interval.contains(mu) ? 1 : 0;
+            s_cv += (e.value - mu) * (e.value - mu);
+            s_plain += (e.plain - mu) * (e.plain - mu);
+        }
+        INFO("n = " << n);
+        CHECK(used == reps);
+        CHECK(std::abs(covered / double(reps) - 0.95) < 0.02);
+        CHECK(std::abs(covered_plain / double(reps) - 0.95) < 0.02);
+        const double ratio = std::sqrt(s_cv / s_plain);
+        const double expect = std::sqrt((1 - rho * rho) * (n - 2.0) / (n - 3.0));
+        CHECK(std::abs(ratio / expect - 1) < 0.10);
+    }
+}
+
+TEST_CASE("control variate of a mean: falls back to the plain mean, and says why") {
+    SplitMix64 g(7);
+    std::vector<double> y;
+    std::vector<std::vector<double>> x, draws;
+    for (int i = 0; i < 500; ++i) {
+        const double xi = gaussian(g);
+        draws.push_back({xi});
+        if (i < 12) {
+            x.push_back({xi});
+            y.push_back(gaussian(g));  // unrelated to x
+        }
+    }
+    // The sample adjusted R^2 of an unrelated control scatters about 0 with sd about 0.1 at
+    // n = 12; a threshold of 0.5 lies 5 sd above.
+    const auto e = control_variate_mean(y, x, draws, 0.95, 0.5);
+    CHECK_FALSE(e.used);
+    CHECK(e.reason.find("adjusted R^2") != std::string::npos);
+    CHECK(e.value == e.plain);
+    CHECK(e.interval.lower == e.plain_interval.lower);
+    // Too few samples for one control (n < p + 3) and too few draws (M <= n).
+    const std::vector<double> y3(y.begin(), y.begin() + 3);
+    const std::vector<std::vector<double>> x3(x.begin(), x.begin() + 3);
+    CHECK(control_variate_mean(y3, x3, draws, 0.95, 0).reason.find("too few") != std::string::npos);
+    CHECK_FALSE(control_variate_mean(y, x, x, 0.95, 0).used);
+    // Bad input throws instead of returning a number.
+    CHECK_THROWS_AS(control_variate_mean(std::vector<double>{1.0}, {{1.0}}, draws, 0.95, 0),
+                    std::invalid_argument);
+    CHECK_THROWS_AS(control_variate_mean(y, x, {{1.0, 2.0}}, 0.95, 0), std::invalid_argument);
+    CHECK_THROWS_AS(control_variate_mean(y, x, draws, 1.5, 0), std::invalid_argument);
+}
