@@ -459,6 +459,11 @@ std::pair<std::string, std::string> unit_and_description(const std::string& name
         {"field.max_coefficient", {"1", "largest ball coefficient over the realizations"}},
         {"field.bounded_friction_bonds",
          {"1", "bonds whose friction angle was capped, summed over the realizations"}},
+        {"field.crushed_mean_z",
+         {"1",
+          "the crushed realizations' mean ln(mean ball coefficient) against its mean over the "
+          "field draws, in standard errors of a mean of as many fields: the luck of the crushed "
+          "fields"}},
         {"field.mean_variance_error",
          {"1", "field factor: mean relative variance error over the points"}},
         {"field.max_pointwise_variance_error",

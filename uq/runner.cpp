@@ -375,6 +375,21 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 y.push_back(r->crushing_strength_mpa);
                 x.push_back(it->second);
             }
+            if (y.size() >= 3 && all.size() > y.size()) {
+                // How lucky the crushed fields are: their mean ln(mean coefficient) against the
+                // draws', in standard errors of a mean of that many fields.
+                double mc = 0, md = 0, vd = 0;
+                for (const auto& row : x) mc += std::log(row[0]);
+                mc /= static_cast<double>(x.size());
+                for (const auto& row : all) md += std::log(row[0]);
+                md /= static_cast<double>(all.size());
+                for (const auto& row : all) vd += std::pow(std::log(row[0]) - md, 2);
+                vd /= static_cast<double>(all.size() - 1);
+                if (vd > 0)
+                    s.metrics.push_back(
+                        {"field.crushed_mean_z",
+                         (mc - md) / std::sqrt(vd / static_cast<double>(x.size()))});
+            }
             if (y.size() >= 3) {
                 ControlVariateSettings cv;
                 for (const auto& name : ps.monte_carlo.controls) {
@@ -569,6 +584,24 @@ std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& sum
                     "{}: the friction angle of {:.0f} bond(s) (all realizations together) was "
                     "capped at field.friction_angle_max_deg",
                     s.label, m.value));
+        double z = kNaN, cv_used = kNaN;
+        for (const auto& m : s.metrics) {
+            if (m.name == "field.crushed_mean_z") z = m.value;
+            if (m.name == "cv.used") cv_used = m.value;
+        }
+        // Two standard errors: a cell in twenty shows this by chance, and then its plain
+        // estimates are off by about that much of their own scatter.
+        if (std::abs(z) >= 2)
+            notes.push_back(fmt::format(
+                "{}: the crushed fields are a {} draw: their mean ball coefficient lies {:.1f} "
+                "standard errors {} its mean over the field draws; {}",
+                s.label, z > 0 ? "strong" : "weak", std::abs(z), z > 0 ? "above" : "below",
+                cv_used == 1
+                    ? "the plain estimates (LSQ, ML, moments) carry that luck as far as the field "
+                      "sets the strengths, and the control variate corrects it"
+                    : "the field statistics explain too little of the strengths here for the "
+                      "control variate to correct it, so the plain estimates stand with their "
+                      "intervals"));
         const bool weibull = std::isfinite(s.lsq.weibull_modulus);
         if (weibull && static_cast<std::size_t>(s.realizations) < kMinForIntervals)
             notes.push_back(fmt::format(

@@ -2,6 +2,7 @@
 // too few failures give no intervals, and the notes say so.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 #include "uq/runner.hpp"
@@ -118,5 +119,37 @@ TEST_CASE("paired size-effect slope: each realization's own slope across the siz
         CHECK(metric(c, "size_effect.paired_slope") == Approx(b).margin(1e-12));
         CHECK(metric(c, "size_effect.paired_slope_upper") - b == Approx(half).epsilon(1e-9));
         CHECK(metric(c, "size_effect.paired_realizations") == 8);
+    }
+}
+
+TEST_CASE("crushed fields that are a lucky draw are measured and named", "[summary]") {
+    // 12 crushes whose fields' mean coefficient sits at exp(0.1), among 400 draws whose other
+    // ln(mean) alternate +-0.2 (mean about 0.003, sd about 0.198): z is about 1.7, below the
+    // note's 2; at exp(0.15) it is about 2.6 and the summary says so. The z checked is computed
+    // here from the same numbers.
+    for (double shift : {0.1, 0.15}) {
+        Study s = parse_study(
+            "[field]\ncov = 0.3\n[monte_carlo]\nrealizations = 12\nestimator = "
+            "\"control_variate\"\nfield_draws = 400\n",
+            "s.toml");
+        std::vector<FieldDrawRecord> draws;
+        for (int i = 0; i < 400; ++i) {
+            FieldDrawRecord d;
+            d.realization = i;
+            d.mean = std::exp(i < 12 ? shift : (i % 2 == 0 ? 0.2 : -0.2));
+            draws.push_back(d);
+        }
+        // The draws' ln(mean) as the summary sees them: 12 at `shift`, 388 at +-0.2.
+        double md = 0, vd = 0;
+        for (const auto& d : draws) md += std::log(d.mean) / 400;
+        for (const auto& d : draws) vd += std::pow(std::log(d.mean) - md, 2) / 399;
+        const double z = (shift - md) / std::sqrt(vd / 12);
+        const auto out = summarize(s, records(12, 0), {}, draws);
+        CHECK(metric(out[0], "field.crushed_mean_z") == Approx(z).epsilon(1e-12));
+        const auto notes = summary_notes(out);
+        const bool named = std::any_of(notes.begin(), notes.end(), [](const std::string& n) {
+            return n.find("the crushed fields are a strong draw") != std::string::npos;
+        });
+        CHECK(named == (z >= 2));
     }
 }
