@@ -349,8 +349,12 @@ def plot_size_effect(points, out, written):
         paired = members[0].get("size_effect.paired_slope")
         paired_interval = interval(members[0], "size_effect.paired_slope")
         if math.isfinite(paired) and paired_interval:
-            label += (f", paired {paired:.3f} [{paired_interval[0]:.3f}, "
+            label += (f";\n  paired {paired:.3f} [{paired_interval[0]:.3f}, "
                       f"{paired_interval[1]:.3f}]")
+        cv_interval = interval(members[0], "size_effect.paired_slope_cv")
+        if members[0].get("size_effect.paired_slope_cv_used") == 1 and cv_interval:
+            label += (f", paired cv {members[0].get('size_effect.paired_slope_cv'):.3f} "
+                      f"[{cv_interval[0]:.3f}, {cv_interval[1]:.3f}]")
         # Small sideways offsets keep the series apart at a shared diameter.
         dodge = 1 + 0.006 * (series_index - 0.5 * (len(groups) - 1))
         series_index += 1
@@ -370,7 +374,7 @@ def plot_size_effect(points, out, written):
     ax.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
     ax.yaxis.set_minor_formatter(ticker.FormatStrFormatter("%g"))
     ax.set_xlabel("particle diameter d [mm]")
-    ax.set_ylabel(f"characteristic strength σc [MPa] ({estimator_label(tags)})")
+    ax.set_ylabel(f"characteristic strength σc [MPa]\n({estimator_label(tags)})", fontsize=9)
     ax.set_title("size effect: ln σc = a + b ln d", fontsize=10)
     legend(ax, fontsize=7)
     ax.grid(True, which="both", lw=0.3)
@@ -410,7 +414,7 @@ def plot_trends(points, out, written):
                 tags[name] += [f[2] for f in fits]
                 ax.errorbar(x, y, yerr=yerr, fmt=style, ms=4, capsize=3, lw=1, label=label,
                             color=colours[d])
-                ax.set_ylabel(f"{quantity} ({estimator_label(tags[name])})")
+                ax.set_ylabel(f"{quantity}\n({estimator_label(tags[name])})", fontsize=9)
         for ax in (ax_sc, ax_m):
             ax.set_xlabel(pretty(key))
             if min(values) > 0 and max(values) / min(values) >= 10:
