@@ -224,7 +224,18 @@ std::vector<Cell> study_cells(const Study& study) {
 
 namespace {
 
-// Slope of the least-squares line of y on x (x not all equal).
+// The study's control statistics as column indices into control_statistic_names() (the study
+// validation has checked the names).
+std::vector<int> control_columns(const Study& ps) {
+    const auto& names = control_statistic_names();
+    std::vector<int> cols;
+    for (const auto& name : ps.monte_carlo.controls)
+        cols.push_back(
+            static_cast<int>(std::find(names.begin(), names.end(), name) - names.begin()));
+    return cols;
+}
+
+// Slope of the least-squares line of y on x (NaN when the x are all equal).
 double least_squares_slope(const std::vector<double>& x, const std::vector<double>& y) {
     const auto n = static_cast<double>(x.size());
     double mx = 0, my = 0;
@@ -253,11 +264,7 @@ std::optional<MeanEstimate> paired_slope_control_variate(
     const Study& ps, const std::vector<double>& slopes, const std::vector<int>& realizations,
     const std::vector<double>& ln_d, const std::vector<FieldDrawRecord>& draws, int first_cell) {
     const std::size_t n_sizes = ln_d.size();
-    const auto& names = control_statistic_names();
-    std::vector<std::size_t> cols;
-    for (const auto& name : ps.monte_carlo.controls)
-        cols.push_back(
-            static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin()));
+    const auto cols = control_columns(ps);
     // ln(statistic) per realization: [realization][control][size]
     std::map<int, std::vector<std::vector<double>>> logs;
     for (const auto& d : draws) {
@@ -267,8 +274,10 @@ std::optional<MeanEstimate> paired_slope_control_variate(
         auto& v = logs[d.realization];
         if (v.empty()) v.assign(cols.size(), std::vector<double>(n_sizes, kNaN));
         const auto st = d.statistics();
-        for (std::size_t j = 0; j < cols.size(); ++j)
-            v[j][static_cast<std::size_t>(k)] = st[cols[j]] > 0 ? std::log(st[cols[j]]) : kNaN;
+        for (std::size_t j = 0; j < cols.size(); ++j) {
+            const double v_j = st[static_cast<std::size_t>(cols[j])];
+            v[j][static_cast<std::size_t>(k)] = v_j > 0 ? std::log(v_j) : kNaN;
+        }
     }
     auto row = [&](const std::vector<std::vector<double>>& v, std::vector<double>& out) {
         out.clear();
@@ -392,11 +401,7 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             }
             if (y.size() >= 3) {
                 ControlVariateSettings cv;
-                for (const auto& name : ps.monte_carlo.controls) {
-                    const auto& names = control_statistic_names();
-                    cv.controls.push_back(static_cast<int>(
-                        std::find(names.begin(), names.end(), name) - names.begin()));
-                }
+                cv.controls = control_columns(ps);
                 cv.min_r_squared = ps.monte_carlo.control_min_r2;
                 cv.resamples = static_cast<int>(ps.monte_carlo.bootstrap_resamples);
                 cv.confidence = ps.monte_carlo.confidence;
@@ -469,7 +474,9 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             std::vector<int> sloped;
             for (const auto& [i, ys] : ln_sigma)
                 if (ys.size() == n_sizes) {  // every size, or the slopes are not comparable
-                    slopes.push_back(least_squares_slope(ln_d, ys));
+                    const double b = least_squares_slope(ln_d, ys);
+                    if (!std::isfinite(b)) continue;  // the sizes' diameters are all equal
+                    slopes.push_back(b);
                     sloped.push_back(i);
                 }
             if (slopes.size() < 3 || study.monte_carlo.independent_streams) continue;
