@@ -79,19 +79,24 @@ def load(path):
     return r
 
 
+def num(x):
+    """A report value as a float: an interval the report could not give (null) is nan."""
+    return math.nan if x is None else float(x)
+
+
 def estimate(cell):
     """(name, sigma_c, lower, upper, m, lower, upper) of the cell's best estimator."""
     m = cell.get("metrics", {})
     if m.get("cv.used") == 1:
-        return ("cv", m["cv.characteristic_strength_mpa"], m["cv.characteristic_strength_mpa_lower"],
-                m["cv.characteristic_strength_mpa_upper"], m["cv.weibull_modulus"],
-                m["cv.weibull_modulus_lower"], m["cv.weibull_modulus_upper"])
+        return ("cv",) + tuple(num(m.get(k)) for k in (
+            "cv.characteristic_strength_mpa", "cv.characteristic_strength_mpa_lower",
+            "cv.characteristic_strength_mpa_upper", "cv.weibull_modulus",
+            "cv.weibull_modulus_lower", "cv.weibull_modulus_upper"))
     lsq = cell.get("lsq", {})
-    if "sigma_c_mpa" not in lsq:
+    if lsq.get("sigma_c_mpa") is None or lsq.get("m") is None:
         return None
-    return ("lsq", lsq["sigma_c_mpa"], lsq.get("sigma_c_lower_mpa", math.nan),
-            lsq.get("sigma_c_upper_mpa", math.nan), lsq["m"], lsq.get("m_lower", math.nan),
-            lsq.get("m_upper", math.nan))
+    return ("lsq",) + tuple(num(lsq.get(k)) for k in (
+        "sigma_c_mpa", "sigma_c_lower_mpa", "sigma_c_upper_mpa", "m", "m_lower", "m_upper"))
 
 
 def corr(x, y):
@@ -121,13 +126,19 @@ def table(r, sizes):
     print()
     small, large = min(sizes), max(sizes)
     for sof in sorted({k[0] for k in r["by"]}):
-        lr = [math.log(r["by"][(sof, large, i)]["crushing_strength_mpa"] /
-                       r["by"][(sof, small, i)]["crushing_strength_mpa"])
-              for (s, d, i) in r["by"] if s == sof and d == small and (sof, large, i) in r["by"]]
-        b, h = mean_ci(np.array(lr) / math.log(large / small)) if lr else (math.nan, math.nan)
+        bs = slopes(r, sof, small, large)
+        b, h = mean_ci(list(bs.values())) if bs else (math.nan, math.nan)
         print(f"- {r['key']} = {sof:g}: paired b ({small:g} against {large:g} mm) = {b:+.3f} ± {h:.3f} "
-              f"(95 %, {len(lr)} realizations)")
+              f"(95 %, {len(bs)} realizations)")
     print()
+
+
+def slopes(r, sof, small, large):
+    """realization -> its own size-effect slope ln(sigma_large / sigma_small) / ln(large / small)."""
+    by = r["by"]
+    return {i: math.log(by[(sof, large, i)]["crushing_strength_mpa"] /
+                        by[(sof, small, i)]["crushing_strength_mpa"]) / math.log(large / small)
+            for (s, d, i) in by if s == sof and d == small and (sof, large, i) in by}
 
 
 def paired(a, b, sizes):
@@ -143,6 +154,19 @@ def paired(a, b, sizes):
             mu, h = mean_ci(lr)
             print(f"| {sof:g} | {d:g} | {len(lr)} | {math.exp(mu):.3f} "
                   f"[{math.exp(mu - h):.3f}, {math.exp(mu + h):.3f}] |")
+    print()
+    # The slopes' difference realization by realization: on a shared stream (the same field in
+    # both files) the pairing cancels the field's own luck; where the streams differ the
+    # differences are still independent across realizations, so the t interval stays valid.
+    small, large = min(sizes), max(sizes)
+    for sof in sorted({k[0] for k in a["by"]} & {k[0] for k in b["by"]}):
+        sa, sb = slopes(a, sof, small, large), slopes(b, sof, small, large)
+        diff = [sb[i] - sa[i] for i in sa if i in sb]
+        if not diff:
+            continue
+        mu, h = mean_ci(diff)
+        print(f"- {a['key']} = {sof:g}: b here minus b there = {mu:+.3f} ± {h:.3f} "
+              f"(95 %, {len(diff)} realizations)")
     print()
 
 
