@@ -308,13 +308,13 @@ const std::vector<Entry>& schema() {
         s.push_back(text_list(
             "field.properties",
             [](Study& x) -> std::vector<std::string>& { return x.field.properties; },
-            "bond properties the field drives, each its mean x the field's coefficient (default: the "
-            "strengths; the moduli stay uniform, docs/model.md 4)",
+            "bond properties the field drives, each its mean x the field's coefficient (default: "
+            "the strengths; the moduli stay uniform, docs/model.md 4)",
             kPropertyNames, 1));
         s.push_back(boolean(
             "field.independent", [](Study& x) -> bool& { return x.field.independent; },
-            "a field of its own per property (streams in the order modulus, tensile_strength, cohesion, "
-            "friction_angle; default: one shared field)"));
+            "a field of its own per property (streams in the order modulus, tensile_strength, "
+            "cohesion, friction_angle; default: one shared field)"));
         s.push_back(text(
             "field.bond_averaging", [](Study& x) -> std::string& { return x.field.bond_averaging; },
             "bond coefficient from its two balls", {"arithmetic", "harmonic", "minimum"}));
