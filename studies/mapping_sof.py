@@ -141,19 +141,36 @@ def slopes(r, sof, small, large):
             for (s, d, i) in by if s == sof and d == small and (sof, large, i) in by}
 
 
+def m_ratio(la, lb, rng, reps=4000):
+    """m here over m there as sd(ln sigma there) / sd(ln sigma here) (a Weibull sample's sd of
+    ln sigma is pi / (m sqrt 6)), with a percentile interval from resampling the realizations
+    in pairs: both files' crushes of realization i share its field, so resampling them together
+    keeps what the pairing cancels."""
+    if len(la) < 4:
+        return "-"
+    ratio = lambda x, y: np.std(x, ddof=1) / np.std(y, ddof=1)
+    idx = rng.integers(0, len(la), size=(reps, len(la)))
+    boot = np.array([ratio(la[i], lb[i]) for i in idx if np.std(lb[i]) > 0])
+    lo, hi = np.percentile(boot, [2.5, 97.5])
+    return f"{ratio(la, lb):.2f} [{lo:.2f}, {hi:.2f}]"
+
+
 def paired(a, b, sizes):
     print(f"### {b['file']} against {a['file']}: sigma ratio on the same fields\n")
-    print(f"| {a['key']} | d (mm) | pairs | geometric-mean ratio [95 %] |")
-    print("|---|---|---|---|")
+    print(f"| {a['key']} | d (mm) | pairs | geometric-mean ratio [95 %] "
+          "| m ratio, here / there [95 %] |")
+    print("|---|---|---|---|---|")
+    rng = np.random.default_rng(1)
     for sof in sorted({k[0] for k in a["by"]} & {k[0] for k in b["by"]}):
         for d in sorted(sizes):
-            lr = [math.log(b["by"][k]["crushing_strength_mpa"] / a["by"][k]["crushing_strength_mpa"])
-                  for k in a["by"] if k[0] == sof and k[1] == d and k in b["by"]]
-            if not lr:
+            keys = [k for k in a["by"] if k[0] == sof and k[1] == d and k in b["by"]]
+            if not keys:
                 continue
-            mu, h = mean_ci(lr)
-            print(f"| {sof:g} | {d:g} | {len(lr)} | {math.exp(mu):.3f} "
-                  f"[{math.exp(mu - h):.3f}, {math.exp(mu + h):.3f}] |")
+            la = np.log([a["by"][k]["crushing_strength_mpa"] for k in keys])
+            lb = np.log([b["by"][k]["crushing_strength_mpa"] for k in keys])
+            mu, h = mean_ci(lb - la)
+            print(f"| {sof:g} | {d:g} | {len(keys)} | {math.exp(mu):.3f} "
+                  f"[{math.exp(mu - h):.3f}, {math.exp(mu + h):.3f}] | {m_ratio(la, lb, rng)} |")
     print()
     # The slopes' difference realization by realization: on a shared stream (the same field in
     # both files) the pairing cancels the field's own luck; where the streams differ the
