@@ -27,7 +27,8 @@ except ImportError as e:  # Debian's python3 has them (scripts/setup.sh installs
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-BIN = os.path.join(ROOT, "build", "app", "rftdem")
+# the build beside the sources, unless RFTDEM_BIN names another
+BIN = os.environ.get("RFTDEM_BIN") or os.path.join(ROOT, "build", "app", "rftdem")
 T975 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26,
         10: 2.23, 12: 2.18, 15: 2.13, 20: 2.09, 30: 2.04}
 

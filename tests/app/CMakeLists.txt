@@ -77,5 +77,7 @@ endforeach()
 rftdem_script_test(run:report_formats report_formats "fast;app" 600)
 rftdem_script_test(run:sequential sequential "fast;app" 900)
 rftdem_script_test(run:control_variate control_variate "fast;app" 600)
+# studies/mapping_sof.py against the runner's own paired slope, and against itself.
+rftdem_script_test(run:mapping_sof mapping_sof "fast;app" 600)
 rftdem_script_test(run:field_file field_file "fast;app" 300)
 rftdem_script_test(run:science_regression science_regression "fast;app" 900)
