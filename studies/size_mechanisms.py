@@ -39,6 +39,13 @@ def mapping_of(study_text):
     return "?"
 
 
+def corr(x, y):
+    """Pearson correlation; nan for fewer than 3 values or a constant column (no field: COV 0)."""
+    if len(x) < 3 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return math.nan
+    return float(np.corrcoef(x, y)[0, 1])
+
+
 def report(path):
     with h5py.File(path, "r") as f:
         text = f["study_text"].asstr()[()]
@@ -65,8 +72,7 @@ def report(path):
     for row in rows:
         dm = row["diameter_m"] * 1e3
         sel = failed & np.isclose(d, dm)
-        c_mean = np.corrcoef(sigma[sel], fmean[sel])[0, 1] if sel.sum() > 2 else math.nan
-        c_min = np.corrcoef(sigma[sel], fmin[sel])[0, 1] if sel.sum() > 2 else math.nan
+        c_mean, c_min = corr(sigma[sel], fmean[sel]), corr(sigma[sel], fmin[sel])
         print(f"| {dm:.2f} | {row['realizations']} | {row['lsq_characteristic_strength_mpa']:.2f} "
               f"[{row['lsq_characteristic_strength_mpa_lower']:.2f}, {row['lsq_characteristic_strength_mpa_upper']:.2f}] "
               f"| {row['lsq_weibull_modulus']:.2f} [{row['lsq_weibull_modulus_lower']:.2f}, "
