@@ -180,8 +180,8 @@ std::string crush_identity(const Study& point, int grid_point, double diameter_m
     return to_toml(s);
 }
 
-// A homogeneous point (COV = 0) is deterministic: every realization would be the same
-// crush, so it runs once.
+// A homogeneous point (COV = 0) along a fixed direction is deterministic: every
+// realization would be the same crush, so it runs once.
 int realizations_of(const Study& s) {
     return is_random(s) ? static_cast<int>(s.monte_carlo.realizations) : 1;
 }
