@@ -459,6 +459,10 @@ std::pair<std::string, std::string> unit_and_description(const std::string& name
         {"field.max_coefficient", {"1", "largest ball coefficient over the realizations"}},
         {"field.bounded_friction_bonds",
          {"1", "bonds whose friction angle was capped, summed over the realizations"}},
+        {"field.statistics_of_modulus_field",
+         {"1",
+          "1 where the recorded field statistics are the modulus field's (independent fields, "
+          "random modulus and strengths): they do not describe the strengths' fields"}},
         {"field.crushed_mean_z",
          {"1",
           "the crushed realizations' mean ln(mean ball coefficient) against its mean over the "

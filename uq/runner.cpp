@@ -435,6 +435,12 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             s.metrics.push_back({"field.max_coefficient", fmax});
             s.metrics.push_back(
                 {"field.bounded_friction_bonds", static_cast<double>(fs.bounded_friction_bonds)});
+            // The recorded field statistics follow summary_stream: with independent fields and
+            // a random modulus that is the modulus field, which says nothing of the strengths'.
+            const RandomProperties w = random_properties(ps);
+            if (has_field(ps) && ps.field.independent && w.modulus &&
+                (w.tensile_strength || w.cohesion || w.friction_angle))
+                s.metrics.push_back({"field.statistics_of_modulus_field", 1});
         }
         out.push_back(std::move(s));
     }
@@ -591,6 +597,14 @@ std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& sum
                     "{}: the friction angle of {:.0f} bond(s) (all realizations together) was "
                     "capped at field.friction_angle_max_deg",
                     s.label, m.value));
+        for (const auto& m : s.metrics)
+            if (m.name == "field.statistics_of_modulus_field" && m.value == 1)
+                notes.push_back(fmt::format(
+                    "{}: the field statistics (the mean and minimum ball coefficient, the "
+                    "control variate's controls, the luck of the draw) describe the modulus "
+                    "field: with field.independent the strengths have fields of their own, "
+                    "which these do not describe",
+                    s.label));
         double z = kNaN, cv_used = kNaN;
         for (const auto& m : s.metrics) {
             if (m.name == "field.crushed_mean_z") z = m.value;

@@ -6,6 +6,8 @@
 # runner's to 1 % (the script interpolates Student's t from a table: 2.36 against 2.365 at 7
 # degrees of freedom). Against itself a file gives a strength ratio and an m ratio of exactly
 # 1 and a slope difference of exactly 0: the same crushes, pair by pair.
+# The summary says whose field the recorded statistics describe when they are not the
+# strengths' (independent fields with a random modulus).
 set -euo pipefail
 BIN="$1"; SRC="$2"; WORK="$3"; ROOT="$SRC/../.."
 PY=/usr/bin/python3; [ -x "$PY" ] || PY=python3
@@ -25,6 +27,13 @@ TOML
 printf '[study]\nbase = "strengths.toml"\n[field]\nproperties = ["modulus", "tensile_strength", "cohesion", "friction_angle"]\n' > shared.toml
 "$BIN" -q run strengths.toml -j 2 > /dev/null
 "$BIN" -q run shared.toml -j 2 > /dev/null
+# With a field of its own per property the recorded field statistics are the first random
+# property's, here the modulus field: the summary must say so, and only there.
+printf '[study]\nbase = "shared.toml"\n[field]\nindependent = true\n' > independent.toml
+"$BIN" -q run independent.toml -j 2 > /dev/null
+for f in strengths shared independent; do "$BIN" report $f.h5 > $f.txt; done
+[ "$(grep -c 'statistics .* describe the modulus field' independent.txt)" = 4 ] || { echo "no modulus-field note per cell"; cat independent.txt; exit 1; }
+! grep -q "describe the modulus field" strengths.txt shared.txt || { echo "a modulus-field note where the field is shared"; exit 1; }
 export RFTDEM_BIN="$BIN"  # this build's binary, not the one beside the sources
 "$PY" "$ROOT/studies/mapping_sof.py" strengths.h5 shared.h5 > two.md
 "$PY" "$ROOT/studies/mapping_sof.py" strengths.h5 strengths.h5 > self.md
