@@ -17,6 +17,8 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 # sanitizers) through code the other runs cover; run:bond_laws (16 tiny crushes, 4 minutes
 # under the sanitizers) adds a law whose kernel the unit tests cover in test_dem;
 # run:control_variate (7.5 min under the sanitizers: a thousand field draws per cell) runs
-# code that test_uq's control-variate cases cover there.
+# code that test_uq's control-variate cases cover there. run:mapping_sof (96 tiny crushes, 8
+# minutes under the sanitizers) checks a Python script against the runner's summary, which
+# run:report_formats and test_uq cover there.
 ctest --test-dir build-asan --output-on-failure -j 2 -L "app|uq|calibration|dem" -LE "slow|mpi|plot" \
-  -E "^studies:|^run:sequential$|^run:science_regression$|^run:bond_laws$|^run:control_variate$"
+  -E "^studies:|^run:sequential$|^run:science_regression$|^run:bond_laws$|^run:control_variate$|^run:mapping_sof$"
