@@ -26,15 +26,8 @@ try:
 except ImportError as e:  # Debian's python3 has them (scripts/setup.sh installs python3-h5py)
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 
-T975 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26,
-        10: 2.23, 11: 2.20, 12: 2.18, 14: 2.14, 17: 2.11, 20: 2.09, 30: 2.04, 60: 2.00}
-
-
-def t975(dof):
-    """Two-sided 95 % Student t quantile: the table's entry at or below dof (1.96 beyond)."""
-    if dof > 60:
-        return 1.96
-    return T975[max(k for k in T975 if k <= dof)]
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "studies"))
+from student_t import t975  # noqa: E402
 
 
 def read(path):

@@ -21,7 +21,7 @@ except ImportError as e:  # Debian's python3 has them (scripts/setup.sh installs
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
-from size_mechanisms import t975  # noqa: E402
+from student_t import t975  # noqa: E402
 
 
 def slope(d, s):

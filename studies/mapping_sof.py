@@ -26,24 +26,12 @@ try:
 except ImportError as e:  # Debian's python3 has them (scripts/setup.sh installs python3-h5py)
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 
+from size_mechanisms import corr  # noqa: E402  (beside this script)
+from student_t import t975  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # the build beside the sources, unless RFTDEM_BIN names another
 BIN = os.environ.get("RFTDEM_BIN") or os.path.join(ROOT, "build", "app", "rftdem")
-T975 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26,
-        10: 2.23, 12: 2.18, 15: 2.13, 20: 2.09, 30: 2.04}
-
-
-def t975(dof):
-    """Two-sided 95 % Student t quantile, interpolated from a small table (large dof: 1.96)."""
-    keys = sorted(T975)
-    if dof >= 60:
-        return 1.96
-    if dof <= keys[0]:
-        return T975[keys[0]]
-    for a, b in zip(keys, keys[1:]):
-        if a <= dof <= b:
-            return T975[a] + (T975[b] - T975[a]) * (dof - a) / (b - a)
-    return T975[keys[-1]]
 
 
 def mean_ci(x):
@@ -98,10 +86,6 @@ def estimate(cell):
         return None
     return ("lsq",) + tuple(num(lsq.get(k)) for k in (
         "sigma_c_mpa", "sigma_c_lower_mpa", "sigma_c_upper_mpa", "m", "m_lower", "m_upper"))
-
-
-def corr(x, y):
-    return float(np.corrcoef(x, y)[0, 1]) if len(x) > 2 else math.nan
 
 
 def table(r, sizes):

@@ -18,18 +18,7 @@ try:
 except ImportError as e:  # Debian's python3 has them (scripts/setup.sh installs python3-h5py)
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 
-T975 = {2: 12.71, 3: 4.30, 4: 3.18, 5: 2.78, 6: 2.57, 8: 2.36, 10: 2.26, 15: 2.14, 20: 2.09, 30: 2.05}
-
-
-def t975(dof):
-    """Two-sided 95 % Student t quantile, interpolated from a small table (large dof: 1.96)."""
-    keys = sorted(T975)
-    if dof >= 60:
-        return 1.96
-    for a, b in zip(keys, keys[1:]):
-        if a <= dof <= b:
-            return T975[a] + (T975[b] - T975[a]) * (dof - a) / (b - a)
-    return T975[keys[-1]] if dof > keys[-1] else T975[keys[0]]
+from student_t import t975  # noqa: E402  (beside this script)
 
 
 def mapping_of(study_text):
