@@ -33,7 +33,8 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
         otaz[kBlock], otbx[kBlock], otby[kBlock], otbz[kBlock];
     alignas(64) double t_nx[kBlock], t_ny[kBlock], t_nz[kBlock], t_ov[kBlock], t_la[kBlock],
         t_lb[kBlock];
-    alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_tw[kBlock], t_on[kBlock];
+    alignas(64) double t_sx[kBlock], t_sy[kBlock], t_sz[kBlock], t_tw[kBlock], t_on[kBlock],
+        t_slide[kBlock];
     for (int base = 0; base < n; base += kBlock) {
         const int m = std::min(kBlock, n - base);
 #pragma GCC ivdep
@@ -70,7 +71,7 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
             const double on = t_on[j];
             Vec3 fs = CarryRotation(Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j])
                           .apply(Vec3{fsx[k], fsy[k], fsz[k]}, nrm);
-            bool slide;
+            double slide;
             const double f_normal = apply(kn[k], ks[k], mu[k], t_ov[j], touching[k],
                                           Vec3{t_sx[j], t_sy[j], t_sz[j]}, fs, slide);
             fsx[k] = fs.x;
@@ -80,7 +81,7 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
             ny[k] = nrm.y;
             nz[k] = nrm.z;
             touching[k] = on;
-            sliding[k] = slide ? 1 : 0;
+            t_slide[j] = slide;  // narrowed to the byte in the scalar scatter loop
             const Vec3 fb = nrm * f_normal + fs;
             const Vec3 n_cross_fs = cross(nrm, fs);
             ofx[j] = fb.x;
@@ -96,6 +97,7 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
         }
         for (int j = 0; j < m; ++j) {
             const int k = base + j;
+            sliding[k] = static_cast<std::uint8_t>(t_slide[j]);
             if (t_on[j] == 0.0) continue;
             const std::int64_t a3 = ia3[k], b3 = ib3[k];
             force[b3] += ofx[j];

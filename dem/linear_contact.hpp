@@ -56,16 +56,19 @@ struct LinearContact {
     // The law on precomputed kinematics, shared by the pair kernel and the bond kernel
     // (the compressive linear part of a bonded pair). fs: the shear force carried into
     // the current contact plane; was_touching (1 or 0) zeroes it for a new contact.
-    // Returns F_n (0 when apart, and then fs is 0). Branch-free, for vectorised loops.
+    // Returns F_n (0 when apart, and then fs is 0); slide is 1 where the Coulomb cap acts,
+    // else 0 (a double, not a bool: a one-byte value would make GCC vectorise the calling
+    // loop 32 slots wide, or not at all). Branch-free, for vectorised loops.
     static double apply(double kn, double ks, double mu, double overlap_m, double was_touching,
-                        const Vec3& shear_increment_m, Vec3& fs, bool& slide) {
+                        const Vec3& shear_increment_m, Vec3& fs, double& slide) {
         const bool on = overlap_m > 0;
         fs = fs * was_touching;
         fs -= shear_increment_m * ks;
         const double fn = kn * overlap_m;
         const double limit = mu * fn, fs2 = dot(fs, fs);
-        slide = on && fs2 > limit * limit;  // docs/model.md 2: |F_s| <= mu F_n
-        const double scale = slide ? limit / std::sqrt(fs2) : 1.0;
+        const bool capped = on && fs2 > limit * limit;  // docs/model.md 2: |F_s| <= mu F_n
+        slide = capped ? 1.0 : 0.0;
+        const double scale = capped ? limit / std::sqrt(fs2) : 1.0;
         const double onf = on ? 1.0 : 0.0;
         fs = fs * (scale * onf);
         return fn * onf;

@@ -15,7 +15,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     const std::int64_t* __restrict ib3 = B.b3.data();
     std::uint8_t* __restrict fail = B.failure.data();
     const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
-    int failures = 0;
+    double failures = 0;
     // Five passes per block of bonds, so each loop keeps few enough values live to stay
     // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
     // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
@@ -24,7 +24,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     // The block's temporaries: the outputs (force on B, torques on A and B, scattered at
     // the block's end) and the kinematics of pass (1). Rows kStride apart, like the
     // fields, so that they do not compete for the same L1 sets.
-    constexpr int kTemporaries = 21;
+    constexpr int kTemporaries = 22;
     alignas(64) double scratch[kTemporaries][Batch::kStride];
     double* __restrict ofx = scratch[0];
     double* __restrict ofy = scratch[1];
@@ -47,6 +47,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     double* __restrict t_rz = scratch[18];
     double* __restrict t_tw = scratch[19];
     double* __restrict t_fc = scratch[20];
+    double* __restrict t_fail = scratch[21];
     for (int base = 0; base < n; base += kBlock) {
         const int m = std::min(kBlock, n - base);
         // this block's fields, contiguous (Batch's block-major layout)
@@ -132,7 +133,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
 #pragma GCC ivdep
         for (int j = 0; j < m; ++j) {
             Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};  // carried in pass (2)
-            bool slide;
+            double slide;
             // was_touching = 1: the stored shear force is already zero if the pair did not touch
             t_fc[j] = LinearContact::apply(ckn[j], ckn[j] * shear_per_normal, friction,
                                            csum[j] - t_dist[j], 1.0,
@@ -144,7 +145,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         // (4) the bond law; the outputs sum the bond and its pair's contact
 #pragma GCC ivdep
         for (int j = 0; j < m; ++j) {
-            const int k = base + j;
             const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
             const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]},
                 rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
@@ -163,8 +163,11 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             const double tension = sigma > tensile[j] ? 1.0 : 0.0;
             const double shear =
                 (1.0 - tension) * (tau > cohesion[j] - sigma * tan_phi[j] ? 1.0 : 0.0);
-            fail[k] = static_cast<std::uint8_t>(tension + 2.0 * shear);
-            failures += static_cast<int>(tension + shear);
+            // The failure code goes to a double row and is narrowed in the scalar scatter:
+            // a byte store here would make GCC vectorise the whole loop 32 slots wide, eight
+            // registers per value, and spill most of them.
+            t_fail[j] = tension + 2.0 * shear;
+            failures += tension + shear;
             const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
             fsx[j] = fs.x;
             fsy[j] = fs.y;
@@ -200,6 +203,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         for (int j = 0; j < m; ++j) {
             const int k = base + j;
             const std::int64_t a3 = ia3[k], b3 = ib3[k];
+            fail[k] = static_cast<std::uint8_t>(t_fail[j]);
             if (a3 != run_a) {
                 force[run_a] += sfx;
                 force[run_a + 1] += sfy;
@@ -230,7 +234,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         torque[run_a + 1] += sty;
         torque[run_a + 2] += stz;
     }
-    return failures;
+    return static_cast<int>(failures);
 }
 
 namespace {
