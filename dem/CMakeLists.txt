@@ -20,5 +20,8 @@ target_compile_options(dem PRIVATE -fno-math-errno -fopenmp-simd)
 # does not touch): without masked vector division (AVX2 and older), GCC keeps such a loop
 # scalar unless it may assume that no floating-point operation traps. The values are IEEE's
 # either way; only the traps, which rftdem never enables, are given up.
-set_source_files_properties(parallel_bond.cpp linear_contact.cpp
-  PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+set_source_files_properties(linear_contact.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+# The bond kernel is most of a crush's time; unrolling its passes saves 1 % of a 1.18 mm run
+# (farm-bench, 5 pairs, 0.980-0.992) and changes no result.
+set_source_files_properties(parallel_bond.cpp
+  PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-funroll-loops")

@@ -42,29 +42,30 @@ inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 
 // Carries tangential vectors of one contact (shear force, bending moment) from the
 // contact plane with normal n_old into the plane with normal n_new, as PFC's objective
-// incremental update does: the minimal rotation n_old -> n_new (Rodrigues in the
-// trig-free form R v = c v + w x v + w (w.v)/(1+c), w = n_old x n_new, c = n_old.n_new,
-// exact), followed by the spin of the pair about n_new by twist_rad (Cayley form: an
-// exact rotation by 2 atan(twist/2), equal to twist to O(twist^3)). Both are
-// orthogonal, so the magnitude is preserved; a rigid rotation of the pair rotates v
-// with it. The coefficients are computed once per contact and shared by the vectors it
-// carries (one division for both 1/(1+c) and 1/(1+h^2)).
+// incremental update does: the minimal rotation n_old -> n_new (the quaternion
+// (1 + c, w), w = n_old x n_new, c = n_old.n_new: exact, trig-free), followed by the spin
+// of the pair about n_new by twist_rad (the quaternion (1, h n_new), h = twist/2: an exact
+// rotation by 2 atan(twist/2), equal to twist to O(twist^3)). The two are composed into
+// one quaternion (s, u) = (1, h n_new)(1 + c, w), used unnormalised:
+// R v = v + 2 (s u x v + u x (u x v)) / (s^2 + |u|^2), exact for any scale of (s, u).
+// A rotation, so the magnitude is preserved; a rigid rotation of the pair rotates v with
+// it. The coefficients are computed once per contact (one division) and shared by the
+// vectors it carries; the composed form costs fewer operations per vector than the two
+// rotations in turn.
 struct CarryRotation {
-    Vec3 w;
-    double c, k, a, b;
+    Vec3 u;
+    double s, f;
     CarryRotation(const Vec3& n_old, const Vec3& n_new, double twist_rad) {
-        c = dot(n_old, n_new);
-        w = cross(n_old, n_new);
-        const double h = 0.5 * twist_rad, hh = 1.0 + h * h, cc = 1.0 + c;
-        const double q = 1.0 / (cc * hh);
-        k = q * hh;                 // 1/(1+c)
-        const double inv = q * cc;  // 1/(1+h^2)
-        a = (1.0 - h * h) * inv;
-        b = 2.0 * h * inv;
+        const double c = dot(n_old, n_new);
+        const Vec3 w = cross(n_old, n_new);
+        const double h = 0.5 * twist_rad;
+        s = 1.0 + c;  // the product's scalar part drops h n_new.w = 0
+        u = w + n_new * (s * h) + cross(n_new, w) * h;
+        f = 2.0 / (s * s + dot(u, u));
     }
     Vec3 apply(const Vec3& x, const Vec3& n_new) const {
-        const Vec3 r = x * c + cross(w, x) + w * (dot(w, x) * k);
-        const Vec3 t = r * a + cross(n_new, r) * b;
+        const Vec3 ux = cross(u, x);
+        const Vec3 t = x + (ux * s + cross(u, ux)) * f;
         return t - n_new * dot(t, n_new);  // drop the rounding residue along the normal
     }
 };

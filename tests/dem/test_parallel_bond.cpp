@@ -197,3 +197,28 @@ TEST_CASE("rigid rotation with the exact spin: bond force error is first order i
         CHECK(norm(p.state().bending_moment) == 0.0);  // equal spins: no relative rotation
     }
 }
+
+TEST_CASE("the carry is the minimal rotation n_old -> n_new, then the spin about n_new",
+          "[dem][bond]") {
+    // Against the two rotations written with trigonometry (Rodrigues about the unit axis
+    // n_old x n_new by acos(n_old.n_new), then about n_new by 2 atan(twist/2)), for tilts from
+    // a step's 1e-7 rad to 0.5 rad and twists of either sign. Both are exact, so they agree
+    // to round-off: 1e-13 of |v| is 1,000 ulps, far above the few operations' error and far
+    // below any physical effect. A tangential vector stays tangential (its normal part is
+    // the projection's round-off) and keeps its length.
+    const double tilts[] = {1e-7, 1e-4, 0.1, 0.5};
+    const double twists[] = {0.0, 3e-7, -2e-3, 0.4};
+    const Vec3 n_old = Vec3{0.3, -0.5, 0.8} * (1.0 / norm(Vec3{0.3, -0.5, 0.8}));
+    const Vec3 side = cross(n_old, Vec3{1, 0, 0}) * (1.0 / norm(cross(n_old, Vec3{1, 0, 0})));
+    for (double tilt : tilts)
+        for (double twist : twists) {
+            const Vec3 n_new = rotate(n_old, side, tilt);
+            const Vec3 v = rotate(side, n_old, 0.7) * 2.5;  // tangential to n_old, |v| = 2.5
+            const CarryRotation r(n_old, n_new, twist);
+            const Vec3 got = r.apply(v, n_new);
+            const Vec3 expected = rotate(rotate(v, side, tilt), n_new, 2 * std::atan(twist / 2));
+            CHECK(norm(got - expected) < 1e-13 * norm(v));
+            CHECK(std::abs(dot(got, n_new)) < 1e-15 * norm(v));
+            CHECK(norm(got) == Approx(norm(v)).epsilon(1e-14));
+        }
+}
