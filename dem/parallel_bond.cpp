@@ -15,7 +15,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     const std::int64_t* __restrict ib3 = B.b3.data();
     std::uint8_t* __restrict fail = B.failure.data();
     const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
-    double failures = 0;
+    int failures = 0;
     // Five passes per block of bonds, so each loop keeps few enough values live to stay
     // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
     // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
@@ -163,11 +163,11 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             const double tension = sigma > tensile[j] ? 1.0 : 0.0;
             const double shear =
                 (1.0 - tension) * (tau > cohesion[j] - sigma * tan_phi[j] ? 1.0 : 0.0);
-            // The failure code goes to a double row and is narrowed in the scalar scatter:
-            // a byte store here would make GCC vectorise the whole loop 32 slots wide, eight
-            // registers per value, and spill most of them.
+            // The failure code goes to a double row, narrowed and counted in the scalar
+            // scatter: a byte store here would make GCC vectorise the whole loop 32 slots
+            // wide, eight registers per value, and spill most of them; a sum here would be
+            // kept in order, lane by lane.
             t_fail[j] = tension + 2.0 * shear;
-            failures += tension + shear;
             const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
             fsx[j] = fs.x;
             fsy[j] = fs.y;
@@ -195,6 +195,9 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             otby[j] = tb.y;
             otbz[j] = tb.z;
         }
+        std::int64_t block_failures = 0;  // integers: the sum may be vectorised
+        for (int j = 0; j < m; ++j) block_failures += t_fail[j] != 0.0 ? 1 : 0;
+        failures += static_cast<int>(block_failures);
         // scatter (not vectorisable: balls repeat). Carving lists each bond under its
         // smaller ball, so runs of slots share ball a: its sums stay in registers for the
         // run instead of a load-add-store chain through memory per slot.
@@ -234,7 +237,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         torque[run_a + 1] += sty;
         torque[run_a + 2] += stz;
     }
-    return static_cast<int>(failures);
+    return failures;
 }
 
 namespace {
