@@ -163,10 +163,10 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             const double tension = sigma > tensile[j] ? 1.0 : 0.0;
             const double shear =
                 (1.0 - tension) * (tau > cohesion[j] - sigma * tan_phi[j] ? 1.0 : 0.0);
-            // The failure code goes to a double row, narrowed and counted in the scalar
-            // scatter: a byte store here would make GCC vectorise the whole loop 32 slots
-            // wide, eight registers per value, and spill most of them; a sum here would be
-            // kept in order, lane by lane.
+            // The failure code goes to a double row, counted in the integer loop below and
+            // narrowed in the scalar scatter: a byte store here would make GCC vectorise the
+            // whole loop 32 slots wide, eight registers per value, and spill most of them; a
+            // double sum here would be kept in order, lane by lane.
             t_fail[j] = tension + 2.0 * shear;
             const double bond_on = 1.0 - tension - shear;  // a failed bond applies no force
             fsx[j] = fs.x;
