@@ -38,6 +38,8 @@ void check_settings(const Specimen& sp, const BondProperties& bp, const CrushSet
 CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties& bp,
                   const CrushSettings& cs) {
     check_settings(sp, bp, cs);
+    if (!(mat.rotational_inertia_scale >= 1 && mat.rotational_inertia_scale <= 1e3))
+        throw std::invalid_argument("crush: rotational inertia scale must be in [1, 1000]");
     const auto t_start = std::chrono::steady_clock::now();
     ContactSettings contact;
     contact.ball_modulus_pa = mat.ball_modulus_pa;
@@ -47,7 +49,9 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     Scene scene(contact);
     double zmin = 1e300, zmax = -1e300;
     for (std::size_t i = 0; i < sp.ball_count(); ++i) {
-        scene.add_ball({sp.x[i], sp.y[i], sp.z[i]}, sp.radius[i], mat.density_kg_m3);
+        const int ball =
+            scene.add_ball({sp.x[i], sp.y[i], sp.z[i]}, sp.radius[i], mat.density_kg_m3);
+        scene.inertia[static_cast<std::size_t>(ball)] *= mat.rotational_inertia_scale;
         zmin = std::min(zmin, sp.z[i] - sp.radius[i]);
         zmax = std::max(zmax, sp.z[i] + sp.radius[i]);
     }

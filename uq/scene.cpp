@@ -31,6 +31,7 @@ dem::Material material(const Study& s) {
     m.friction_coefficient = s.contact.friction_coefficient;
     m.density_kg_m3 = s.contact.density_kg_m3;
     m.local_damping = s.motion.local_damping;
+    m.rotational_inertia_scale = s.motion.rotational_inertia_scale;
     m.bond_stiffness_ratio = s.bond.stiffness_ratio;
     m.bond_radius_multiplier = s.bond.radius_multiplier;
     m.moment_contribution_factor = s.bond.moment_contribution;

@@ -229,6 +229,13 @@ const std::vector<Entry>& schema() {
                          "regular lattice and near 2 on the packing: a run beyond it stops as "
                          "unstable",
                          {0, 2, true, false}));
+        s.push_back(real("motion.rotational_inertia_scale",
+                         [](Study& x) -> double& { return x.motion.rotational_inertia_scale; }, "-",
+                         "each ball's moment of inertia = scale * 2/5 m R^2: above 1 it "
+                         "lengthens the time step where the bonds' rotational springs set it "
+                         "(statics unchanged; its bias is measured in README \"Accuracy and "
+                         "cost\")",
+                         {1, 1000, false, false}));
         // [loading]
         s.push_back(real("loading.plate_velocity_m_per_s",
                          [](Study& x) -> double& { return x.loading.plate_velocity_m_per_s; },

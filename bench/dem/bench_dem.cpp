@@ -4,7 +4,7 @@
 // the default plate velocity and at half of it).
 //
 //   bench_dem [--cache DIR] [--sizes 1.0,1.18,1.8] [--velocity V] [--safety S] [--halve]
-//             [--max-steps N] [--repeat N] [--rebuild-packing] [--vtk DIR]
+//             [--inertia-scale S] [--max-steps N] [--repeat N] [--rebuild-packing] [--vtk DIR]
 //
 // --repeat N runs each crush N times (identical results, bit for bit) and prints a
 // row per run plus the minimum, median and maximum throughput: on a shared machine
@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
     CrushSettings settings;
     bool halve = false, rebuild = false;
     int repeat = 1;
+    double inertia_scale = 1.0;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         auto next = [&]() -> std::string {
@@ -95,6 +96,8 @@ int main(int argc, char** argv) {
             settings.plate_velocity_m_per_s = std::stod(next());
         else if (a == "--safety")
             settings.time_step_safety = std::stod(next());
+        else if (a == "--inertia-scale")
+            inertia_scale = std::stod(next());
         else if (a == "--halve")
             halve = true;
         else if (a == "--max-steps")
@@ -130,14 +133,15 @@ int main(int argc, char** argv) {
         100 * packing.mean_overlap_ratio, packing.unbalanced_force_ratio,
         packing.coordination_number, packing.build_seconds, cpu_seconds() - c0);
     std::printf("machine: %s\n", machine_line().c_str());
-    std::printf("plate velocity %.4g m/s, time step safety %.2f\n\n",
-                settings.plate_velocity_m_per_s, settings.time_step_safety);
+    std::printf("plate velocity %.4g m/s, time step safety %.2f, rotational inertia scale %.3g\n\n",
+                settings.plate_velocity_m_per_s, settings.time_step_safety, inertia_scale);
     std::printf("%6s %6s %6s %10s %9s %9s %8s %8s %10s %8s %8s | %5s %5s %5s %5s %5s\n", "d_mm",
                 "balls", "bonds", "dt_s", "steps", "sigma", "F_p_N", "CPU_s", "Mball-st/s",
                 "broken", "RSS_MiB", "bond%", "cont%", "wall%", "srch%", "intg%");
     for (double d_mm : sizes_mm) {
         const Specimen sp = carve(packing, d_mm * 1e-3, 0.05);
-        const Material mat;
+        Material mat;
+        mat.rotational_inertia_scale = inertia_scale;
         const BondProperties bp = BondProperties::uniform(sp.bond_count());
         std::vector<double> rates;
         CrushResult r;

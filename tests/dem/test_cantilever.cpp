@@ -9,25 +9,42 @@
 
 using namespace rftdem::dem;
 
-TEST_CASE("bonded chain cantilever: tip deflection P l^3 / (3 E I)", "[dem][bond][beam]") {
-    const int n = 21;
-    const double r = 3.5e-5, spacing = 2 * r,
-                 load = 1e-6;  // N: deflection ~ 1e-3 of the length, geometrically linear
+namespace {
+struct Beam {
+    double deflection, previous, time_step_s;
+};
+
+// The static tip deflection of a chain of n bonded balls clamped at ball 0 under a tip load;
+// every ball's moment of inertia times inertia_scale.
+Beam cantilever(int n, double r, double load, double inertia_scale) {
+    const double spacing = 2 * r;
     ContactSettings cs;
     cs.local_damping = 0.7;  // only the static end state is checked
     Scene s(cs);
     for (int i = 0; i < n; ++i) s.add_ball({i * spacing, 0, 0}, r, 2650);
+    for (double& inertia : s.inertia) inertia *= inertia_scale;
     BondSpec bond;
     bond.tensile_strength_pa = bond.cohesion_pa = 1e12;  // the beam must not break
     for (int i = 0; i + 1 < n; ++i) s.add_bond(i, i + 1, bond);
     s.flags[0] = kFixTranslation | kFixRotation;  // clamped root
     s.external_force[n - 1] = {0, 0, -load};
-    double previous = 0, deflection = 0;
+    s.initialize();
+    Beam b{0, 0, s.time_step()};
     for (int block = 0; block < 40; ++block) {
         s.run(20000);
-        previous = deflection;
-        deflection = -s.position[n - 1].z;
+        b.previous = b.deflection;
+        b.deflection = -s.position[n - 1].z;
     }
+    return b;
+}
+}  // namespace
+
+TEST_CASE("bonded chain cantilever: tip deflection P l^3 / (3 E I)", "[dem][bond][beam]") {
+    const int n = 21;
+    const double r = 3.5e-5, spacing = 2 * r,
+                 load = 1e-6;  // N: deflection ~ 1e-3 of the length, geometrically linear
+    const Beam beam = cantilever(n, r, load, 1.0);
+    const double deflection = beam.deflection, previous = beam.previous;
     // converged: the last block changed the deflection by < 1e-6 of it
     REQUIRE(std::abs(deflection - previous) < 1e-6 * deflection);
     const double modulus = 7e8, area = std::numbers::pi * r * r,
@@ -47,4 +64,22 @@ TEST_CASE("bonded chain cantilever: tip deflection P l^3 / (3 E I)", "[dem][bond
     // Against Euler-Bernoulli: the midpoint rule (-spacing^2/(4 l^2) = -0.06 %) and the
     // shear springs (+3 I/(A l^2) = +0.05 %) are the only differences; 0.2 % bounds both.
     CHECK(deflection == Approx(euler_bernoulli).epsilon(2e-3));
+}
+
+TEST_CASE("a scaled rotational inertia leaves the static deflection and lengthens the step",
+          "[dem][bond][beam]") {
+    // The statics do not contain I: with every ball's inertia 4 times the sphere's, the
+    // relaxed tip deflection is the same to the relaxation residue of the test above (1e-6 of
+    // it per block at convergence; 1e-5 bounds the difference of two such end states).
+    const int n = 21;
+    const double r = 3.5e-5, load = 1e-6;
+    const Beam plain = cantilever(n, r, load, 1.0), heavy = cantilever(n, r, load, 4.0);
+    REQUIRE(std::abs(heavy.deflection - heavy.previous) < 1e-6 * heavy.deflection);
+    CHECK(heavy.deflection == Approx(plain.deflection).epsilon(1e-5));
+    // Each chain ball's rotational springs (the bonds' bending, twist and shear-at-the-arm
+    // terms, and those of the linear contact the touching neighbours count) give I/K_r below
+    // m/K: the rotation sets the step, so 4 x I lengthens it, by at most sqrt(4) (the exact
+    // min(sqrt(m/K), sqrt(s I/K_r)) is checked in test_stability.cpp).
+    CHECK(heavy.time_step_s > 1.1 * plain.time_step_s);
+    CHECK(heavy.time_step_s <= 2.0 * plain.time_step_s * (1 + 1e-12));
 }

@@ -117,3 +117,28 @@ TEST_CASE("a marginally unstable time step, whose growth the damping absorbs, is
     CHECK(fast.breaks.empty());
     CHECK(fast.peak_force_n == Approx(ok.peak_force_n).epsilon(2e-3));
 }
+
+TEST_CASE("the rotational inertia scale lengthens the step exactly where rotation sets it",
+          "[dem][stability]") {
+    // dt = safety x min over balls of min(sqrt(m/K), sqrt(s I/K_r)) (docs/model.md 3), so
+    // with A = min sqrt(m/K) and B = min sqrt(I/K_r): dt(s) = safety x min(A, sqrt(s) B).
+    // At s = 1000 the translation sets it (A); at s = 1 the rotation does (B < A, the
+    // lattice's bonds' rotational springs); in between the formula holds to round-off.
+    const Specimen sp = lattice_particle();
+    const BondProperties bp = BondProperties::uniform(sp.bond_count());
+    CrushSettings cs;
+    cs.max_steps = 10;
+    auto dt = [&](double scale) {
+        Material m;
+        m.rotational_inertia_scale = scale;
+        return crush(sp, m, bp, cs).time_step_s;
+    };
+    const double rotation = dt(1.0), translation = dt(1000.0);
+    REQUIRE(rotation < translation);
+    REQUIRE(std::sqrt(1000.0) * rotation > translation);
+    for (double s : {1.5, 2.0, 3.0})
+        CHECK(dt(s) == Approx(std::min(translation, std::sqrt(s) * rotation)).epsilon(1e-12));
+    Material bad;
+    bad.rotational_inertia_scale = 0.5;
+    CHECK_THROWS_AS(crush(sp, bad, bp, cs), std::invalid_argument);
+}
