@@ -14,9 +14,9 @@ struct Beam {
     double deflection, previous, time_step_s;
 };
 
-// The static tip deflection of a chain of n bonded balls clamped at ball 0 under a tip load;
-// every ball's moment of inertia times inertia_scale.
-Beam cantilever(int n, double r, double load, double inertia_scale) {
+// The static tip deflection of a chain of n bonded balls clamped at ball 0 under a tip load,
+// after `blocks` x 20,000 steps; every ball's moment of inertia times inertia_scale.
+Beam cantilever(int n, double r, double load, double inertia_scale, int blocks = 40) {
     const double spacing = 2 * r;
     ContactSettings cs;
     cs.local_damping = 0.7;  // only the static end state is checked
@@ -30,7 +30,7 @@ Beam cantilever(int n, double r, double load, double inertia_scale) {
     s.external_force[n - 1] = {0, 0, -load};
     s.initialize();
     Beam b{0, 0, s.time_step()};
-    for (int block = 0; block < 40; ++block) {
+    for (int block = 0; block < blocks; ++block) {
         s.run(20000);
         b.previous = b.deflection;
         b.deflection = -s.position[n - 1].z;
@@ -69,11 +69,14 @@ TEST_CASE("bonded chain cantilever: tip deflection P l^3 / (3 E I)", "[dem][bond
 TEST_CASE("a scaled rotational inertia leaves the static deflection and lengthens the step",
           "[dem][bond][beam]") {
     // The statics do not contain I: with every ball's inertia 4 times the sphere's, the
-    // relaxed tip deflection is the same to the relaxation residue of the test above (1e-6 of
-    // it per block at convergence; 1e-5 bounds the difference of two such end states).
-    const int n = 21;
+    // relaxed tip deflection is the same to the relaxation residue (below 1e-6 of it per block
+    // at convergence; 1e-5 bounds the difference of two such end states). A shorter chain than
+    // above relaxes in fewer steps (its slowest mode is faster), which keeps the test cheap.
+    const int n = 11, blocks = 12;
     const double r = 3.5e-5, load = 1e-6;
-    const Beam plain = cantilever(n, r, load, 1.0), heavy = cantilever(n, r, load, 4.0);
+    const Beam plain = cantilever(n, r, load, 1.0, blocks),
+               heavy = cantilever(n, r, load, 4.0, blocks);
+    REQUIRE(std::abs(plain.deflection - plain.previous) < 1e-6 * plain.deflection);
     REQUIRE(std::abs(heavy.deflection - heavy.previous) < 1e-6 * heavy.deflection);
     CHECK(heavy.deflection == Approx(plain.deflection).epsilon(1e-5));
     // Each chain ball's rotational springs (the bonds' bending, twist and shear-at-the-arm
