@@ -16,7 +16,8 @@
 namespace rftdem::dem {
 
 namespace {
-void check_settings(const Specimen& sp, const BondProperties& bp, const CrushSettings& cs) {
+void check_settings(const Specimen& sp, const Material& mat, const BondProperties& bp,
+                    const CrushSettings& cs) {
     const std::size_t nb = sp.bond_count();
     if (bp.modulus_pa.size() != nb || bp.tensile_strength_pa.size() != nb ||
         bp.cohesion_pa.size() != nb || bp.friction_angle_rad.size() != nb)
@@ -32,14 +33,14 @@ void check_settings(const Specimen& sp, const BondProperties& bp, const CrushSet
     if (!(cs.time_step_safety > 0) && !(cs.fixed_time_step_s > 0))
         throw std::invalid_argument("crush: time step safety must be > 0");
     if (cs.curve_samples < 2) throw std::invalid_argument("crush: curve_samples must be >= 2");
+    if (!(mat.rotational_inertia_scale >= 1 && mat.rotational_inertia_scale <= 1e3))
+        throw std::invalid_argument("crush: rotational inertia scale must be in [1, 1000]");
 }
 }  // namespace
 
 CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties& bp,
                   const CrushSettings& cs) {
-    check_settings(sp, bp, cs);
-    if (!(mat.rotational_inertia_scale >= 1 && mat.rotational_inertia_scale <= 1e3))
-        throw std::invalid_argument("crush: rotational inertia scale must be in [1, 1000]");
+    check_settings(sp, mat, bp, cs);
     const auto t_start = std::chrono::steady_clock::now();
     ContactSettings contact;
     contact.ball_modulus_pa = mat.ball_modulus_pa;

@@ -20,7 +20,8 @@ inline constexpr double bond_stiffness_ratio = 1;
 inline constexpr double bond_radius_multiplier = 1;  // lambda_bar
 inline constexpr double moment_contribution = 1;     // beta_bar
 // docs/model.md 3 and 5: the integration and the crushing test.
-inline constexpr double time_step_safety = 0.8;  // dt = safety x the critical estimate
+inline constexpr double time_step_safety = 0.8;          // dt = safety x the critical estimate
+inline constexpr double rotational_inertia_scale = 1.0;  // I = scale x 2/5 m R^2 (docs/model.md 3)
 inline constexpr double plate_velocity_m_per_s = 0.2;
 inline constexpr double failure_drop_fraction = 0.5;   // failure: F below this x its maximum
 inline constexpr double max_displacement_ratio = 0.3;  // stop at this plate travel / d

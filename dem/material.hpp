@@ -17,10 +17,10 @@ struct Material {
     double local_damping = defaults::local_damping;
     // Each ball's moment of inertia is this times the solid sphere's 2/5 m R^2 (docs/model.md
     // 3). With the rotational springs of the bonds, sqrt(I/K_r) is below sqrt(m/K) and sets
-    // the time step; a larger I lengthens it. The statics do not depend on I, so a
-    // quasi-static crush keeps its strength while the loading stays slow against the
-    // slowed rotational waves: a cost knob whose bias is measured (README "Accuracy and cost").
-    double rotational_inertia_scale = 1.0;
+    // the time step; a larger I lengthens it. The statics do not depend on I, the dynamics
+    // do: a cost knob whose bias is measured (at 1.5, sigma about 2 % lower; README "Accuracy
+    // and cost").
+    double rotational_inertia_scale = defaults::rotational_inertia_scale;
     double bond_stiffness_ratio = defaults::bond_stiffness_ratio;
     double bond_radius_multiplier = defaults::bond_radius_multiplier;
     double moment_contribution_factor = defaults::moment_contribution;

@@ -81,7 +81,7 @@ struct BondSection {
 struct MotionSection {
     double local_damping = dem::defaults::local_damping;
     double time_step_safety = dem::defaults::time_step_safety;
-    double rotational_inertia_scale = 1.0;  // dem::Material::rotational_inertia_scale
+    double rotational_inertia_scale = dem::defaults::rotational_inertia_scale;
 };
 
 // docs/model.md 5: the crushing test.
