@@ -1143,13 +1143,22 @@ class Pass {
     }
 
     // 2. What is left to run, realization-major: a run stopped early has every cell about
-    //    equally advanced.
+    //    equally advanced. Within a realization the largest particles come first (a crush's
+    //    cost grows about as d^4), so the pass ends on its shortest crushes and the threads
+    //    that finish first wait for seconds, not for a large particle's minutes. The order
+    //    changes no result: each crush depends on its cell and realization alone.
     void list_pending() {
         int max_r = 0;
         for (const auto& c : cells_) max_r = std::max(max_r, cap_of(c));
+        std::vector<const Cell*> by_size;
+        for (const auto& c : cells_) by_size.push_back(&c);
+        std::stable_sort(by_size.begin(), by_size.end(), [](const Cell* x, const Cell* y) {
+            return x->diameter_m > y->diameter_m;
+        });
         for (int r = 0; r < max_r; ++r)
-            for (const auto& c : cells_)
-                if (r < cap_of(c) && !done_.count({c.index, r})) pending_.push_back({c.index, r});
+            for (const Cell* c : by_size)
+                if (r < cap_of(*c) && !done_.count({c->index, r}))
+                    pending_.push_back({c->index, r});
         total_ = static_cast<int>(pending_.size());
         if (root_)
             console_.info(fmt::format(

@@ -98,6 +98,28 @@ TEST_CASE("run_study's progress hook and crush_one: each stored realization once
     CHECK_THROWS_AS(crush_one(study, 0, -1), std::out_of_range);
 }
 
+// A crush's cost grows about as d^4, so a pass that ended on a large particle would leave the
+// other threads waiting for its minutes. One thread stores the crushes in the order they start:
+// realization by realization, and within one the larger particle first, whatever the order of
+// specimen.diameters_mm.
+TEST_CASE("run_study: within a realization the larger particle is crushed first", "[runner]") {
+    Scratch dir;
+    Study study = tiny(dir.path);
+    study.specimen.diameters_mm = {0.3, 0.4};
+    study.monte_carlo.realizations = 2;
+    RunOptions options;
+    options.output = dir.path / "order.h5";
+    std::vector<std::pair<int, double>> order;  // (realization, d in mm) as stored
+    options.progress = [&](const RunProgress& p) {
+        if (p.record)
+            order.emplace_back(p.record->realization, std::round(p.record->diameter_m * 1e4) / 10);
+        return true;
+    };
+    run_study(study, options);
+    const std::vector<std::pair<int, double>> expected{{0, 0.4}, {0, 0.3}, {1, 0.4}, {1, 0.3}};
+    CHECK(order == expected);
+}
+
 TEST_CASE("run_study: a stop keeps the finished realizations and the rerun resumes them",
           "[runner]") {
     Scratch dir;
