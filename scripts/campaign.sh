@@ -7,14 +7,35 @@
 # file's total, so the campaign's cost over several invocations stays complete.
 #
 #   bash scripts/campaign.sh            (RFTDEM_THREADS=N to set the worker threads)
+#   bash scripts/campaign.sh --fast     the three studies alone, every ball's moment of inertia
+#                                       times 1.5, into results/fast/ (README "Accuracy and
+#                                       cost": about 1.2x fewer steps, sigma within about 2 %)
 set -euo pipefail
 cd "$(dirname "$0")/.."
+FAST=0
+case "${1:-}" in
+  "") ;;
+  --fast) FAST=1 ;;
+  *) echo "campaign.sh: unknown argument '$1' (the only option is --fast)" >&2; exit 2 ;;
+esac
 bash scripts/setup.sh
 bash scripts/build.sh
 BIN=build/app/rftdem
 THREADS=(); [ -n "${RFTDEM_THREADS:-}" ] && THREADS=(-j "$RFTDEM_THREADS")
-mkdir -p results
 start=$(date +%s)
+if [ "$FAST" = 1 ]; then
+  mkdir -p results/fast
+  SCALE=(--set motion.rotational_inertia_scale=1.5)
+  for s in size_effect cov_sweep; do
+    "$BIN" run "studies/$s.toml" "${THREADS[@]}" -o "results/fast/$s.h5" "${SCALE[@]}"
+  done
+  # the SOF sweep's SOF 1 mm cells are the COV sweep's COV 0.3 cells of the same scale
+  "$BIN" run studies/sof_sweep.toml "${THREADS[@]}" -o results/fast/sof_sweep.h5 "${SCALE[@]}" \
+    --set 'study.reuse=["../results/fast/cov_sweep.h5"]'
+  echo "campaign --fast: $(( $(date +%s) - start )) s of wall time in this invocation"
+  exit 0
+fi
+mkdir -p results
 # The validation run of the calibration (60 fresh seeds): the calibrated study itself.
 "$BIN" run studies/calibrated.toml "${THREADS[@]}" -o results/validation.h5
 for s in size_effect cov_sweep sof_sweep; do
