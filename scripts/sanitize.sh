@@ -19,6 +19,9 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 # run:control_variate (7.5 min under the sanitizers: a thousand field draws per cell) runs
 # code that test_uq's control-variate cases cover there. run:mapping_sof (96 tiny crushes, 8
 # minutes under the sanitizers) checks a Python script against the runner's summary, which
-# run:report_formats and test_uq cover there.
+# run:report_formats and test_uq cover there. Two of test_uq's control-variate cases measure
+# interval coverage over many replicates (4 and 1.3 minutes under the sanitizers: 150 fits of
+# 300 bootstrap resamples, 3000 regression fits); the same fitting code runs here in the cases
+# that fall back and that check consistency, and the coverage itself is the Release run's.
 ctest --test-dir build-asan --output-on-failure -j 2 -L "app|uq|calibration|dem" -LE "slow|mpi|plot" \
-  -E "^studies:|^run:sequential$|^run:science_regression$|^run:bond_laws$|^run:control_variate$|^run:mapping_sof$"
+  -E "^studies:|^run:sequential$|^run:science_regression$|^run:bond_laws$|^run:control_variate$|^run:mapping_sof$|^test_uq:control variate: bootstrap intervals cover|^test_uq:control variate of a mean: t intervals that cover"
