@@ -23,24 +23,24 @@ bash scripts/build.sh
 BIN=build/app/rftdem
 THREADS=(); [ -n "${RFTDEM_THREADS:-}" ] && THREADS=(-j "$RFTDEM_THREADS")
 start=$(date +%s)
+OUT=results
+SET=()
 if [ "$FAST" = 1 ]; then
-  mkdir -p results/fast
-  SCALE=(--set motion.rotational_inertia_scale=1.5)
-  for s in size_effect cov_sweep; do
-    "$BIN" run "studies/$s.toml" "${THREADS[@]}" -o "results/fast/$s.h5" "${SCALE[@]}"
-  done
-  # the SOF sweep's SOF 1 mm cells are the COV sweep's COV 0.3 cells of the same scale
-  "$BIN" run studies/sof_sweep.toml "${THREADS[@]}" -o results/fast/sof_sweep.h5 "${SCALE[@]}" \
-    --set 'study.reuse=["../results/fast/cov_sweep.h5"]'
+  OUT=results/fast
+  SET=(--set motion.rotational_inertia_scale=1.5)
+fi
+mkdir -p "$OUT"
+# The validation run of the calibration (60 fresh seeds): the calibrated study itself.
+[ "$FAST" = 1 ] || "$BIN" run studies/calibrated.toml "${THREADS[@]}" -o results/validation.h5
+for s in size_effect cov_sweep sof_sweep; do
+  # the SOF sweep's SOF 1 mm cells are the COV sweep's COV 0.3 cells written just before
+  REUSE=(); [ "$s" = sof_sweep ] && REUSE=(--set "study.reuse=[\"../$OUT/cov_sweep.h5\"]")
+  "$BIN" run "studies/$s.toml" "${THREADS[@]}" -o "$OUT/$s.h5" "${SET[@]}" "${REUSE[@]}"
+done
+if [ "$FAST" = 1 ]; then
   echo "campaign --fast: $(( $(date +%s) - start )) s of wall time in this invocation"
   exit 0
 fi
-mkdir -p results
-# The validation run of the calibration (60 fresh seeds): the calibrated study itself.
-"$BIN" run studies/calibrated.toml "${THREADS[@]}" -o results/validation.h5
-for s in size_effect cov_sweep sof_sweep; do
-  "$BIN" run "studies/$s.toml" "${THREADS[@]}"   # each writes results/<study>.h5
-done
 # The field statistics per size (30 draws per SOF): the table is kept, the 35 MB of draws
 # behind it are not committed (17 s to make again).
 "$BIN" -q field studies/field_statistics.toml -n 30 --no-vtk -o results/field_statistics.h5 \
