@@ -11,6 +11,7 @@
 
 #include "app/commands.hpp"
 #include "rftdem_version.hpp"
+#include "uq/results_store.hpp"
 #include "uq/study.hpp"
 
 namespace {
@@ -29,7 +30,8 @@ static int launcher_rank() {
     return 0;
 }
 
-int main(int argc, char** argv) {
+namespace {
+int run_main(int argc, char** argv) {
     using rftdem::app::Options;
     CLI::App app{"rftdem: random-field DEM crushing studies with uncertainty quantification",
                  "rftdem"};
@@ -151,4 +153,14 @@ int main(int argc, char** argv) {
         return 1;
     }
     return 2;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int code = run_main(argc, argv);
+    if (rftdem::uq::hdf5_exit_cleanup_unsafe()) {  // uq/results_store.hpp
+        std::fflush(nullptr);
+        std::_Exit(code);
+    }
+    return code;
 }

@@ -15,6 +15,7 @@
 #include "dem/vtk.hpp"
 #include "field/lognormal.hpp"
 #include "field/sampler.hpp"
+#include "uq/hdf5_file.hpp"
 #include "uq/paths.hpp"
 #include "uq/scene.hpp"
 #include "uq/study.hpp"
@@ -113,6 +114,11 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
         std::filesystem::remove(tmp, ec);
         throw std::runtime_error(fmt::format("{}: cannot be written ({}); {} is unchanged",
                                              tmp.string(), e.getDetailMsg(), out_path.string()));
+    } catch (const std::filesystem::filesystem_error& e) {
+        std::error_code ec;
+        std::filesystem::remove(tmp, ec);
+        throw std::runtime_error(fmt::format("{}: cannot be written ({}); {} is unchanged",
+                                             tmp.string(), e.code().message(), out_path.string()));
     }
 }
 
@@ -136,7 +142,11 @@ std::vector<FieldSizeRow> write_field_file(const Study& study, const FieldRunOpt
     const std::filesystem::path tmp = out_path.string() + ".tmp";
 
     std::vector<FieldSizeRow> rows;
-    H5::H5File file(tmp.string(), H5F_ACC_TRUNC);
+    H5::FileAccPropList access;
+    write_through(access);
+    Hdf5FileOwner owner(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.getId()),
+                        tmp.string());
+    H5::H5File file(owner.id());
     {
         H5::Group root = file.openGroup("/");
         write_int_attribute(root, "schema_version", kFieldSchemaVersion);
@@ -254,7 +264,9 @@ std::vector<FieldSizeRow> write_field_file(const Study& study, const FieldRunOpt
         }
     }
     grid.close();
+    file.flush(H5F_SCOPE_LOCAL);
     file.close();
+    owner.close();
     std::filesystem::rename(tmp, out_path);
     console.info(fmt::format("fields written to {}", out_path.string()));
     return rows;

@@ -1,16 +1,21 @@
 // The only translation unit that sees HDF5 (DESIGN.md: heavy headers confined to one .cpp).
 #include "uq/results_store.hpp"
 #include "uq/control_variate.hpp"
+#include "uq/hdf5_file.hpp"
 
 #include "uq/paths.hpp"
 #include "uq/study.hpp"
 
 #include <H5Cpp.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -20,10 +25,18 @@
 #include <mutex>
 #include <stdexcept>
 #include <system_error>
+#include <thread>
 #include <tuple>
 #include <type_traits>
 
 namespace rftdem::uq {
+
+namespace {
+std::atomic<bool> exit_cleanup_unsafe{false};
+}
+bool hdf5_exit_cleanup_unsafe() { return exit_cleanup_unsafe.load(); }
+void mark_hdf5_exit_cleanup_unsafe() { exit_cleanup_unsafe.store(true); }
+
 namespace {
 
 constexpr int schema_version = 1;
@@ -412,10 +425,27 @@ void read_breaks(const H5::Group& group, std::vector<RealizationRecord>& records
                                  all.begin() + static_cast<std::ptrdiff_t>(offsets[k + 1]));
 }
 
-std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
+// A group's row count, bounded before anything is allocated for it: a damaged or crafted count
+// can claim no more rows than the group's `column` dataset has, nor than the file has bytes.
+std::size_t row_count(const H5::Group& group, const char* what, const char* column) {
     const auto count = read_scalar_attribute<std::int64_t>(group, "count");
-    if (count < 0) throw std::runtime_error("negative realization count");
-    std::vector<RealizationRecord> records(static_cast<std::size_t>(count));
+    if (count < 0) throw std::runtime_error(std::string("negative ") + what + " count");
+    const hsize_t length = rank_one_length(group.openDataSet(column), column);
+    hsize_t bytes = 0;
+    if (const hid_t file = H5Iget_file_id(group.getId()); file >= 0) {
+        if (H5Fget_filesize(file, &bytes) < 0) bytes = 0;
+        H5Fclose(file);  // the reference H5Iget_file_id took
+    }
+    const auto n = static_cast<std::uint64_t>(count);
+    if (n > length || (bytes > 0 && n > bytes))
+        throw std::runtime_error(std::string(what) + " count " + std::to_string(count) +
+                                 " exceeds what the file holds (" + std::to_string(length) +
+                                 " rows of " + column + ", " + std::to_string(bytes) + " bytes)");
+    return static_cast<std::size_t>(n);
+}
+
+std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
+    std::vector<RealizationRecord> records(row_count(group, "realization", "realization"));
     realization_columns().for_each([&](const auto& c) { read_field_column(group, records, c); });
     const std::size_t stored =
         rank_one_length(group.openDataSet("curve_displacement_m"), "curve_displacement_m");
@@ -687,9 +717,7 @@ void write_summary(const H5::Group& group, const std::vector<SweepPointSummary>&
 
 std::vector<SweepPointSummary> read_summary(const H5::Group& group,
                                             std::vector<NamedValue>& study_metrics) {
-    const auto count = read_scalar_attribute<std::int64_t>(group, "count");
-    if (count < 0) throw std::runtime_error("negative summary count");
-    const auto n = static_cast<std::size_t>(count);
+    const std::size_t n = row_count(group, "summary", "label");
     std::vector<SweepPointSummary> rows(n);
     const std::vector<std::string> labels = read_string_column(group, "label");
     if (labels.size() != n) throw std::runtime_error("summary label has the wrong length");
@@ -743,12 +771,30 @@ std::vector<SweepPointSummary> read_summary(const H5::Group& group,
 // (some cluster file systems), so it is off.
 // Results files use the HDF5 1.10 format, which single-writer/multiple-reader (SWMR) appends
 // need; h5py and every HDF5 since 1.10 read it.
-H5::FileAccPropList file_access(bool results_file = false) {
+// Writers also go without raw-data caches (uq/hdf5_file.hpp: a failed write must fail where it
+// happens).
+H5::FileAccPropList file_access(bool results_file = false, bool writing = false) {
     H5::FileAccPropList access;
     access.setFcloseDegree(H5F_CLOSE_STRONG);
     access.setFileLocking(false, true);
     if (results_file) access.setLibverBounds(H5F_LIBVER_V110, H5F_LIBVER_V110);
+    if (writing) write_through(access);
     return access;
+}
+
+// Creates <path>, lets `fill` write into it, flushes and closes it: a failed write, flush or
+// close throws, and the file id is released once (uq/hdf5_file.hpp).
+template <class Fill>
+void write_new_file(const std::filesystem::path& path, const H5::FileAccPropList& access,
+                    const Fill& fill) {
+    Hdf5FileOwner owner(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.getId()),
+                        path.string());
+    {
+        H5::H5File file(owner.id());
+        fill(file);
+        file.flush(H5F_SCOPE_LOCAL);
+    }
+    owner.close();
 }
 
 void create_field_draws(const H5::Group& group) {
@@ -763,31 +809,30 @@ void put_field_draws(const H5::Group& group, const std::vector<FieldDrawRecord>&
 }
 
 void write_file(const std::filesystem::path& path, const ResultsFile& contents) {
-    const H5::FileAccPropList access = file_access(true);
-    H5::H5File file(path.string(), H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, access);
-    write_scalar_attribute<int>(file, "schema_version", schema_version);
-    write_string_dataset(file, "study_text", contents.study_text);
-    write_string_dataset(file, "rftdem_version", contents.rftdem_version);
-    write_string_column(file, "rftdem_versions", contents.rftdem_versions,
-                        "rftdem versions that wrote into this file, in order of first use");
-    {
-        const RowCoordinates coordinates(contents.study_text);
-        const H5::Group realizations = file.createGroup("realizations");
-        create_realizations(realizations, coordinates);
-        RealizationExtent extent;
-        put_realizations(realizations, contents.records, coordinates, extent);
-        update_scalar_attribute<std::int64_t>(realizations, "count",
-                                              static_cast<std::int64_t>(extent.rows));
-    }
-    if (!contents.summaries.empty() || !contents.study_metrics.empty()) {
-        write_summary(file.createGroup("summary"), contents.summaries, contents.study_metrics);
-    }
-    const H5::Group draws = file.createGroup("field_draws");
-    create_field_draws(draws);
-    put_field_draws(draws, contents.field_draws, 0);
-    update_scalar_attribute<std::int64_t>(draws, "count",
-                                          static_cast<std::int64_t>(contents.field_draws.size()));
-    file.close();
+    write_new_file(path, file_access(true, true), [&](H5::H5File& file) {
+        write_scalar_attribute<int>(file, "schema_version", schema_version);
+        write_string_dataset(file, "study_text", contents.study_text);
+        write_string_dataset(file, "rftdem_version", contents.rftdem_version);
+        write_string_column(file, "rftdem_versions", contents.rftdem_versions,
+                            "rftdem versions that wrote into this file, in order of first use");
+        {
+            const RowCoordinates coordinates(contents.study_text);
+            const H5::Group realizations = file.createGroup("realizations");
+            create_realizations(realizations, coordinates);
+            RealizationExtent extent;
+            put_realizations(realizations, contents.records, coordinates, extent);
+            update_scalar_attribute<std::int64_t>(realizations, "count",
+                                                  static_cast<std::int64_t>(extent.rows));
+        }
+        if (!contents.summaries.empty() || !contents.study_metrics.empty()) {
+            write_summary(file.createGroup("summary"), contents.summaries, contents.study_metrics);
+        }
+        const H5::Group draws = file.createGroup("field_draws");
+        create_field_draws(draws);
+        put_field_draws(draws, contents.field_draws, 0);
+        update_scalar_attribute<std::int64_t>(
+            draws, "count", static_cast<std::int64_t>(contents.field_draws.size()));
+    });
 }
 
 // A file another process is appending to, or one whose writer was killed, is marked open for
@@ -798,6 +843,10 @@ H5::H5File open_for_reading(const std::filesystem::path& path) {
     try {
         return H5::H5File(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
     } catch (const H5::Exception&) {
+        // A SWMR reader retries a metadata read whose checksum fails, since a writer may be
+        // midway (100 times by default, minutes on a damaged file); a few suffice for a writer's
+        // flush.
+        H5Pset_metadata_read_attempts(access.getId(), 8);
         return H5::H5File(path.string(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ,
                           H5::FileCreatPropList::DEFAULT, access);
     }
@@ -824,9 +873,7 @@ ResultsFile read_file(const std::filesystem::path& path) {
     }
     if (file.nameExists("field_draws")) {
         const H5::Group group = file.openGroup("field_draws");
-        const auto count = read_scalar_attribute<std::int64_t>(group, "count");
-        if (count < 0) throw std::runtime_error("negative field draw count");
-        contents.field_draws.resize(static_cast<std::size_t>(count));
+        contents.field_draws.resize(row_count(group, "field draw", "realization"));
         field_draw_columns().for_each(
             [&](const auto& c) { read_field_column(group, contents.field_draws, c); });
     }
@@ -840,9 +887,56 @@ ResultsFile read_file(const std::filesystem::path& path) {
     return contents;
 }
 
+// libhdf5 1.10 trusts a file's metadata beyond its checksums: some damaged files (a few flipped
+// bits in an object header or a B-tree node) make it crash, or loop, inside the library. So a
+// file is read first in a child process, which may die or be stopped in its place: a child
+// killed by a signal or still reading after the time limit says the file is damaged, and the
+// parent never touches it. A child that fails with an exception changes nothing: the parent's
+// own read then reports that error in its words. Empty: readable (or the probe could not run).
+std::string probe_damage(const std::filesystem::path& path) {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(path, ec);
+    // generous: a healthy file is read at well over 20 MB/s
+    const double limit_s = 60.0 + (ec ? 0.0 : static_cast<double>(bytes) / 20e6);
+    std::fflush(nullptr);
+    const pid_t child = ::fork();
+    if (child < 0) return {};
+    if (child == 0) {
+        int code = 0;
+        try {
+            (void)read_file(path);
+        } catch (...) {
+            code = 3;
+        }
+        std::_Exit(code);
+    }
+    const auto start = std::chrono::steady_clock::now();
+    int status = 0;
+    while (true) {
+        const pid_t done = ::waitpid(child, &status, WNOHANG);
+        if (done == child) break;
+        if (done < 0 && errno != EINTR) return {};
+        if (std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >
+            limit_s) {
+            ::kill(child, SIGKILL);
+            ::waitpid(child, &status, 0);
+            return "libhdf5 was still reading it after " + std::to_string(int(limit_s)) +
+                   " s: the file is damaged";
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (WIFSIGNALED(status))
+        return "reading it crashed libhdf5 (signal " + std::to_string(WTERMSIG(status)) +
+               "): the file is damaged";
+    return {};
+}
+
 // advice: what the user can do, after the reason (empty: nothing to add)
 ResultsFile read_file_or_throw(const std::filesystem::path& path, const std::string& advice) {
     const std::string tail = advice.empty() ? std::string() : "; " + advice;
+    if (const std::string damage = probe_damage(path); !damage.empty())
+        throw std::runtime_error(path.string() + " is not a readable rftdem results file (" +
+                                 damage + ")" + tail);
     try {
         return read_file(path);
     } catch (const H5::Exception& e) {
@@ -866,16 +960,25 @@ void fsync_path(const std::filesystem::path& path, int flags) {
 template <class Writer>
 void commit_atomically(const std::filesystem::path& path, const Writer& write) {
     const std::filesystem::path temporary = path.string() + ".tmp";
-    try {
-        write(temporary);
-    } catch (const H5::Exception& e) {
+    const auto discard = [&] {
         std::error_code ignored;
         std::filesystem::remove(temporary, ignored);
+    };
+    try {
+        write(temporary);
+        fsync_path(temporary, O_RDONLY);
+    } catch (const H5::Exception& e) {
+        discard();
         throw hdf5_error(temporary, "cannot write the results file", e);
+    } catch (...) {
+        discard();
+        throw;
     }
-    fsync_path(temporary, O_RDONLY);
     if (std::rename(temporary.c_str(), path.c_str()) != 0) {
-        throw system_error("cannot rename " + temporary.string() + " to " + path.string());
+        const std::runtime_error error =
+            system_error("cannot rename " + temporary.string() + " to " + path.string());
+        discard();
+        throw error;
     }
     std::filesystem::path folder = path.parent_path();
     if (folder.empty()) folder = ".";
@@ -892,6 +995,7 @@ bool record_key_less(const RealizationRecord& a, const RealizationRecord& b) {
 // on disk is at every instant a consistent file (a reader, or a kill, sees the last completed
 // flush), and the count attributes, written after the rows, say which rows are complete.
 struct Appender {
+    Hdf5FileOwner owner;  // declared first: released after the view and the groups
     H5::H5File file;
     H5::Group realizations, draws;
     RowCoordinates coordinates;
@@ -902,8 +1006,10 @@ struct Appender {
     Appender(const std::filesystem::path& path, const ResultsFile& contents)
         // Opened in SWMR mode at once (not opened, then switched): in between, the file would
         // be marked open for writing but not for SWMR, which no reader can open.
-        : file(path.string(), H5F_ACC_RDWR | H5F_ACC_SWMR_WRITE, H5::FileCreatPropList::DEFAULT,
-               file_access(true)),
+        : owner(H5Fopen(path.c_str(), H5F_ACC_RDWR | H5F_ACC_SWMR_WRITE,
+                        file_access(true, true).getId()),
+                path.string()),
+          file(owner.id()),
           coordinates(contents.study_text) {
         realizations = file.openGroup("realizations");
         draws = file.openGroup("field_draws");
@@ -1263,20 +1369,20 @@ void write_table_file(const std::filesystem::path& path, const TableFile& table)
     H5::Exception::dontPrint();
     if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
     commit_atomically(path, [&](const std::filesystem::path& t) {
-        H5::H5File file(t.string(), H5F_ACC_TRUNC, H5::FileCreatPropList::DEFAULT, file_access());
-        write_scalar_attribute<int>(file, "schema_version", schema_version);
-        write_string_attribute(file, "kind", table.kind);
-        write_string_dataset(file, "study_text", table.study_text);
-        write_string_dataset(file, "rftdem_version", table.rftdem_version);
-        H5::Group group = file.createGroup(table.group);
-        write_scalar_attribute<std::int64_t>(group, "count",
-                                             static_cast<std::int64_t>(table.rows()));
-        for (const auto& [name, value] : table.attributes)
-            write_string_attribute(group, name.c_str(), value);
-        for (const auto& c : table.columns)
-            write_column(group, dataset_name(c.name), c.values, c.unit.c_str(),
-                         c.description.c_str());
-        file.close();
+        write_new_file(t, file_access(false, true), [&](H5::H5File& file) {
+            write_scalar_attribute<int>(file, "schema_version", schema_version);
+            write_string_attribute(file, "kind", table.kind);
+            write_string_dataset(file, "study_text", table.study_text);
+            write_string_dataset(file, "rftdem_version", table.rftdem_version);
+            H5::Group group = file.createGroup(table.group);
+            write_scalar_attribute<std::int64_t>(group, "count",
+                                                 static_cast<std::int64_t>(table.rows()));
+            for (const auto& [name, value] : table.attributes)
+                write_string_attribute(group, name.c_str(), value);
+            for (const auto& c : table.columns)
+                write_column(group, dataset_name(c.name), c.values, c.unit.c_str(),
+                             c.description.c_str());
+        });
     });
 }
 

@@ -20,6 +20,20 @@
 // breaks, ext4): 3.6 ms per append whatever the size, 36 s for 10,000 records; rewriting the
 // whole file per append cost 0.2 ms per stored record (200 ms at 1,000).
 //
+// Write errors (a full disk, an I/O error). Files are written without HDF5's raw-data caches,
+// so a failed write fails the call that made it; the append then throws before its count is
+// written, the file keeps its last committed state, and the run stops with the error once its
+// threads have joined. A rewrite that fails leaves <path> as it was and removes the .tmp.
+// tests/app/faults.py fails the k-th write, fsync, rename and close of a run's results file
+// (once, or from k on like a full disk) and runs on a small tmpfs; no committed realization is
+// lost or changed, and a rerun finishes the study.
+//
+// Damaged files. libhdf5 1.10 can crash or loop on a file with a few flipped metadata bits, so
+// every read of an existing file (report, reuse, resume, Python) runs first in a child process:
+// a child killed by a signal, or still reading after 60 s (plus 1 s per 20 MB), makes the file
+// refused as damaged with one message; row counts are bounded by the datasets and the file size
+// before anything is allocated. tests/app/damaged_files.py flips bytes across a file.
+//
 // While a run appends, or after one was killed, the file is marked open for writing: HDF5
 // opens it only as a SWMR reader (h5py: h5py.File(path, "r", swmr=True); ResultsStore::read
 // and `rftdem report` do so by themselves). Resuming the run, or its end, clears the mark.
@@ -121,6 +135,13 @@
 #include "uq/record.hpp"
 
 namespace rftdem::uq {
+
+// True once libhdf5 failed to close a file (a full disk or an I/O error at its last flush): the
+// file stays in libhdf5's tables half freed, and the library's exit-time cleanup would read the
+// freed memory. A program then ends without that cleanup (std::_Exit, after its output is
+// flushed); what rftdem commits is on disk before any close, so nothing is lost by it.
+bool hdf5_exit_cleanup_unsafe();
+void mark_hdf5_exit_cleanup_unsafe();
 
 // Everything a results file holds, as read by ResultsStore::read.
 struct ResultsFile {

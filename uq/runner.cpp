@@ -1457,13 +1457,13 @@ class Pass {
             }
             for (auto& m : batch) {
                 if (root_)
-                    handle(m);
+                    store(m);
                 else
                     net_.send_to_root(m);
             }
             if (root_) {
                 std::vector<char> incoming;
-                while (net_.try_receive(incoming)) handle(incoming);
+                while (net_.try_receive(incoming)) store(incoming);
             }
             if (live_ && batch.empty() && stored_ < total_) {
                 std::string line = last_line_ + "  " + pace();
@@ -1485,7 +1485,26 @@ class Pass {
                 return finished_.empty();
             }();
             if (!root_ && local_done) break;
-            if (root_ && local_done && (stored_ >= total_ || (aborting && net_.size() == 1))) break;
+            // After an error the other ranks are stopped by the caller (net_.abort): rank 0
+            // does not wait for their crushes.
+            if (root_ && local_done &&
+                (stored_ >= total_ || (aborting && (net_.size() == 1 || !first_error_.empty()))))
+                break;
+        }
+    }
+
+    // handle(), with a failed store (a full disk, an I/O error) made the run's error: no worker
+    // takes another realization, those in progress finish and are offered to the store in turn,
+    // and the pass ends with the error once the threads have joined (an exception thrown here
+    // would leave them running).
+    void store(const std::vector<char>& message) {
+        try {
+            handle(message);
+        } catch (const std::exception& e) {
+            if (first_error_.empty())
+                first_error_ = fmt::format("cannot store a finished realization: {}", e.what());
+            ++stored_;  // counted, as a failed crush is, so the coordinator does not wait for it
+            stop_.store(true);
         }
     }
 

@@ -83,3 +83,18 @@ rftdem_script_test(run:control_variate control_variate "fast;app" 600)
 rftdem_script_test(run:mapping_sof mapping_sof "fast;app" 600)
 rftdem_script_test(run:field_file field_file "fast;app" 300)
 rftdem_script_test(run:science_regression science_regression "fast;app" 900)
+
+# Fault injection: the k-th write, fsync, rename or close of the results file fails (once, or
+# from k on as on a full disk) for a sample of k of each kind; nothing committed is lost or
+# corrupted, nothing crashes or hangs, and a rerun finishes the study.
+add_library(rftdem_fault_inject MODULE fault_inject.c)
+target_link_libraries(rftdem_fault_inject PRIVATE ${CMAKE_DL_LIBS})
+add_test(NAME run:faults COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/faults.py
+         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/faults
+         $<TARGET_FILE:rftdem_fault_inject>)
+set_tests_properties(run:faults PROPERTIES LABELS "fast;app" TIMEOUT 900)
+# Damaged results files (flipped bytes, crafted row counts): refused with a message or read,
+# never a crash or a hang, by `report` and by a resuming `run`.
+add_test(NAME run:damaged_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/damaged_files.py
+         $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/damaged_files)
+set_tests_properties(run:damaged_files PROPERTIES LABELS "fast;app" TIMEOUT 900)

@@ -369,7 +369,10 @@ TEST_CASE("run_study with checkpoints: the counts of a run are its passes' toget
     // a fresh run's total is this invocation's time: the passes together, not the last one's
     // (within 2 %: the two are taken at slightly different moments of the last write)
     CHECK(metric("run.total_wall_seconds") == Approx(metric("run.wall_seconds")).epsilon(0.02));
-    CHECK(metric("run.wall_seconds") == Approx(out.wall_seconds).epsilon(0.02));
+    // The outcome's clock stops after the summaries are written, which the stored value cannot
+    // include (a few per cent of this tiny run, more on a loaded machine); the last pass alone
+    // would be a third of the total, so 25 % still tells the two apart.
+    CHECK(metric("run.wall_seconds") == Approx(out.wall_seconds).epsilon(0.25));
     // run again: nothing to do, all 6 resumed
     const StudyOutcome again = run_study(s, o);
     CHECK(again.realizations_run == 0);
