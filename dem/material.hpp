@@ -20,7 +20,7 @@ struct Material {
     // 3). With the rotational springs of the bonds, sqrt(I/K_r) is below sqrt(m/K) and sets
     // the time step; a larger I lengthens it. The statics do not depend on I, the dynamics
     // do: a cost knob whose bias is measured (at 1.5, sigma within about 2 % of its value at 1;
-    // README "Accuracy and cost").
+    // docs/accuracy.md).
     double rotational_inertia_scale = defaults::rotational_inertia_scale;
     double bond_stiffness_ratio = defaults::bond_stiffness_ratio;
     double bond_radius_multiplier = defaults::bond_radius_multiplier;

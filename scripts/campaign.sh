@@ -8,8 +8,8 @@
 #
 #   bash scripts/campaign.sh            (RFTDEM_THREADS=N to set the worker threads)
 #   bash scripts/campaign.sh --fast     the three studies alone, every ball's moment of inertia
-#                                       times 1.5, into results/fast/ (README "Accuracy and
-#                                       cost": about 1.2x fewer steps, sigma within about 2 %)
+#                                       times 1.5, into results/fast/ (docs/accuracy.md:
+#                                       about 1.2x fewer steps, sigma within about 2 %)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 FAST=0
