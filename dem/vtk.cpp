@@ -78,9 +78,22 @@ void write_file(const std::filesystem::path& path, const std::string& xml,
         out << xml << "  <AppendedData encoding=\"raw\">\n   _";
         out.write(blob.data(), static_cast<std::streamsize>(blob.size()));
         out << "\n  </AppendedData>\n</VTKFile>\n";
+        out.close();  // the last buffer is written here: its failure (a full disk) counts too
         if (!out) throw std::runtime_error("cannot write VTK file " + path.string());
     }
     std::filesystem::rename(tmp, path);  // a reader never sees half a file
+}
+
+// A small text file, written whole or not at all.
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
+    const auto tmp = std::filesystem::path(path).concat(".part");
+    {
+        std::ofstream out(tmp);
+        out << text;
+        out.close();
+        if (!out) throw std::runtime_error("cannot write " + path.string());
+    }
+    std::filesystem::rename(tmp, path);
 }
 
 std::string header() {
@@ -292,18 +305,13 @@ void VtkSeries::write_collections() const {
                 "    <DataSet timestep=\"{:.9g}\" group=\"\" part=\"0\" file=\"{}_{}.vtp\"/>\n",
                 m.time_s, kind, m.tag);
         xml += "  </Collection>\n</VTKFile>\n";
-        const auto path = directory_ / (std::string(kind) + ".pvd");
-        std::ofstream out(path);
-        out << xml;
-        if (!out) throw std::runtime_error("cannot write " + path.string());
+        write_text_file(directory_ / (std::string(kind) + ".pvd"), xml);
     }
-    const auto path = directory_ / "moments.csv";
-    std::ofstream out(path);
-    out << "tag,time_s,plate_displacement_m,plate_force_n\n";
+    std::string csv = "tag,time_s,plate_displacement_m,plate_force_n\n";
     for (const Moment& m : moments_)
-        out << fmt::format("{},{:.9g},{:.9g},{:.9g}\n", m.tag, m.time_s, m.displacement_m,
-                           m.force_n);
-    if (!out) throw std::runtime_error("cannot write " + path.string());
+        csv +=
+            fmt::format("{},{:.9g},{:.9g},{:.9g}\n", m.tag, m.time_s, m.displacement_m, m.force_n);
+    write_text_file(directory_ / "moments.csv", csv);
 }
 
 }  // namespace rftdem::dem

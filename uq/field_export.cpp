@@ -79,7 +79,9 @@ void check_field_output(const std::filesystem::path& out_path) {
     std::string kind;
     try {
         if (!H5::H5File::isHdf5(out_path.string())) throw H5::FileIException();
-        H5::H5File f(out_path.string(), H5F_ACC_RDONLY);
+        const Hdf5FileOwner owner(H5Fopen(out_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT),
+                                  out_path.string());
+        H5::H5File f(owner.id());
         H5::Group root = f.openGroup("/");
         if (root.attrExists("kind")) {
             H5::Attribute a = root.openAttribute("kind");

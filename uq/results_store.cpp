@@ -838,22 +838,20 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
 // A file another process is appending to, or one whose writer was killed, is marked open for
 // writing in its superblock; HDF5 then opens it only as a SWMR reader, which sees the state of
 // its last completed append.
-H5::H5File open_for_reading(const std::filesystem::path& path) {
+// The id is for an Hdf5FileOwner (uq/hdf5_file.hpp), negative if neither open succeeds.
+hid_t open_for_reading(const std::filesystem::path& path) {
     const H5::FileAccPropList access = file_access();
-    try {
-        return H5::H5File(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT, access);
-    } catch (const H5::Exception&) {
-        // A SWMR reader retries a metadata read whose checksum fails, since a writer may be
-        // midway (100 times by default, minutes on a damaged file); a few suffice for a writer's
-        // flush.
-        H5Pset_metadata_read_attempts(access.getId(), 8);
-        return H5::H5File(path.string(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ,
-                          H5::FileCreatPropList::DEFAULT, access);
-    }
+    const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, access.getId());
+    if (id >= 0) return id;
+    // A SWMR reader retries a metadata read whose checksum fails, since a writer may be midway
+    // (100 times by default, minutes on a damaged file); a few suffice for a writer's flush.
+    H5Pset_metadata_read_attempts(access.getId(), 8);
+    return H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, access.getId());
 }
 
 ResultsFile read_file(const std::filesystem::path& path) {
-    H5::H5File file = open_for_reading(path);
+    const Hdf5FileOwner owner(open_for_reading(path), path.string());  // released after `file`
+    H5::H5File file(owner.id());
     if (!file.attrExists("schema_version") || !file.nameExists("study_text") ||
         !file.nameExists("realizations")) {
         throw std::runtime_error("not an rftdem results file");
@@ -1390,8 +1388,9 @@ TableFile read_table_file(const std::filesystem::path& path, const std::string& 
     std::lock_guard hdf5_lock(hdf5_mutex());
     H5::Exception::dontPrint();
     try {
-        H5::H5File file(path.string(), H5F_ACC_RDONLY, H5::FileCreatPropList::DEFAULT,
-                        file_access());
+        const Hdf5FileOwner owner(H5Fopen(path.c_str(), H5F_ACC_RDONLY, file_access().getId()),
+                                  path.string());
+        H5::H5File file(owner.id());
         if (!file.attrExists("kind") || !file.nameExists(group_name))
             throw std::runtime_error(path.string() + " holds no table '" + group_name + "'");
         TableFile table;

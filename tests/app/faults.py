@@ -7,6 +7,9 @@ results file fails (fault_inject.c, loaded with LD_PRELOAD), for many k of each 
     to the same realization of an undisturbed run (never zeros, never a half-written row);
   - the same command without the fault then finishes the study, and the file equals the
     undisturbed run's.
+The same on a small tmpfs (a real full disk) where the machine allows mounting one; then for
+the other writers: `rftdem field` (a failed one leaves the earlier field file byte for byte)
+and the ParaView series of a run (a failed VTK write stops the run with a message).
 Usage: faults.py BIN SRC WORK SHIM [all]   ("all": every k, not a sample)"""
 import os
 import shutil
@@ -27,16 +30,27 @@ shutil.copy(os.path.join(SRC, "studies", "tiny.toml"), WORK)
 os.chdir(WORK)
 
 
-def run(out, fault=None):
+def run(out, fault=None, command=("run", "tiny.toml", "-j", "1"), target=NAME):
+    """rftdem `command` -o out, with the fault (kind, k, sticky) on files whose path holds
+    `target`; returns the exit code and the error output."""
     env = dict(os.environ)
-    env.update({"LD_PRELOAD": SHIM, "RFTDEM_FAULT_PATH": NAME, "RFTDEM_FAULT_REPORT": "counts.txt"})
+    env.update({"LD_PRELOAD": SHIM, "RFTDEM_FAULT_PATH": target,
+                "RFTDEM_FAULT_REPORT": "counts.txt"})
     if fault:
         op, k, sticky = fault
         env.update({"RFTDEM_FAULT_OP": op, "RFTDEM_FAULT_AT": str(k),
                     "RFTDEM_FAULT_STICKY": "1" if sticky else "0"})
-    p = subprocess.run([BIN, "-q", "run", "tiny.toml", "-j", "1", "-o", out], env=env,
-                       stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=TIMEOUT)
+    p = subprocess.run([BIN, "-q", *command, "-o", out], env=env, stdout=subprocess.PIPE,
+                       stderr=subprocess.PIPE, text=True, timeout=TIMEOUT)
     return p.returncode, p.stderr
+
+
+def read_counts():
+    return {op: int(n) for op, n in (line.split() for line in open("counts.txt"))}
+
+
+def crashed(code):
+    return code < 0 or code > 2
 
 
 def rows(path):
@@ -73,7 +87,7 @@ shutil.move("reference.h5", "reference_kept.h5")
 # The counts of a complete run into a fresh file of the faulted name.
 code, err = run(NAME)
 assert code == 0, err
-counts = {op: int(n) for op, n in (line.split() for line in open("counts.txt"))}
+counts = read_counts()
 print("calls on the results file in a complete run:", counts)
 
 
@@ -171,6 +185,82 @@ else:
                                 f"as the undisturbed run (exit {code}): {err[-500:]}")
     finally:
         subprocess.run(["umount", full])
+
+# The field file: a failed `rftdem field` leaves the earlier file of that name byte for byte
+# and no temporary; a finished one is the undisturbed run's.
+FIELD = ("field", "tiny.toml")
+code, err = run("field_reference.h5", command=FIELD)
+assert code == 0, err
+for stale in (NAME + ".tmp", NAME + ".lock"):
+    if os.path.exists(stale):
+        os.remove(stale)
+shutil.copy("field_reference.h5", NAME)  # counted as the faulted runs go: over an earlier file
+code, err = run(NAME, command=FIELD)
+assert code == 0, err
+field_counts = read_counts()
+good_field = open("field_reference.h5", "rb").read()
+print("calls on the field file:", field_counts)
+
+
+def field_arrays(path):
+    with h5py.File(path, "r") as f:
+        return {k: f[k][()] for k in ("cube/x_m", "grid_points/p0/coefficient") if k in f}
+
+
+reference_field = field_arrays("field_reference.h5")
+for op, n in field_counts.items():
+    for k in range(1, n + 1):
+        for sticky in ((False, True) if op == "write" else (False,)):
+            tried += 1
+            what = f"field: {op} #{k}{' onwards' if sticky else ''}"
+            shutil.copy("field_reference.h5", NAME)  # the earlier file, to be kept on failure
+            code, err = run(NAME, (op, k, sticky), command=FIELD)
+            if crashed(code):
+                failures.append(f"{what}: exit {code} (a crash)\n{err[-1500:]}")
+                continue
+            if os.path.exists(NAME + ".tmp"):
+                failures.append(f"{what}: the temporary file was left behind")
+            if code != 0:
+                faulted_runs += 1
+                if open(NAME, "rb").read() != good_field:
+                    failures.append(f"{what}: the earlier field file was changed by a failed run")
+            else:
+                got = field_arrays(NAME)
+                if got.keys() != reference_field.keys() or not all(
+                        np.array_equal(got[key], reference_field[key]) for key in got):
+                    failures.append(f"{what}: exit 0 with a field file unlike the undisturbed one")
+
+# The ParaView series of a run: a failed VTK write stops the run with a message, the results
+# file keeps what was committed, and the rerun finishes the study with a complete series.
+VTK = ("run", "tiny.toml", "-j", "1", "--set", "output.vtk=true")
+code, err = run("vtkfault.h5", command=VTK, target="vtkfault-vtk")
+assert code == 0, err
+vtk_counts = read_counts()
+print("calls on the VTK files:", vtk_counts)
+for op, n in vtk_counts.items():
+    for k in sample(n):
+        tried += 1
+        what = f"vtk: {op} #{k}"
+        shutil.rmtree("vtkfault-vtk", ignore_errors=True)
+        for stale in ("vtkfault.h5", "vtkfault.h5.lock"):
+            if os.path.exists(stale):
+                os.remove(stale)
+        code, err = run("vtkfault.h5", (op, k, False), command=VTK, target="vtkfault-vtk")
+        if crashed(code):
+            failures.append(f"{what}: exit {code} (a crash)\n{err[-1500:]}")
+            continue
+        if code != 0:
+            faulted_runs += 1
+            if "vtkfault-vtk" not in err:
+                failures.append(f"{what}: exit {code} without naming the VTK file: {err[-500:]}")
+        if os.path.exists("vtkfault.h5"):
+            kept = rows("vtkfault.h5")
+            if any(key not in reference or not same(v, reference[key]) for key, v in kept.items()):
+                failures.append(f"{what}: a stored realization differs from the undisturbed run")
+        leftovers = [f for _, _, files in os.walk("vtkfault-vtk") for f in files
+                     if f.endswith(".part")]
+        if code == 0 and leftovers:
+            failures.append(f"{what}: exit 0 with partial files {leftovers[:3]}")
 
 print(f"{tried} fault points tried ({faulted_runs} runs stopped by their fault); "
       f"{len(failures)} lost or corrupted a realization, crashed or hung")
