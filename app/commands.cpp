@@ -327,6 +327,12 @@ int report_command(const Options& opt) {
     } catch (const std::runtime_error& e) {
         throw UsageError(e.what());
     }
+    if (file.marked_open_for_writing && opt.level != uq::Console::Level::quiet)
+        std::fprintf(stderr,
+                     "note: %s is marked open for writing (a run is writing it, or one was "
+                     "killed): h5ls and h5py without swmr=True refuse it until the run is "
+                     "resumed, or until `h5clear -s %s` clears the mark once no run writes it\n",
+                     opt.study_path.c_str(), opt.study_path.c_str());
     uq::Study study;
     try {
         study = uq::parse_study(file.study_text, opt.study_path);

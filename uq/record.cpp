@@ -18,7 +18,8 @@ const FieldColumns<RealizationRecord>& realization_columns() {
              [](R& r) -> int& { return r.bonds_broken_shear; }},
         },
         {
-            {"seed", "1", "seed of the realization's random stream",
+            {"seed", "1",
+             "seed of the cell's random streams; the realization draws stream (seed, realization)",
              [](R& r) -> std::uint64_t& { return r.seed; }},
             {"field_weak_count", "1", "balls with random-field coefficient <= 1",
              [](R& r) -> std::uint64_t& { return r.field.weak_count; }},

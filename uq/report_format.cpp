@@ -167,13 +167,20 @@ void add_fields(Row& row, const Record& r, const FieldColumns<Record>& columns) 
     });
 }
 
+// Each row also carries its cell's coordinates (coordinates/diameter_mm and one per swept key,
+// e.g. coordinates/field.cov), so that a table of crushes groups by them without a join.
 std::vector<Row> realization_rows(const ReportInput& in) {
     std::vector<Row> rows;
     if (!in.realizations) return rows;
+    std::map<int, const std::vector<NamedValue>*> coordinates;
+    if (in.cells)
+        for (const auto& c : *in.cells) coordinates[c.sweep_point] = &c.coordinates;
     for (const auto& r : *in.realizations) {
         Row row;
         add_fields(row, r, realization_columns());
         row.push_back({"breaks", double(r.breaks.size())});
+        if (const auto it = coordinates.find(r.sweep_point); it != coordinates.end())
+            for (const auto& v : *it->second) row.push_back({"coordinates/" + v.name, v.value});
         rows.push_back(std::move(row));
     }
     return rows;

@@ -10,6 +10,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -353,14 +354,16 @@ void create_realizations(const H5::Group& group, const RowCoordinates& coordinat
     write_scalar_attribute<std::int64_t>(group, "count", 0);
     realization_columns().for_each(
         [&](const auto& c) { create_field_column(group, c, kRowChunk); });
-    create_growing<std::uint64_t>(
+    // Offsets are signed in the file (the values fit easily): numpy's np.repeat(x, np.diff(o))
+    // refuses unsigned 64-bit counts. Files with unsigned offsets read the same.
+    create_growing<std::int64_t>(
         group, "curve_offsets", kRowChunk, "1",
         "row k's curve is [curve_offsets[k], curve_offsets[k+1]) of the curve_ datasets");
     create_growing<double>(group, "curve_displacement_m", kValueChunk, "m",
                            "plate displacement of the down-sampled curves, concatenated");
     create_growing<double>(group, "curve_force_n", kValueChunk, "N",
                            "plate force of the down-sampled curves, concatenated");
-    create_growing<std::uint64_t>(
+    create_growing<std::int64_t>(
         group, "break_offsets", kRowChunk, "1",
         "row k's bond breaks are [break_offsets[k], break_offsets[k+1]) of the break_ datasets");
     break_columns().for_each([&](const auto& c) { create_field_column(group, c, kValueChunk); });
@@ -838,10 +841,12 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
 // A file another process is appending to, or one whose writer was killed, is marked open for
 // writing in its superblock; HDF5 then opens it only as a SWMR reader, which sees the state of
 // its last completed append.
-// The id is for an Hdf5FileOwner (uq/hdf5_file.hpp), negative if neither open succeeds.
-hid_t open_for_reading(const std::filesystem::path& path) {
+// The id is for an Hdf5FileOwner (uq/hdf5_file.hpp), negative if neither open succeeds;
+// `marked` says the file is marked open for writing (only a SWMR reader could open it).
+hid_t open_for_reading(const std::filesystem::path& path, bool& marked) {
     const H5::FileAccPropList access = file_access();
     const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, access.getId());
+    marked = id < 0;
     if (id >= 0) return id;
     // A SWMR reader retries a metadata read whose checksum fails, since a writer may be midway
     // (100 times by default, minutes on a damaged file); a few suffice for a writer's flush.
@@ -850,7 +855,8 @@ hid_t open_for_reading(const std::filesystem::path& path) {
 }
 
 ResultsFile read_file(const std::filesystem::path& path) {
-    const Hdf5FileOwner owner(open_for_reading(path), path.string());  // released after `file`
+    bool marked = false;
+    const Hdf5FileOwner owner(open_for_reading(path, marked), path.string());  // after `file`
     H5::H5File file(owner.id());
     if (!file.attrExists("schema_version") || !file.nameExists("study_text") ||
         !file.nameExists("realizations")) {
@@ -862,6 +868,7 @@ ResultsFile read_file(const std::filesystem::path& path) {
                                  ", newer than this rftdem's " + std::to_string(schema_version));
     }
     ResultsFile contents;
+    contents.marked_open_for_writing = marked;
     contents.study_text = read_string_dataset(file, "study_text");
     contents.rftdem_version = read_string_dataset(file, "rftdem_version");
     contents.rftdem_versions = read_string_column(file, "rftdem_versions");
@@ -900,6 +907,11 @@ std::string probe_damage(const std::filesystem::path& path) {
     const pid_t child = ::fork();
     if (child < 0) return {};
     if (child == 0) {
+        // What libhdf5 or the C library print as they die is not the user's message.
+        if (const int null = ::open("/dev/null", O_WRONLY); null >= 0) {
+            ::dup2(null, STDOUT_FILENO);
+            ::dup2(null, STDERR_FILENO);
+        }
         int code = 0;
         try {
             (void)read_file(path);
@@ -1055,7 +1067,13 @@ struct ResultsStore::Impl {
             } catch (...) {
             }
         }
-        if (lock_fd >= 0) ::close(lock_fd);  // releases the flock, after the file is closed
+        if (lock_fd >= 0) {
+            // Removed while still held, then released: a process that opened the old file in
+            // between finds, once it holds that lock, that the path names another file or none,
+            // and starts over (open()), so two writers never hold "the" lock at once.
+            ::unlink((path.string() + ".lock").c_str());
+            ::close(lock_fd);  // releases the flock, after the file is closed
+        }
     }
 
     std::filesystem::path temporary_path() const { return path.string() + ".tmp"; }
@@ -1158,15 +1176,35 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
 
     const std::filesystem::path lock_path = path.string() + ".lock";
     const bool lock_existed = std::filesystem::exists(lock_path, ec);
-    impl->lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (impl->lock_fd < 0)
-        throw InputError("cannot create the lock file " + lock_path.string() + ": " +
-                         std::strerror(errno));
-    // Only "held by someone else" refuses; a file system without flock (ENOLCK, EOPNOTSUPP)
-    // runs unguarded rather than not at all.
-    if (::flock(impl->lock_fd, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK) {
-        throw InputError(path.string() + " is being written by another rftdem process (it holds " +
-                         lock_path.string() + "); wait for it or use another output path");
+    for (int attempt = 0;; ++attempt) {
+        impl->lock_fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (impl->lock_fd < 0)
+            throw InputError("cannot create the lock file " + lock_path.string() + ": " +
+                             std::strerror(errno));
+        // Only "held by someone else" refuses; a file system without flock (ENOLCK,
+        // EOPNOTSUPP) runs unguarded rather than not at all.
+        if (::flock(impl->lock_fd, LOCK_EX | LOCK_NB) != 0) {
+            if (errno == EWOULDBLOCK) {
+                ::close(impl->lock_fd);  // not ours to remove (~Impl): its holder's
+                impl->lock_fd = -1;
+                throw InputError(path.string() +
+                                 " is being written by another rftdem process (it holds " +
+                                 lock_path.string() + "); wait for it or use another output path");
+            }
+            break;
+        }
+        // The lock file is removed by its holder at the end (~Impl): the lock counts only if
+        // the path still names the file locked.
+        struct stat held {
+        }, named{};
+        if (::fstat(impl->lock_fd, &held) == 0 && ::stat(lock_path.c_str(), &named) == 0 &&
+            held.st_dev == named.st_dev && held.st_ino == named.st_ino)
+            break;
+        ::close(impl->lock_fd);
+        impl->lock_fd = -1;
+        if (attempt >= 100)
+            throw InputError("cannot hold the lock file " + lock_path.string() +
+                             ": it keeps being replaced");
     }
     // From here a refusal removes the lock file if this call created it.
     auto refuse = [&](const InputError& e) {

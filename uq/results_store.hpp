@@ -53,7 +53,8 @@
 //   /realizations/          one row per finished realization (see above for the order);
 //                           attribute count (int64) = number of rows
 //     sweep_point, realization                       int32
-//     seed                                           uint64  random stream of the realization
+//     seed                                           uint64  seed of the cell's random streams:
+//                                                    realization i draws stream (seed, i)
 //     diameter_m                                     float64 m
 //     crushing_force_n                               float64 N    F_p, peak force
 //     crushing_strength_mpa                          float64 MPa  sigma = F_p / d^2
@@ -70,11 +71,11 @@
 //     coordinates/diameter_mm, coordinates/<key>     float64 per row: the row's diameter and
 //                                                    its sweep point's value of each [[sweep]]
 //                                                    key (e.g. coordinates/field.cov)
-//     curve_offsets                                  uint64, count + 1 entries: row k's curve
+//     curve_offsets                                  int64, count + 1 entries: row k's curve
 //                                                    is [curve_offsets[k], curve_offsets[k+1])
 //     curve_displacement_m                           float64 m, all curves concatenated
 //     curve_force_n                                  float64 N, all curves concatenated
-//     break_offsets                                  uint64, count + 1 entries: row k's bond
+//     break_offsets                                  int64, count + 1 entries: row k's bond
 //                                                    breaks (the crack record) are
 //                                                    [break_offsets[k], break_offsets[k+1])
 //     break_step                                     int64   time step of the break
@@ -152,6 +153,10 @@ struct ResultsFile {
     std::vector<SweepPointSummary> summaries;  // empty if none were written since the last append
     std::vector<NamedValue> study_metrics;
     std::vector<FieldDrawRecord> field_draws;  // sorted by (sweep_point, realization)
+    // Marked open for writing: a run is writing it, or one was killed. Plain HDF5 tools
+    // (h5ls, h5py without swmr=True) refuse it until a run resumes it or `h5clear -s` clears
+    // the mark (safe once no run writes it: the committed rows are complete).
+    bool marked_open_for_writing = false;
 };
 
 // Not copyable; movable. All member functions may be called from several threads (they are

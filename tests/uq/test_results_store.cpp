@@ -321,8 +321,16 @@ TEST_CASE("a second writer of the same file is refused", "[results_store]") {
         ResultsStore first = ResultsStore::open(path, study_text, "v");
         CHECK_THROWS_WITH(ResultsStore::open(path, study_text, "v"),
                           Catch::Contains("another rftdem process"));
+        // the refused writer leaves the holder's lock file alone
+        CHECK(fs::exists(path.string() + ".lock"));
     }
+    // a writer that finished leaves no lock file beside its output
+    CHECK_FALSE(fs::exists(path.string() + ".lock"));
     CHECK_NOTHROW(ResultsStore::open(path, study_text, "v"));
+    // one left by a killed writer (no process holds it) is taken over and removed at the end
+    { std::ofstream(path.string() + ".lock"); }
+    CHECK_NOTHROW(ResultsStore::open(path, study_text, "v"));
+    CHECK_FALSE(fs::exists(path.string() + ".lock"));
 }
 
 TEST_CASE("a stale temporary file does not break opening", "[results_store]") {
