@@ -6,7 +6,7 @@ import os
 import numpy as np
 
 from . import _rftdem
-from .study import Study, _core_call
+from .study import Study, _core_call, _require_file
 
 
 class Results:
@@ -23,6 +23,7 @@ class Results:
 
     def __init__(self, path):
         self.path = os.fspath(path)
+        _require_file(self.path, "results file")
         d = _core_call(_rftdem.read_results, self.path)
         self._raw = d
         self.study_text = d["study_text"]
@@ -112,10 +113,39 @@ class Results:
         return frame
 
     def cells_dataframe(self):
-        """One row per cell, the JSON report's nested names joined by '_' (as its CSV)."""
+        """One row per cell, the JSON report's nested names joined by '_' (as its CSV); a
+        number that does not exist (an interval from too few failures) is NaN."""
         import pandas as pd
 
-        return pd.json_normalize(self.cells, sep="_")
+        frame = pd.json_normalize(self.cells, sep="_")
+        for name in frame.columns:
+            values = frame[name]
+            if values.dtype == object and all(v is None or isinstance(v, (int, float))
+                                              for v in values):
+                frame[name] = pd.to_numeric(values, errors="coerce")
+        return frame
+
+    def breaks_dataframe(self):
+        """One row per bond break (the crack record): sweep_point, realization and the break
+        columns (step, time, plate travel, contact point, mode, field coefficient)."""
+        import pandas as pd
+
+        counts = np.diff(np.asarray(self.break_offsets, dtype=np.int64))
+        data = {"sweep_point": np.repeat(self.columns["sweep_point"], counts),
+                "realization": np.repeat(self.columns["realization"], counts)}
+        data.update(self.breaks)
+        return pd.DataFrame(data)
+
+    def curves_dataframe(self):
+        """One row per stored point of the force-displacement curves: sweep_point, realization,
+        plate displacement (m) and force (N)."""
+        import pandas as pd
+
+        counts = np.diff(np.asarray(self.curve_offsets, dtype=np.int64))
+        return pd.DataFrame({"sweep_point": np.repeat(self.columns["sweep_point"], counts),
+                             "realization": np.repeat(self.columns["realization"], counts),
+                             "displacement_m": self.curve_displacement_m,
+                             "force_n": self.curve_force_n})
 
     def __repr__(self):
         return f"<rftdem.Results {self.path}: {len(self)} realization(s), {len(self.cells)} cell(s)>"

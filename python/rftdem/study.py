@@ -5,6 +5,7 @@ and the command line's --set (rftdem check FILE --set key=value), so a value the
 refuses is refused here with the same message.
 """
 
+import errno
 import os
 import re
 import tomllib
@@ -17,7 +18,9 @@ class StudyError(_rftdem.InputError):
     """A bad study: the message is the command's ("file:line: key 'a.b' = value: why").
 
     Attributes (None where the message has none): file, line, key, value, reason, and
-    assignment (the "key=value" that was set, for a value set from Python or --set).
+    assignment (the "key=value" that was set, for a value set from Python or --set). A value
+    set from Python is named so ("set from Python: field.cov=-1: ..."), where the command line
+    says "--set field.cov=-1: ...".
     """
 
     _pattern = re.compile(r"^(?P<where>.*?): key '(?P<key>[^']*)'(?: = (?P<value>.*?))?: (?P<reason>.*)$",
@@ -31,22 +34,35 @@ class StudyError(_rftdem.InputError):
         where = m.group("where") if m else message.split(": ", 1)[0]
         if m:
             self.key, self.value, self.reason = m.group("key"), m.group("value"), m.group("reason")
-        if where.startswith("--set "):
-            self.assignment = where[len("--set "):]
+        for prefix in ("--set ", _FROM_PYTHON):
+            if where.startswith(prefix):
+                self.assignment = where[len(prefix):]
+                return
+        file, sep, line = where.rpartition(":")
+        if sep and line.isdigit():
+            self.file, self.line = file, int(line)
         else:
-            file, sep, line = where.rpartition(":")
-            if sep and line.isdigit():
-                self.file, self.line = file, int(line)
-            else:
-                self.file = where
+            self.file = where
+
+
+_FROM_PYTHON = "set from Python: "
 
 
 def _core_call(function, *args):
-    """Calls the compiled core, turning its study errors into StudyError."""
+    """Calls the compiled core, turning its study errors into StudyError (a value the caller
+    set from Python is named as such, not as the command line's --set)."""
     try:
         return function(*args)
     except _rftdem.StudyError as e:
-        raise StudyError(str(e)) from None
+        message = str(e)
+        if message.startswith("--set "):
+            message = _FROM_PYTHON + message[len("--set "):]
+        raise StudyError(message) from None
+
+
+def _require_file(path, what):
+    if not os.path.exists(path):
+        raise FileNotFoundError(errno.ENOENT, f"{what} not found", os.fspath(path))
 
 
 def _flatten(d, prefix=""):
@@ -79,6 +95,7 @@ class Study:
     def load(cls, path, overrides=None):
         """Reads and validates a study file (with its base files); overrides as in --set."""
         path = os.fspath(path)
+        _require_file(path, "study file")
         ov = [f"{k}={_toml.literal(v)}" for k, v in _flatten(overrides or {})]
         return cls(_core_call(_rftdem.load_study, path, ov), path)
 
@@ -123,6 +140,24 @@ class Study:
     def __setitem__(self, key, value):
         self.update({key: value})
 
+    # The mapping protocol over the schema's keys ("section.key"; "sweep" for the sweep list).
+    def __contains__(self, key):
+        return key == "sweep" or key in _schema_keys()
+
+    def __iter__(self):
+        return iter(_schema_keys())
+
+    def __len__(self):
+        return len(_schema_keys())
+
+    def get(self, key, default=None):
+        """study[key], or `default` for a key the schema does not have."""
+        return self[key] if key in self else default
+
+    def items(self):
+        """(key, value) for every key of the schema, defaults filled in."""
+        return [(k, self[k]) for k in self]
+
     def update(self, values):
         """Sets several keys at once, validated together (a pair that must change together,
         radius_min_mm and radius_max_mm, say). "sweep" replaces the study's [[sweep]] list."""
@@ -148,7 +183,7 @@ class Study:
 
     def keys(self):
         """Every key path of the schema (section.key)."""
-        return list(_rftdem.schema_keys())
+        return list(_schema_keys())
 
     def save(self, path):
         """Writes the study in full. Reading the file back gives the same study."""
@@ -194,6 +229,10 @@ class Study:
     def __repr__(self):
         name = self.as_dict().get("study", {}).get("name", "")
         return f"<rftdem.Study '{name}' from {self._path}: {len(self.cells())} cell(s)>"
+
+
+def _schema_keys():
+    return list(_rftdem.schema_keys())
 
 
 def as_study(study):

@@ -65,6 +65,17 @@ def test_results_as_arrays_with_units(work):
     assert frame.shape[0] == 4
     assert np.array_equal(frame["crushing_strength_mpa"].to_numpy(), res.sigma)
     assert np.array_equal(frame["breaks"].to_numpy(), np.diff(res.break_offsets))
+    # the crack record and the curves as long tables: one row per break, per curve point,
+    # each row's count the same as the file's offsets give
+    breaks = res.breaks_dataframe()
+    assert len(breaks) == res.break_offsets[-1]
+    assert np.array_equal(breaks.groupby("realization").size().to_numpy(), frame["breaks"])
+    curves = res.curves_dataframe()
+    assert len(curves) == res.curve_offsets[-1]
+    assert curves["force_n"].max() <= res.force.max() * (1 + 1e-12)
+    # with 4 failures no interval exists: NaN in a float column, not None in an object one
+    cells = res.cells_dataframe()
+    assert cells["lsq_m_lower"].dtype == float and cells["lsq_m_lower"].isna().all()
 
 
 def test_a_stop_keeps_the_finished_realizations_and_the_rerun_resumes(work):

@@ -46,7 +46,9 @@ def test_a_set_value_is_validated_like_set_on_the_command_line(work, cli):
                              ("field.kernel", "spiral", '"spiral"')]:
         with pytest.raises(rftdem.StudyError) as e:
             s[key] = value
-        assert str(e.value) == cli_error(cli, "check", work / "tiny.toml", "--set", f"{key}={text}")
+        # the command's message, the value named as set from Python rather than by --set
+        assert str(e.value) == cli_error(cli, "check", work / "tiny.toml", "--set",
+                                         f"{key}={text}").replace("--set ", "set from Python: ", 1)
         assert e.value.key == key
         assert e.value.value == text
         assert e.value.assignment == f"{key}={text}"
@@ -112,3 +114,21 @@ def test_inheritance_and_sweeps(work):
     assert child["field.sof_m"] == 2e-4  # the base's again, no longer swept
     with pytest.raises(rftdem.StudyError, match="sweep"):
         child["sweep"] = [{"key": "field.kernel", "values": [1.0]}]
+
+
+def test_a_study_is_a_mapping_of_its_keys(work):
+    s = rftdem.Study.load(work / "tiny.toml")
+    assert "field.cov" in s and "sweep" in s and "field.covv" not in s
+    keys = list(s)
+    assert keys == s.keys() and len(s) == len(keys) and "bond.modulus_pa" in keys
+    assert dict(s.items())["field.cov"] == s["field.cov"] == 0.5  # tiny.toml's own value
+    assert s.get("field.covv", "none") == "none"
+    with pytest.raises(KeyError):
+        s["field.covv"]
+
+
+def test_missing_files_raise_file_not_found(work):
+    with pytest.raises(FileNotFoundError):
+        rftdem.Study.load(work / "no_such_study.toml")
+    with pytest.raises(FileNotFoundError):
+        rftdem.open_results(work / "no_such_results.h5")
