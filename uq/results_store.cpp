@@ -24,6 +24,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <system_error>
 #include <thread>
@@ -995,6 +996,57 @@ void commit_atomically(const std::filesystem::path& path, const Writer& write) {
     fsync_path(folder, O_RDONLY | O_DIRECTORY);
 }
 
+// The keys two stored study texts (rftdem's full TOML, one `key = value` per line under its
+// [section]; [[sweep]] tables numbered in order) give different values, for a message: at most
+// four, "key: <stored> in the file, <new> here".
+std::string study_differences(const std::string& stored, const std::string& wanted) {
+    const auto entries = [](const std::string& text) {
+        std::map<std::string, std::string> out;
+        std::string section;
+        int sweeps = 0;
+        std::size_t at = 0;
+        while (at < text.size()) {
+            std::size_t end = text.find('\n', at);
+            if (end == std::string::npos) end = text.size();
+            std::string line = text.substr(at, end - at);
+            at = end + 1;
+            if (line.empty() || line[0] == '#') continue;
+            if (line.rfind("[[", 0) == 0) {
+                section =
+                    line.substr(2, line.find("]]") - 2) + "[" + std::to_string(sweeps++) + "]";
+                continue;
+            }
+            if (line[0] == '[') {
+                section = line.substr(1, line.find(']') - 1);
+                continue;
+            }
+            const std::size_t eq = line.find(" = ");
+            if (eq == std::string::npos) continue;
+            out[section + "." + line.substr(0, eq)] = line.substr(eq + 3);
+        }
+        return out;
+    };
+    const auto a = entries(stored), b = entries(wanted);
+    std::vector<std::string> differences;
+    const auto value = [](const std::map<std::string, std::string>& m, const std::string& k) {
+        const auto it = m.find(k);
+        return it == m.end() ? std::string("(absent)") : it->second;
+    };
+    std::set<std::string> keys;
+    for (const auto& [k, v] : a) keys.insert(k);
+    for (const auto& [k, v] : b) keys.insert(k);
+    for (const auto& k : keys)
+        if (value(a, k) != value(b, k))
+            differences.push_back(k + ": " + value(a, k) + " in the file, " + value(b, k) +
+                                  " here");
+    if (differences.empty()) return "the same keys, written differently";
+    std::string out = "it differs in ";
+    for (std::size_t i = 0; i < differences.size() && i < 4; ++i)
+        out += (i ? "; " : "") + differences[i];
+    if (differences.size() > 4) out += "; and " + std::to_string(differences.size() - 4) + " more";
+    return out;
+}
+
 bool record_key_less(const RealizationRecord& a, const RealizationRecord& b) {
     return std::tie(a.sweep_point, a.realization) < std::tie(b.sweep_point, b.realization);
 }
@@ -1166,9 +1218,9 @@ ResultsStore ResultsStore::open(const std::filesystem::path& path, const std::st
             throw InputError(e.what());
         }
         if (existing.study_text != study_text && !(same_study && same_study(existing.study_text)))
-            throw InputError(path.string() +
-                             " holds results of a different study; use another output path or "
-                             "delete it");
+            throw InputError(path.string() + " holds results of a different study (" +
+                             study_differences(existing.study_text, study_text) +
+                             "); use another output path or delete it");
         return existing;
     };
     if (exists) check_existing();

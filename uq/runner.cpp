@@ -1199,7 +1199,11 @@ class Pass {
     //    so does the caller's progress hook.
     void crush_and_store() {
         workers_left_ = mine_.empty() ? 0 : static_cast<int>(threads_);
-        live_ = root_ && console_.is_terminal() && console_.level() != Console::Level::quiet;
+        // The crushes in progress join the progress line on a terminal and, at the console's
+        // plain interval, in a log, so that a long crush is not minutes of silence.
+        live_ = root_ && console_.level() != Console::Level::quiet;
+        cost_total_ = cost_done_ = 0;
+        for (const Unit& u : pending_) cost_total_ += crush_cost(u);
         status_.assign(static_cast<std::size_t>(threads_), {});
         last_line_ = fmt::format("[0/{}]", total_);
         std::vector<std::thread> pool;
@@ -1408,10 +1412,18 @@ class Pass {
         queue_cv_.notify_one();
     }
 
-    // Elapsed time, rate and ETA of the run so far.
+    // What a crush costs, relative: about d^4 (d^3 balls, and steps that grow with d).
+    double crush_cost(const Unit& u) const {
+        const double d = cells_[static_cast<std::size_t>(u.cell)].diameter_m * 1e3;
+        return d * d * d * d;
+    }
+
+    // Elapsed time, rate and ETA of the run so far; the ETA weighs what is left by the cost of
+    // its crushes, so that the small particles finished first do not promise too early an end.
     std::string pace() const {
         const double elapsed = seconds_since(t0_);
-        const double eta = stored_ > 0 ? elapsed / stored_ * (total_ - stored_) : kNaN;
+        const double eta =
+            cost_done_ > 0 ? elapsed / cost_done_ * (cost_total_ - cost_done_) : kNaN;
         return fmt::format("elapsed {}, {:.0f}/h, ETA {}", format_duration(elapsed),
                            elapsed > 0 ? 3600.0 * stored_ / elapsed : 0.0, format_duration(eta));
     }
@@ -1431,6 +1443,7 @@ class Pass {
         RealizationRecord rec = decode(message);
         store_->append(rec);  // durable before the next is taken (crash-safe resume)
         ++stored_;
+        cost_done_ += crush_cost(Unit{rec.sweep_point, rec.realization});
         last_line_ = fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored_, total_,
                                  cells_[static_cast<std::size_t>(rec.sweep_point)].label,
                                  rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
@@ -1547,6 +1560,7 @@ class Pass {
     std::vector<std::string> status_;
     std::string last_line_, first_error_;
     int stored_ = 0;
+    double cost_total_ = 0, cost_done_ = 0;  // of this pass's crushes (crush_cost), all ranks
 };
 
 StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::vector<int>& caps) {

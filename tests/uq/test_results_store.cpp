@@ -257,6 +257,10 @@ TEST_CASE("a different study is refused and the file left untouched", "[results_
     CHECK_THROWS_WITH(
         ResultsStore::open(path, study_text + "realizations = 31\n", "v"),
         Catch::Contains("holds results of a different study") && Catch::Contains(path.string()));
+    // the refusal names the keys that differ, with both values
+    CHECK_THROWS_WITH(
+        ResultsStore::open(path, "[study]\nname = \"test\"\nrealizations = 12\n", "v"),
+        Catch::Contains("study.realizations: 30 in the file, 12 here"));
     CHECK(file_bytes(path) == before);
     CHECK(fs::last_write_time(path) == mtime_before);
     // The refusal released the lock: the right study still opens.
