@@ -3,6 +3,8 @@
 #include "uq/control_variate.hpp"
 
 #include "dem/bond_law.hpp"
+#include "field/kernel.hpp"
+#include "field/sampler.hpp"
 #include "uq/paths.hpp"
 
 #include <fmt/format.h>
@@ -224,12 +226,15 @@ const std::vector<Entry>& schema() {
             "bond.moment_contribution",
             [](Study& x) -> double& { return x.bond.moment_contribution; }, "-",
             "moment contribution factor beta_bar in the bond stresses", unit_interval));
-        s.push_back(text(
-            "bond.law", [](Study& x) -> std::string& { return x.bond.law; },
-            "bond law (docs/model.md 2): parallel_bond, PFC's cemented disc with "
-            "moments; contact_bond, PFC's linear contact bond (point springs, force "
-            "strengths sigma_c A and c A, no moments)",
-            dem::bond_law_names()));
+        {
+            std::string laws = "bond law (docs/model.md 2)";  // each law describes itself
+            for (const auto& law : dem::bond_laws())
+                laws += std::string(&law == &dem::bond_laws().front() ? ": " : "; ") + law.name +
+                        ", " + law.description;
+            s.push_back(text(
+                "bond.law", [](Study& x) -> std::string& { return x.bond.law; }, laws,
+                dem::bond_law_names()));
+        }
         // The laws' own settings, as each law declares them (dem/<law>.cpp).
         for (const auto& law : dem::bond_laws()) {
             for (const dem::LawSetting& d : law.settings()) {
@@ -346,14 +351,15 @@ const std::vector<Entry>& schema() {
             };
             s.push_back(std::move(e));
         }
-        s.push_back(text("field.kernel", [](Study& x) -> std::string& { return x.field.kernel; },
-                         "correlation kernel (docs/model.md 4; triangular_separable: the product "
-                         "form, positive definite in 3-D)",
-                         {"gaussian", "exponential", "triangular", "triangular_separable"}));
+        s.push_back(text(
+            "field.kernel", [](Study& x) -> std::string& { return x.field.kernel; },
+            "correlation kernel (docs/model.md 4; triangular_separable: the product "
+            "form, positive definite in 3-D)",
+            field::kernel_names()));  // the kernels' own list
         s.push_back(text(
             "field.method", [](Study& x) -> std::string& { return x.field.method; },
             "field method (field/README.md): auto picks the cheapest that meets the error targets",
-            {"auto", "cholesky", "kl", "kl_tensor", "vecchia"}));
+            field::sampler_names()));  // the methods' own list, "auto" first
         s.push_back(real("field.variance_error",
                          [](Study& x) -> double& { return x.field.variance_error; }, "-",
                          "target mean variance error of the field", {0, 1, true, true}));
