@@ -6,6 +6,15 @@
 
 namespace rftdem::dem::defaults {
 
+// docs/model.md 1: the mother cube of balls, in mm as the study file states them (the engine
+// takes them x 1e-3, which gives exactly 2e-3, 3e-5 and 4e-5 m).
+inline constexpr double cube_side_mm = 2.0;
+inline constexpr int ball_count = 28844;
+inline constexpr double radius_min_mm = 0.03;
+inline constexpr double radius_max_mm = 0.04;
+// docs/model.md 4: the random field's level of the published study (COV 0.3, SOF 1 mm).
+inline constexpr double field_cov = 0.3;
+inline constexpr double field_sof_m = 1e-3;
 inline constexpr double ball_modulus_pa = 2e9;         // E
 inline constexpr double ball_stiffness_ratio = 1;      // k_r
 inline constexpr double friction_coefficient = 0.577;  // mu

@@ -7,13 +7,15 @@
 #include <string>
 #include <vector>
 
+#include "dem/defaults.hpp"
+
 namespace rftdem::dem {
 
 struct PackingParams {
-    double side_m = 2e-3;
-    int ball_count = 28844;
-    double radius_min_m = 3e-5;
-    double radius_max_m = 4e-5;
+    double side_m = defaults::cube_side_mm * 1e-3;
+    int ball_count = defaults::ball_count;
+    double radius_min_m = defaults::radius_min_mm * 1e-3;
+    double radius_max_m = defaults::radius_max_mm * 1e-3;
     std::uint64_t seed = 1;
 };
 

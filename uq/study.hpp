@@ -48,10 +48,10 @@ struct StudySection {
 
 // docs/model.md 1: the mother cube and the particles carved from it.
 struct SpecimenSection {
-    double side_mm = 2.0;
-    std::int64_t ball_count = 28844;
-    double radius_min_mm = 0.03;
-    double radius_max_mm = 0.04;
+    double side_mm = dem::defaults::cube_side_mm;
+    std::int64_t ball_count = dem::defaults::ball_count;
+    double radius_min_mm = dem::defaults::radius_min_mm;
+    double radius_max_mm = dem::defaults::radius_max_mm;
     std::uint64_t packing_seed = 1;
     double bond_gap_ratio = dem::defaults::bond_gap_ratio;  // bond if gap < ratio (R_A + R_B)
     std::vector<double> diameters_mm{1.18};
@@ -113,8 +113,9 @@ struct LoadingSection {
 
 // docs/model.md 4: the random field.
 struct FieldSection {
-    double cov = 0.3;
-    std::array<double, 3> sof_m{1e-3, 1e-3, 1e-3};
+    double cov = dem::defaults::field_cov;
+    std::array<double, 3> sof_m{dem::defaults::field_sof_m, dem::defaults::field_sof_m,
+                                dem::defaults::field_sof_m};
     std::string kernel = "gaussian";
     std::string method = "auto";
     double variance_error = 0.01;
