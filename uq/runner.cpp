@@ -933,10 +933,15 @@ RealizationRecord crush_realization(
         ps, base, scene.sampler_of_point[static_cast<std::size_t>(cell.grid_point)], rec.seed,
         static_cast<std::uint64_t>(realization), rec.field, vtk ? &coefficient : nullptr,
         ps.output.breaks ? &bond_coefficient : nullptr);
-    dem::CrushSettings settings = crush_settings(ps);
-    if (ps.loading.constant_strain_rate)
-        settings.plate_velocity_m_per_s *=
-            cell.diameter_m / (ps.loading.reference_diameter_mm * 1e-3);
+    std::filesystem::path vtk_dir;
+    if (vtk) {
+        vtk_dir = ps.output.vtk_dir.empty()
+                      ? results_path.parent_path() / (results_path.stem().string() + "-vtk")
+                      : std::filesystem::path(ps.output.vtk_dir);
+        vtk_dir /= fmt::format("cell{:03d}", cell.index);
+        std::filesystem::create_directories(vtk_dir);
+    }
+    dem::CrushSettings settings = crush_settings(ps, cell.diameter_m, vtk_dir);
     if (options.time_step_safety_override > 0)
         settings.time_step_safety = options.time_step_safety_override;
     settings.progress = progress;
@@ -944,17 +949,6 @@ RealizationRecord crush_realization(
     if (vtk) {
         dem::Specimen with_coefficient = base;
         with_coefficient.coefficient = coefficient;
-        std::filesystem::path dir =
-            ps.output.vtk_dir.empty()
-                ? results_path.parent_path() / (results_path.stem().string() + "-vtk")
-                : std::filesystem::path(ps.output.vtk_dir);
-        dir /= fmt::format("cell{:03d}", cell.index);
-        std::filesystem::create_directories(dir);
-        settings.vtk_directory = dir.string();
-        settings.vtk_displacement_ratios = ps.output.vtk_ratios;
-        settings.vtk_interval_ratio = ps.output.vtk_interval;
-        settings.vtk_at_peak = ps.output.vtk_peak;
-        settings.vtk_at_stop = ps.output.vtk_end;
         result = dem::crush(with_coefficient, material(ps), props, settings);
     } else {
         result = dem::crush(base, material(ps), props, settings);
@@ -1447,7 +1441,8 @@ class Pass {
         last_line_ = fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored_, total_,
                                  cells_[static_cast<std::size_t>(rec.sweep_point)].label,
                                  rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
-        console_.progress(last_line_ + "  " + pace(), stored_ == total_);
+        // In a log every stored crush has its line; the crushes in progress fill the gaps.
+        console_.progress(last_line_ + "  " + pace(), stored_ == total_ || !console_.is_terminal());
         if (options_.progress && !options_.progress(RunProgress{stored_, total_, &rec})) {
             stop_requested_ = true;  // at once: no worker takes another realization
             stop_.store(true);

@@ -40,9 +40,19 @@ dem::Material material(const Study& s) {
     return m;
 }
 
-dem::CrushSettings crush_settings(const Study& s) {
+dem::CrushSettings crush_settings(const Study& s, double diameter_m,
+                                  const std::filesystem::path& vtk_directory) {
     dem::CrushSettings c;
     c.plate_velocity_m_per_s = s.loading.plate_velocity_m_per_s;
+    if (s.loading.constant_strain_rate)
+        c.plate_velocity_m_per_s *= diameter_m / (s.loading.reference_diameter_mm * 1e-3);
+    if (!vtk_directory.empty()) {
+        c.vtk_directory = vtk_directory.string();
+        c.vtk_displacement_ratios = s.output.vtk_ratios;
+        c.vtk_interval_ratio = s.output.vtk_interval;
+        c.vtk_at_peak = s.output.vtk_peak;
+        c.vtk_at_stop = s.output.vtk_end;
+    }
     c.failure_drop_fraction = s.loading.failure_drop_fraction;
     c.max_displacement_ratio = s.loading.max_displacement_ratio;
     c.time_step_safety = s.motion.time_step_safety;

@@ -21,7 +21,11 @@ namespace rftdem::uq {
 
 dem::PackingParams packing_params(const Study&);
 dem::Material material(const Study&);
-dem::CrushSettings crush_settings(const Study&);
+// The crushing test of a particle of diameter d (the plate speed scaled by d under
+// loading.constant_strain_rate); with a non-empty vtk_directory, the ParaView moments the study
+// asks for are written there.
+dem::CrushSettings crush_settings(const Study&, double diameter_m,
+                                  const std::filesystem::path& vtk_directory = {});
 field::KernelSpec kernel_spec(const Study&);
 field::SamplerSettings sampler_settings(const Study&);
 std::filesystem::path cache_dir(const Study&);
