@@ -101,6 +101,14 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     const bool vtk = !cs.vtk_directory.empty();
     std::optional<VtkSeries> series;
     if (vtk) series.emplace(cs.vtk_directory);
+    // A moment for ParaView, with each ball's displacement since the start of loading.
+    const std::vector<Vec3> start = vtk ? scene.position : std::vector<Vec3>{};
+    auto take = [&](std::string tag, double disp_m, double force_n) {
+        Snapshot s = capture(scene, sp.coefficient, std::move(tag), disp_m, force_n);
+        s.displacement.resize(start.size());
+        for (std::size_t i = 0; i < start.size(); ++i) s.displacement[i] = s.position[i] - start[i];
+        return s;
+    };
     // The peak is known only once the force has fallen, so the state at the running maximum is
     // kept, copied at most every vtk_peak_stride steps (its own force is in its field data and
     // in moments.csv).
@@ -141,7 +149,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
             r.peak_force_n = f;
             r.displacement_at_peak_m = disp;
             if (vtk && cs.vtk_at_peak && scene.steps_done() - peak_captured_step >= peak_stride) {
-                peak_snapshot = capture(scene, sp.coefficient, "peak", disp, f);
+                peak_snapshot = take("peak", disp, f);
                 peak_captured_step = scene.steps_done();
             }
         }
@@ -163,8 +171,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
             cs.progress(disp / d, f, running_max);
         if (vtk)
             for (; next_vtk < vtk_marks.size() && disp >= vtk_marks[next_vtk] * d; ++next_vtk)
-                series->add(capture(scene, sp.coefficient,
-                                    fmt::format("d{:.4f}", vtk_marks[next_vtk]), disp, f));
+                series->add(take(fmt::format("d{:.4f}", vtk_marks[next_vtk]), disp, f));
         // docs/model.md 3: no silent number from an unstable run. The plates are the only
         // source of energy: what the balls hold (kinetic, checked every step, and strain,
         // every 128 steps and at the stop) plus what the damping has removed can never
@@ -198,8 +205,8 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     }
     check_total(1.5 * (initial_energy + plate_work) + 1e-15);
     if (vtk && cs.vtk_at_stop)
-        series->add(capture(scene, sp.coefficient, r.failed_by_drop ? "failure" : "stop",
-                            v * scene.time_s(), scene.walls[top].force_on_wall.z));
+        series->add(take(r.failed_by_drop ? "failure" : "stop", v * scene.time_s(),
+                         scene.walls[top].force_on_wall.z));
     if (peak_snapshot) series->add(*peak_snapshot);
     r.steps = scene.steps_done();
     r.curve_displacement_m = std::move(cd);

@@ -3,9 +3,12 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <stdexcept>
+#include <string_view>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -160,8 +163,15 @@ void write_point_cloud(const std::filesystem::path& path, Writer& w, std::string
 void write_balls(const Snapshot& s, const std::filesystem::path& path) {
     Writer w;
     const std::vector<double> velocity = flatten(s.velocity), spin = flatten(s.spin);
-    std::vector<PointArray> arrays{
-        {"radius", 1, &s.radius}, {"velocity", 3, &velocity}, {"spin", 3, &spin}};
+    std::vector<double> id(s.position.size());
+    for (std::size_t i = 0; i < id.size(); ++i) id[i] = static_cast<double>(i);
+    const std::vector<double> displacement = flatten(s.displacement);
+    std::vector<PointArray> arrays{{"id", 1, &id},
+                                   {"radius_m", 1, &s.radius},
+                                   {"velocity_m_per_s", 3, &velocity},
+                                   {"spin_rad_per_s", 3, &spin}};
+    if (s.displacement.size() == s.position.size())
+        arrays.push_back({"displacement_m", 3, &displacement});
     if (s.coefficient.size() == s.position.size())
         arrays.push_back({"coefficient", 1, &s.coefficient});
     std::string field = field_data(w, s);
@@ -179,6 +189,9 @@ void write_bonds(const Snapshot& s, const std::filesystem::path& path) {
     xml += "      <CellData Scalars=\"state\">\n";
     xml += element(w.add("state", "Int32", 1, s.bond_state), "        ");
     xml += element(w.add("normal_force_n", "Float64", 1, s.bond_normal_force_n), "        ");
+    xml += element(w.add("shear_force_n", "Float64", 1, s.bond_shear_force_n), "        ");
+    xml += element(w.add("bending_moment_nm", "Float64", 1, s.bond_bending_moment_nm), "        ");
+    xml += element(w.add("twist_moment_nm", "Float64", 1, s.bond_twist_moment_nm), "        ");
     xml += "      </CellData>\n      <Points>\n";
     xml += element(w.add_vec3("", s.position), "        ");
     xml += "      </Points>\n      <Lines>\n";
@@ -191,6 +204,42 @@ void write_bonds(const Snapshot& s, const std::filesystem::path& path) {
     xml += element(w.add("connectivity", "Int64", 1, ids), "        ");
     xml += element(w.add("offsets", "Int64", 1, offsets), "        ");
     xml += "      </Lines>\n    </Piece>\n  </PolyData>\n";
+    write_file(path, xml, w.blob());
+}
+
+// The plates as squares (one polygon each, at their heights, as wide as the particle plus a
+// tenth) with cell data force_z_n: what the balls push on each along z.
+void write_plates(const Snapshot& s, const std::filesystem::path& path) {
+    Writer w;
+    double half = 0;
+    for (std::size_t i = 0; i < s.position.size(); ++i)
+        half = std::max({half, std::abs(s.position[i].x) + s.radius[i],
+                         std::abs(s.position[i].y) + s.radius[i]});
+    half *= 1.1;
+    const std::size_t n = s.plate_z_m.size();
+    std::vector<Vec3> corners;
+    std::vector<std::int64_t> ids, offsets;
+    for (std::size_t k = 0; k < n; ++k) {
+        for (const auto& [x, y] :
+             {std::pair{-half, -half}, {half, -half}, {half, half}, {-half, half}}) {
+            ids.push_back(static_cast<std::int64_t>(corners.size()));
+            corners.push_back({x, y, s.plate_z_m[k]});
+        }
+        offsets.push_back(static_cast<std::int64_t>(ids.size()));
+    }
+    std::string xml = header() + field_data(w, s);
+    xml += fmt::format(
+        "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"0\" "
+        "NumberOfStrips=\"0\" NumberOfPolys=\"{}\">\n",
+        corners.size(), n);
+    xml += "      <CellData Scalars=\"force_z_n\">\n";
+    xml += element(w.add("force_z_n", "Float64", 1, s.plate_force_z_n), "        ");
+    xml += "      </CellData>\n      <Points>\n";
+    xml += element(w.add_vec3("", corners), "        ");
+    xml += "      </Points>\n      <Polys>\n";
+    xml += element(w.add("connectivity", "Int64", 1, ids), "        ");
+    xml += element(w.add("offsets", "Int64", 1, offsets), "        ");
+    xml += "      </Polys>\n    </Piece>\n  </PolyData>\n";
     write_file(path, xml, w.blob());
 }
 
@@ -260,7 +309,16 @@ Snapshot capture(const Scene& scene, const std::vector<double>& coefficient, std
     for (std::size_t k = 0; k < m; ++k) {
         s.bond_ball_a[k] = scene.bond_ball_a(k);
         s.bond_ball_b[k] = scene.bond_ball_b(k);
-        s.bond_normal_force_n[k] = scene.bond_intact(k) ? scene.bond_state(k).normal_force_n : 0.0;
+        const bool intact = scene.bond_intact(k);
+        const BondState& b = scene.bond_state(k);
+        s.bond_normal_force_n[k] = intact ? b.normal_force_n : 0.0;
+        s.bond_shear_force_n.push_back(intact ? norm(b.shear_force) : 0.0);
+        s.bond_bending_moment_nm.push_back(intact ? norm(b.bending_moment) : 0.0);
+        s.bond_twist_moment_nm.push_back(intact ? b.twist_moment_nm : 0.0);
+    }
+    for (const Wall& w : scene.walls) {
+        s.plate_z_m.push_back(w.point.z);
+        s.plate_force_z_n.push_back(w.force_on_wall.z);
     }
     for (const BondEvent& e : scene.breaks) s.bond_state[e.bond] = e.tension ? 1 : 2;
     return s;
@@ -275,6 +333,7 @@ void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>
 void write_vtp(const Snapshot& s, const std::filesystem::path& directory) {
     write_balls(s, directory / ("balls_" + s.tag + ".vtp"));
     write_bonds(s, directory / ("bonds_" + s.tag + ".vtp"));
+    if (!s.plate_z_m.empty()) write_plates(s, directory / ("plates_" + s.tag + ".vtp"));
 }
 
 VtkSeries::VtkSeries(std::filesystem::path directory) : directory_(std::move(directory)) {
@@ -283,6 +342,7 @@ VtkSeries::VtkSeries(std::filesystem::path directory) : directory_(std::move(dir
 
 void VtkSeries::add(const Snapshot& s) {
     write_vtp(s, directory_);
+    plates_ = plates_ || !s.plate_z_m.empty();
     auto same = std::find_if(moments_.begin(), moments_.end(),
                              [&](const Moment& m) { return m.tag == s.tag; });
     const Moment m{s.tag, s.time_s, s.plate_displacement_m, s.plate_force_n};
@@ -296,7 +356,8 @@ void VtkSeries::add(const Snapshot& s) {
 }
 
 void VtkSeries::write_collections() const {
-    for (const char* kind : {"balls", "bonds"}) {
+    for (const char* kind : {"balls", "bonds", "plates"}) {
+        if (std::string_view(kind) == "plates" && !plates_) continue;
         std::string xml =
             "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
             "byte_order=\"LittleEndian\">\n  <Collection>\n";

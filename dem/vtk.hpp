@@ -24,16 +24,21 @@ struct Snapshot {
     std::string tag;  // part of the file names: "d0.0100", "peak", "failure", "stop"
     double time_s = 0, plate_displacement_m = 0, plate_force_n = 0;
     std::vector<Vec3> position, velocity, spin;
+    std::vector<Vec3> displacement;           // from the start of loading; empty = not written
     std::vector<double> radius, coefficient;  // coefficient: empty = not written
     std::vector<std::int64_t> bond_ball_a, bond_ball_b;
     std::vector<std::int32_t> bond_state;     // 0 intact, 1 broken in tension, 2 in shear
     std::vector<double> bond_normal_force_n;  // tension positive, 0 once broken
+    // magnitudes of the shear force and the bending moment, the twist moment; 0 once broken
+    std::vector<double> bond_shear_force_n, bond_bending_moment_nm, bond_twist_moment_nm;
+    // The plates (the scene's walls): the height of each and the force the balls push on it.
+    std::vector<double> plate_z_m, plate_force_z_n;
 };
 
 Snapshot capture(const Scene&, const std::vector<double>& coefficient, std::string tag,
                  double plate_displacement_m, double plate_force_n);
 
-// The two .vtp files of one moment, in `directory`.
+// The three .vtp files of one moment (balls, bonds, plates), in `directory`.
 void write_vtp(const Snapshot&, const std::filesystem::path& directory);
 
 // Points as vertices with named per-point arrays (components 1 or 3, values interleaved), in
@@ -61,6 +66,7 @@ class VtkSeries {
         double time_s, displacement_m, force_n;
     };
     void write_collections() const;
+    bool plates_ = false;  // the moments have plates (a scene with walls)
     std::filesystem::path directory_;
     std::vector<Moment> moments_;
 };

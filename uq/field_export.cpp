@@ -261,7 +261,7 @@ std::vector<FieldSizeRow> write_field_file(const Study& study, const FieldRunOpt
             const std::vector<double> first(coefficient.begin(),
                                             coefficient.begin() + static_cast<long>(n));
             dem::write_vtp_points(vtk, centres,
-                                  {{"coefficient", 1, &first}, {"radius", 1, &packing.radius}});
+                                  {{"coefficient", 1, &first}, {"radius_m", 1, &packing.radius}});
             console.detail(fmt::format("wrote {}", vtk.string()));
         }
     }

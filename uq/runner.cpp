@@ -928,7 +928,9 @@ RealizationRecord crush_realization(
             : dem::Specimen{};
     const dem::Specimen& base = ps.loading.random_orientation ? oriented : carved;
     std::vector<double> coefficient, bond_coefficient;
-    const bool vtk = ps.output.vtk && realization == 0;
+    const bool vtk = ps.output.vtk &&
+                     std::find(ps.output.vtk_realizations.begin(), ps.output.vtk_realizations.end(),
+                               double(realization)) != ps.output.vtk_realizations.end();
     const auto props = realization_properties(
         ps, base, scene.sampler_of_point[static_cast<std::size_t>(cell.grid_point)], rec.seed,
         static_cast<std::uint64_t>(realization), rec.field, vtk ? &coefficient : nullptr,
@@ -939,6 +941,7 @@ RealizationRecord crush_realization(
                       ? results_path.parent_path() / (results_path.stem().string() + "-vtk")
                       : std::filesystem::path(ps.output.vtk_dir);
         vtk_dir /= fmt::format("cell{:03d}", cell.index);
+        if (realization != 0) vtk_dir += fmt::format("-r{}", realization);
         std::filesystem::create_directories(vtk_dir);
     }
     dem::CrushSettings settings = crush_settings(ps, cell.diameter_m, vtk_dir);

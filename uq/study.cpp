@@ -451,7 +451,13 @@ const std::vector<Entry>& schema() {
             "coefficient)"));
         s.push_back(boolean(
             "output.vtk", [](Study& x) -> bool& { return x.output.vtk; },
-            "write VTK files of particle and bonds for realization 0"));
+            "write ParaView (VTK) files of balls, bonds and plates for the realizations of "
+            "output.vtk_realizations"));
+        s.push_back(real_list(
+            "output.vtk_realizations",
+            [](Study& x) -> std::vector<double>& { return x.output.vtk_realizations; }, "-",
+            "the realizations of each cell written for ParaView (indices)", {0, 1e9, false, false},
+            1));
         s.push_back(text(
             "output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },
             "VTK folder (default: <output stem>-vtk)"));
@@ -869,6 +875,10 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
                 fail(where("monte_carlo.controls"), "monte_carlo.controls",
                      "\"" + mc.controls[i] + "\"",
                      "listed twice: a statistic regressed on twice explains nothing more");
+    for (double r : s.output.vtk_realizations)
+        if (r != std::floor(r))
+            fail(where("output.vtk_realizations"), "output.vtk_realizations", format_real(r),
+                 "not a realization index (a whole number)");
     const auto& sp = s.specimen;
     if (sp.radius_min_mm > sp.radius_max_mm)
         fail(where("specimen.radius_min_mm"), "specimen.radius_min_mm",

@@ -156,7 +156,8 @@ struct OutputSection {
     bool curves = true;
     bool breaks = true;  // the crack record: every bond break
     bool vtk = false;
-    std::string vtk_dir;  // empty: <output stem>-vtk beside the results
+    std::vector<double> vtk_realizations{0.0};  // which realizations of each cell are written
+    std::string vtk_dir;                        // empty: <output stem>-vtk beside the results
     // The moments of the ParaView series (realization 0 of each cell): these plate
     // displacements / d, one every vtk_interval of d (0: none), the peak, and the end.
     std::vector<double> vtk_ratios{0.0};

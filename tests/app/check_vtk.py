@@ -56,14 +56,31 @@ def check_moment(folder, tag, first):
     if n < 10 or balls.GetNumberOfVerts() != n:
         fail(f"{balls_path}: {n} points, {balls.GetNumberOfVerts()} vertices")
     pd = balls.GetPointData()
-    radius = array(pd, "radius", balls_path)
+    radius = array(pd, "radius_m", balls_path)
     # docs/model.md 6 / the tiny study: radii uniform in [0.03, 0.04] mm
     lo, hi = radius.GetRange()
     if not (0.03e-3 * (1 - 1e-9) <= lo <= hi <= 0.04e-3 * (1 + 1e-9)):
         fail(f"{balls_path}: radius range {lo}..{hi} outside [0.03, 0.04] mm")
-    for name in ("velocity", "spin"):
+    for name in ("velocity_m_per_s", "spin_rad_per_s", "displacement_m"):
         if array(pd, name, balls_path).GetNumberOfComponents() != 3:
             fail(f"{balls_path}: '{name}' is not a 3-vector")
+    ids = array(pd, "id", balls_path)
+    if [int(ids.GetValue(i)) for i in range(n)] != list(range(n)):
+        fail(f"{balls_path}: the ball ids are not 0..{n - 1} in order")
+    # the start of loading: no ball has moved yet
+    if first and max(abs(v) for v in array(pd, "displacement_m", balls_path).GetRange(-1)) > 0:
+        fail(f"{balls_path}: displacements at the first moment are not zero")
+    # the plates: two squares whose gap is what the plate has travelled from the particle's
+    # height, carrying the force the balls push on them (the top one is the plate force)
+    plates_path = os.path.join(folder, f"plates_{tag}.vtp")
+    plates = read(plates_path)
+    if plates.GetNumberOfPolys() != 2 or plates.GetNumberOfPoints() != 8:
+        fail(f"{plates_path}: {plates.GetNumberOfPolys()} plates, {plates.GetNumberOfPoints()} corners")
+    plate_force = array(plates.GetCellData(), "force_z_n", plates_path)
+    if not math.isclose(plate_force.GetValue(1), field_value(balls, "plate_force_n", balls_path),
+                        rel_tol=1e-12, abs_tol=1e-15):
+        fail(f"{plates_path}: the top plate's force {plate_force.GetValue(1)} differs from the "
+             f"moment's plate force")
     coef = array(pd, "coefficient", balls_path)
     if coef.GetNumberOfTuples() != n or not coef.GetRange()[0] > 0:
         fail(f"{balls_path}: coefficient array size {coef.GetNumberOfTuples()} or range {coef.GetRange()}")
@@ -72,6 +89,11 @@ def check_moment(folder, tag, first):
         fail(f"{bonds_path}: {bonds.GetNumberOfPoints()} points, {m} lines for {n} balls")
     state = array(bonds.GetCellData(), "state", bonds_path)
     force = array(bonds.GetCellData(), "normal_force_n", bonds_path)
+    for name in ("shear_force_n", "bending_moment_nm", "twist_moment_nm"):
+        if array(bonds.GetCellData(), name, bonds_path).GetNumberOfTuples() != m:
+            fail(f"{bonds_path}: '{name}' does not have one value per bond")
+    if array(bonds.GetCellData(), "shear_force_n", bonds_path).GetRange()[0] < 0:
+        fail(f"{bonds_path}: a negative shear force magnitude")
     if state.GetNumberOfTuples() != m or force.GetNumberOfTuples() != m:
         fail(f"{bonds_path}: cell arrays do not cover the {m} lines")
     s_lo, s_hi = state.GetRange()
@@ -107,7 +129,7 @@ def check_moment(folder, tag, first):
 
 def check_folder(folder):
     tags = {}
-    for kind in ("balls", "bonds"):
+    for kind in ("balls", "bonds", "plates"):
         pvd = os.path.join(folder, f"{kind}.pvd")
         if not os.path.exists(pvd):
             fail(f"{pvd} missing")
@@ -119,8 +141,8 @@ def check_folder(folder):
         if steps != sorted(steps):
             fail(f"{pvd}: time steps out of order: {steps}")
         tags[kind] = [s.get("file")[len(kind) + 1:-len(".vtp")] for s in sets]
-    if tags["balls"] != tags["bonds"]:
-        fail(f"{folder}: balls.pvd and bonds.pvd list different moments")
+    if not tags["balls"] == tags["bonds"] == tags["plates"]:
+        fail(f"{folder}: balls.pvd, bonds.pvd and plates.pvd list different moments")
     order = tags["balls"]
     # The study's moments (tests/app/vtk_readback.sh): the start, one every 0.01 d, the peak,
     # and the end after a real failure.
@@ -151,7 +173,7 @@ def check_field_points(path):
     if cloud.GetNumberOfVerts() != n:
         fail(f"{path}: {n} points, {cloud.GetNumberOfVerts()} vertices")
     pd = cloud.GetPointData()
-    coef, radius = array(pd, "coefficient", path), array(pd, "radius", path)
+    coef, radius = array(pd, "coefficient", path), array(pd, "radius_m", path)
     if coef.GetNumberOfTuples() != n or radius.GetNumberOfTuples() != n:
         fail(f"{path}: arrays do not cover the {n} points")
     if pd.GetScalars() is None or pd.GetScalars().GetName() != "coefficient":

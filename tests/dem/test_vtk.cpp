@@ -89,10 +89,11 @@ TEST_CASE("a .vtp moment holds every ball and bond with their data", "[dem][vtk]
     CHECK(balls.find("compressor=\"vtkZLibDataCompressor\"") != std::string::npos);
     CHECK(balls.find("NumberOfPoints=\"3\" NumberOfVerts=\"3\"") != std::string::npos);
     // The values are stored in binary: they come back bit for bit.
-    CHECK(read_array<double>(balls, "Name=\"radius\"") == std::vector<double>{3e-5, 3e-5, 3.5e-5});
-    CHECK(read_array<double>(balls, "Name=\"velocity\"") ==
+    CHECK(read_array<double>(balls, "Name=\"radius_m\"") ==
+          std::vector<double>{3e-5, 3e-5, 3.5e-5});
+    CHECK(read_array<double>(balls, "Name=\"velocity_m_per_s\"") ==
           std::vector<double>{0, 0, 0, 1, 2, 3, 0, 0, 0});
-    CHECK(read_array<double>(balls, "Name=\"spin\"") ==
+    CHECK(read_array<double>(balls, "Name=\"spin_rad_per_s\"") ==
           std::vector<double>{0, 0, 0, 0, 0, 0, -4, 5, -6});
     CHECK(read_array<double>(balls, "Name=\"coefficient\"") == std::vector<double>{0.5, 1, 1.5});
     CHECK(read_array<double>(balls, "<Points>") ==
