@@ -27,6 +27,8 @@ assert report["study"] == "tiny"
 for r, row in zip(reals, real_csv):
     close(float(row["crushing_strength_mpa"]), r["crushing_strength_mpa"], "csv strength")
     assert row["seed"] == r["seed"], "seeds are exact text"
+    # each crush carries its cell's coordinates: the diameter it was crushed at, in mm
+    close(float(row["coordinates_diameter_mm"]), r["diameter_m"] * 1e3, "csv diameter coordinate")
     # sigma = F_p / d^2 with F in N and d in mm gives MPa
     close(r["crushing_strength_mpa"], r["crushing_force_n"] / (r["diameter_m"] * 1e3) ** 2, "sigma = F/d^2")
     assert r["field_cov"] > 0.2, f"--set field.cov=0.6 reached the field: cov {r['field_cov']}"
