@@ -113,8 +113,9 @@ def main():
     ap.add_argument("--realizations", type=int, help="crushes per evaluation (default 8; --small 4)")
     ap.add_argument("--threads", type=int, default=0, help="threads per run (0: all cores)")
     ap.add_argument("--bootstrap", type=int, default=200, help="resamples for the intervals")
-    ap.add_argument("--work", type=pathlib.Path, default=HERE / "openturns_sobol",
-                    help="folder of the evaluations' results files")
+    ap.add_argument("--work", type=pathlib.Path, default=pathlib.Path("openturns_sobol"),
+                    help="folder of the evaluations' results files (default: openturns_sobol in "
+                         "the current folder)")
     ap.add_argument("--fresh", action="store_true", help="empty --work first (run everything)")
     args = ap.parse_args()
     if args.fresh:
@@ -149,6 +150,16 @@ def main():
     # degree 2 needs 10 coefficients: with fewer than 15 points, the linear chaos (4)
     degree = 2 if design >= 15 else 1
     first, fitted, terms = chaos_first_order(X, Y, distribution, degree)
+    warnings = []
+    if design <= terms:
+        warnings.append(f"the chaos has {terms} terms for {design} design points: it fits them "
+                        f"exactly, so it has no residuals and the intervals below have no width; "
+                        f"use at least {terms + 5} points (--design)")
+    if realizations < 10:
+        warnings.append(f"m from {realizations} crushes per point is noisy (the least-squares m "
+                        f"of N strengths has a 95 % half-width of about 1.9/sqrt(N) of m, "
+                        f"{1.9 / math.sqrt(realizations):.0%} here) and biased low at small N; "
+                        f"use at least 10 (--realizations)")
     # Intervals by a residual bootstrap: the design is kept (a resample of 16 points has about
     # 10 distinct ones, too few for 10 coefficients) and the outputs are the chaos's values plus
     # residuals drawn again, inflated by sqrt(n / (n - terms)) for the fitted degrees of freedom.
@@ -170,6 +181,8 @@ def main():
             lo, hi = np.percentile(boot[:, j, i], [2.5, 97.5])
             cells.append(f"{first[j, i]:.2f} [{lo:.2f}, {hi:.2f}]")
         print(f"{out:<14}" + "".join(f"{c:>26}" for c in cells) + f"{errors[j]:>18.2f}")
+    for w in warnings:
+        print(f"warning: {w}")
     print(f"\ncost: {COST['evaluations']} evaluations, {COST['crushes_run']} crushes run now "
           f"({design * realizations - COST['crushes_run']} replayed from {args.work}), {seconds:.1f} s")
 
