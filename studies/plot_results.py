@@ -205,20 +205,68 @@ def survival_positions(n):
     return 1 - np.arange(1, n + 1) / (n + 1)  # P_s,i = 1 - i/(N+1), docs/model.md 5
 
 
-def legend(ax, **kwargs):
-    """A legend only where something is labelled (no matplotlib warning otherwise)."""
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(**kwargs)
+def legend(ax, fontsize=7, title=None, title_fontsize=None):
+    """Marks a panel's labelled artists for the figure's legend: one legend beside all panels
+    (place_legend, at save), so that none covers data or error bars, in a grid of panels too.
+    Labels shared by several panels (the sizes' colours) are listed once."""
+    spec = getattr(ax.figure, "rftdem_legend", None)
+    if spec is None:
+        spec = ax.figure.rftdem_legend = {"axes": [], "fontsize": fontsize, "title": title,
+                                          "title_fontsize": title_fontsize}
+    spec["axes"].append(ax)
+
+
+def place_legend(fig):
+    spec = getattr(fig, "rftdem_legend", None)
+    if not spec:
+        return
+    handles = {}
+    for ax in spec["axes"]:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(label, handle)
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc="upper left",
+                   bbox_to_anchor=(1.0, 0.98), borderaxespad=0.0, fontsize=spec["fontsize"],
+                   title=spec["title"], title_fontsize=spec["title_fontsize"])
+
+
+def log_axis_if_wide(ax, values, axis="y"):
+    """A log axis where the values span a decade or more (one m of 88 beside 3 would flatten the
+    rest on a linear one)."""
+    v = np.asarray([x for x in values if np.isfinite(x) and x > 0])
+    if v.size and v.max() / v.min() >= 10:
+        (ax.set_yscale if axis == "y" else ax.set_xscale)("log")
+        return True
+    return False
+
+
+def check_layout(fig, name):
+    """With --check-layout (the test's): no legend overlaps a panel's data area, and every text
+    of the figure lies inside the saved image (bbox_inches="tight" makes it so)."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    for leg in legends:
+        box = leg.get_window_extent(renderer)
+        for ax in fig.axes:
+            if box.overlaps(ax.get_window_extent(renderer)):
+                sys.exit(f"{name}: a legend overlaps a panel")
 
 
 FORMAT = "png"
 STUDY_TITLE = "the study"  # set from the file's study text: its name and what it ran
 
 
+CHECK_LAYOUT = False
+
+
 def save(fig, out, name, written):
     path = os.path.join(out, os.path.splitext(name)[0] + "." + FORMAT)
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    place_legend(fig)
+    if CHECK_LAYOUT:
+        check_layout(fig, name)
+    fig.savefig(path, dpi=150, bbox_inches="tight")
     plt.close(fig)
     written.append(path)
 
@@ -292,7 +340,7 @@ def plot_weibull(points, out, written):
         ax.set_xlabel("ln σ  (σ in MPa)")
         ax.set_ylabel("ln(ln(1/$P_s$))")
         ax.set_title(group_title(key), fontsize=9)
-        legend(ax, fontsize=6, loc="lower right")
+        legend(ax, fontsize=6)
     save(fig, out, "weibull_plot.png", written)
 
 
@@ -401,6 +449,7 @@ def plot_trends(points, out, written):
         rests = sorted({rest for _, rest in series})
         tags = {"characteristic_strength_mpa": [], "weibull_modulus": []}
         styles = ["o-", "s--", "^:", "d-.", "v-", "p--"]
+        trend_values = {}
         for (d, rest), members in sorted(series.items()):
             members.sort(key=lambda p: p.coordinates[key])
             x = np.array([p.coordinates[key] for p in members])
@@ -414,6 +463,7 @@ def plot_trends(points, out, written):
                 tags[name] += [f[2] for f in fits]
                 ax.errorbar(x, y, yerr=yerr, fmt=style, ms=4, capsize=3, lw=1, label=label,
                             color=colours[d])
+                trend_values.setdefault(name, []).extend(y)
                 ax.set_ylabel(f"{quantity}\n({estimator_label(tags[name])})", fontsize=9)
         for ax in (ax_sc, ax_m):
             ax.set_xlabel(pretty(key))
@@ -423,7 +473,9 @@ def plot_trends(points, out, written):
                 ax.set_xticks([], minor=True)
                 ax.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
             ax.grid(True, which="both", lw=0.3)
-        legend(ax_m, fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+        log_axis_if_wide(ax_m, trend_values.get("weibull_modulus", []))
+        log_axis_if_wide(ax_sc, trend_values.get("characteristic_strength_mpa", []))
+        legend(ax_m, fontsize=7)
         fig.suptitle(f"σc and m against {pretty(key)}", fontsize=10)
         save(fig, out, f"trend_{key.replace('/', '_')}.png", written)
 
@@ -515,7 +567,7 @@ def plot_cracks(points, columns, out, written):
         ax_xz.set_xlabel("x [mm]")
         ax_xz.set_ylabel("z [mm] (loading axis)")
         ax_xz.set_title(f"{p.label}, realization {int(realization[k])}: broken bonds", fontsize=8)
-        legend(ax_xz, fontsize=6, loc="upper right")
+        legend(ax_xz, fontsize=6)
         ax_t.step(travel, np.arange(1, b1 - b0 + 1), where="post", color="k", lw=1, label="broken bonds")
         ax_t.set_xlabel("plate displacement [µm]")
         ax_t.set_ylabel("broken bonds (cumulative)")
@@ -559,7 +611,6 @@ def plot_field_file(path, out, written):
                     label=f"d = {d:g} mm: weak {100 * weak:.0f} %, mean {values.mean():.2f}, "
                           f"COV {values.std() / values.mean():.2f}")
         ax.axvline(1.0, color="k", lw=0.6, ls="--")
-        ax.set_ylim(0, 1.35 * ax.get_ylim()[1])  # room for the legend
         ax.set_xlabel("random-field coefficient (≤ 1: weak)")
         ax.set_ylabel("density")
         ax.set_title(f"{label} ({coefficient.shape[0]} draws)", fontsize=9)
@@ -573,9 +624,12 @@ def main():
     parser.add_argument("--out", default=".", help="folder for the figures (created if missing)")
     parser.add_argument("--format", default="png", choices=("png", "pdf", "svg"),
                         help="figure format (PNG at 150 dpi; PDF and SVG are vector)")
+    parser.add_argument("--check-layout", action="store_true",
+                        help="fail if a legend overlaps a panel (what the test checks)")
     args = parser.parse_args()
-    global FORMAT
+    global FORMAT, CHECK_LAYOUT
     FORMAT = args.format
+    CHECK_LAYOUT = args.check_layout
     with open_hdf5(args.results) as f:
         field_file = "grid_points" in f and "realizations" not in f
     if field_file:

@@ -22,7 +22,7 @@ if(RFTDEM_SYSTEM_PYTHON3)
     ENVIRONMENT "RFTDEM_SYNTHETIC_RESULTS=${synthetic_results}")
   add_test(NAME uq:plot_results
     COMMAND ${RFTDEM_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR}/studies/plot_results.py
-            ${synthetic_results} --out ${CMAKE_CURRENT_BINARY_DIR}/synthetic_plots)
+            ${synthetic_results} --out ${CMAKE_CURRENT_BINARY_DIR}/synthetic_plots --check-layout)
   set_tests_properties(uq:plot_results PROPERTIES
     LABELS "slow;uq;plot" FIXTURES_REQUIRED synthetic_results
     PASS_REGULAR_EXPRESSION "wrote .*size_effect.png.*wrote .*trend_field.cov.png")
