@@ -6,7 +6,8 @@
 # Ctrl-C or SIGTERM rather than SIGKILL: the run in progress then adds its wall time to its
 # file's total, so the campaign's cost over several invocations stays complete.
 #
-#   bash scripts/campaign.sh            (RFTDEM_THREADS=N to set the worker threads)
+#   bash scripts/campaign.sh            (RFTDEM_THREADS=N to set the worker threads,
+#                                        RFTDEM_BIN=path a binary to use instead of ./build's)
 #   bash scripts/campaign.sh --fast     the three studies alone, every ball's moment of inertia
 #                                       times 1.5, into results/fast/ (docs/accuracy.md:
 #                                       about 1.2x fewer steps, sigma within about 2 %)
@@ -18,9 +19,15 @@ case "${1:-}" in
   --fast) FAST=1 ;;
   *) echo "campaign.sh: unknown argument '$1' (the only option is --fast)" >&2; exit 2 ;;
 esac
-bash scripts/setup.sh
-bash scripts/build.sh
-BIN=build/app/rftdem
+# RFTDEM_BIN: a binary of its own (a copy), so that rebuilding ./build while the campaign runs
+# does not change the program under it; without it, the campaign sets up and builds ./build.
+if [ -n "${RFTDEM_BIN:-}" ]; then
+  BIN="$RFTDEM_BIN"
+else
+  bash scripts/setup.sh
+  bash scripts/build.sh
+  BIN=build/app/rftdem
+fi
 THREADS=(); [ -n "${RFTDEM_THREADS:-}" ] && THREADS=(-j "$RFTDEM_THREADS")
 start=$(date +%s)
 OUT=results
