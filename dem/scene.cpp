@@ -575,4 +575,21 @@ bool Scene::wall_contact_sliding(int wall, int ball) const {
     return wall_sliding_[wall][ball] != 0;
 }
 
+Scene::ContactForces Scene::contact_forces() const {
+    ContactForces out;
+    for (std::size_t k = 0; k < pairs_.size(); ++k) {
+        if (pairs_.touching[k] == 0) continue;
+        const int a = pairs_.a[k], b = pairs_.b[k];
+        const double overlap = pairs_.sum_radii[k] - norm(position[b] - position[a]);
+        if (!(overlap > 0)) continue;
+        out.a.push_back(a);
+        out.b.push_back(b);
+        out.normal_n.push_back(pairs_.kn[k] * overlap);
+        out.shear_n.push_back(std::sqrt(pairs_.fsx[k] * pairs_.fsx[k] +
+                                        pairs_.fsy[k] * pairs_.fsy[k] +
+                                        pairs_.fsz[k] * pairs_.fsz[k]));
+    }
+    return out;
+}
+
 }  // namespace rftdem::dem

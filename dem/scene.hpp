@@ -107,6 +107,13 @@ class Scene {
     int bond_ball_a(int k) const { return bond_a_[k]; }
     int bond_ball_b(int k) const { return bond_b_[k]; }
     std::size_t neighbour_pair_count() const { return pairs_.size(); }
+    // The touching ball-ball contacts that carry no bond (a bonded pair's contact acts inside its
+    // bond law), for output: the pairs, F_n = k_n x overlap and |F_s| (N) of the last step.
+    struct ContactForces {
+        std::vector<std::int64_t> a, b;
+        std::vector<double> normal_n, shear_n;
+    };
+    ContactForces contact_forces() const;
     bool wall_contact_sliding(int wall, int ball) const;
     const Vec3& wall_shear_force(int wall, int ball) const { return wall_shear_[wall][ball]; }
 

@@ -178,33 +178,55 @@ void write_balls(const Snapshot& s, const std::filesystem::path& path) {
     write_point_cloud(path, w, std::move(field), s.position, arrays);
 }
 
-void write_bonds(const Snapshot& s, const std::filesystem::path& path) {
+// Lines between ball indices over the balls' points, with per-line arrays: bonds, contacts.
+struct LineArray {
+    const char* name;
+    const char* type;  // "Int32" or "Float64"
+    const std::vector<std::int32_t>* ints;
+    const std::vector<double>* reals;
+};
+void write_lines(const Snapshot& s, const std::filesystem::path& path,
+                 const std::vector<std::int64_t>& from, const std::vector<std::int64_t>& to,
+                 const std::vector<LineArray>& arrays) {
     Writer w;
-    const std::size_t n = s.position.size(), m = s.bond_ball_a.size();
+    const std::size_t n = s.position.size(), m = from.size();
     std::string xml = header() + field_data(w, s);
     xml += fmt::format(
         "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" "
         "NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n",
         n, m);
-    xml += "      <CellData Scalars=\"state\">\n";
-    xml += element(w.add("state", "Int32", 1, s.bond_state), "        ");
-    xml += element(w.add("normal_force_n", "Float64", 1, s.bond_normal_force_n), "        ");
-    xml += element(w.add("shear_force_n", "Float64", 1, s.bond_shear_force_n), "        ");
-    xml += element(w.add("bending_moment_nm", "Float64", 1, s.bond_bending_moment_nm), "        ");
-    xml += element(w.add("twist_moment_nm", "Float64", 1, s.bond_twist_moment_nm), "        ");
+    xml += fmt::format("      <CellData Scalars=\"{}\">\n", arrays.front().name);
+    for (const LineArray& a : arrays)
+        xml += a.ints ? element(w.add(a.name, a.type, 1, *a.ints), "        ")
+                      : element(w.add(a.name, a.type, 1, *a.reals), "        ");
     xml += "      </CellData>\n      <Points>\n";
     xml += element(w.add_vec3("", s.position), "        ");
     xml += "      </Points>\n      <Lines>\n";
     std::vector<std::int64_t> ids(2 * m), offsets(m);
     for (std::size_t k = 0; k < m; ++k) {
-        ids[2 * k] = s.bond_ball_a[k];
-        ids[2 * k + 1] = s.bond_ball_b[k];
+        ids[2 * k] = from[k];
+        ids[2 * k + 1] = to[k];
         offsets[k] = static_cast<std::int64_t>(2 * k + 2);
     }
     xml += element(w.add("connectivity", "Int64", 1, ids), "        ");
     xml += element(w.add("offsets", "Int64", 1, offsets), "        ");
     xml += "      </Lines>\n    </Piece>\n  </PolyData>\n";
     write_file(path, xml, w.blob());
+}
+
+void write_contacts(const Snapshot& s, const std::filesystem::path& path) {
+    write_lines(s, path, s.contact_ball_a, s.contact_ball_b,
+                {{"normal_force_n", "Float64", nullptr, &s.contact_normal_force_n},
+                 {"shear_force_n", "Float64", nullptr, &s.contact_shear_force_n}});
+}
+
+void write_bonds(const Snapshot& s, const std::filesystem::path& path) {
+    write_lines(s, path, s.bond_ball_a, s.bond_ball_b,
+                {{"state", "Int32", &s.bond_state, nullptr},
+                 {"normal_force_n", "Float64", nullptr, &s.bond_normal_force_n},
+                 {"shear_force_n", "Float64", nullptr, &s.bond_shear_force_n},
+                 {"bending_moment_nm", "Float64", nullptr, &s.bond_bending_moment_nm},
+                 {"twist_moment_nm", "Float64", nullptr, &s.bond_twist_moment_nm}});
 }
 
 // The plates as squares (one polygon each, at their heights, as wide as the particle plus a
@@ -316,6 +338,11 @@ Snapshot capture(const Scene& scene, const std::vector<double>& coefficient, std
         s.bond_bending_moment_nm.push_back(intact ? norm(b.bending_moment) : 0.0);
         s.bond_twist_moment_nm.push_back(intact ? b.twist_moment_nm : 0.0);
     }
+    Scene::ContactForces contacts = scene.contact_forces();
+    s.contact_ball_a = std::move(contacts.a);
+    s.contact_ball_b = std::move(contacts.b);
+    s.contact_normal_force_n = std::move(contacts.normal_n);
+    s.contact_shear_force_n = std::move(contacts.shear_n);
     for (const Wall& w : scene.walls) {
         s.plate_z_m.push_back(w.point.z);
         s.plate_force_z_n.push_back(w.force_on_wall.z);
@@ -333,6 +360,7 @@ void write_vtp_points(const std::filesystem::path& path, const std::vector<Vec3>
 void write_vtp(const Snapshot& s, const std::filesystem::path& directory) {
     write_balls(s, directory / ("balls_" + s.tag + ".vtp"));
     write_bonds(s, directory / ("bonds_" + s.tag + ".vtp"));
+    write_contacts(s, directory / ("contacts_" + s.tag + ".vtp"));
     if (!s.plate_z_m.empty()) write_plates(s, directory / ("plates_" + s.tag + ".vtp"));
 }
 
@@ -356,7 +384,7 @@ void VtkSeries::add(const Snapshot& s) {
 }
 
 void VtkSeries::write_collections() const {
-    for (const char* kind : {"balls", "bonds", "plates"}) {
+    for (const char* kind : {"balls", "bonds", "contacts", "plates"}) {
         if (std::string_view(kind) == "plates" && !plates_) continue;
         std::string xml =
             "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "

@@ -31,6 +31,9 @@ struct Snapshot {
     std::vector<double> bond_normal_force_n;  // tension positive, 0 once broken
     // magnitudes of the shear force and the bending moment, the twist moment; 0 once broken
     std::vector<double> bond_shear_force_n, bond_bending_moment_nm, bond_twist_moment_nm;
+    // The touching ball-ball contacts without a bond: pairs and force magnitudes (N).
+    std::vector<std::int64_t> contact_ball_a, contact_ball_b;
+    std::vector<double> contact_normal_force_n, contact_shear_force_n;
     // The plates (the scene's walls): the height of each and the force the balls push on it.
     std::vector<double> plate_z_m, plate_force_z_n;
 };
@@ -38,7 +41,7 @@ struct Snapshot {
 Snapshot capture(const Scene&, const std::vector<double>& coefficient, std::string tag,
                  double plate_displacement_m, double plate_force_n);
 
-// The three .vtp files of one moment (balls, bonds, plates), in `directory`.
+// The four .vtp files of one moment (balls, bonds, contacts, plates), in `directory`.
 void write_vtp(const Snapshot&, const std::filesystem::path& directory);
 
 // Points as vertices with named per-point arrays (components 1 or 3, values interleaved), in

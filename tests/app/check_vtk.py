@@ -76,6 +76,18 @@ def check_moment(folder, tag, first):
     plates = read(plates_path)
     if plates.GetNumberOfPolys() != 2 or plates.GetNumberOfPoints() != 8:
         fail(f"{plates_path}: {plates.GetNumberOfPolys()} plates, {plates.GetNumberOfPoints()} corners")
+    # the unbonded touching contacts: lines over the same balls, compressive normal forces
+    contacts_path = os.path.join(folder, f"contacts_{tag}.vtp")
+    contacts = read(contacts_path)
+    c = contacts.GetNumberOfLines()
+    if contacts.GetNumberOfPoints() != n:
+        fail(f"{contacts_path}: {contacts.GetNumberOfPoints()} points for {n} balls")
+    for name in ("normal_force_n", "shear_force_n"):
+        values = array(contacts.GetCellData(), name, contacts_path)
+        if values.GetNumberOfTuples() != c or (c and values.GetRange()[0] < 0):
+            fail(f"{contacts_path}: '{name}' has {values.GetNumberOfTuples()} values for {c} "
+                 f"contacts, or a negative one")
+    CONTACTS[0] += c
     plate_force = array(plates.GetCellData(), "force_z_n", plates_path)
     if not math.isclose(plate_force.GetValue(1), field_value(balls, "plate_force_n", balls_path),
                         rel_tol=1e-12, abs_tol=1e-15):
@@ -127,9 +139,12 @@ def check_moment(folder, tag, first):
     return field_value(balls, "TimeValue", balls_path), field_value(balls, "plate_force_n", balls_path), broken
 
 
+CONTACTS = [0]  # unbonded contacts seen over all moments
+
+
 def check_folder(folder):
     tags = {}
-    for kind in ("balls", "bonds", "plates"):
+    for kind in ("balls", "bonds", "contacts", "plates"):
         pvd = os.path.join(folder, f"{kind}.pvd")
         if not os.path.exists(pvd):
             fail(f"{pvd} missing")
@@ -141,8 +156,8 @@ def check_folder(folder):
         if steps != sorted(steps):
             fail(f"{pvd}: time steps out of order: {steps}")
         tags[kind] = [s.get("file")[len(kind) + 1:-len(".vtp")] for s in sets]
-    if not tags["balls"] == tags["bonds"] == tags["plates"]:
-        fail(f"{folder}: balls.pvd, bonds.pvd and plates.pvd list different moments")
+    if not tags["balls"] == tags["bonds"] == tags["contacts"] == tags["plates"]:
+        fail(f"{folder}: the balls, bonds, contacts and plates collections list different moments")
     order = tags["balls"]
     # The study's moments (tests/app/vtk_readback.sh): the start, one every 0.01 d, the peak,
     # and the end after a real failure.
@@ -152,6 +167,9 @@ def check_folder(folder):
     results = {tag: check_moment(folder, tag, i == 0) for i, tag in enumerate(order)}
     if results["failure"][2] == 0:
         fail(f"{folder}: a crushed particle with no broken bond at its failure")
+    # every touching pair is bonded at the start; broken bonds leave contacts behind
+    if CONTACTS[0] == 0:
+        fail(f"{folder}: no unbonded contact in any moment of a crush that broke bonds")
     # The peak moment is the state at the running maximum, copied at most every 8 steps; a
     # moment taken within those steps may carry slightly more (the force changes by far less
     # than 2 % in 8 steps near the peak, where its slope is zero).
