@@ -28,6 +28,8 @@
 #include "uq/report_format.hpp"
 #include "uq/results_store.hpp"
 #include "uq/runner.hpp"
+#include "uq/size_effect.hpp"
+#include "uq/weibull.hpp"
 #include "uq/scene.hpp"
 #include "uq/study.hpp"
 
@@ -391,4 +393,64 @@ PYBIND11_MODULE(_rftdem, m) {
     m.def("draw_field", &draw_field, py::arg("study"), py::arg("points"), py::arg("realizations"),
           py::arg("stream") = 0);
     m.def("read_results", &read_results, py::arg("path"));
+
+    // The statistics of the C++ side (uq/weibull.hpp, uq/size_effect.hpp), the same functions
+    // the runner's tables use; invalid data raises ValueError with their message.
+    const auto fit_dict = [](const uq::WeibullFit& f) {
+        py::dict d;
+        d["m"] = f.weibull_modulus;
+        d["sigma_c"] = f.characteristic_strength;
+        d["r_squared"] = f.r_squared;
+        d["n"] = f.sample_size;
+        return d;
+    };
+    const auto interval = [](const uq::ConfidenceInterval& c) {
+        return py::make_tuple(c.lower, c.upper);
+    };
+    m.def(
+        "weibull_lsq",
+        [fit_dict](const std::vector<double>& s) {
+            return fit_dict(uq::fit_weibull_least_squares(s));
+        },
+        py::arg("strengths"));
+    m.def(
+        "weibull_ml",
+        [fit_dict](const std::vector<double>& s) {
+            return fit_dict(uq::fit_weibull_maximum_likelihood(s));
+        },
+        py::arg("strengths"));
+    m.def(
+        "weibull_bootstrap",
+        [interval](const std::vector<double>& s, int resamples, double confidence,
+                   std::uint64_t seed) {
+            const uq::WeibullIntervals w = uq::bootstrap_weibull(s, resamples, confidence, seed);
+            py::dict d;
+            d["confidence"] = w.confidence;
+            d["resamples_used"] = w.resamples_used;
+            d["lsq_m"] = interval(w.lsq_weibull_modulus);
+            d["lsq_sigma_c"] = interval(w.lsq_characteristic_strength);
+            d["ml_m"] = interval(w.mle_weibull_modulus);
+            d["ml_sigma_c"] = interval(w.mle_characteristic_strength);
+            return d;
+        },
+        py::arg("strengths"), py::arg("resamples") = 1000, py::arg("confidence") = 0.95,
+        py::arg("seed") = 1);
+    m.def("lsq_modulus_bias", &uq::lsq_modulus_bias, py::arg("n"), py::arg("replicates") = 4000);
+    m.def(
+        "size_effect",
+        [interval](const std::vector<double>& d, const std::vector<double>& sigma_c,
+                   double confidence) {
+            const uq::SizeEffectFit f = uq::fit_size_effect(d, sigma_c, confidence);
+            py::dict out;
+            out["slope"] = f.slope;
+            out["intercept"] = f.intercept;
+            out["slope_standard_error"] = f.slope_standard_error;
+            out["slope_interval"] = interval(f.slope_interval);
+            out["r_squared"] = f.r_squared;
+            out["degrees_of_freedom"] = f.degrees_of_freedom;
+            return out;
+        },
+        py::arg("diameters"), py::arg("sigma_c"), py::arg("confidence") = 0.95);
+    m.def("student_t_quantile", &uq::student_t_quantile, py::arg("p"),
+          py::arg("degrees_of_freedom"));
 }

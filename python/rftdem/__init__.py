@@ -22,7 +22,17 @@ from .results import Results, open_results
 from .study import Study, StudyError, as_study, _core_call
 
 __all__ = ["Study", "StudyError", "InputError", "RunStopped", "Results", "open_results", "run",
-           "crush", "Crush", "draw_field", "FieldDraw", "print_progress", "version"]
+           "crush", "Crush", "draw_field", "FieldDraw", "print_progress", "version",
+           "weibull_lsq", "weibull_ml", "weibull_bootstrap", "lsq_modulus_bias", "size_effect",
+           "student_t_quantile"]
+
+# The statistics the command's tables use (docs/model.md 5), for scripts that need them on
+# other samples: weibull_lsq(strengths) and weibull_ml(strengths) -> {m, sigma_c, r_squared, n};
+# weibull_bootstrap(strengths, resamples, confidence, seed) -> percentile intervals;
+# size_effect(diameters, sigma_c) -> slope b of ln sigma_c on ln d with its t interval;
+# student_t_quantile(p, dof); lsq_modulus_bias(n), the least-squares m's factor at N = n.
+from ._rftdem import (weibull_lsq, weibull_ml, weibull_bootstrap, lsq_modulus_bias,  # noqa: E402
+                      size_effect, student_t_quantile)
 
 version = _rftdem.version
 InputError = _rftdem.InputError  # an output path that is a folder, a file of another study ...

@@ -132,3 +132,31 @@ def test_missing_files_raise_file_not_found(work):
         rftdem.Study.load(work / "no_such_study.toml")
     with pytest.raises(FileNotFoundError):
         rftdem.open_results(work / "no_such_results.h5")
+
+
+def test_the_statistics_of_the_command_from_python():
+    import numpy as np
+    strengths = np.array([12.0, 15.5, 17.2, 18.9, 21.0, 22.4, 25.1, 28.3, 30.0, 35.7])
+    fit = rftdem.weibull_lsq(strengths)
+    # docs/model.md 5, computed independently: P_s,i = 1 - i/(N+1) of the i-th weakest, then
+    # ln ln(1/P_s) = m ln sigma - m ln sigma_c by ordinary least squares (to round-off)
+    n = len(strengths)
+    x = np.log(np.sort(strengths))
+    y = np.log(np.log(1 / (1 - np.arange(1, n + 1) / (n + 1))))
+    m, c = np.polyfit(x, y, 1)
+    assert abs(fit["m"] - m) < 1e-10 * m and abs(fit["sigma_c"] - np.exp(-c / m)) < 1e-9
+    assert fit["n"] == n
+    # the ML estimate solves its profile equation: sum(s^m ln s)/sum(s^m) - 1/m - mean(ln s) = 0
+    ml = rftdem.weibull_ml(strengths)
+    s_m = strengths ** ml["m"]
+    assert abs((s_m * np.log(strengths)).sum() / s_m.sum() - 1 / ml["m"] - np.log(strengths).mean()) < 1e-9
+    # Student's t: the 97.5 % quantile with 10 degrees of freedom is 2.228139 (tables)
+    assert abs(rftdem.student_t_quantile(0.975, 10) - 2.228139) < 1e-6
+    # an exact power law sigma_c = 50 d^-0.5 gives b = -0.5 (round-off)
+    d = np.array([1.0, 1.2, 1.5, 1.8])
+    assert abs(rftdem.size_effect(d, 50 * d ** -0.5)["slope"] + 0.5) < 1e-12
+    boot = rftdem.weibull_bootstrap(strengths, resamples=200, confidence=0.9, seed=3)
+    lo, hi = boot["lsq_m"]
+    assert lo < fit["m"] < hi
+    with pytest.raises(ValueError):
+        rftdem.weibull_lsq([1.0])
