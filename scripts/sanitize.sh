@@ -11,7 +11,9 @@ if [ ! -f build-asan/CMakeCache.txt ]; then
 fi
 cmake --build build-asan -j 2 --target rftdem test_study test_uq test_calibration test_dem
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-# run:faults preloads a fault injector, which cannot come before the sanitizers' runtime.
+# run:faults preloads a fault injector, which cannot come before the sanitizers' runtime;
+# run:damaged_files (600 reads of damaged files, minutes under the sanitizers) exercises
+# libhdf5, which is not instrumented, through the probe that run:resume_after_kill also runs.
 # run:sequential crushes about 120 tiny particles, minutes under the sanitizers; the code it
 # adds over run:report_formats (the checkpoint loop) is covered by the fast pass.
 # run:science_regression crushes four full-size particles (a quarter of an hour under the
@@ -25,4 +27,4 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktra
 # 300 bootstrap resamples, 3000 regression fits); the same fitting code runs here in the cases
 # that fall back and that check consistency, and the coverage itself is the Release run's.
 ctest --test-dir build-asan --output-on-failure -j 2 -L "app|uq|calibration|dem" -LE "slow|mpi|plot" \
-  -E "^studies:|^run:faults$|^run:sequential$|^run:science_regression$|^run:bond_laws$|^run:control_variate$|^run:mapping_sof$|^test_uq:control variate: bootstrap intervals cover|^test_uq:control variate of a mean: t intervals that cover"
+  -E "^studies:|^run:faults$|^run:damaged_files$|^run:sequential$|^run:science_regression$|^run:bond_laws$|^run:control_variate$|^run:mapping_sof$|^test_uq:control variate: bootstrap intervals cover|^test_uq:control variate of a mean: t intervals that cover"
