@@ -62,6 +62,9 @@ struct Outcome {
     double first_time_step_s = 0;       // of the same case's inputs, one step
     double reference_time_step_s = 0;   // the base case's first step
     double reference_strength_mpa = 0;  // the homogeneous particle's strength (cov_0), when asked
+    // The field's extremes over the particle's balls, this case's and the base's (1 where
+    // there is no field).
+    double field_min = 1, field_max = 1, reference_field_min = 1, reference_field_max = 1;
     double seconds = 0;
 };
 
@@ -112,15 +115,18 @@ Outcome run_case(const Case& c, double safety_override,
     return out;
 }
 
-double first_step(const Case& c) {
-    // Unless the bond modulus is random, the field does not touch the step: it is then left
-    // out, which skips its set-up.
+// One step of the case: its first time step and its field. Unless the bond modulus is random,
+// the field does not touch the step: it is then left out, which skips its set-up.
+uq::RealizationRecord first_step_record(const Case& c) {
     const Outcome o = run_case(c, 0, [](uq::Study& s) {
         s.loading.max_steps = 1;
         if (!uq::random_properties(s).modulus) s.field.cov = 0;
     });
-    return o.ran ? o.record.time_step_s : NAN;
+    uq::RealizationRecord r = o.record;
+    if (!o.ran) r.time_step_s = NAN;
+    return r;
 }
+double first_step(const Case& c) { return first_step_record(c).time_step_s; }
 
 bool is_real_failure(const uq::RealizationRecord& r) {
     const int broken = r.bonds_broken_tension + r.bonds_broken_shear;
@@ -144,6 +150,18 @@ std::vector<Case> cases() {
                    : fmt::format("first time step {:.6g} s differs from the base's {:.6g} s",
                                  o.first_time_step_s, o.reference_time_step_s);
     };
+    // A COV changed where the field drives the bond modulus (the default: all four
+    // properties): each bond's modulus is Ē times its balls' mean coefficient, so a ball's
+    // stiffness sum K lies between the smallest and the largest coefficient times its uniform
+    // value, and dt ~ 1/sqrt(K): the ratio of two fields' steps lies within the square roots of
+    // their extremes. With uniform moduli it is the base's step exactly.
+    auto step_follows_the_moduli = [same_step](const Outcome& o) {
+        if (o.reference_field_max == 1 && o.field_max == 1) return same_step(o);
+        const double lo = std::sqrt(o.field_min / o.reference_field_max),
+                     hi = std::sqrt(o.field_max / o.reference_field_min);
+        return ratio_within(o.first_time_step_s / o.reference_time_step_s, 1 / hi, 1 / lo,
+                            "dt / dt_base");
+    };
     auto stiffer_by_100 = [](const Outcome& o) {
         // One family of springs x100: every ball's stiffness sum K grows by a factor in
         // [1, 100], so dt falls by a factor in [1, 10]. Bonds and contacts each carry a large
@@ -155,7 +173,8 @@ std::vector<Case> cases() {
     std::vector<Case> list{
         base,
         {"cov_0", "[field]\ncov = 0.0\n", Expect::failure, 0,
-         "homogeneous: a real failure, the base's step", same_step},
+         "homogeneous: a real failure, dt / dt_base within the moduli's field",
+         step_follows_the_moduli},
         {"cov_0.001", "[field]\ncov = 0.001\n", Expect::failure, 0,
          "sigma within 2 % of the homogeneous particle's (a field of 0.1 % moves strengths by ~0.1 "
          "%)",
@@ -164,8 +183,8 @@ std::vector<Case> cases() {
                                  1.02, "sigma / sigma(cov 0)");
          },
          true},
-        {"cov_1", "[field]\ncov = 1.0\n", Expect::failure, 0, "a real failure, the base's step",
-         same_step},
+        {"cov_1", "[field]\ncov = 1.0\n", Expect::failure, 0,
+         "a real failure, dt / dt_base within the moduli's field", step_follows_the_moduli},
         {"cov_3", "[field]\ncov = 3.0\n", Expect::failure, 0,
          "weaker than the homogeneous particle: the median bond strength is 1/sqrt(10) of the mean",
          [](const Outcome& o) {
@@ -294,8 +313,13 @@ Row run(const Case& c, const std::vector<Case>& all) {
     }
     // The crush kept to the stable side: the smallest step it used is at most its first one
     // (the step is refreshed as the contacts change, never raised above the safe estimate).
-    o.first_time_step_s = first_step(c);
-    o.reference_time_step_s = first_step(all.front());
+    const uq::RealizationRecord first = first_step_record(c), base = first_step_record(all.front());
+    o.first_time_step_s = first.time_step_s;
+    o.reference_time_step_s = base.time_step_s;
+    o.field_min = first.field.min;
+    o.field_max = first.field.max;
+    o.reference_field_min = base.field.min;
+    o.reference_field_max = base.field.max;
     if (!(r.time_step_s <= o.first_time_step_s * (1 + 1e-12)))
         return fail(fmt::format("smallest step {:.6g} s above the first {:.6g} s", r.time_step_s,
                                 o.first_time_step_s));
