@@ -157,6 +157,11 @@ if not mounted:
     print("full-disk runs skipped: cannot mount a tmpfs here")
 else:
     try:
+        # a machine that mounts but does not resize a tmpfs skips this part, as one that cannot
+        # mount does (the injected faults above cover the same failures)
+        if subprocess.run(["mount", "-o", "remount,size=128k", full],
+                          stderr=subprocess.DEVNULL).returncode != 0:
+            raise OSError("cannot resize the tmpfs")
         for size_k in (64, 128, 256, 512, 700, 800, 1024, 1536):
             tried += 1
             out = os.path.join(full, NAME)
@@ -183,8 +188,10 @@ else:
                     same(final[k], reference[k]) for k in final):
                 failures.append(f"{what}: the rerun on an enlarged disk did not finish the study "
                                 f"as the undisturbed run (exit {code}): {err[-500:]}")
+    except (OSError, subprocess.CalledProcessError) as e:
+        print(f"full-disk runs stopped: {e}")
     finally:
-        subprocess.run(["umount", full])
+        subprocess.run(["umount", full], stderr=subprocess.DEVNULL)
 
 # The field file: a failed `rftdem field` leaves the earlier file of that name byte for byte
 # and no temporary; a finished one is the undisturbed run's.
