@@ -96,7 +96,11 @@ void write_text_atomically(const std::filesystem::path& path, const std::string&
     std::FILE* f = std::fopen(tmp.c_str(), "w");
     if (!f) throw UsageError(fmt::format("{}: cannot be written", tmp));
     const bool ok = std::fputs(text.c_str(), f) >= 0;
-    if (std::fclose(f) != 0 || !ok) throw std::runtime_error(fmt::format("{}: write failed", tmp));
+    if (std::fclose(f) != 0 || !ok) {
+        std::remove(tmp.c_str());  // a full disk: nothing half-written is left beside the target
+        throw std::runtime_error(
+            fmt::format("{}: write failed; {} is unchanged", tmp, path.string()));
+    }
     std::filesystem::rename(tmp, path);
 }
 
