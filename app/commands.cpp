@@ -131,7 +131,10 @@ int calibrate_command(const Options& opt) {
     if (!opt.output.empty()) out_path = opt.output;
     // before the search, not after it: a folder, a device or a link here would lose its result
     uq::check_output_path(out_path, "calibrated study file");
-    const std::filesystem::path work = stem.string() + "-calibration";
+    std::filesystem::path work = stem.string() + "-calibration";
+    if (!c.work_dir.empty())
+        work = std::filesystem::path(c.work_dir).is_relative() ? source.parent_path() / c.work_dir
+                                                               : std::filesystem::path(c.work_dir);
 
     uq::RunOptions run;
     run.threads = opt.threads;

@@ -12,9 +12,6 @@ inline constexpr double cube_side_mm = 2.0;
 inline constexpr int ball_count = 28844;
 inline constexpr double radius_min_mm = 0.03;
 inline constexpr double radius_max_mm = 0.04;
-// docs/model.md 4: the random field's level of the published study (COV 0.3, SOF 1 mm).
-inline constexpr double field_cov = 0.3;
-inline constexpr double field_sof_m = 1e-3;
 inline constexpr double ball_modulus_pa = 2e9;         // E
 inline constexpr double ball_stiffness_ratio = 1;      // k_r
 inline constexpr double friction_coefficient = 0.577;  // mu

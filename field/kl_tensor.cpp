@@ -28,7 +28,10 @@ namespace rftdem::field::detail {
 namespace {
 
 constexpr double kRelativeEigenFloor = 1e-13;  // 1-D modes below this share are dropped
-constexpr double kDrawBudgetFlops = 3e8;       // n * M above this: too slow per draw (> ~0.1 s)
+// n * M above this: too slow per draw (> ~0.8 s on one core). One draw serves every particle
+// size of a realization, whose crushes cost 100 s and more; the budget lets kl_tensor hold the
+// worst point to 1 % down to SOF 1.3e-4 m on the 28,844 ball centres, where vecchia takes over.
+constexpr double kDrawBudgetFlops = 2.5e9;
 
 // Gauss-Legendre nodes and weights on [a, b], weights normalised to sum 1.
 void gauss_legendre(int q, double a, double b, Eigen::VectorXd& nodes, Eigen::VectorXd& weights) {
@@ -164,10 +167,10 @@ class TensorKL final : public SamplerMethod {
             const double needed =
                 modes_for_captured_variance(lx, ly, lz, 1.0 - settings.variance_error);
             if (static_cast<double>(n) * needed > kDrawBudgetFlops)
-                throw std::runtime_error("kl_tensor: at least " +
-                                         std::to_string(static_cast<long>(needed)) +
-                                         " modes needed for " + std::to_string(n) +
-                                         " points: a draw would exceed ~0.1 s");
+                throw std::runtime_error(
+                    "kl_tensor: at least " + std::to_string(static_cast<long>(needed)) +
+                    " modes needed for " + std::to_string(n) +
+                    " points: a draw would exceed ~0.8 s (2.5e9 multiply-adds)");
         }
         for (int a = 0; a < 3; ++a) extend_to_points(kernel, a, *coords[a], axes[a]);
         nx_ = static_cast<int>(lx.size());
@@ -240,7 +243,8 @@ class TensorKL final : public SamplerMethod {
         modes_ = evaluate(candidates[chosen], depth);
         if (static_cast<double>(n) * modes_ > kDrawBudgetFlops && settings.kl_modes == 0)
             throw std::runtime_error("kl_tensor: needs " + std::to_string(modes_) + " modes for " +
-                                     std::to_string(n) + " points: a draw would exceed ~0.1 s");
+                                     std::to_string(n) +
+                                     " points: a draw would exceed ~0.8 s (2.5e9 multiply-adds)");
         // Pairs (i, j) with their depth and offset into the latent vector.
         for (int i = 0; i < nx_; ++i)
             for (int j = 0; j < ny_; ++j)

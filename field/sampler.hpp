@@ -2,6 +2,7 @@
 // Standard-normal correlated fields on point sets. The expensive part (factor or
 // eigenbasis) is computed once by make_sampler; every draw is a product with a fresh
 // standard-normal vector from RandomStream(seed, realization, property).
+#include "field/defaults.hpp"
 #include "field/kernel.hpp"
 #include "field/points.hpp"
 
@@ -17,10 +18,10 @@ namespace rftdem::field {
 
 struct SamplerSettings {
     // auto | cholesky | kl | kl_tensor | vecchia  (see sampler_names()).
-    std::string method = "auto";
-    double variance_error = 0.01;            // target: mean over points of |1 - var_i|
-    double pointwise_variance_error = 0.05;  // target: worst point
-    double correlation_error = 0.05;  // auto's target: worst |C_ij - rho_ij| on the checked columns
+    std::string method = defaults::method;
+    double variance_error = defaults::variance_error;                      // target: mean
+    double pointwise_variance_error = defaults::pointwise_variance_error;  // target: worst point
+    double correlation_error = defaults::correlation_error;                // auto's target
     // KL methods: rescale each point's field to unit variance (removes the pointwise
     // variance error of truncation exactly; the correlation error is measured and reported).
     bool normalize_variance = false;

@@ -41,10 +41,10 @@ if(BUILD_TESTING)
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;RFTDEM_BIN=$<TARGET_FILE:rftdem>;RFTDEM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   # The shipped Python examples at a small size.
   add_test(NAME python:example_custom_sweep
-           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/studies/custom_sweep.py --small --fresh
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/python/scripts/custom_sweep.py --small --fresh
                    --work ${CMAKE_CURRENT_BINARY_DIR}/work/custom_sweep)
   add_test(NAME python:example_openturns_sobol
-           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/studies/openturns_sobol.py --small --fresh
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/python/scripts/openturns_sobol.py --small --fresh
                    --work ${CMAKE_CURRENT_BINARY_DIR}/work/openturns_sobol)
   set_tests_properties(python:example_custom_sweep python:example_openturns_sobol PROPERTIES
     LABELS "fast;python"

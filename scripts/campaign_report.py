@@ -10,7 +10,7 @@ holds) and writes, between the markers of results/README.md (the prose around th
     intervals per cell, the size-effect slope b over the sizes and paired, and N;
   - each study's numerical error (field truncation) and its wall time;
   - the field statistics per size (results/field_statistics.txt, from `rftdem field`);
-and the figures of studies/plot_results.py under results/figures/<study>/.
+and the figures of python/scripts/plot_results.py under results/figures/<study>/.
 """
 import json
 import os
@@ -116,7 +116,7 @@ def main():
             continue
         body += study_section(name, title, report(path))
         figures = os.path.join(folder, "figures", name)
-        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "studies", "plot_results.py"), path, "--out", figures],
+        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "python", "scripts", "plot_results.py"), path, "--out", figures],
                        check=True, capture_output=True)
         pngs = sorted(p for p in os.listdir(figures) if p.endswith(".png"))
         body += ["Figures: " + ", ".join(f"[{p[:-4]}](figures/{name}/{p})" for p in pngs), ""]

@@ -26,7 +26,7 @@ try:
 except ImportError as e:  # Debian's python3 has them (scripts/setup.sh installs python3-h5py)
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "studies"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python", "scripts"))
 from student_t import t975  # noqa: E402
 
 

@@ -16,7 +16,7 @@ import subprocess
 import sys
 
 HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(HERE, "studies"))
+sys.path.insert(0, os.path.join(HERE, "python", "scripts"))
 from student_t import t975  # noqa: E402
 
 # variant -> the variant it is paired against (the rest: against "average", the settled reading)

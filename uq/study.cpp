@@ -530,6 +530,10 @@ const std::vector<Entry>& schema() {
         s.push_back(text(
             "calibration.output", [](Study& x) -> std::string& { return x.calibration.output; },
             "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
+        s.push_back(text(
+            "calibration.work_dir", [](Study& x) -> std::string& { return x.calibration.work_dir; },
+            "folder of the evaluations' results files and the history, relative to this file "
+            "(default: <stem>-calibration)"));
         // Each bond key says which bond laws read it (dem/bond_laws.cpp lists their keys).
         for (Entry& e : s) {
             if (e.key.rfind("bond.", 0) != 0 || e.key == "bond.law") continue;

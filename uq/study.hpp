@@ -16,6 +16,7 @@
 
 #include "dem/bond_law.hpp"
 #include "dem/defaults.hpp"
+#include "field/defaults.hpp"
 
 namespace rftdem::uq {
 
@@ -113,13 +114,13 @@ struct LoadingSection {
 
 // docs/model.md 4: the random field.
 struct FieldSection {
-    double cov = dem::defaults::field_cov;
-    std::array<double, 3> sof_m{dem::defaults::field_sof_m, dem::defaults::field_sof_m,
-                                dem::defaults::field_sof_m};
-    std::string kernel = "gaussian";
-    std::string method = "auto";
-    double variance_error = 0.01;
-    double pointwise_variance_error = 0.05;
+    double cov = field::defaults::cov;
+    std::array<double, 3> sof_m{field::defaults::sof_m, field::defaults::sof_m,
+                                field::defaults::sof_m};
+    std::string kernel = field::defaults::kernel;
+    std::string method = field::defaults::method;
+    double variance_error = field::defaults::variance_error;
+    double pointwise_variance_error = field::defaults::pointwise_variance_error;
     // The source study's model: one field on all four bond properties, so a weak bond is also
     // soft (docs/model.md 4, docs/readings.md). ["tensile_strength", "cohesion",
     // "friction_angle"] is the reading in which the stiffness does not follow the modulus.
@@ -186,7 +187,8 @@ struct CalibrationSection {
     // stage can resolve (the 95 % half-width of the least-squares m, about 1.9/sqrt(N)).
     double tolerance = 0.3;
     std::int64_t validation_realizations = 60;
-    std::string output;  // calibrated study file (default: <stem>-calibrated.toml)
+    std::string output;    // calibrated study file (default: <stem>-calibrated.toml)
+    std::string work_dir;  // evaluations and history (default: <stem>-calibration/)
 };
 
 // One axis of the sweep grid. Several [[sweep]] tables form a full grid.

@@ -85,7 +85,7 @@ void run_case(std::size_t n, double sof, const std::string& method, const std::s
         char buf[1024];
         std::snprintf(
             buf, sizeof buf,
-            "| %zu | %.0e | %s | %s | %.2f | %.2f | %.4f | %s | %.2e | %.2e | %.2e | %.2f | %s |",
+            "| %zu | %.3g | %s | %s | %.2f | %.2f | %.4f | %s | %.2e | %.2e | %.2e | %.2f | %s |",
             n, sof, method.c_str(), r.method.c_str(), r.setup_seconds, r.total_seconds, per_draw,
             r.modes ? std::to_string(r.modes).c_str()
                     : (r.neighbours ? ("m=" + std::to_string(r.neighbours)).c_str()
@@ -95,7 +95,7 @@ void run_case(std::size_t n, double sof, const std::string& method, const std::s
         line = buf;
     } catch (const std::exception& e) {
         char buf[1024];
-        std::snprintf(buf, sizeof buf, "| %zu | %.0e | %s | failed | | | | | | | | | %s |", n, sof,
+        std::snprintf(buf, sizeof buf, "| %zu | %.3g | %s | failed | | | | | | | | | %s |", n, sof,
                       method.c_str(), e.what());
         line = buf;
     }

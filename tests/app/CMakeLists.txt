@@ -42,10 +42,10 @@ rftdem_script_test(run:vtk_readback vtk_readback "fast;app" 600)
 rftdem_script_test(run:bond_laws bond_laws "fast;app" 600)
 # Hostile paths and inputs: FIFOs, devices, links, missing folders, deep bases, line breaks.
 rftdem_script_test(cli:hostile_paths hostile_paths "fast;app" 600)
-# The README's schema table is what `rftdem schema` prints.
-add_test(NAME readme:schema COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:rftdem>
-         -DREADME=${PROJECT_SOURCE_DIR}/README.md -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_schema.cmake)
-set_tests_properties(readme:schema PROPERTIES LABELS "fast;app")
+# docs/schema.md's table is what `rftdem schema` prints.
+add_test(NAME docs:schema COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:rftdem>
+         -DREADME=${PROJECT_SOURCE_DIR}/docs/schema.md -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_schema.cmake)
+set_tests_properties(docs:schema PROPERTIES LABELS "fast;app")
 # Every study definition shipped in studies/ is valid as written.
 file(GLOB shipped_studies ${PROJECT_SOURCE_DIR}/studies/*.toml)
 foreach(study ${shipped_studies})
@@ -79,7 +79,7 @@ endforeach()
 rftdem_script_test(run:report_formats report_formats "fast;app" 600)
 rftdem_script_test(run:sequential sequential "fast;app" 900)
 rftdem_script_test(run:control_variate control_variate "fast;app" 600)
-# studies/mapping_sof.py against the runner's own paired slope, and against itself.
+# python/scripts/mapping_sof.py against the runner's own paired slope, and against itself.
 rftdem_script_test(run:mapping_sof mapping_sof "fast;app" 600)
 rftdem_script_test(run:field_file field_file "fast;app" 300)
 rftdem_script_test(run:science_regression science_regression "fast;app" 900)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# studies/mapping_sof.py, the comparison of field mappings, end to end on two tiny studies over
+# python/scripts/mapping_sof.py, the comparison of field mappings, end to end on two tiny studies over
 # the same fields (the default mapping and one field on all four properties, two SOFs, two
 # sizes). Its paired slope b must be the study's own (the runner's size_effect.paired_slope,
 # computed in C++ from the same crushes) to the 3 decimals it prints, and its half-width the
@@ -35,8 +35,8 @@ for f in strengths shared independent; do "$BIN" report $f.h5 > $f.txt; done
 [ "$(grep -c 'statistics .* describe the modulus field' independent.txt)" = 4 ] || { echo "no modulus-field note per cell"; cat independent.txt; exit 1; }
 ! grep -q "describe the modulus field" strengths.txt shared.txt || { echo "a modulus-field note where the field is shared"; exit 1; }
 export RFTDEM_BIN="$BIN"  # this build's binary, not the one beside the sources
-"$PY" "$ROOT/studies/mapping_sof.py" strengths.h5 shared.h5 > two.md
-"$PY" "$ROOT/studies/mapping_sof.py" strengths.h5 strengths.h5 > self.md
+"$PY" "$ROOT/python/scripts/mapping_sof.py" strengths.h5 shared.h5 > two.md
+"$PY" "$ROOT/python/scripts/mapping_sof.py" strengths.h5 strengths.h5 > self.md
 "$PY" - <<'PY'
 import re
 import h5py

@@ -261,10 +261,11 @@ TEST_CASE("a missing base, a cycle and a bad key in a base are clear errors",
 
 TEST_CASE("every combination of the sweep grid is validated, and specimen keys are not swept",
           "[study][errors]") {
-    // Each axis alone passes against the defaults (0.01 <= 0.05, 0.03 <= 0.04); together the
-    // pair breaks the rule that the worst point cannot beat the mean.
+    // Each axis alone passes against the file's values (0.01 <= 0.05, 0.02 >= 0.01); together
+    // the pair (0.04, 0.02) breaks the rule that the worst point cannot beat the mean.
     CHECK_THAT(
-        error_of("[[sweep]]\nkey = \"field.variance_error\"\nvalues = [0.01, 0.04]\n"
+        error_of("[field]\nvariance_error = 0.01\npointwise_variance_error = 0.05\n"
+                 "[[sweep]]\nkey = \"field.variance_error\"\nvalues = [0.01, 0.04]\n"
                  "[[sweep]]\nkey = \"field.pointwise_variance_error\"\nvalues = [0.02, 0.05]\n"),
         Catch::Contains("field.pointwise_variance_error") && Catch::Contains("sweep point"));
     CHECK_THAT(error_of("[[sweep]]\nkey = \"specimen.radius_min_mm\"\nvalues = [0.03, 0.035]\n"

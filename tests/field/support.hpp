@@ -32,12 +32,12 @@ inline std::vector<std::size_t> all_points(std::size_t n) {
 namespace rftdem::field::test {
 
 // The accuracy targets `auto` promises (field/README.md): mean variance error 1 %,
-// worst point 5 %, correlation error 5 %, and the report says it met them. (The
+// worst point 1 %, correlation error 5 %, and the report says it met them. (The
 // caller adds INFO(r.summary()).)
 inline void check_auto_targets(const SamplerReport& r) {
     CHECK(r.met_targets);
     CHECK(r.mean_variance_error <= 0.01);
-    CHECK(r.max_pointwise_variance_error <= 0.05);
+    CHECK(r.max_pointwise_variance_error <= 0.01);  // the default worst-point target
     CHECK(r.max_correlation_error <= 0.05);
 }
 

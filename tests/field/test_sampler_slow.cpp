@@ -35,7 +35,9 @@ TEST_CASE("auto meets the targets at n = 28,844 for every SOF of the studies",
     // The main use: the whole 2 mm mother cube (uniform points of the packing's count).
     // Accuracy only: time and memory are the benchmark's business (bench/field).
     const PointSet p = uniform_cube_points(28844, 2e-3, 57);
-    for (double sof : {5e-5, 1e-4, 3e-4, 5e-4, 1e-3, 5e-3}) {
+    // 1.5e-4 and 2e-4: the band where vecchia misses the 1 % worst point and kl_tensor needs
+    // 20,000 to 55,000 modes.
+    for (double sof : {5e-5, 1e-4, 1.5e-4, 2e-4, 3e-4, 5e-4, 1e-3, 5e-3}) {
         const auto sampler = make_sampler(p, isotropic("gaussian", sof), SamplerSettings{});
         const SamplerReport& r = sampler->report();
         INFO(r.summary());

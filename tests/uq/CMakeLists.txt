@@ -10,7 +10,7 @@ rftdem_catch_test(test_uq LABELS "fast;uq"
     test_run_control.cpp
   LINK uq)
 
-# studies/plot_results.py on a synthetic study written by the hidden "[.synthetic]" case of
+# python/scripts/plot_results.py on a synthetic study written by the hidden "[.synthetic]" case of
 # test_uq (real store, real estimators). Debian's python3 (scripts/setup.sh installs
 # python3-matplotlib, python3-h5py, python3-numpy), not whatever python3 comes first on PATH.
 find_program(RFTDEM_SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
@@ -21,7 +21,7 @@ if(RFTDEM_SYSTEM_PYTHON3)
     LABELS "slow;uq;plot" FIXTURES_SETUP synthetic_results
     ENVIRONMENT "RFTDEM_SYNTHETIC_RESULTS=${synthetic_results}")
   add_test(NAME uq:plot_results
-    COMMAND ${RFTDEM_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR}/studies/plot_results.py
+    COMMAND ${RFTDEM_SYSTEM_PYTHON3} ${PROJECT_SOURCE_DIR}/python/scripts/plot_results.py
             ${synthetic_results} --out ${CMAKE_CURRENT_BINARY_DIR}/synthetic_plots --check-layout)
   set_tests_properties(uq:plot_results PROPERTIES
     LABELS "slow;uq;plot" FIXTURES_REQUIRED synthetic_results

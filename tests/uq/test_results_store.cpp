@@ -448,7 +448,7 @@ TEST_CASE("SIGKILL at any moment leaves a readable prefix and resumes", "[result
 }
 
 // Not a test: writes a synthetic study (COV x SOF x 4 sizes, 30 Weibull realizations each,
-// summaries from the real estimators) for checking studies/plot_results.py by eye. Hidden
+// summaries from the real estimators) for checking python/scripts/plot_results.py by eye. Hidden
 // ("[.]"), so CTest does not run it:
 //   RFTDEM_SYNTHETIC_RESULTS=/tmp/synthetic.h5 test_uq "[.synthetic]"
 TEST_CASE("write a synthetic results file", "[.synthetic]") {

@@ -10,7 +10,7 @@ b of ln sigma on ln d between the smallest and the largest size the files share 
 over the realizations). Then, for each further file against the first, the paired ratio of
 strengths on the same fields, per SOF and size.
 
-    /usr/bin/python3 studies/mapping_sof.py results/sof_sweep.h5 studies/size_mechanisms_sof_shared.h5
+    /usr/bin/python3 python/scripts/mapping_sof.py results/sof_sweep.h5 results/before_settled/research/size_mechanisms_sof_shared.h5
 
 Works on files still being written (`rftdem report` reads them as a single-writer reader).
 """
@@ -29,7 +29,7 @@ except ImportError as e:  # Debian's python3 has them (scripts/setup.sh installs
 from size_mechanisms import corr  # noqa: E402  (beside this script)
 from student_t import t975  # noqa: E402
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the repository
 # the build beside the sources, unless RFTDEM_BIN names another
 BIN = os.environ.get("RFTDEM_BIN") or os.path.join(ROOT, "build", "app", "rftdem")
 

@@ -7,8 +7,8 @@ so both keys move together (tensile = 2 mean r / (1 + r), cohesion = 2 mean / (1
 point is its own study and results file (resumable: a second run replays the finished points),
 and the table reads the crack record too: the share of the broken bonds that broke in tension.
 
-    /usr/bin/python3 studies/custom_sweep.py             # studies/quick.toml, 6 crushes per point
-    /usr/bin/python3 studies/custom_sweep.py --small     # the 700-ball test particle (seconds)
+    /usr/bin/python3 python/scripts/custom_sweep.py             # studies/quick.toml, 6 crushes per point
+    /usr/bin/python3 python/scripts/custom_sweep.py --small     # the 700-ball test particle (seconds)
 
 Cost: points x realizations crushes (default 3 x 6 of the 1.18 mm particle, about 18 s each on
 one core: about 3 minutes on 2 cores; --small: 3 x 4 tiny crushes, about 3 s).
@@ -25,8 +25,8 @@ except ImportError as e:
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 import rftdem
 
-HERE = pathlib.Path(__file__).resolve().parent
-TINY = HERE.parent / "tests" / "app" / "studies" / "tiny.toml"
+SOURCE = pathlib.Path(__file__).resolve().parent.parent.parent  # the repository
+TINY = SOURCE / "tests" / "app" / "studies" / "tiny.toml"
 
 
 def main():
@@ -34,7 +34,7 @@ def main():
     ap.add_argument("--small", action="store_true", help="the 700-ball test particle (what CI runs)")
     ap.add_argument("--ratios", type=float, nargs="+", default=[0.5, 1.0, 2.0])
     ap.add_argument("--realizations", type=int, help="crushes per point (default 6; --small 4)")
-    ap.add_argument("--work", type=pathlib.Path, default=HERE / "custom_sweep",
+    ap.add_argument("--work", type=pathlib.Path, default=pathlib.Path("custom_sweep"),
                     help="folder of the points' results files")
     ap.add_argument("--fresh", action="store_true", help="empty --work first (run everything)")
     args = ap.parse_args()
@@ -42,7 +42,7 @@ def main():
         shutil.rmtree(args.work, ignore_errors=True)
     args.work.mkdir(parents=True, exist_ok=True)
 
-    base = rftdem.Study.load(TINY if args.small else HERE / "quick.toml")
+    base = rftdem.Study.load(TINY if args.small else SOURCE / "studies" / "quick.toml")
     base["monte_carlo.realizations"] = args.realizations or (4 if args.small else 6)
     mean = 0.5 * (base["bond.tensile_strength_pa"] + base["bond.cohesion_pa"])
 

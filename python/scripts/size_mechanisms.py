@@ -7,7 +7,7 @@ ln sigma_c on ln d with its t interval; the paired ratio of each realization's s
 the largest and the smallest size (mean and 95 % t interval); and the correlation of a
 particle's strength with its mean coefficient and with its weakest ball's coefficient.
 
-    /usr/bin/python3 studies/size_mechanisms.py studies/size_mechanisms.h5 studies/size_mechanisms_shared.h5
+    /usr/bin/python3 python/scripts/size_mechanisms.py studies/size_mechanisms.h5 studies/size_mechanisms_shared.h5
 """
 import math
 import sys

@@ -9,7 +9,7 @@ breaks (1: at the plates, 0: on the equator plane; a uniform spread over the sph
 gives 0.5) and the share of those first breaks in tension. Needs the crack record
 (output.breaks, on by default).
 
-    /usr/bin/python3 studies/engine_size_effect.py studies/size_homogeneous.h5 studies/size_strain_rate.h5 ...
+    /usr/bin/python3 python/scripts/engine_size_effect.py studies/size_homogeneous.h5 studies/size_strain_rate.h5 ...
 """
 import math
 import sys

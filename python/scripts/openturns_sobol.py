@@ -16,8 +16,8 @@ residuals, so they say how far the misfit (Monte Carlo noise, truncation) moves 
 Each evaluation is its own results file in --work, named by its study text: a second run of
 this script replays the finished evaluations and runs only what is missing.
 
-    /usr/bin/python3 studies/openturns_sobol.py            # 1.0 mm particle at the calibrated set
-    /usr/bin/python3 studies/openturns_sobol.py --small    # the 700-ball test particle (seconds)
+    /usr/bin/python3 python/scripts/openturns_sobol.py            # 1.0 mm particle at the calibrated set
+    /usr/bin/python3 python/scripts/openturns_sobol.py --small    # the 700-ball test particle (seconds)
 
 Cost: design x realizations crushes (default 16 x 8 = 128 crushes of the 1.0 mm particle, 11-12 s
 each on one core, so about 12-15 minutes on 2 cores; --small: 10 x 4 tiny crushes, about 10 s).
@@ -40,12 +40,11 @@ except ImportError as e:
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3 (python3-openturns)")
 import rftdem
 
-HERE = pathlib.Path(__file__).resolve().parent
-SOURCE = HERE.parent
+SOURCE = pathlib.Path(__file__).resolve().parent.parent.parent  # the repository
 
 # (base study, extra keys, input ranges COV, SOF (m), strength level)
 SIZES = {
-    "default": (HERE / "calibrated.toml",
+    "default": (SOURCE / "studies" / "calibrated.toml",
                 {"specimen.diameters_mm": [1.0], "motion.time_step_safety": 1.0},
                 [(0.2, 0.6), (3e-4, 1.5e-3), (0.8, 1.2)]),
     "small": (SOURCE / "tests" / "app" / "studies" / "tiny.toml", {},

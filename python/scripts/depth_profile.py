@@ -3,7 +3,7 @@
 snapshots a study writes at the start of loading (output.vtk = true: <stem>-vtk/cellNNN/
 balls_d0.0000.vtp and bonds_d0.0000.vtp, realization 0 of each cell).
 
-    /usr/bin/python3 studies/depth_profile.py DIR [DIR ...]
+    /usr/bin/python3 python/scripts/depth_profile.py DIR [DIR ...]
 
 For each cell: the particle radius R (farthest ball surface from the centre), and per depth
 shell (depth = R - |x| of the ball centre, in mean ball diameters): balls, mean bonds per

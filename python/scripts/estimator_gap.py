@@ -9,7 +9,7 @@ reference, the same on samples of a Weibull law with the pooled least-squares m:
 the Weibull law also shows is the estimators' small-sample behaviour, the rest is the shape
 of the strengths' distribution.
 
-    /usr/bin/python3 studies/estimator_gap.py a.h5 b.h5 [--sizes 10,20,30,60] [--draws 2000]
+    /usr/bin/python3 python/scripts/estimator_gap.py a.h5 b.h5 [--sizes 10,20,30,60] [--draws 2000]
 """
 import argparse
 import math
