@@ -1324,32 +1324,47 @@ std::size_t ResultsStore::size() const {
     return impl_->contents.records.size();
 }
 
-void ResultsStore::append(const RealizationRecord& record) {
-    if (record.curve_displacement_m.size() != record.curve_force_n.size()) {
-        throw std::invalid_argument(
-            "ResultsStore::append: curve of " + std::to_string(record.curve_displacement_m.size()) +
-            " displacements but " + std::to_string(record.curve_force_n.size()) + " forces");
-    }
+void ResultsStore::append(const RealizationRecord& record) { append(std::vector{record}); }
+
+void ResultsStore::append(const std::vector<RealizationRecord>& batch) {
+    if (batch.empty()) return;
+    for (const auto& record : batch)
+        if (record.curve_displacement_m.size() != record.curve_force_n.size())
+            throw std::invalid_argument("ResultsStore::append: curve of " +
+                                        std::to_string(record.curve_displacement_m.size()) +
+                                        " displacements but " +
+                                        std::to_string(record.curve_force_n.size()) + " forces");
     std::lock_guard hdf5_lock(hdf5_mutex());
     std::lock_guard lock(impl_->mutex);
     auto& records = impl_->contents.records;
-    const auto it = impl_->find(record.sweep_point, record.realization);
-    if (it != records.end() && it->sweep_point == record.sweep_point &&
-        it->realization == record.realization) {
-        throw std::invalid_argument("ResultsStore::append: sweep point " +
-                                    std::to_string(record.sweep_point) + ", realization " +
-                                    std::to_string(record.realization) + " is already stored");
+    auto stored = [&](int sweep_point, int realization) {
+        const auto it = impl_->find(sweep_point, realization);
+        return it != records.end() && it->sweep_point == sweep_point &&
+               it->realization == realization;
+    };
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+        const auto& record = batch[i];
+        bool twice = stored(record.sweep_point, record.realization);
+        for (std::size_t j = 0; j < i && !twice; ++j)
+            twice = batch[j].sweep_point == record.sweep_point &&
+                    batch[j].realization == record.realization;
+        if (twice)
+            throw std::invalid_argument("ResultsStore::append: sweep point " +
+                                        std::to_string(record.sweep_point) + ", realization " +
+                                        std::to_string(record.realization) + " is already stored");
     }
-    impl_->appending();  // before the record joins memory: a first append rewrites the file
-    const auto position =
+    impl_->appending();  // before the records join memory: a first append rewrites the file
+    for (const auto& record : batch)
         records.insert(impl_->find(record.sweep_point, record.realization), record);
     try {
+        // One commit for the whole batch: its rows, then the count that admits them all.
         impl_->append_in_place([&](Appender& a) {
-            put_realizations(a.realizations, {record}, a.coordinates, a.extent);
+            put_realizations(a.realizations, batch, a.coordinates, a.extent);
             a.commit_count(impl_->path, a.realizations, static_cast<std::int64_t>(a.extent.rows));
         });
     } catch (...) {
-        records.erase(position);
+        for (const auto& record : batch)
+            records.erase(impl_->find(record.sweep_point, record.realization));
         throw;
     }
 }

@@ -194,6 +194,10 @@ class ResultsStore {
     // not added, and the file on disk is unchanged). Discards the summaries: they described the
     // records before this one.
     void append(const RealizationRecord& record);
+    // Several finished realizations in one durable write (one pair of syncs for all): all of
+    // them are stored, or, on any error, none (the same exceptions as above). A coordinator
+    // that receives records faster than a sync takes stores what has arrived at once.
+    void append(const std::vector<RealizationRecord>& batch);
 
     // Sorted by (sweep_point, realization).
     std::vector<RealizationRecord> records() const;

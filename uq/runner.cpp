@@ -928,9 +928,11 @@ RealizationRecord crush_realization(
             : dem::Specimen{};
     const dem::Specimen& base = ps.loading.random_orientation ? oriented : carved;
     std::vector<double> coefficient, bond_coefficient;
-    const bool vtk = ps.output.vtk &&
-                     std::find(ps.output.vtk_realizations.begin(), ps.output.vtk_realizations.end(),
-                               double(realization)) != ps.output.vtk_realizations.end();
+    const bool vtk =
+        ps.output.vtk &&
+        (ps.output.vtk_select != "listed" ||
+         std::find(ps.output.vtk_realizations.begin(), ps.output.vtk_realizations.end(),
+                   double(realization)) != ps.output.vtk_realizations.end());
     const auto props = realization_properties(
         ps, base, scene.sampler_of_point[static_cast<std::size_t>(cell.grid_point)], rec.seed,
         static_cast<std::uint64_t>(realization), rec.field, vtk ? &coefficient : nullptr,
@@ -955,6 +957,11 @@ RealizationRecord crush_realization(
         result = dem::crush(with_coefficient, material(ps), props, settings);
     } else {
         result = dem::crush(base, material(ps), props, settings);
+    }
+    // Only the failures asked for: a crush that ended otherwise leaves no series behind.
+    if (vtk && ps.output.vtk_select == "failures" && !result.failed_by_drop) {
+        std::error_code ignored;  // a series left behind is harmless, a crush lost is not
+        std::filesystem::remove_all(vtk_dir, ignored);
     }
     rec.crushing_force_n = result.peak_force_n;
     rec.crushing_strength_mpa = result.crushing_strength_mpa;
@@ -1177,10 +1184,24 @@ class Pass {
         check_stop(total_ > 0);
     }
 
-    // 4. This rank's share (pending[k] for k = rank, rank + size, ...) and its threads.
+    // 4. This rank's share and its threads. Each unit, in the pending order, goes to the rank
+    //    with the least estimated work so far (a crush costs about d^4; ties to the lowest
+    //    rank), the same deal on every rank. Dealt i mod R instead, a rank count that divides
+    //    the units of a realization gives some ranks every large particle: with the campaign's
+    //    crush lengths, 8 ranks reach 0.62 of the ideal dealt so and 0.75 dealt by cost
+    //    (bench/uq/scale_projection.py).
     void share_work() {
-        for (int k = net_.rank(); k < total_; k += net_.size())
-            mine_.push_back(pending_[static_cast<std::size_t>(k)]);
+        std::vector<std::pair<double, int>> load;  // (estimated work, rank), a min-heap
+        for (int r = 0; r < net_.size(); ++r) load.emplace_back(0.0, r);
+        const auto later = [](const auto& a, const auto& b) { return a > b; };
+        std::make_heap(load.begin(), load.end(), later);
+        for (const Unit& u : pending_) {
+            std::pop_heap(load.begin(), load.end(), later);
+            auto& [work, rank] = load.back();
+            if (rank == net_.rank()) mine_.push_back(u);
+            work += crush_cost(u);
+            std::push_heap(load.begin(), load.end(), later);
+        }
         threads_ = options_.threads >= 0 ? options_.threads : study_.monte_carlo.threads;
         if (threads_ <= 0) {
             const int hw = std::max(1u, std::thread::hardware_concurrency());
@@ -1425,31 +1446,41 @@ class Pass {
                            elapsed > 0 ? 3600.0 * stored_ / elapsed : 0.0, format_duration(eta));
     }
 
-    // Rank 0: one finished crush (or error) from any rank.
-    void handle(const std::vector<char>& message) {
-        if (message.size() >= sizeof(int)) {
-            int tag;
-            std::memcpy(&tag, message.data(), sizeof(int));
-            if (tag == -1) {
-                if (first_error_.empty())
-                    first_error_.assign(message.begin() + sizeof(int), message.end());
-                ++stored_;  // counted so the coordinator does not wait for it
-                return;
+    // Rank 0: finished crushes (or errors) from any rank, stored in one durable write: a
+    // coordinator that receives records faster than one sync takes (many ranks, short crushes)
+    // commits what has arrived at once instead of falling behind by a sync per record.
+    void handle(const std::vector<std::vector<char>>& messages) {
+        std::vector<RealizationRecord> batch;
+        batch.reserve(messages.size());
+        for (const auto& message : messages) {
+            if (message.size() >= sizeof(int)) {
+                int tag;
+                std::memcpy(&tag, message.data(), sizeof(int));
+                if (tag == -1) {
+                    if (first_error_.empty())
+                        first_error_.assign(message.begin() + sizeof(int), message.end());
+                    ++stored_;  // counted so the coordinator does not wait for it
+                    continue;
+                }
             }
+            batch.push_back(decode(message));
         }
-        RealizationRecord rec = decode(message);
-        store_->append(rec);  // durable before the next is taken (crash-safe resume)
-        ++stored_;
-        cost_done_ += crush_cost(Unit{rec.sweep_point, rec.realization});
-        last_line_ = fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored_, total_,
-                                 cells_[static_cast<std::size_t>(rec.sweep_point)].label,
-                                 rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
-        // In a log every stored crush has its line; the crushes in progress fill the gaps.
-        console_.progress(last_line_ + "  " + pace(), stored_ == total_ || !console_.is_terminal());
-        if (options_.progress && !options_.progress(RunProgress{stored_, total_, &rec})) {
-            stop_requested_ = true;  // at once: no worker takes another realization
-            stop_.store(true);
-            abandon_.store(true);
+        store_->append(batch);  // durable before the next are taken (crash-safe resume)
+        for (const RealizationRecord& rec : batch) {
+            ++stored_;
+            cost_done_ += crush_cost(Unit{rec.sweep_point, rec.realization});
+            last_line_ =
+                fmt::format("[{}/{}] {} r{}: sigma = {:.2f} MPa ({:.1f} s)", stored_, total_,
+                            cells_[static_cast<std::size_t>(rec.sweep_point)].label,
+                            rec.realization, rec.crushing_strength_mpa, rec.wall_seconds);
+            // In a log every stored crush has its line; the crushes in progress fill the gaps.
+            console_.progress(last_line_ + "  " + pace(),
+                              stored_ == total_ || !console_.is_terminal());
+            if (options_.progress && !options_.progress(RunProgress{stored_, total_, &rec})) {
+                stop_requested_ = true;  // at once: no worker takes another realization
+                stop_.store(true);
+                abandon_.store(true);
+            }
         }
     }
 
@@ -1466,15 +1497,14 @@ class Pass {
                                    [&] { return !finished_.empty() || workers_left_.load() == 0; });
                 batch.swap(finished_);
             }
-            for (auto& m : batch) {
-                if (root_)
-                    store(m);
-                else
-                    net_.send_to_root(m);
-            }
             if (root_) {
+                std::vector<std::vector<char>> arrived(std::make_move_iterator(batch.begin()),
+                                                       std::make_move_iterator(batch.end()));
                 std::vector<char> incoming;
-                while (net_.try_receive(incoming)) store(incoming);
+                while (net_.try_receive(incoming)) arrived.push_back(std::move(incoming));
+                if (!arrived.empty()) store(arrived);
+            } else {
+                for (auto& m : batch) net_.send_to_root(m);
             }
             if (live_ && batch.empty() && stored_ < total_) {
                 std::string line = last_line_ + "  " + pace();
@@ -1508,13 +1538,15 @@ class Pass {
     // takes another realization, those in progress finish and are offered to the store in turn,
     // and the pass ends with the error once the threads have joined (an exception thrown here
     // would leave them running).
-    void store(const std::vector<char>& message) {
+    void store(const std::vector<std::vector<char>>& messages) {
+        const int before = stored_;
         try {
-            handle(message);
+            handle(messages);
         } catch (const std::exception& e) {
             if (first_error_.empty())
                 first_error_ = fmt::format("cannot store a finished realization: {}", e.what());
-            ++stored_;  // counted, as a failed crush is, so the coordinator does not wait for it
+            // counted, as failed crushes are, so the coordinator does not wait for them
+            stored_ = before + static_cast<int>(messages.size());
             stop_.store(true);
         }
     }

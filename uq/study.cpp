@@ -459,6 +459,11 @@ const std::vector<Entry>& schema() {
             "the realizations of each cell written for ParaView (indices)", {0, 1e9, false, false},
             1));
         s.push_back(text(
+            "output.vtk_select", [](Study& x) -> std::string& { return x.output.vtk_select; },
+            "which realizations are written for ParaView: listed (output.vtk_realizations), all, "
+            "or failures (every crush that ends in a failure; the others' series are removed)",
+            {"listed", "all", "failures"}));
+        s.push_back(text(
             "output.vtk_dir", [](Study& x) -> std::string& { return x.output.vtk_dir; },
             "VTK folder (default: <output stem>-vtk)"));
         s.push_back(real_list(

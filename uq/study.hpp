@@ -158,7 +158,10 @@ struct OutputSection {
     bool breaks = true;  // the crack record: every bond break
     bool vtk = false;
     std::vector<double> vtk_realizations{0.0};  // which realizations of each cell are written
-    std::string vtk_dir;                        // empty: <output stem>-vtk beside the results
+    // listed: the realizations above; all: every one; failures: every one that ends in a
+    // failure (the series of the others are removed once their crush has ended).
+    std::string vtk_select = "listed";
+    std::string vtk_dir;  // empty: <output stem>-vtk beside the results
     // The moments of the ParaView series (realization 0 of each cell): these plate
     // displacements / d, one every vtk_interval of d (0: none), the peak, and the end.
     std::vector<double> vtk_ratios{0.0};

@@ -2,10 +2,12 @@
 // Each record is what a campaign crush stores: a 200-point curve and 300 bond breaks (the
 // 1.18 mm particle breaks 10-17 % of its ~9,000 bonds; output.breaks keeps every one).
 //
-//   build/bench/uq/store_append [records [report_every]]     (default 10000 1000)
+//   build/bench/uq/store_append [records [report_every [batch]]]   (default 10000 1000 1)
 //
-// Prints, per block of report_every appends, the mean and worst time of one append (open,
-// write, fsync: what a run pays per finished realization), the file size, and the total.
+// Prints, per block of report_every records, the mean time per record and the worst time of
+// one append (write and fsync: what the coordinator pays per commit), the file size, and the
+// total. batch > 1 stores that many records per append, as a coordinator does with what has
+// arrived while it synced: the per-record cost then shows what its throughput can reach.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -13,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "uq/results_store.hpp"
 
@@ -52,6 +55,7 @@ RealizationRecord campaign_record(int realization) {
 int main(int argc, char** argv) {
     const int records = argc > 1 ? std::atoi(argv[1]) : 10000;
     const int every = argc > 2 ? std::max(1, std::atoi(argv[2])) : 1000;
+    const int batch = argc > 3 ? std::max(1, std::atoi(argv[3])) : 1;
     const auto dir = std::filesystem::temp_directory_path() / "rftdem-bench-store";
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
@@ -59,19 +63,24 @@ int main(int argc, char** argv) {
     using Clock = std::chrono::steady_clock;
     const auto start = Clock::now();
     ResultsStore store = ResultsStore::open(path, "[bench]\n", "bench");
-    fmt::print("{:>9} {:>14} {:>14} {:>10} {:>10}\n", "records", "mean append ms", "worst ms",
-               "file MB", "total s");
+    fmt::print("batch {}\n{:>9} {:>14} {:>14} {:>10} {:>10}\n", batch, "records", "ms per record",
+               "worst append", "file MB", "total s");
     double block = 0, worst = 0;
-    for (int k = 0; k < records; ++k) {
-        const RealizationRecord r = campaign_record(k);
+    int in_block = 0;
+    for (int k = 0; k < records; k += batch) {
+        std::vector<RealizationRecord> rs;
+        for (int j = k; j < std::min(records, k + batch); ++j) rs.push_back(campaign_record(j));
         const auto t0 = Clock::now();
-        store.append(r);
+        store.append(rs);
         const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         block += ms;
         worst = std::max(worst, ms);
-        if ((k + 1) % every == 0 || k + 1 == records) {
-            const int n = (k + 1) % every == 0 ? every : (k + 1) % every;
-            fmt::print("{:>9} {:>14.2f} {:>14.2f} {:>10.1f} {:>10.1f}\n", k + 1, block / n, worst,
+        in_block += static_cast<int>(rs.size());
+        const int done = k + static_cast<int>(rs.size());
+        if (in_block >= every || done == records) {
+            const int n = in_block;
+            in_block = 0;
+            fmt::print("{:>9} {:>14.3f} {:>14.2f} {:>10.1f} {:>10.1f}\n", done, block / n, worst,
                        static_cast<double>(std::filesystem::file_size(path)) / 1e6,
                        std::chrono::duration<double>(Clock::now() - start).count());
             std::fflush(stdout);

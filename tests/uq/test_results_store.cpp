@@ -318,6 +318,35 @@ TEST_CASE("bad appends are refused without touching the file", "[results_store]"
     CHECK(file_bytes(path) == before);
 }
 
+TEST_CASE("a batch is stored whole, in one commit, or not at all", "[results_store]") {
+    ScratchFolder scratch;
+    const fs::path path = scratch.path / "results.h5";
+    ResultsStore store = ResultsStore::open(path, study_text, "v");
+    store.append(make_record(0, 0));
+    const std::string before = file_bytes(path);
+    // A repeat inside the batch, a record already stored, a ragged curve: each refuses the
+    // whole batch, the file and the store unchanged (its good records are not half-stored).
+    CHECK_THROWS_WITH(store.append(std::vector{make_record(1, 0), make_record(1, 0)}),
+                      Catch::Contains("already stored"));
+    CHECK_THROWS_WITH(store.append(std::vector{make_record(1, 0), make_record(0, 0)}),
+                      Catch::Contains("already stored"));
+    RealizationRecord ragged = make_record(1, 1);
+    ragged.curve_force_n.push_back(1.0);
+    CHECK_THROWS_AS(store.append(std::vector{make_record(1, 0), ragged}), std::invalid_argument);
+    CHECK(store.size() == 1);
+    CHECK_FALSE(store.has(1, 0));
+    CHECK(file_bytes(path) == before);
+    // A good batch: every record, in key order in memory, bit for bit after a reread.
+    const std::vector batch{make_record(2, 1), make_record(1, 0), make_record(2, 0)};
+    store.append(batch);
+    CHECK(store.size() == 4);
+    const auto records = ResultsStore::read(path).records;
+    REQUIRE(records.size() == 4);
+    CHECK(same(records[1], make_record(1, 0)));
+    CHECK(same(records[2], make_record(2, 0)));
+    CHECK(same(records[3], make_record(2, 1)));
+}
+
 TEST_CASE("a second writer of the same file is refused", "[results_store]") {
     ScratchFolder scratch;
     const fs::path path = scratch.path / "results.h5";
