@@ -26,6 +26,8 @@ void check_settings(const Specimen& sp, const Material& mat, const BondPropertie
     if (sp.ball_count() == 0) throw std::invalid_argument("crush: empty specimen");
     if (!(cs.plate_velocity_m_per_s > 0))
         throw std::invalid_argument("crush: plate velocity must be > 0");
+    if (!(cs.elastic_speedup >= 1))
+        throw std::invalid_argument("crush: elastic_speedup must be >= 1");
     if (!(cs.failure_drop_fraction > 0 && cs.failure_drop_fraction < 1))
         throw std::invalid_argument("crush: failure drop fraction must be in (0,1)");
     if (!(cs.max_displacement_ratio > 0 && cs.max_displacement_ratio < 1))
@@ -70,8 +72,10 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
         scene.add_bond(sp.bond_a[k], sp.bond_b[k], b);
     }
     const double v = cs.plate_velocity_m_per_s, d = sp.diameter_m;
-    scene.add_wall({0, 0, zmin}, {0, 0, 1});                               // bottom plate, fixed
-    const int top = scene.add_wall({0, 0, zmax}, {0, 0, -1}, {0, 0, -v});  // top plate, moving down
+    scene.add_wall({0, 0, zmin}, {0, 0, 1});       // bottom plate, fixed
+    const bool speedup = cs.elastic_speedup != 1;  // 1: the plain crush, bit for bit
+    const int top = scene.add_wall({0, 0, zmax}, {0, 0, -1},
+                                   {0, 0, -v * cs.elastic_speedup});  // top plate, moving down
     scene.set_time_step_safety(cs.time_step_safety);
     scene.set_fixed_time_step(cs.fixed_time_step_s);
     scene.set_profiling(cs.profile);
@@ -134,14 +138,26 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
             scene.last_kinetic_energy() + scene.strain_energy() + scene.damping_activity();
         if (!(e <= budget)) unstable("kinetic + strain energy + damping loss", e, budget);
     };
+    // The plate's travel: v t at one speed; summed step by step when it slows at the first
+    // break. Each break's travel is interpolated within its step.
+    double travel = 0;
+    std::vector<double> break_travel;
     while (true) {
         const double dt = scene.time_step();
+        const double t_before = scene.time_s(), speed = -scene.walls[top].velocity.z;
+        const std::size_t breaks_before = scene.breaks.size();
         scene.step();
         r.time_step_s = std::min(r.time_step_s, scene.time_step());
         // Plate force: what the balls push on the top plate (upwards positive).
         const double f = scene.walls[top].force_on_wall.z;
         for (const Wall& w : scene.walls) plate_work -= dot(w.force_on_wall, w.velocity) * dt;
-        const double disp = v * scene.time_s();
+        const double before = travel;
+        travel = speedup ? travel + speed * dt : v * scene.time_s();
+        for (std::size_t k = breaks_before; k < scene.breaks.size(); ++k)
+            break_travel.push_back(speedup ? before + speed * (scene.breaks[k].time_s - t_before)
+                                           : v * scene.breaks[k].time_s);
+        if (speedup && !scene.breaks.empty()) scene.walls[top].velocity = {0, 0, -v};
+        const double disp = travel;
         // The peak is the particle's once the plate has moved the arming distance: a start-up
         // spike of the first plate contacts (stiff contacts, a few nm of travel) is not a peak.
         if (disp > arm_disp && f > running_max) {
@@ -205,17 +221,18 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     }
     check_total(1.5 * (initial_energy + plate_work) + 1e-15);
     if (vtk && cs.vtk_at_stop)
-        series->add(take(r.failed_by_drop ? "failure" : "stop", v * scene.time_s(),
-                         scene.walls[top].force_on_wall.z));
+        series->add(
+            take(r.failed_by_drop ? "failure" : "stop", travel, scene.walls[top].force_on_wall.z));
     if (peak_snapshot) series->add(*peak_snapshot);
     r.steps = scene.steps_done();
     r.curve_displacement_m = std::move(cd);
     r.curve_force_n = std::move(cf);
     const double d_mm = d * 1e3;
     r.crushing_strength_mpa = r.peak_force_n / (d_mm * d_mm);
-    for (const BondEvent& e : scene.breaks) {
-        r.breaks.push_back(
-            {e.step, e.time_s, e.position.x, e.position.y, e.position.z, e.tension, e.bond});
+    for (std::size_t k = 0; k < scene.breaks.size(); ++k) {
+        const BondEvent& e = scene.breaks[k];
+        r.breaks.push_back({e.step, e.time_s, break_travel[k], e.position.x, e.position.y,
+                            e.position.z, e.tension, e.bond});
         (e.tension ? r.bonds_broken_tension : r.bonds_broken_shear)++;
     }
     const auto& p = scene.profile();

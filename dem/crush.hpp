@@ -19,6 +19,10 @@ struct CrushSettings {
     // 0.2 m/s 15.00 +- 0.22 MPa, 0.1 m/s 15.05 +- 0.41 (0.3 %); the pre-peak loading
     // branch agrees to 0.7 %; 0.4 m/s is ~7 % above 0.2. tests/dem/test_quasi_static.cpp.
     double plate_velocity_m_per_s = defaults::plate_velocity_m_per_s;
+    // The plate moves this many times faster until the first bond breaks, then at
+    // plate_velocity_m_per_s: the elastic phase before it is a fifth to a third of a crush's
+    // steps (docs/accuracy.md). 1: one speed throughout (bit for bit the plain crush).
+    double elastic_speedup = 1;
     double failure_drop_fraction =
         defaults::failure_drop_fraction;  // failure: force below this fraction of its running
                                           // maximum
@@ -59,6 +63,7 @@ struct CrushSettings {
 struct BondBreak {
     std::int64_t step;
     double time_s;
+    double plate_displacement_m;  // the top plate's travel when it broke
     double x, y, z;  // the bond's contact point, m, particle frame (centre at the origin)
     bool tension;
     int bond;  // index into Specimen::bond_a / bond_b

@@ -982,7 +982,7 @@ RealizationRecord crush_realization(
             BreakRecord br;
             br.step = b.step;
             br.time_s = b.time_s;
-            br.plate_displacement_m = settings.plate_velocity_m_per_s * b.time_s;
+            br.plate_displacement_m = b.plate_displacement_m;
             br.x_m = b.x;
             br.y_m = b.y;
             br.z_m = b.z;

@@ -44,6 +44,7 @@ dem::CrushSettings crush_settings(const Study& s, double diameter_m,
                                   const std::filesystem::path& vtk_directory) {
     dem::CrushSettings c;
     c.plate_velocity_m_per_s = s.loading.plate_velocity_m_per_s;
+    c.elastic_speedup = s.loading.elastic_speedup;
     if (s.loading.constant_strain_rate)
         c.plate_velocity_m_per_s *= diameter_m / (s.loading.reference_diameter_mm * 1e-3);
     if (!vtk_directory.empty()) {

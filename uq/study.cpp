@@ -293,6 +293,11 @@ const std::vector<Entry>& schema() {
                          [](Study& x) -> double& { return x.loading.plate_velocity_m_per_s; },
                          "m/s", "top plate velocity (quasi-static check: halve it)",
                          {0, 100, true, false}));
+        s.push_back(real("loading.elastic_speedup",
+                         [](Study& x) -> double& { return x.loading.elastic_speedup; }, "-",
+                         "the plate this many times faster until the first bond breaks, then at "
+                         "plate_velocity (1: one speed; docs/accuracy.md measures its bias)",
+                         {1, 100, false, false}));
         s.push_back(boolean(
             "loading.constant_strain_rate",
             [](Study& x) -> bool& { return x.loading.constant_strain_rate; },

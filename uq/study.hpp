@@ -93,6 +93,8 @@ struct MotionSection {
 struct LoadingSection {
     double plate_velocity_m_per_s =
         dem::defaults::plate_velocity_m_per_s;  // quasi-static check: dem/README.md
+    // The plate this many times faster until the first bond breaks (1: one speed).
+    double elastic_speedup = 1;
     // true: every size is loaded at the same strain rate, the plate speed being
     // plate_velocity_m_per_s * d / reference_diameter_mm (the speed holds at that size).
     bool constant_strain_rate = false;

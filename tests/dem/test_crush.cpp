@@ -99,3 +99,36 @@ TEST_CASE("a failure needs a peak carried by the particle and broken bonds behin
     CHECK(never.stop_reason == "displacement limit");
     CHECK(never.drops_without_breaks >= 1);
 }
+
+TEST_CASE("a faster plate until the first break: the travel follows the two speeds",
+          "[dem][crush]") {
+    const Specimen sp = carve(testing::cubic_lattice(7, 3.5e-5), 0.45e-3, 0.05);
+    CrushSettings cs;
+    cs.plate_velocity_m_per_s = 0.5;
+    const CrushResult plain = crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
+    cs.elastic_speedup = 4;
+    const CrushResult fast = crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
+    REQUIRE(plain.breaks.size() > 2);
+    REQUIRE(fast.breaks.size() > 2);
+    const double v = cs.plate_velocity_m_per_s;
+    // One speed: the travel at a break is v t, as it always was.
+    for (const BondBreak& b : plain.breaks) CHECK(b.plate_displacement_m == v * b.time_s);
+    // Until the first break the plate moves at 4 v, after it at v: kinematics, exact to the
+    // round-off of summing the steps (1e-9 relative).
+    const BondBreak& first = fast.breaks.front();
+    CHECK(first.plate_displacement_m == Approx(4 * v * first.time_s).epsilon(1e-9));
+    for (const BondBreak& b : fast.breaks)
+        CHECK(b.plate_displacement_m ==
+              Approx(first.plate_displacement_m + v * (b.time_s - first.time_s)).epsilon(1e-9));
+    // The elastic branch is rate-independent at these speeds (2 m/s is 1/800 of the balls'
+    // wave speed sqrt(E/rho)), so the first bond breaks at nearly the same travel, reached in
+    // about a quarter of the steps (measured: 0.6 % less travel, 1/4 of the steps). 10 % and
+    // 15 % bound the dynamic lead of the faster plate and the spread of the first break.
+    INFO("first break: plain at " << plain.breaks.front().plate_displacement_m << " m, step "
+                                  << plain.breaks.front().step << "; fast at "
+                                  << first.plate_displacement_m << " m, step " << first.step);
+    CHECK(first.plate_displacement_m ==
+          Approx(plain.breaks.front().plate_displacement_m).epsilon(0.10));
+    CHECK(static_cast<double>(first.step) == Approx(plain.breaks.front().step / 4.0).epsilon(0.15));
+    CHECK(fast.steps < plain.steps);
+}
