@@ -11,12 +11,12 @@
 
 #include "calibration/calibrate.hpp"
 #include "calibration/monte_carlo.hpp"
-#include "uq/paths.hpp"
-#include "uq/field_export.hpp"
-#include "uq/report_format.hpp"
-#include "uq/results_store.hpp"
-#include "uq/runner.hpp"
-#include "uq/study.hpp"
+#include "uq/study/paths.hpp"
+#include "uq/store/field_export.hpp"
+#include "uq/report/report_format.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/run/runner.hpp"
+#include "uq/study/study.hpp"
 
 namespace rftdem::app {
 int check_command(const Options& opt) {

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "uq/console.hpp"
-#include "uq/transport.hpp"
+#include "uq/run/console.hpp"
+#include "uq/run/transport.hpp"
 
 namespace rftdem::app {
 

@@ -11,8 +11,8 @@
 
 #include "app/commands.hpp"
 #include "rftdem_version.hpp"
-#include "uq/results_store.hpp"
-#include "uq/study.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/study/study.hpp"
 
 namespace {
 
@@ -158,7 +158,7 @@ int run_main(int argc, char** argv) {
 
 int main(int argc, char** argv) {
     const int code = run_main(argc, argv);
-    if (rftdem::uq::hdf5_exit_cleanup_unsafe()) {  // uq/results_store.hpp
+    if (rftdem::uq::hdf5_exit_cleanup_unsafe()) {  // uq/store/results_store.hpp
         std::fflush(nullptr);
         std::_Exit(code);
     }

@@ -1,6 +1,6 @@
 #include "calibration/calibrate.hpp"
 
-#include "uq/weibull.hpp"
+#include "uq/stats/weibull.hpp"
 
 #include <fmt/format.h>
 #include <nlopt.hpp>

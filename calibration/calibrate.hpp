@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "uq/console.hpp"
-#include "uq/record.hpp"
-#include "uq/results_store.hpp"
-#include "uq/study.hpp"
+#include "uq/run/console.hpp"
+#include "uq/store/record.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/study/study.hpp"
 
 namespace rftdem::calibration {
 

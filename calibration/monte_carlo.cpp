@@ -2,7 +2,7 @@
 
 #include <fmt/format.h>
 
-#include "uq/results_store.hpp"
+#include "uq/store/results_store.hpp"
 
 #include <algorithm>
 #include <chrono>

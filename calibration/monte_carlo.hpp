@@ -6,7 +6,7 @@
 #include <string>
 
 #include "calibration/calibrate.hpp"
-#include "uq/runner.hpp"
+#include "uq/run/runner.hpp"
 
 namespace rftdem::calibration {
 

@@ -1,7 +1,7 @@
 #pragma once
 // docs/model.md 6: the published study's parameter set, stated once. The engine's structs
 // (Material, ContactSettings, BondSpec, BondProperties) and the study file's defaults
-// (uq/study.hpp) all start from these numbers.
+// (uq/study/study.hpp) all start from these numbers.
 #include <numbers>
 
 namespace rftdem::dem::defaults {

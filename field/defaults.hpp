@@ -1,6 +1,6 @@
 #pragma once
 // The random field's defaults, stated once: the sampler's settings (field/sampler.hpp) and the
-// study file's [field] section (uq/study.hpp) both start from these.
+// study file's [field] section (uq/study/study.hpp) both start from these.
 
 namespace rftdem::field::defaults {
 

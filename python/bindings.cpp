@@ -23,15 +23,15 @@
 #include "field/points.hpp"
 #include "field/sampler.hpp"
 #include "rftdem_version.hpp"
-#include "uq/console.hpp"
-#include "uq/record.hpp"
-#include "uq/report_format.hpp"
-#include "uq/results_store.hpp"
-#include "uq/runner.hpp"
-#include "uq/size_effect.hpp"
-#include "uq/weibull.hpp"
-#include "uq/scene.hpp"
-#include "uq/study.hpp"
+#include "uq/run/console.hpp"
+#include "uq/store/record.hpp"
+#include "uq/report/report_format.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/run/runner.hpp"
+#include "uq/stats/size_effect.hpp"
+#include "uq/stats/weibull.hpp"
+#include "uq/run/scene.hpp"
+#include "uq/study/study.hpp"
 
 namespace py = pybind11;
 using namespace rftdem;
@@ -50,7 +50,7 @@ py::array_t<T> to_array(const std::vector<T>& v) {
     return out;
 }
 
-// One NumPy array per scalar column of `records` (the columns of uq/record.hpp, under the
+// One NumPy array per scalar column of `records` (the columns of uq/store/record.hpp, under the
 // names the results file uses), and their units and descriptions.
 template <class Record>
 py::dict columns_of(const std::vector<Record>& records, const uq::FieldColumns<Record>& columns,
@@ -394,8 +394,8 @@ PYBIND11_MODULE(_rftdem, m) {
           py::arg("stream") = 0);
     m.def("read_results", &read_results, py::arg("path"));
 
-    // The statistics of the C++ side (uq/weibull.hpp, uq/size_effect.hpp), the same functions
-    // the runner's tables use; invalid data raises ValueError with their message.
+    // The statistics of the C++ side (uq/stats/weibull.hpp, uq/stats/size_effect.hpp), the same
+    // functions the runner's tables use; invalid data raises ValueError with their message.
     const auto fit_dict = [](const uq::WeibullFit& f) {
         py::dict d;
         d["m"] = f.weibull_modulus;

@@ -10,7 +10,9 @@ holds) and writes, between the markers of results/README.md (the prose around th
     intervals per cell, the size-effect slope b over the sizes and paired, and N;
   - each study's numerical error (field truncation) and its wall time;
   - the field statistics per size (results/field_statistics.txt, from `rftdem field`);
-and the figures of python/scripts/plot_results.py under results/figures/<study>/.
+and the figures of python/scripts/plot_results.py under results/figures/<study>/, and every trend
+of docs/model.md 8 against the campaign (scripts/campaign_trends.py: results/figures/trends.png
+and a table of agree / disagree lines).
 """
 import json
 import os
@@ -120,6 +122,12 @@ def main():
                        check=True, capture_output=True)
         pngs = sorted(p for p in os.listdir(figures) if p.endswith(".png"))
         body += ["Figures: " + ", ".join(f"[{p[:-4]}](figures/{name}/{p})" for p in pngs), ""]
+    trends = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "scripts", "campaign_trends.py"), folder],
+                            check=True, capture_output=True, text=True).stdout
+    body += ["### Every trend of docs/model.md 8 against the campaign", "",
+             "Each verdict is decided by the campaign's own 95 % intervals (`scripts/campaign_trends.py`): "
+             "a trend agrees when the two ends of the sweep are apart in the source's direction, is not "
+             "resolved when their intervals overlap.", "", trends.rstrip(), ""]
     field = os.path.join(folder, "field_statistics.txt")
     body += field_section(field) if os.path.exists(field) else ["### Field statistics per size", "", "not run yet.", ""]
     readme = os.path.join(folder, "README.md")

@@ -7,7 +7,7 @@ campaign): a pass starts when the last one has ended, and within a pass every th
 next crush as soon as it is free. The replay does the same with the recorded seconds:
 
   before: realization by realization, the cells in the study's order;
-  now:    realization by realization, the largest particle first (uq/runner.cpp).
+  now:    realization by realization, the largest particle first (uq/run/runner.cpp).
 
     /usr/bin/python3 scripts/schedule_replay.py results/rerun/cov_sweep.h5
     /usr/bin/python3 scripts/schedule_replay.py results/rerun/sof_sweep.h5 --skip 16,17,18,19

@@ -1,19 +1,23 @@
-# uq/: studies, Monte Carlo, statistics, results store. The only place field and dem meet.
-# HDF5 headers are confined to results_store.cpp and field_export.cpp, MPI to transport_mpi.cpp.
+# uq/: studies, in folders by job (each with its README): study/ the study file, run/ the
+# Monte Carlo over threads and ranks, stats/ the statistics, store/ the HDF5 results, report/
+# the tables. The only place field and dem meet. HDF5 headers are confined to
+# store/results_store.cpp and store/field_export.cpp, MPI to run/transport_mpi.cpp.
 add_library(uq
-  record.cpp
-  paths.cpp
-  study.cpp
-  weibull.cpp
-  size_effect.cpp
-  results_store.cpp
-  console.cpp
-  scene.cpp
-  runner.cpp
-  transport_mpi.cpp
-  field_export.cpp
-  report_format.cpp
-  control_variate.cpp
+  study/study.cpp
+  study/paths.cpp
+  run/runner.cpp
+  run/scene.cpp
+  run/console.cpp
+  run/transport_mpi.cpp
+  stats/weibull.cpp
+  stats/size_effect.cpp
+  stats/control_variate.cpp
+  stats/summary.cpp
+  store/record.cpp
+  store/results_store.cpp
+  store/field_export.cpp
+  report/report_format.cpp
+  report/tables.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

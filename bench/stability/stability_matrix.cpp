@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
-#include "uq/results_store.hpp"
-#include "uq/runner.hpp"
-#include "uq/scene.hpp"
-#include "uq/study.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/run/runner.hpp"
+#include "uq/run/scene.hpp"
+#include "uq/study/study.hpp"
 
 using namespace rftdem;
 namespace fs = std::filesystem;

@@ -22,9 +22,9 @@
 
 #include <fmt/format.h>
 
-#include "uq/control_variate.hpp"
-#include "uq/results_store.hpp"
-#include "uq/study.hpp"
+#include "uq/stats/control_variate.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/study/study.hpp"
 
 using namespace rftdem::uq;
 

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "uq/results_store.hpp"
+#include "uq/store/results_store.hpp"
 
 using namespace rftdem::uq;
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plot an rftdem results file (HDF5; schema in uq/results_store.hpp).
+"""Plot an rftdem results file (HDF5; schema in uq/store/results_store.hpp).
 
     plot_results.py results.h5 --out DIR [--format png|pdf|svg]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `rftdem field` writes a self-describing file (uq/field_export.hpp): schema version, units and
+# `rftdem field` writes a self-describing file (uq/store/field_export.hpp): schema version, units and
 # descriptions on every dataset, the sampler's numbers as attributes of their own, and fields
 # whose particle rows index the cube.
 set -euo pipefail

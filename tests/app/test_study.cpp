@@ -9,7 +9,7 @@
 #include <string>
 
 #include "dem/bond_law.hpp"
-#include "uq/study.hpp"
+#include "uq/study/study.hpp"
 
 using rftdem::uq::parse_study;
 using rftdem::uq::Study;

@@ -12,8 +12,8 @@
 #include <string>
 
 #include "calibration/calibrate.hpp"
-#include "uq/results_store.hpp"
-#include "uq/study.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/study/study.hpp"
 
 using namespace rftdem;
 

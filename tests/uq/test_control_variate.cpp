@@ -8,7 +8,7 @@
 #include <numbers>
 #include <vector>
 
-#include "uq/control_variate.hpp"
+#include "uq/stats/control_variate.hpp"
 
 using namespace rftdem::uq;
 

@@ -7,8 +7,8 @@
 #include <span>
 #include <vector>
 
-#include "uq/scene.hpp"
-#include "uq/study.hpp"
+#include "uq/run/scene.hpp"
+#include "uq/study/study.hpp"
 
 using namespace rftdem;
 

@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "scratch_folder.hpp"
-#include "uq/results_store.hpp"
-#include "uq/study.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/study/study.hpp"
 
 using namespace rftdem::uq;
 namespace fs = std::filesystem;

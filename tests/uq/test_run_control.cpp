@@ -12,10 +12,10 @@
 
 #include "dem/specimen.hpp"
 #include "scratch_folder.hpp"
-#include "uq/record.hpp"
-#include "uq/results_store.hpp"
-#include "uq/runner.hpp"
-#include "uq/study.hpp"
+#include "uq/store/record.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/run/runner.hpp"
+#include "uq/study/study.hpp"
 
 using namespace rftdem::uq;
 namespace fs = std::filesystem;

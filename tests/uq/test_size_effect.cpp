@@ -5,7 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "uq/size_effect.hpp"
+#include "uq/stats/size_effect.hpp"
 
 using namespace rftdem::uq;
 using Catch::Matchers::WithinAbs;

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "uq/runner.hpp"
-#include "uq/size_effect.hpp"
-#include "uq/weibull.hpp"
+#include "uq/run/runner.hpp"
+#include "uq/stats/size_effect.hpp"
+#include "uq/stats/weibull.hpp"
 
 using namespace rftdem::uq;
 

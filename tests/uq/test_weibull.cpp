@@ -8,7 +8,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "uq/weibull.hpp"
+#include "uq/stats/weibull.hpp"
 
 using namespace rftdem::uq;
 using Catch::Matchers::WithinAbs;

@@ -1,11 +1,11 @@
 // Study-file parsing and validation. toml++ is confined to this translation unit.
-#include "uq/study.hpp"
-#include "uq/control_variate.hpp"
+#include "uq/study/study.hpp"
+#include "uq/stats/control_variate.hpp"
 
 #include "dem/bond_law.hpp"
 #include "field/kernel.hpp"
 #include "field/sampler.hpp"
-#include "uq/paths.hpp"
+#include "uq/study/paths.hpp"
 
 #include <fmt/format.h>
 
@@ -1504,6 +1504,23 @@ std::string schema_markdown() {
         "| `[[sweep]] key` | string | - | - | a numeric key above | one axis of the sweep grid |\n";
     out += "| `[[sweep]] values` | float list | as key | - | the key's range | its values |\n";
     return out;
+}
+
+RandomProperties random_properties(const Study& s) {
+    RandomProperties r;
+    for (const auto& name : s.field.properties) {
+        if (name == "modulus")
+            r.modulus = true;
+        else if (name == "tensile_strength")
+            r.tensile_strength = true;
+        else if (name == "cohesion")
+            r.cohesion = true;
+        else if (name == "friction_angle")
+            r.friction_angle = true;
+        else
+            throw std::invalid_argument("unknown random property '" + name + "'");
+    }
+    return r;
 }
 
 }  // namespace rftdem::uq

@@ -1,4 +1,4 @@
-#include "uq/field_export.hpp"
+#include "uq/store/field_export.hpp"
 
 #include <H5Cpp.h>
 #include <fmt/format.h>
@@ -15,10 +15,10 @@
 #include "dem/vtk.hpp"
 #include "field/lognormal.hpp"
 #include "field/sampler.hpp"
-#include "uq/hdf5_file.hpp"
-#include "uq/paths.hpp"
-#include "uq/scene.hpp"
-#include "uq/study.hpp"
+#include "uq/store/hdf5_file.hpp"
+#include "uq/study/paths.hpp"
+#include "uq/run/scene.hpp"
+#include "uq/study/study.hpp"
 
 namespace rftdem::uq {
 namespace {

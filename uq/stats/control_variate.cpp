@@ -1,4 +1,4 @@
-#include "uq/control_variate.hpp"
+#include "uq/stats/control_variate.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,7 @@
 #include <Eigen/Dense>
 #include <fmt/format.h>
 
-#include "uq/size_effect.hpp"
+#include "uq/stats/size_effect.hpp"
 
 namespace rftdem::uq {
 

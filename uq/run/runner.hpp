@@ -10,10 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "uq/console.hpp"
-#include "uq/record.hpp"
-#include "uq/study.hpp"
-#include "uq/transport.hpp"
+#include "uq/run/console.hpp"
+#include "uq/store/record.hpp"
+#include "uq/study/study.hpp"
+#include "uq/run/transport.hpp"
+#include "uq/report/tables.hpp"
+#include "uq/stats/summary.hpp"
 
 namespace rftdem::uq {
 
@@ -50,15 +52,6 @@ struct RunOptions {
     std::function<bool(const RunProgress&)> progress;
 };
 
-// One (sweep point, size) cell of the study.
-struct Cell {
-    int index = 0;  // store's sweep_point: grid_point * sizes + size
-    int grid_point = 0;
-    int size_index = 0;
-    double diameter_m = 0;
-    std::string label;  // "field.cov=0.3, d=1.18mm"
-};
-
 struct StudyOutcome {
     std::vector<SweepPointSummary> summaries;  // rank 0 only
     std::vector<NamedValue> metrics;
@@ -78,9 +71,6 @@ StudyOutcome run_study(const Study& study, const RunOptions& options);
 // every size of the realization.
 std::array<double, 9> loading_rotation(std::uint64_t seed, std::uint64_t realization);
 
-// The cells of a study: grid points x sizes, in the store's sweep_point order.
-std::vector<Cell> study_cells(const Study& study);
-
 // One crush: realization `realization` of cell `cell` (study_cells order), computed exactly as
 // run_study computes it (the same record, bit for bit, but for wall_seconds), with no results
 // file. Builds the scene of that cell's grid point only. Uses options.console and
@@ -89,41 +79,8 @@ std::vector<Cell> study_cells(const Study& study);
 RealizationRecord crush_one(const Study& study, int cell, int realization,
                             const RunOptions& options = {});
 
-// Statistics of each cell from its records (Weibull LSQ and MLE with bootstrap intervals,
-// size effect across the sizes of each grid point).
-// `caps` (indexed by cell, optional): only realizations below a cell's cap count, so that a
-// sequential run judges each checkpoint on the first N_k realizations whatever the file holds.
-// `draws`: the field draws of the control-variate estimator (used where the cell's study asks
-// for it; its summary then carries the cv.* and moments.* metrics).
-std::vector<SweepPointSummary> summarize(const Study& study,
-                                         const std::vector<RealizationRecord>& records,
-                                         const std::vector<int>& caps = {},
-                                         const std::vector<FieldDrawRecord>& draws = {});
-
 // The checkpoints of a sequential Monte Carlo (docs/model.md 5): N_0 = realizations, then
 // N_k+1 = min(max_realizations, ceil(1.5 N_k)); just N_0 when max_realizations is 0.
 std::vector<int> checkpoints(const MonteCarloSection& mc);
-
-// The summary table printed at the end of a run and by `rftdem report`.
-std::string summary_table(const std::vector<SweepPointSummary>& summaries);
-// Warnings about the summaries: crushes without failure, too few failures for intervals.
-std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& summaries);
-// The cells whose real failures are too few for a Weibull fit (or, homogeneous, for a strength).
-std::vector<std::string> cells_without_fit(const Study& study,
-                                           const std::vector<SweepPointSummary>& summaries);
-
-// The control-variate estimates beside the plain moments, per cell that has them ("" if none).
-std::string control_variate_table(const std::vector<SweepPointSummary>& summaries);
-
-// Each sweep point against a reference sweep point on the same realizations (paired streams):
-// the geometric-mean strength ratio with its t interval, the largest single deviation, the
-// seconds and steps per crush. What a knob (plate velocity, time step, stopping rule) costs
-// and what bias it buys. Throws std::invalid_argument for a reference out of range.
-std::string cost_table(const Study& study, const std::vector<RealizationRecord>& records,
-                       int reference = 0);
-
-// Error against run time per sweep point: field truncation or jitter, Monte Carlo interval
-// widths, DEM steps and seconds per realization.
-std::string error_table(const std::vector<SweepPointSummary>& summaries);
 
 }  // namespace rftdem::uq

@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "uq/console.hpp"
-#include "uq/study.hpp"
+#include "uq/run/console.hpp"
+#include "uq/study/study.hpp"
 
 namespace rftdem::uq {
 

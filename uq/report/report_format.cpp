@@ -1,4 +1,4 @@
-#include "uq/report_format.hpp"
+#include "uq/report/report_format.hpp"
 
 #include <fmt/format.h>
 

@@ -38,8 +38,8 @@
 #include <string>
 #include <vector>
 
-#include "uq/record.hpp"
-#include "uq/weibull.hpp"
+#include "uq/store/record.hpp"
+#include "uq/stats/weibull.hpp"
 
 namespace rftdem::uq {
 

@@ -1,4 +1,4 @@
-#include "uq/scene.hpp"
+#include "uq/run/scene.hpp"
 
 #include <cmath>
 #include <cstdlib>
@@ -87,23 +87,6 @@ std::filesystem::path cache_dir(const Study& s) {
     if (const char* home = std::getenv("HOME"); home && *home)
         return std::filesystem::path(home) / ".cache" / "rftdem";
     return std::filesystem::temp_directory_path() / "rftdem-cache";
-}
-
-RandomProperties random_properties(const Study& s) {
-    RandomProperties r;
-    for (const auto& name : s.field.properties) {
-        if (name == "modulus")
-            r.modulus = true;
-        else if (name == "tensile_strength")
-            r.tensile_strength = true;
-        else if (name == "cohesion")
-            r.cohesion = true;
-        else if (name == "friction_angle")
-            r.friction_angle = true;
-        else
-            throw std::invalid_argument("unknown random property '" + name + "'");
-    }
-    return r;
 }
 
 field::PointSet cube_points(const dem::Packing& packing) {

@@ -43,7 +43,7 @@ struct StudySection {
     std::string base;
     // Results files (relative to this one) whose crushes this study takes instead of running
     // them again, where a cell of theirs describes the same crush (the same parameters,
-    // field, stream seed and size; uq/runner.hpp). Not inherited from a base.
+    // field, stream seed and size; uq/run/runner.hpp). Not inherited from a base.
     std::vector<std::string> reuse;
 };
 
@@ -264,5 +264,17 @@ double lsq_modulus_half_width(double n);
 std::string schema_markdown();
 // Every key path the schema knows, for "did you mean" and for tests.
 std::vector<std::string> schema_keys();
+
+// Which bond properties vary (docs/model.md 4: E, sigma_c, c, phi), in that order.
+struct RandomProperties {
+    bool modulus = false, tensile_strength = false, cohesion = false, friction_angle = false;
+};
+RandomProperties random_properties(const Study&);
+
+// The field is "off" when COV = 0 (docs/model.md 4: homogeneous, no field step).
+inline bool has_field(const Study& s) { return s.field.cov > 0; }
+// Whether realizations differ: a field, or a random loading direction. A cell that is not
+// random is one deterministic crush.
+inline bool is_random(const Study& s) { return has_field(s) || s.loading.random_orientation; }
 
 }  // namespace rftdem::uq

@@ -1,4 +1,4 @@
-#include "uq/console.hpp"
+#include "uq/run/console.hpp"
 
 #include <unistd.h>
 

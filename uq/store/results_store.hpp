@@ -89,7 +89,8 @@
 //                           study's estimator is control_variate); attribute count (int64)
 //     sweep_point, realization                       int32
 //     mean, min, low_mean, cap_mean                  float64 1  statistics of the particle's
-//                                                    ball coefficients (uq/control_variate.hpp)
+//                                                    ball coefficients
+//                                                    (uq/stats/control_variate.hpp)
 //   /summary/               present once write_summaries() was called and no realization was
 //                           appended since; one row per sweep point; attribute count (int64);
 //                           study-level metrics as float64 attributes named after them
@@ -133,7 +134,7 @@
 #include <utility>
 #include <vector>
 
-#include "uq/record.hpp"
+#include "uq/store/record.hpp"
 
 namespace rftdem::uq {
 

@@ -4,7 +4,7 @@
 #include <cstdlib>
 #include <stdexcept>
 
-#include "uq/transport.hpp"
+#include "uq/run/transport.hpp"
 
 namespace rftdem::uq {
 namespace {

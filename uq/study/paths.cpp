@@ -1,11 +1,11 @@
-#include "uq/paths.hpp"
+#include "uq/study/paths.hpp"
 
 #include <fmt/format.h>
 
 #include <fstream>
 #include <sstream>
 
-#include "uq/study.hpp"
+#include "uq/study/study.hpp"
 
 namespace rftdem::uq {
 

@@ -1,4 +1,4 @@
-#include "uq/size_effect.hpp"
+#include "uq/stats/size_effect.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -148,6 +148,17 @@ SizeEffectFit fit_size_effect(std::span<const double> diameters,
     fit.slope_interval = {fit.slope - t * fit.slope_standard_error,
                           fit.slope + t * fit.slope_standard_error};
     return fit;
+}
+
+// The mean of a sample and the half-width of its t interval at `confidence` (n >= 2).
+std::pair<double, double> mean_with_t_half_width(const std::vector<double>& v, double confidence) {
+    const auto n = static_cast<double>(v.size());
+    double mean = 0, ss = 0;
+    for (double x : v) mean += x;
+    mean /= n;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    const double se = std::sqrt(ss / (n - 1) / n);
+    return {mean, student_t_quantile(0.5 * (1 + confidence), static_cast<int>(v.size()) - 1) * se};
 }
 
 }  // namespace rftdem::uq

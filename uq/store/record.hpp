@@ -1,5 +1,5 @@
 // What a study records: one RealizationRecord per crushed particle, one SweepPointSummary per
-// point of the sweep. Plain structs; uq/results_store.hpp stores them in HDF5.
+// point of the sweep. Plain structs; uq/store/results_store.hpp stores them in HDF5.
 #pragma once
 
 #include <cstdint>
@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "uq/size_effect.hpp"
-#include "uq/weibull.hpp"
+#include "uq/stats/size_effect.hpp"
+#include "uq/stats/weibull.hpp"
 
 namespace rftdem::uq {
 
@@ -52,7 +52,7 @@ struct RealizationRecord {
     std::vector<BreakRecord> breaks;
 };
 
-// One field draw of one cell for the control-variate estimator (uq/control_variate.hpp): the
+// One field draw of one cell for the control-variate estimator (uq/stats/control_variate.hpp): the
 // cheap statistics of the particle's field in realization `realization`, with no crush. A
 // crushed realization has its draw too (the same stream gives the same field).
 struct FieldDrawRecord {

@@ -1,4 +1,4 @@
-#include "uq/record.hpp"
+#include "uq/store/record.hpp"
 
 namespace rftdem::uq {
 

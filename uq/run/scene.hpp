@@ -14,8 +14,8 @@
 #include "dem/specimen.hpp"
 #include "field/kernel.hpp"
 #include "field/sampler.hpp"
-#include "uq/record.hpp"
-#include "uq/study.hpp"
+#include "uq/store/record.hpp"
+#include "uq/study/study.hpp"
 
 namespace rftdem::uq {
 
@@ -29,18 +29,6 @@ dem::CrushSettings crush_settings(const Study&, double diameter_m,
 field::KernelSpec kernel_spec(const Study&);
 field::SamplerSettings sampler_settings(const Study&);
 std::filesystem::path cache_dir(const Study&);
-
-// Which bond properties vary (docs/model.md 4: E, sigma_c, c, phi), in that order.
-struct RandomProperties {
-    bool modulus = false, tensile_strength = false, cohesion = false, friction_angle = false;
-};
-RandomProperties random_properties(const Study&);
-
-// The field is "off" when COV = 0 (docs/model.md 4: homogeneous, no field step).
-inline bool has_field(const Study& s) { return s.field.cov > 0; }
-// Whether realizations differ: a field, or a random loading direction. A cell that is not
-// random is one deterministic crush.
-inline bool is_random(const Study& s) { return has_field(s) || s.loading.random_orientation; }
 
 // Per-bond properties of one realization of a specimen. `sampler` draws on the mother
 // cube's ball centres (null when has_field is false); `seed` and `realization` select

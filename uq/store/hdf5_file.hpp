@@ -12,7 +12,7 @@
 
 #include <string>
 
-#include "uq/results_store.hpp"
+#include "uq/store/results_store.hpp"
 
 namespace rftdem::uq {
 

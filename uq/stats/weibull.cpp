@@ -1,4 +1,4 @@
-#include "uq/weibull.hpp"
+#include "uq/stats/weibull.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -10,7 +10,7 @@
 //               sigma_c_upper_mpa}, size_effect: {sizes, slope, slope_lower, slope_upper,
 //               intercept, r_squared}, coordinates: {key: value}, metrics: {name: value}}],
 //    "realizations": [{every column of /realizations in the results file, under the same
-//               names (uq/record.hpp: sweep_point, realization, seed, diameter_m,
+//               names (uq/store/record.hpp: sweep_point, realization, seed, diameter_m,
 //               crushing_strength_mpa, failed_by_drop, ...), and breaks (their number)}],
 //    "study_metrics": {name: value}}
 // Units are in the names (_mpa, _n, _mm, _m, _s; the rest dimensionless). A number that is
@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "uq/record.hpp"
+#include "uq/store/record.hpp"
 
 namespace rftdem::uq {
 

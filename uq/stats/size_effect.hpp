@@ -4,7 +4,7 @@
 
 #include <span>
 
-#include "uq/weibull.hpp"
+#include "uq/stats/weibull.hpp"
 
 namespace rftdem::uq {
 
@@ -34,6 +34,8 @@ SizeEffectFit fit_size_effect(std::span<const double> diameters,
 // P(T <= t) = p, 0 < p < 1. Inverts the CDF (regularised incomplete beta) by bisection to
 // about 1e-12 relative.
 double student_t_quantile(double p, int degrees_of_freedom);
+// The mean of a sample and the half-width of its t interval at `confidence` (n >= 2).
+std::pair<double, double> mean_with_t_half_width(const std::vector<double>& v, double confidence);
 
 // P(T <= t) for Student's t with `degrees_of_freedom` >= 1.
 double student_t_cdf(double t, int degrees_of_freedom);

@@ -1,10 +1,10 @@
 // The only translation unit that sees HDF5 (DESIGN.md: heavy headers confined to one .cpp).
-#include "uq/results_store.hpp"
-#include "uq/control_variate.hpp"
-#include "uq/hdf5_file.hpp"
+#include "uq/store/results_store.hpp"
+#include "uq/stats/control_variate.hpp"
+#include "uq/store/hdf5_file.hpp"
 
-#include "uq/paths.hpp"
-#include "uq/study.hpp"
+#include "uq/study/paths.hpp"
+#include "uq/study/study.hpp"
 
 #include <H5Cpp.h>
 #include <fcntl.h>
@@ -256,7 +256,7 @@ void put(const H5::Group& group, const std::string& name, hsize_t at,
     dataset.write(values.data(), Hdf5Type<T>::memory(), memory_space, file_space);
 }
 
-// ---- /realizations: the record's columns (uq/record.hpp lists them once) ----
+// ---- /realizations: the record's columns (uq/store/record.hpp lists them once) ----
 // HDF5 has no bool: flags are stored as uint8.
 template <class T>
 using Stored = std::conditional_t<std::is_same_v<T, bool>, std::uint8_t, T>;
@@ -775,8 +775,8 @@ std::vector<SweepPointSummary> read_summary(const H5::Group& group,
 // (some cluster file systems), so it is off.
 // Results files use the HDF5 1.10 format, which single-writer/multiple-reader (SWMR) appends
 // need; h5py and every HDF5 since 1.10 read it.
-// Writers also go without raw-data caches (uq/hdf5_file.hpp: a failed write must fail where it
-// happens).
+// Writers also go without raw-data caches (uq/store/hdf5_file.hpp: a failed write must fail where
+// it happens).
 H5::FileAccPropList file_access(bool results_file = false, bool writing = false) {
     H5::FileAccPropList access;
     access.setFcloseDegree(H5F_CLOSE_STRONG);
@@ -787,7 +787,7 @@ H5::FileAccPropList file_access(bool results_file = false, bool writing = false)
 }
 
 // Creates <path>, lets `fill` write into it, flushes and closes it: a failed write, flush or
-// close throws, and the file id is released once (uq/hdf5_file.hpp).
+// close throws, and the file id is released once (uq/store/hdf5_file.hpp).
 template <class Fill>
 void write_new_file(const std::filesystem::path& path, const H5::FileAccPropList& access,
                     const Fill& fill) {
@@ -842,7 +842,7 @@ void write_file(const std::filesystem::path& path, const ResultsFile& contents) 
 // A file another process is appending to, or one whose writer was killed, is marked open for
 // writing in its superblock; HDF5 then opens it only as a SWMR reader, which sees the state of
 // its last completed append.
-// The id is for an Hdf5FileOwner (uq/hdf5_file.hpp), negative if neither open succeeds;
+// The id is for an Hdf5FileOwner (uq/store/hdf5_file.hpp), negative if neither open succeeds;
 // `marked` says the file is marked open for writing (only a SWMR reader could open it).
 hid_t open_for_reading(const std::filesystem::path& path, bool& marked) {
     const H5::FileAccPropList access = file_access();
