@@ -21,24 +21,18 @@ try:
 except ImportError as e:
     sys.exit(f"{e}: run this with Debian's /usr/bin/python3")
 
+sys.path.insert(0, __file__.rsplit("/", 1)[0])
+from module import rftdem  # noqa: E402
+
 
 def lsq(s):
-    s = np.sort(s)
-    n = len(s)
-    p = 1 - np.arange(1, n + 1) / (n + 1)
-    return np.polyfit(np.log(s), np.log(np.log(1 / p)), 1)[0]
+    """The least-squares Weibull modulus of the command's tables (docs/model.md 5)."""
+    return rftdem.weibull_lsq(np.asarray(s, dtype=float))["m"]
 
 
 def mle(s):
-    x = np.log(s)
-    g = lambda m: np.sum(s**m * x) / np.sum(s**m) - 1 / m - x.mean()  # increasing in m
-    lo, hi = 0.01, 1.0
-    while g(hi) < 0:
-        hi *= 2
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if g(mid) < 0 else (lo, mid)
-    return 0.5 * (lo + hi)
+    """The maximum-likelihood Weibull modulus of the command's tables."""
+    return rftdem.weibull_ml(np.asarray(s, dtype=float))["m"]
 
 
 def main():

@@ -25,8 +25,8 @@ sweep point, with the weak fraction (coefficient <= 1).
 
 Sweep points that differ only in diameter share one panel (one colour per size). Works on a
 file whose run was interrupted (no /summary yet): the least-squares fits are then computed
-here and the intervals are left out. Needs only Debian's python3-matplotlib, python3-h5py and
-python3-numpy.
+here (by the command's own fit, from the rftdem module the build makes) and the intervals are
+left out. Needs Debian's python3-matplotlib, python3-h5py and python3-numpy.
 """
 
 import argparse
@@ -41,6 +41,9 @@ import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker as ticker  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from module import rftdem  # noqa: E402  (the command's statistics)
 
 DIAMETER_KEYS = ("diameter_mm", "diameter_m", "specimen.diameter_mm", "diameter")
 PRETTY = {"field.cov": "COV", "field.sof_m": "SOF [m]", "diameter_mm": "d [mm]"}
@@ -147,14 +150,13 @@ def read_results(path):
 
 
 def least_squares(strengths):
-    """docs/model.md 5 least squares, for files without /summary: (m, sigma_c, R^2) or None."""
-    s = np.sort(np.asarray(strengths, dtype=float))
-    if len(s) < 2 or s[0] <= 0 or s[0] == s[-1]:
+    """docs/model.md 5 least squares, for files without /summary: (m, sigma_c, R^2) or None.
+    The command's own fit (rftdem.weibull_lsq), so the figures show what its tables show."""
+    s = np.asarray(strengths, dtype=float)
+    if len(s) < 2 or s.min() <= 0 or s.min() == s.max():
         return None
-    survival = 1 - np.arange(1, len(s) + 1) / (len(s) + 1)
-    x, y = np.log(s), np.log(np.log(1 / survival))
-    m, intercept = np.polyfit(x, y, 1)
-    return m, math.exp(-intercept / m), np.corrcoef(x, y)[0, 1] ** 2
+    fit = rftdem.weibull_lsq(s)
+    return fit["m"], fit["sigma_c"], fit["r_squared"]
 
 
 # ---------------------------------------------------------------- layout helpers

@@ -31,7 +31,9 @@ set_tests_properties(cli:missing_file cli:unknown_subcommand cli:unknown_option 
 function(rftdem_script_test name script labels timeout)
   add_test(NAME ${name} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}.sh
            $<TARGET_FILE:rftdem> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/${script})
-  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout})
+  # the analysis scripts take their statistics from the Python module of this build
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" TIMEOUT ${timeout}
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python")
 endfunction()
 
 # End to end: the whole pipeline on a tiny study.

@@ -25,5 +25,6 @@ if(RFTDEM_SYSTEM_PYTHON3)
             ${synthetic_results} --out ${CMAKE_CURRENT_BINARY_DIR}/synthetic_plots --check-layout)
   set_tests_properties(uq:plot_results PROPERTIES
     LABELS "slow;uq;plot" FIXTURES_REQUIRED synthetic_results
+    ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python"
     PASS_REGULAR_EXPRESSION "wrote .*size_effect.png.*wrote .*trend_field.cov.png")
 endif()
