@@ -158,26 +158,41 @@ def main():
         ax_m.set_title(f"{name.replace('_', ' ')}: m")
         source_lines(g, xs)
 
-    def cov_lines(g, xs):
+    def verdict(found, expected):
+        opposite = {"falls": "rises", "rises": "falls"}[expected]
+        return "agree" if found == expected else "disagree" if found == opposite else "not resolved"
+
+    def size_rows(g, xs, what, unit, sigma_claim, m_claim, expected):
+        """sigma_c and m from the first to the last swept value, at the smallest and largest size."""
         for d in (1.0, 1.8):
-            s = [(x,) + estimate(g[x][d], "sigma") for x in xs if d in g[x]]
-            t, ratio = trend(s)
-            rows.append((f"COV sweep: sigma_c falls as COV grows (d = {d:g} mm)",
-                         f"{fmt(s[0][1]) if s else '-'} to {fmt(s[-1][1]) if s else '-'} MPa from COV "
-                         f"{xs[0]:g} to {xs[-1]:g} ({t})",
-                         "agree" if t == "falls" else "disagree" if t == "rises" else "not resolved"))
-            m = [(x,) + estimate(g[x][d], "m") for x in xs if d in g[x]]
-            t, _ = trend(m)
-            rows.append((f"COV sweep: m falls as COV grows, very large below COV 0.03 (d = {d:g} mm)",
-                         f"m {fmt(m[0][1]) if m else '-'} at COV {xs[0]:g}, {fmt(m[-1][1]) if m else '-'} at {xs[-1]:g} ({t})",
-                         "agree" if t == "falls" else "disagree" if t == "rises" else "not resolved"))
+            for name, claim, label, u in (("sigma", sigma_claim, "sigma_c", " MPa"), ("m", m_claim, "m", "")):
+                pts = [(x,) + estimate(g[x][d], name) for x in xs if d in g[x]]
+                t, _ = trend(pts)
+                first = fmt(pts[0][1]) if pts else "-"
+                last = fmt(pts[-1][1]) if pts else "-"
+                rows.append((f"{claim} (d = {d:g} mm)",
+                             f"{label} {first}{u} at {what} {xs[0]:g}{unit}, {last}{u} at {xs[-1]:g}{unit} ({t})",
+                             verdict(t, expected)))
+
+    def cov_lines(g, xs):
+        size_rows(g, xs, "COV", "", "COV sweep: sigma_c falls as COV grows",
+                  "COV sweep: m falls as COV grows, very large below COV 0.03", "falls")
         small = [x for x in xs if x <= 0.03]
         bs = [(x,) + paired_b(g[x][min(g[x])]) for x in xs]
         text = "; ".join(f"COV {x:g}: {fmt(b)} [{fmt(lo)}, {fmt(hi)}]" for x, b, lo, hi in bs)
         inside = all(lo is not None and lo <= SOURCE_B_HOMOGENEOUS <= hi
                      for x, b, lo, hi in bs if x in small)
-        rows.append(("COV sweep: b = -0.33 for every COV <= 0.03, steeper above", text,
+        rows.append(("COV sweep: b = -0.33 for every COV <= 0.03", text,
                      "agree" if inside and small else "disagree"))
+        above = [p for p in bs if p[0] > 0.03 and p[1] is not None]
+        below = [p for p in bs if p[0] <= 0.03 and p[1] is not None]
+        if above and below:
+            steeper = all(a[3] is not None and c[2] is not None and a[3] < c[2]
+                          for a in above[-1:] for c in below)
+            rows.append(("COV sweep: b steeper above COV 0.03",
+                         f"b at COV {above[-1][0]:g} = {fmt(above[-1][1])}, at COV <= 0.03 "
+                         f"{fmt(min(c[1] for c in below))} to {fmt(max(c[1] for c in below))}",
+                         "agree" if steeper else "not resolved"))
         # larger particles more sensitive: the fall of sigma_c from the smallest COV to the largest
         drops = {}
         for d in (1.0, 1.8):
@@ -193,23 +208,13 @@ def main():
         ax.axhline(1, lw=0)  # keeps the axes when no line is drawn
 
     def sof_lines(g, xs):
-        for d in (1.0, 1.8):
-            s = [(x,) + estimate(g[x][d], "sigma") for x in xs if d in g[x]]
-            t, _ = trend(s)
-            rows.append((f"SOF sweep: sigma_c rises with SOF up to 5e-4 m, flat beyond (d = {d:g} mm)",
-                         f"{fmt(s[0][1]) if s else '-'} to {fmt(s[-1][1]) if s else '-'} MPa from SOF "
-                         f"{xs[0]:g} to {xs[-1]:g} m ({t})",
-                         "agree" if t == "rises" else "disagree" if t == "falls" else "not resolved"))
-            m = [(x,) + estimate(g[x][d], "m") for x in xs if d in g[x]]
-            t, _ = trend(m)
-            rows.append((f"SOF sweep: m rises with SOF (d = {d:g} mm)",
-                         f"m {fmt(m[0][1]) if m else '-'} to {fmt(m[-1][1]) if m else '-'} ({t})",
-                         "agree" if t == "rises" else "disagree" if t == "falls" else "not resolved"))
+        size_rows(g, xs, "SOF", " m", "SOF sweep: sigma_c rises with SOF up to 5e-4 m, flat beyond",
+                  "SOF sweep: m rises with SOF", "rises")
         bs = [(x,) + paired_b(g[x][min(g[x])]) for x in xs]
         t, _ = trend(bs)
         rows.append(("SOF sweep: the size effect weakens (b less negative) as SOF grows",
                      "; ".join(f"SOF {x:g}: {fmt(b)} [{fmt(lo)}, {fmt(hi)}]" for x, b, lo, hi in bs),
-                     "agree" if t == "rises" else "disagree" if t == "falls" else "not resolved"))
+                     verdict(t, "rises")))
 
     sweep_panels("cov_sweep", "field.cov", 1, cov_lines, "COV")
     sweep_panels("sof_sweep", "field.sof_m", 2, sof_lines, "SOF (m)")
