@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "calibration/calibrate.hpp"
+#include "calibration/calibrated_study.hpp"
 #include "calibration/monte_carlo.hpp"
 #include "uq/study/paths.hpp"
 #include "uq/store/field_export.hpp"
@@ -19,6 +20,7 @@
 #include "uq/study/study.hpp"
 
 namespace rftdem::app {
+using calibration::interval_text;
 int check_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     uq::Console console(opt.level);
@@ -111,9 +113,6 @@ std::string today() {
     return buf;
 }
 
-std::string interval_text(double value, const uq::ConfidenceInterval& ci) {
-    return fmt::format("{:.3g} [{:.3g}, {:.3g}]", value, ci.lower, ci.upper);
-}
 }  // namespace
 
 int calibrate_command(const Options& opt) {
@@ -135,6 +134,14 @@ int calibrate_command(const Options& opt) {
     if (!c.work_dir.empty())
         work = std::filesystem::path(c.work_dir).is_relative() ? source.parent_path() / c.work_dir
                                                                : std::filesystem::path(c.work_dir);
+    // The evaluations' results files go there from the first one on.
+    {
+        std::error_code ec;
+        std::filesystem::create_directories(work, ec);
+        if (ec)
+            throw uq::InputError(fmt::format("calibration.work_dir: cannot create {}: {}",
+                                             work.string(), ec.message()));
+    }
 
     uq::RunOptions run;
     run.threads = opt.threads;
@@ -156,51 +163,14 @@ int calibrate_command(const Options& opt) {
         calibration::calibrate(study, calibration::monte_carlo_simulator(run, work), &console);
     const double search_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    int crushes = 0;
-    double evaluation_seconds = 0;  // what the evaluations cost when they ran (replays included)
-    for (const auto& e : outcome.history) {
-        crushes +=
-            e.realizations - e.statistics.extended_from;  // an extension ran only its new ones
-        evaluation_seconds += e.statistics.seconds;
-    }
-
     // The calibrated study: fresh seeds and the validation size, so that running it is the
     // validation (and `rftdem run` on it resumes the validation this command ran).
-    uq::Study calibrated = outcome.calibrated;
-    calibrated.study.name = out_path.stem().string();
-    calibrated.study.output = out_path.stem().string() + ".h5";
-    calibrated.study.seed = study.study.seed + 1000003;
-    calibrated.monte_carlo.realizations =
-        c.validation_realizations > 0 ? c.validation_realizations : outcome.best.realizations;
+    const auto made = calibration::calibrated_study(
+        study, outcome, out_path, {opt.study_path, opt.version, today(), search_seconds, work});
+    const uq::Study& calibrated = made.study;
+    const std::string& header = made.header;
+    const int crushes = made.crushes;
     const auto& b = outcome.best.statistics;
-    std::string rescale_note;
-    if (outcome.best.rescaled_from >= 0) {
-        const auto& run_e =
-            outcome.history.at(static_cast<std::size_t>(outcome.best.rescaled_from));
-        rescale_note = fmt::format(
-            " (evaluation {}, run at s = {:.5g} with sigma_c = {:.2f} MPa, carried by the "
-            "similarity to s = {:.5g})",
-            outcome.best.rescaled_from, run_e.scale, run_e.statistics.characteristic_strength_mpa,
-            outcome.best.scale);
-    }
-    std::string header = fmt::format(
-        "# Calibrated parameter set, written by `rftdem calibrate {}` ({}) on {}.\n"
-        "# Route '{}', {} evaluation(s), {} crushes of the {} mm particle, {:.0f} s of evaluations "
-        "({:.0f} s in "
-        "this invocation); {}.\n"
-        "# Final evaluation (N = {}, seed {}): sigma_c = {} MPa (target {}), m = {} (target {}), "
-        "ML m = {:.3g}{}.\n"
-        "# Changed: {}.\n"
-        "# Running this file is the validation on fresh seeds (seed {}, N = {}).\n"
-        "# The history of every evaluation: {} and {}\n",
-        opt.study_path, opt.version, today(), c.route, outcome.history.size(), crushes,
-        study.specimen.diameters_mm.front(), evaluation_seconds, search_seconds,
-        outcome.stop_reason, outcome.best.realizations, study.study.seed,
-        interval_text(b.characteristic_strength_mpa, b.strength_interval), c.target_strength_mpa,
-        interval_text(b.weibull_modulus, b.modulus_interval), c.target_weibull_modulus,
-        b.mle_weibull_modulus, rescale_note, outcome.changes, calibrated.study.seed,
-        calibrated.monte_carlo.realizations, (work / "history.csv").string(),
-        (work / "calibration.h5").string());
     if (root) {
         // The validation writes the calibrated study's results file. One left by an earlier
         // calibration holds the validation of the set this one replaces: it is kept under

@@ -62,6 +62,10 @@ int run_main(int argc, char** argv) {
                      "override a key of the study file: section.key=value (repeatable)")
         ->allow_extra_args(false);
     calibrate->add_option("-o,--output", opt.output, "calibrated study file to write");
+    calibrate
+        ->add_option("-j,--threads", opt.threads,
+                     "worker threads of every evaluation (overrides monte_carlo.threads)")
+        ->check(CLI::Range(0, 1024));
 
     auto* field = app.add_subcommand("field", "draw random fields on the study's ball centres");
     field->add_option("study", opt.study_path, "study file (TOML)")->required();
