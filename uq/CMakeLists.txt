@@ -4,6 +4,7 @@
 # store/results_store.cpp and store/field_export.cpp, MPI to run/transport_mpi.cpp.
 add_library(uq
   study/study.cpp
+  study/schema.cpp
   study/paths.cpp
   run/runner.cpp
   run/scene.cpp
