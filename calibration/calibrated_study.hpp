@@ -10,17 +10,17 @@
 namespace rftdem::calibration {
 
 struct CalibratedStudy {
-    uq::Study study;            // what `rftdem run` on the written file runs: the validation
-    std::string header;         // comment lines, each starting with '#'
-    int crushes = 0;            // crushes the evaluations ran (an extension: only its new ones)
+    uq::Study study;                // what `rftdem run` on the written file runs: the validation
+    std::string header;             // comment lines, each starting with '#'
+    int crushes = 0;                // crushes the evaluations ran (an extension: only its new ones)
     double evaluation_seconds = 0;  // what the evaluations cost when they ran
 };
 
 struct Provenance {
-    std::string command_study;  // the calibration study as the command named it
-    std::string version;        // rftdem's version and revision
-    std::string date;           // YYYY-MM-DD
-    double search_seconds = 0;  // this invocation's search
+    std::string command_study;       // the calibration study as the command named it
+    std::string version;             // rftdem's version and revision
+    std::string date;                // YYYY-MM-DD
+    double search_seconds = 0;       // this invocation's search
     std::filesystem::path work_dir;  // where the history is written
 };
 
