@@ -19,7 +19,6 @@
 
 namespace rftdem::uq::schema_detail {
 
-
 using Value = std::variant<double, std::int64_t, bool, std::string, std::vector<double>,
                            std::vector<std::string>>;
 
@@ -62,7 +61,7 @@ template <class T>
 using Member = std::function<T&(Study&)>;
 
 inline Entry real(std::string key, std::function<double&(Study&)> ref, std::string unit,
-           std::string meaning, Range range) {
+                  std::string meaning, Range range) {
     Entry e{std::move(key), Kind::real, std::move(unit), std::move(meaning), range, {}, {}, {}};
     e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
     e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<double>(v); };
@@ -87,14 +86,14 @@ inline Entry boolean(std::string key, std::function<bool&(Study&)> ref, std::str
     return e;
 }
 inline Entry text(std::string key, std::function<std::string&(Study&)> ref, std::string meaning,
-           std::vector<std::string> choices = {}) {
+                  std::vector<std::string> choices = {}) {
     Entry e{std::move(key), Kind::text, "-", std::move(meaning), {}, std::move(choices), {}, {}};
     e.get = [ref](const Study& s) { return Value{ref(const_cast<Study&>(s))}; };
     e.set = [ref](Study& s, const Value& v) { ref(s) = std::get<std::string>(v); };
     return e;
 }
-inline Entry real_list(std::string key, std::function<std::vector<double>&(Study&)> ref, std::string unit,
-                std::string meaning, Range range, std::size_t min_items) {
+inline Entry real_list(std::string key, std::function<std::vector<double>&(Study&)> ref,
+                       std::string unit, std::string meaning, Range range, std::size_t min_items) {
     Entry e{
         std::move(key), Kind::real_list, std::move(unit), std::move(meaning), range, {}, {}, {}};
     e.min_items = min_items;
@@ -103,7 +102,8 @@ inline Entry real_list(std::string key, std::function<std::vector<double>&(Study
     return e;
 }
 inline Entry text_list(std::string key, std::function<std::vector<std::string>&(Study&)> ref,
-                std::string meaning, std::vector<std::string> choices, std::size_t min_items) {
+                       std::string meaning, std::vector<std::string> choices,
+                       std::size_t min_items) {
     Entry e{
         std::move(key), Kind::text_list, "-", std::move(meaning), {}, std::move(choices), {}, {}};
     e.min_items = min_items;
@@ -118,7 +118,7 @@ constexpr Range fraction_open{0, 1, true, true};
 constexpr Range unit_interval{0, 1, false, false};
 
 inline const std::vector<std::string> kPropertyNames{"modulus", "tensile_strength", "cohesion",
-                                              "friction_angle"};
+                                                     "friction_angle"};
 
 // True if the bond law `law` reads the bond key `key` ("bond.<name>").
 inline bool law_reads(const dem::BondLawEntry& law, const std::string& key) {
