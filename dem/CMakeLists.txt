@@ -1,15 +1,7 @@
 # dem/: bonded-particle DEM. Knows nothing of random fields or statistics.
-add_library(dem
-  packing.cpp
-  specimen.cpp
-  scene.cpp
-  bond_laws.cpp
-  parallel_bond.cpp
-  contact_bond.cpp
-  linear_contact.cpp
-  crush.cpp
-  vtk.cpp
-)
+# Every source of the folder: a new kernel, method or law is its file plus one registration line.
+file(GLOB DEM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(dem ${DEM_SOURCES})
 target_include_directories(dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(dem PUBLIC Threads::Threads PRIVATE fmt::fmt ZLIB::ZLIB)
 # sqrt without errno lets the bond and contact kernels vectorise. IEEE semantics are

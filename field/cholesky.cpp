@@ -197,8 +197,6 @@ class SparseCholesky final : public SamplerMethod {
         inverse_permutation_;
 };
 
-}  // namespace
-
 std::unique_ptr<SamplerMethod> make_cholesky(const PointSet& points, const Kernel& kernel,
                                              const SamplerSettings&) {
     const std::size_t n = points.size();
@@ -234,6 +232,14 @@ std::unique_ptr<SamplerMethod> make_cholesky(const PointSet& points, const Kerne
         }
     }
     return std::make_unique<DenseCholesky>(points, kernel);
+}
+
+}  // namespace
+
+MethodEntry cholesky_method() {
+    // auto takes Cholesky below its dense limit by its own rule, and never above it.
+    return {"cholesky", &make_cholesky,
+            [](const PointSet&, const Kernel&) { return std::vector<AutoCandidate>{}; }};
 }
 
 }  // namespace rftdem::field::detail

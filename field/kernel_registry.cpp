@@ -1,4 +1,5 @@
-// The list of kernels: adding one is a new file plus one line here (LAMMPS style).
+// The list of kernels: adding one is its file (defining make_<name>_kernel) plus one line
+// here (LAMMPS style).
 #include "field/kernel.hpp"
 
 #include <functional>
@@ -7,19 +8,23 @@
 
 namespace rftdem::field {
 
-std::unique_ptr<Kernel> make_gaussian_kernel(const KernelSpec&);
-std::unique_ptr<Kernel> make_exponential_kernel(const KernelSpec&);
-std::unique_ptr<Kernel> make_triangular_kernel(const KernelSpec&);
-std::unique_ptr<Kernel> make_triangular_separable_kernel(const KernelSpec&);
+// clang-format off
+#define RFTDEM_KERNELS(X) \
+    X(gaussian)           \
+    X(exponential)        \
+    X(triangular)         \
+    X(triangular_separable)
+// clang-format on
+
+#define RFTDEM_DECLARE_KERNEL(name) std::unique_ptr<Kernel> make_##name##_kernel(const KernelSpec&);
+RFTDEM_KERNELS(RFTDEM_DECLARE_KERNEL)
+#undef RFTDEM_DECLARE_KERNEL
 
 namespace {
 using Factory = std::unique_ptr<Kernel> (*)(const KernelSpec&);
-const std::pair<const char*, Factory> kKernels[] = {
-    {"gaussian", make_gaussian_kernel},
-    {"exponential", make_exponential_kernel},
-    {"triangular", make_triangular_kernel},
-    {"triangular_separable", make_triangular_separable_kernel},
-};
+#define RFTDEM_KERNEL_ENTRY(name) {#name, make_##name##_kernel},
+const std::pair<const char*, Factory> kKernels[] = {RFTDEM_KERNELS(RFTDEM_KERNEL_ENTRY)};
+#undef RFTDEM_KERNEL_ENTRY
 }  // namespace
 
 std::vector<std::string> kernel_names() {

@@ -304,11 +304,19 @@ class AnasaziKL final : public SamplerMethod {
     Eigen::MatrixXd basis_;  // n x modes: phi_k sqrt(lambda_k)
 };
 
-}  // namespace
-
 std::unique_ptr<SamplerMethod> make_kl_anasazi(const PointSet& points, const Kernel& kernel,
                                                const SamplerSettings& settings) {
     return std::make_unique<AnasaziKL>(points, kernel, settings);
+}
+
+}  // namespace
+
+MethodEntry kl_anasazi_method() {
+    // Discrete KL costs O(n^2) per operator apply: worth trying only on small sets.
+    return {"kl", &make_kl_anasazi, [](const PointSet& points, const Kernel&) {
+                return points.size() <= 6000 ? std::vector<AutoCandidate>{{4, "kl"}}
+                                             : std::vector<AutoCandidate>{};
+            }};
 }
 
 }  // namespace rftdem::field::detail

@@ -340,11 +340,19 @@ class TensorKL final : public SamplerMethod {
     Eigen::VectorXd variance_, scale_;
 };
 
-}  // namespace
-
 std::unique_ptr<SamplerMethod> make_kl_tensor(const PointSet& points, const Kernel& kernel,
                                               const SamplerSettings& settings) {
     return std::make_unique<TensorKL>(points, kernel, settings);
+}
+
+}  // namespace
+
+MethodEntry kl_tensor_method() {
+    // The cheapest where it applies: separable kernels only.
+    return {"kl_tensor", &make_kl_tensor, [](const PointSet&, const Kernel& kernel) {
+                return kernel.separable() ? std::vector<AutoCandidate>{{1, "kl_tensor"}}
+                                          : std::vector<AutoCandidate>{};
+            }};
 }
 
 }  // namespace rftdem::field::detail

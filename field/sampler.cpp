@@ -1,5 +1,5 @@
-// make_sampler: the method registry (one line per method), `auto`, and the shared
-// error measurement every method reports.
+// make_sampler: `auto`, and the shared error measurement every method reports (the methods
+// are listed in method_registry.cpp).
 #include "field/random.hpp"
 #include "field/sampler_method.hpp"
 
@@ -100,18 +100,6 @@ void measure_errors(SamplerMethod& method, const PointSet& points, const Kernel&
     r.error_seconds = seconds_since(start);
 }
 
-namespace {
-struct MethodEntry {
-    const char* name;
-    MethodFactory factory;
-};
-const MethodEntry kMethods[] = {
-    {"cholesky", make_cholesky},
-    {"kl", make_kl_anasazi},
-    {"kl_tensor", make_kl_tensor},
-    {"vecchia", make_vecchia},
-};
-}  // namespace
 }  // namespace detail
 
 std::string SamplerReport::summary() const {
@@ -129,7 +117,7 @@ std::string SamplerReport::summary() const {
 
 std::vector<std::string> sampler_names() {
     std::vector<std::string> names{"auto"};
-    for (const auto& m : detail::kMethods) names.emplace_back(m.name);
+    for (const auto& m : detail::methods()) names.emplace_back(m.name);
     return names;
 }
 
@@ -172,24 +160,18 @@ void validate(const PointSet& points, const SamplerSettings& s) {
 std::unique_ptr<detail::SamplerMethod> build(const std::string& name, const PointSet& points,
                                              const Kernel& kernel,
                                              const SamplerSettings& settings) {
-    for (const auto& m : detail::kMethods)
-        if (name == m.name) {
-            auto method = m.factory(points, kernel, settings);
-            method->mutable_report().n = points.size();
-            {
-                std::vector<double> field(points.size());
-                const auto start = std::chrono::steady_clock::now();
-                method->draw(0, 0, 0, field);
-                method->mutable_report().draw_seconds = detail::seconds_since(start);
-            }
-            if (settings.measure_errors)
-                detail::measure_errors(*method, points, kernel, settings,
-                                       method->error_columns(settings.error_columns));
-            return method;
-        }
-    std::string known;
-    for (const auto& n : sampler_names()) known += (known.empty() ? "" : ", ") + n;
-    throw std::invalid_argument("unknown field method '" + name + "' (known: " + known + ")");
+    auto method = detail::make_method(name, points, kernel, settings);
+    method->mutable_report().n = points.size();
+    {
+        std::vector<double> field(points.size());
+        const auto start = std::chrono::steady_clock::now();
+        method->draw(0, 0, 0, field);
+        method->mutable_report().draw_seconds = detail::seconds_since(start);
+    }
+    if (settings.measure_errors)
+        detail::measure_errors(*method, points, kernel, settings,
+                               method->error_columns(settings.error_columns));
+    return method;
 }
 
 constexpr std::size_t kAutoDenseLimit = 4000;  // dense Cholesky: < ~2 s and 128 MiB
@@ -215,24 +197,16 @@ std::unique_ptr<detail::SamplerMethod> choose_auto(const PointSet& points, const
             ": Cholesky is exact and cheap; " + method->report().reason;
         return method;
     }
+    // Every method's own candidates, in order of expected cost.
     struct Candidate {
-        std::string method;
-        int neighbours;
+        const char* method;
+        detail::AutoCandidate c;
     };
     std::vector<Candidate> candidates;
-    if (kernel.separable()) candidates.push_back({"kl_tensor", 0});
-    // Vecchia's error grows with the number of points inside one SOF-radius ball: with
-    // more than ~60 (SOF >~ 2e-4 m at the mother cube's density) 40 neighbours were
-    // measured to miss the 5 % correlation target, so go straight to 80 there.
-    const BoundingBox box = bounding_box(points);
-    const double volume = std::max(box.extent(0), 1e-300) * std::max(box.extent(1), 1e-300) *
-                          std::max(box.extent(2), 1e-300);
-    const double sof = kernel.max_sof_m();
-    const double per_ball =
-        static_cast<double>(n) * (4.0 / 3.0) * 3.14159265358979 * sof * sof * sof / volume;
-    if (per_ball <= 60) candidates.push_back({"vecchia", 40});
-    candidates.push_back({"vecchia", 80});
-    if (n <= 6000) candidates.push_back({"kl", 0});
+    for (const auto& m : detail::methods())
+        for (auto& c : m.auto_candidates(points, kernel)) candidates.push_back({m.name, c});
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [](const Candidate& x, const Candidate& y) { return x.c.rank < y.c.rank; });
     auto meets = [&](const SamplerReport& r) {
         return r.mean_variance_error <= s.variance_error &&
                r.max_pointwise_variance_error <= s.pointwise_variance_error &&
@@ -245,13 +219,12 @@ std::unique_ptr<detail::SamplerMethod> choose_auto(const PointSet& points, const
     };
     std::string rejected;
     std::unique_ptr<detail::SamplerMethod> best;
-    for (const Candidate& c : candidates) {
+    for (const Candidate& candidate : candidates) {
         SamplerSettings cs = s;
-        cs.vecchia_neighbours = c.neighbours;
-        const std::string label =
-            c.method + (c.neighbours ? "(m=" + std::to_string(c.neighbours) + ")" : "");
+        if (candidate.c.configure) candidate.c.configure(cs);
+        const std::string& label = candidate.c.label;
         try {
-            auto method = build(c.method, points, kernel, cs);
+            auto method = build(candidate.method, points, kernel, cs);
             if (meets(method->report())) {
                 method->mutable_report().reason =
                     "auto: " + label + " meets the targets (" + format_errors(method->report()) +

@@ -1,6 +1,6 @@
 #pragma once
 // Internal: the interface every sampling method implements (one file per method,
-// registered in sampler.cpp). Not part of the public API.
+// registered by one line in method_registry.cpp). Not part of the public API.
 #include "field/kernel.hpp"
 #include "field/points.hpp"
 #include "field/sampler.hpp"
@@ -9,6 +9,8 @@
 
 #include <chrono>
 #include <functional>
+#include <string>
+#include <vector>
 
 namespace rftdem::field::detail {
 
@@ -40,16 +42,28 @@ class SamplerMethod : public GaussianSampler {
     std::size_t n_;
 };
 
-using MethodFactory = std::function<std::unique_ptr<SamplerMethod>(const PointSet&, const Kernel&,
-                                                                   const SamplerSettings&)>;
+// A configuration `auto` may try on a large point set: tried in ascending `rank` (the
+// expected cost), with `configure` applied to the study's settings and `label` in the report.
+struct AutoCandidate {
+    double rank;
+    std::string label;
+    void (*configure)(SamplerSettings&) = nullptr;
+};
 
-std::unique_ptr<SamplerMethod> make_cholesky(const PointSet&, const Kernel&,
-                                             const SamplerSettings&);
-std::unique_ptr<SamplerMethod> make_kl_anasazi(const PointSet&, const Kernel&,
-                                               const SamplerSettings&);
-std::unique_ptr<SamplerMethod> make_kl_tensor(const PointSet&, const Kernel&,
-                                              const SamplerSettings&);
-std::unique_ptr<SamplerMethod> make_vecchia(const PointSet&, const Kernel&, const SamplerSettings&);
+// A method as its own file declares it (`<file>_method()`, listed in method_registry.cpp).
+struct MethodEntry {
+    const char* name;  // the study's field.method
+    std::unique_ptr<SamplerMethod> (*make)(const PointSet&, const Kernel&, const SamplerSettings&);
+    // What `auto` should try with this method above its dense limit (none: never).
+    std::vector<AutoCandidate> (*auto_candidates)(const PointSet&, const Kernel&);
+};
+
+// The registered methods, in the order of the schema's choices.
+const std::vector<MethodEntry>& methods();
+// The method `name` built on the points, without the shared error measurement;
+// throws std::invalid_argument naming the known methods.
+std::unique_ptr<SamplerMethod> make_method(const std::string& name, const PointSet& points,
+                                           const Kernel& kernel, const SamplerSettings& settings);
 
 // Fills report's error fields by comparing the realized covariance with the kernel:
 // variances at every point (or at the checked columns if the method cannot give them

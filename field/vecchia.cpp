@@ -237,13 +237,35 @@ class Vecchia final : public SamplerMethod {
     double max_nugget_ = 0;
 };
 
-}  // namespace
-
 std::unique_ptr<SamplerMethod> make_vecchia(const PointSet& points, const Kernel& kernel,
                                             const SamplerSettings& settings) {
     if (points.size() > std::numeric_limits<std::uint32_t>::max())
         throw std::invalid_argument("vecchia: too many points");
     return std::make_unique<Vecchia>(points, kernel, settings);
+}
+
+}  // namespace
+
+MethodEntry vecchia_method() {
+    return {"vecchia", &make_vecchia, [](const PointSet& points, const Kernel& kernel) {
+                // The error grows with the number of points inside one SOF-radius ball: with
+                // more than ~60 (SOF >~ 2e-4 m at the mother cube's density) 40 neighbours
+                // were measured to miss the 5 % correlation target, so go straight to 80.
+                const BoundingBox box = bounding_box(points);
+                const double volume = std::max(box.extent(0), 1e-300) *
+                                      std::max(box.extent(1), 1e-300) *
+                                      std::max(box.extent(2), 1e-300);
+                const double sof = kernel.max_sof_m();
+                const double per_ball = static_cast<double>(points.size()) * (4.0 / 3.0) *
+                                        3.14159265358979 * sof * sof * sof / volume;
+                std::vector<AutoCandidate> c;
+                if (per_ball <= 60)
+                    c.push_back({2, "vecchia(m=40)",
+                                 [](SamplerSettings& s) { s.vecchia_neighbours = 40; }});
+                c.push_back(
+                    {3, "vecchia(m=80)", [](SamplerSettings& s) { s.vecchia_neighbours = 80; }});
+                return c;
+            }};
 }
 
 }  // namespace rftdem::field::detail

@@ -26,7 +26,7 @@ TEST_CASE("kl: Anasazi's truncated covariance equals the dense eigendecompositio
     s.method = "kl";
     s.kl_modes = modes;
     s.error_columns = 500;
-    const auto kl = detail::make_kl_anasazi(p, *kernel, s);
+    const auto kl = detail::make_method("kl", p, *kernel, s);
     const Eigen::MatrixXd v = dense.eigenvectors().rowwise().reverse().leftCols(modes);
     const Eigen::MatrixXd truncated = v * lambda.head(modes).asDiagonal() * v.transpose();
     const Eigen::MatrixXd realized = kl->covariance_columns(all_points(p.size()));
@@ -50,7 +50,7 @@ TEST_CASE(
         s.method = "kl";
         s.kl_modes = modes;
         s.error_columns = 400;  // all columns: the report is then the exact error
-        auto kl = detail::make_kl_anasazi(p, *kernel, s);
+        auto kl = detail::make_method("kl", p, *kernel, s);
         detail::measure_errors(*kl, p, *kernel, s, s.error_columns);
         const Eigen::MatrixXd c = kl->covariance_columns(all_points(p.size()));
         const double corr = (c - rho).cwiseAbs().maxCoeff();

@@ -16,7 +16,7 @@ TEST_CASE("kl_tensor with every mode reproduces rho (Nystrom accuracy)", "[field
         const auto kernel = make_kernel(spec);
         SamplerSettings s;
         s.kl_modes = 1'000'000;  // keep every product mode above the 1e-14 floor
-        const auto kl = detail::make_kl_tensor(p, *kernel, s);
+        const auto kl = detail::make_method("kl_tensor", p, *kernel, s);
         const Eigen::MatrixXd c = kl->covariance_columns(all_points(p.size()));
         INFO(kl->report().reason);
         // Gauss-Legendre Nystrom on >= 8 nodes per SOF resolves the Gaussian to ~1e-12; the
@@ -31,7 +31,7 @@ TEST_CASE("kl_tensor meets the targets with the fewest threshold modes and exact
     const auto kernel = make_kernel(isotropic("gaussian", 5e-4));
     SamplerSettings s;
     s.error_columns = 800;
-    auto kl = detail::make_kl_tensor(p, *kernel, s);
+    auto kl = detail::make_method("kl_tensor", p, *kernel, s);
     detail::measure_errors(*kl, p, *kernel, s, 800);
     const SamplerReport& r = kl->report();
     INFO(r.summary());
@@ -54,7 +54,7 @@ TEST_CASE("kl_tensor meets the targets with the fewest threshold modes and exact
     SamplerSettings loose = s;
     loose.pointwise_variance_error = 0.2;
     loose.variance_error = 0.05;
-    CHECK(detail::make_kl_tensor(p, *kernel, loose)->report().modes < r.modes);
+    CHECK(detail::make_method("kl_tensor", p, *kernel, loose)->report().modes < r.modes);
 }
 
 TEST_CASE("kl_tensor: normalised variance, refusals", "[field][kl_tensor]") {

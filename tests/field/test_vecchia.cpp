@@ -15,7 +15,7 @@ TEST_CASE("vecchia conditioning on all predecessors is exact", "[field][vecchia]
     const auto kernel = make_kernel(isotropic("gaussian", 3e-4));
     SamplerSettings s;
     s.vecchia_neighbours = 199;
-    const auto v = detail::make_vecchia(p, *kernel, s);
+    const auto v = detail::make_method("vecchia", p, *kernel, s);
     const Eigen::MatrixXd c = v->covariance_columns(all_points(p.size()));
     CHECK((c - exact_matrix(p, *kernel)).cwiseAbs().maxCoeff() < 1e-8);
 }
@@ -37,7 +37,7 @@ TEST_CASE(
         CHECK(r.max_correlation_error < 1e-4);
         CHECK(r.max_pointwise_variance_error < 1e-4);
         // Independent check of the report against the exact kernel.
-        const auto v = detail::make_vecchia(p, *kernel, s);
+        const auto v = detail::make_method("vecchia", p, *kernel, s);
         const Eigen::MatrixXd c = v->covariance_columns(all_points(p.size()));
         const Eigen::MatrixXd rho = exact_matrix(p, *kernel);
         const double off = (c - rho).cwiseAbs().maxCoeff();
@@ -53,7 +53,7 @@ TEST_CASE("vecchia: more neighbours, smaller error at a middle SOF", "[field][ve
     for (int m : {10, 40, 120}) {
         SamplerSettings s;
         s.vecchia_neighbours = m;
-        auto v = detail::make_vecchia(p, *kernel, s);
+        auto v = detail::make_method("vecchia", p, *kernel, s);
         detail::measure_errors(*v, p, *kernel, s, 1000);
         INFO(m << ": " << v->report().summary());
         CHECK(v->report().max_correlation_error < previous);
