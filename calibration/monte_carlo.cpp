@@ -1,4 +1,5 @@
 #include "calibration/monte_carlo.hpp"
+#include "uq/store/metrics.hpp"
 
 #include <fmt/format.h>
 
@@ -55,8 +56,8 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options,
                 try {
                     const auto file = uq::ResultsStore::read(from);
                     if (static_cast<int>(file.records.size()) == best) {  // a finished evaluation
-                        for (const auto& m : file.study_metrics)
-                            if (m.name == "run.total_wall_seconds") earlier_seconds = m.value;
+                        earlier_seconds =
+                            uq::value_of(file.study_metrics, uq::metric::run_total_wall_seconds, 0);
                         std::filesystem::copy_file(from, run.output);
                         s.extended_from = best;
                     }
@@ -81,9 +82,9 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options,
         // of the evaluation it extended; so a replayed evaluation reports what it cost when it
         // ran, not the 0 s of reading it.
         s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        for (const auto& m : outcome.metrics)
-            if (m.name == "run.total_wall_seconds")
-                s.seconds = std::max(s.seconds, m.value - earlier_seconds);
+        if (const double total = uq::value_of(outcome.metrics, uq::metric::run_total_wall_seconds);
+            std::isfinite(total))
+            s.seconds = std::max(s.seconds, total - earlier_seconds);
         if (options.transport && options.transport->size() > 1) {
             static_assert(std::is_trivially_copyable_v<Statistics>);
             std::vector<char> bytes(sizeof(Statistics));

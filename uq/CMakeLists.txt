@@ -4,9 +4,14 @@
 # store/results_store.cpp and store/field_export.cpp, MPI to run/transport_mpi.cpp.
 add_library(uq
   study/study.cpp
+  study/keys.cpp
+  study/checks.cpp
   study/schema.cpp
   study/paths.cpp
   run/runner.cpp
+  run/sequential.cpp
+  run/realization.cpp
+  run/codec.cpp
   run/scene.cpp
   run/console.cpp
   run/transport_mpi.cpp
@@ -16,6 +21,7 @@ add_library(uq
   stats/summary.cpp
   store/record.cpp
   store/results_store.cpp
+  store/metrics.cpp
   store/field_export.cpp
   report/report_format.cpp
   report/tables.cpp

@@ -1,4 +1,5 @@
 #include "uq/report/tables.hpp"
+#include "uq/store/metrics.hpp"
 
 #include <fmt/format.h>
 
@@ -39,16 +40,14 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
             if (std::isfinite(s.size_effect->slope_interval.lower))
                 b += fmt::format(" +-{:.3f}", 0.5 * s.size_effect->slope_interval.width());
         }
-        double pb = kNaN, lo = kNaN, hi = kNaN, cb = kNaN, clo = kNaN, chi = kNaN, used = kNaN;
-        for (const auto& m : s.metrics) {
-            if (m.name == "size_effect.paired_slope") pb = m.value;
-            if (m.name == "size_effect.paired_slope_lower") lo = m.value;
-            if (m.name == "size_effect.paired_slope_upper") hi = m.value;
-            if (m.name == "size_effect.paired_slope_cv") cb = m.value;
-            if (m.name == "size_effect.paired_slope_cv_lower") clo = m.value;
-            if (m.name == "size_effect.paired_slope_cv_upper") chi = m.value;
-            if (m.name == "size_effect.paired_slope_cv_used") used = m.value;
-        }
+        const auto& mv = s.metrics;
+        const double pb = value_of(mv, metric::paired_slope),
+                     lo = value_of(mv, metric::paired_slope_lower),
+                     hi = value_of(mv, metric::paired_slope_upper),
+                     cb = value_of(mv, metric::paired_slope_cv),
+                     clo = value_of(mv, metric::paired_slope_cv_lower),
+                     chi = value_of(mv, metric::paired_slope_cv_upper),
+                     used = value_of(mv, metric::paired_slope_cv_used);
         if (std::isfinite(pb)) {
             b += fmt::format(", paired {:.3f} +-{:.3f}", pb, 0.5 * (hi - lo));
             paired = true;
@@ -88,33 +87,28 @@ std::string summary_table(const std::vector<SweepPointSummary>& summaries) {
 std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& summaries) {
     std::vector<std::string> notes;
     for (const auto& s : summaries) {
-        double unfailed = 0;
-        for (const auto& m : s.metrics)
-            if (m.name == "dem.unfailed_crushes") unfailed = m.value;
+        const double unfailed = value_of(s.metrics, metric::dem_unfailed_crushes, 0);
         if (unfailed > 0)
             notes.push_back(fmt::format(
                 "{}: {:.0f} crush(es) ended without failure (displacement or step limit) "
                 "and have no strength; the statistics use the {} that failed",
                 s.label, unfailed, s.realizations));
-        for (const auto& m : s.metrics)
-            if (m.name == "field.bounded_friction_bonds" && m.value > 0)
-                notes.push_back(fmt::format(
-                    "{}: the friction angle of {:.0f} bond(s) (all realizations together) was "
-                    "capped at field.friction_angle_max_deg",
-                    s.label, m.value));
-        for (const auto& m : s.metrics)
-            if (m.name == "field.statistics_of_modulus_field" && m.value == 1)
-                notes.push_back(fmt::format(
-                    "{}: the field statistics (the mean and minimum ball coefficient, the "
-                    "control variate's controls, the luck of the draw) describe the modulus "
-                    "field: with field.independent the strengths have fields of their own, "
-                    "which these do not describe",
-                    s.label));
-        double z = kNaN, cv_used = kNaN;
-        for (const auto& m : s.metrics) {
-            if (m.name == "field.crushed_mean_z") z = m.value;
-            if (m.name == "cv.used") cv_used = m.value;
-        }
+        if (const double bounded = value_of(s.metrics, metric::field_bounded_friction_bonds, 0);
+            bounded > 0)
+            notes.push_back(fmt::format(
+                "{}: the friction angle of {:.0f} bond(s) (all realizations together) was "
+                "capped at field.friction_angle_max_deg",
+                s.label, bounded));
+        if (value_of(s.metrics, metric::field_statistics_of_modulus_field, 0) == 1)
+            notes.push_back(fmt::format(
+                "{}: the field statistics (the mean and minimum ball coefficient, the "
+                "control variate's controls, the luck of the draw) describe the modulus "
+                "field: with field.independent the strengths have fields of their own, "
+                "which these do not describe",
+                s.label));
+        const double z = value_of(s.metrics, metric::field_crushed_mean_z);
+        const auto cv = control_variate_from_metrics(s.metrics);
+        const bool cv_used = cv && cv->used;
         // Two standard errors: a cell in twenty shows this by chance, and then its plain
         // estimates are off by about that much of their own scatter.
         if (std::abs(z) >= 2)
@@ -122,7 +116,7 @@ std::vector<std::string> summary_notes(const std::vector<SweepPointSummary>& sum
                 "{}: the crushed fields are a {} draw: their mean ball coefficient lies {:.1f} "
                 "standard errors {} its mean over the field draws; {}",
                 s.label, z > 0 ? "strong" : "weak", std::abs(z), z > 0 ? "above" : "below",
-                cv_used == 1
+                cv_used
                     ? "the plain estimates (LSQ, ML, moments) carry that luck as far as the field "
                       "sets the strengths, and the control variate corrects it"
                     : "the field statistics explain too little of the strengths here for the "
@@ -257,11 +251,6 @@ std::string cost_table(const Study& study, const std::vector<RealizationRecord>&
 }
 
 std::string error_table(const std::vector<SweepPointSummary>& summaries) {
-    auto metric = [](const SweepPointSummary& s, const std::string& name) {
-        for (const auto& m : s.metrics)
-            if (m.name == name) return m.value;
-        return kNaN;
-    };
     auto num = [](double v, const char* f) {
         return std::isfinite(v) ? fmt::format(fmt::runtime(f), v) : std::string("-");
     };
@@ -277,14 +266,15 @@ std::string error_table(const std::vector<SweepPointSummary>& summaries) {
             std::isfinite(iv.lsq_characteristic_strength.lower)
                 ? 100.0 * iv.lsq_characteristic_strength.width() / s.lsq.characteristic_strength
                 : kNaN;
-        out += fmt::format("{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n",
-                           s.label, w, num(metric(s, "field.mean_variance_error"), "{:.2e}"),
-                           num(metric(s, "field.max_pointwise_variance_error"), "{:.2e}"),
-                           num(metric(s, "field.modes"), "{:.0f}"),
-                           num(metric(s, "field.jitter"), "{:.0e}"), num(sc_rel, "{:.1f}"),
-                           num(iv.lsq_weibull_modulus.width(), "{:.2f}"),
-                           num(metric(s, "dem.mean_steps"), "{:.0f}"),
-                           num(metric(s, "dem.mean_wall_seconds"), "{:.1f}"));
+        out += fmt::format(
+            "{:<{}}  {:>10}  {:>10}  {:>6}  {:>9}  {:>12}  {:>12}  {:>10}  {:>9}\n", s.label, w,
+            num(value_of(s.metrics, metric::field_mean_variance_error), "{:.2e}"),
+            num(value_of(s.metrics, metric::field_max_pointwise_variance_error), "{:.2e}"),
+            num(value_of(s.metrics, metric::field_modes), "{:.0f}"),
+            num(value_of(s.metrics, metric::field_jitter), "{:.0e}"), num(sc_rel, "{:.1f}"),
+            num(iv.lsq_weibull_modulus.width(), "{:.2f}"),
+            num(value_of(s.metrics, metric::dem_mean_steps), "{:.0f}"),
+            num(value_of(s.metrics, metric::dem_mean_wall_seconds), "{:.1f}"));
     }
     return out;
 }

@@ -1,4 +1,5 @@
 #include "uq/stats/summary.hpp"
+#include "uq/store/metrics.hpp"
 
 #include <fmt/format.h>
 
@@ -211,7 +212,7 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 vd /= static_cast<double>(all.size() - 1);
                 if (vd > 0)
                     s.metrics.push_back(
-                        {"field.crushed_mean_z",
+                        {metric::field_crushed_mean_z.name,
                          (mc - md) / std::sqrt(vd / static_cast<double>(x.size()))});
             }
             if (y.size() >= 3) {
@@ -241,21 +242,22 @@ std::vector<SweepPointSummary> summarize(const Study& study,
                 fs.bounded_friction_bonds += r->field.bounded_friction_bonds;
             }
             const double n = static_cast<double>(by_cell[c.index].size());
-            s.metrics.push_back({"dem.mean_wall_seconds", wall / n});
-            s.metrics.push_back({"dem.mean_steps", steps / n});
-            s.metrics.push_back({"dem.min_time_step_s", dt});
-            s.metrics.push_back({"dem.unfailed_crushes", static_cast<double>(limit_stops)});
-            s.metrics.push_back({"field.mean_weak_fraction", weak / n});
-            s.metrics.push_back({"field.min_coefficient", fmin});
-            s.metrics.push_back({"field.max_coefficient", fmax});
+            s.metrics.push_back({metric::dem_mean_wall_seconds.name, wall / n});
+            s.metrics.push_back({metric::dem_mean_steps.name, steps / n});
+            s.metrics.push_back({metric::dem_min_time_step_s.name, dt});
             s.metrics.push_back(
-                {"field.bounded_friction_bonds", static_cast<double>(fs.bounded_friction_bonds)});
+                {metric::dem_unfailed_crushes.name, static_cast<double>(limit_stops)});
+            s.metrics.push_back({metric::field_mean_weak_fraction.name, weak / n});
+            s.metrics.push_back({metric::field_min_coefficient.name, fmin});
+            s.metrics.push_back({metric::field_max_coefficient.name, fmax});
+            s.metrics.push_back({metric::field_bounded_friction_bonds.name,
+                                 static_cast<double>(fs.bounded_friction_bonds)});
             // The recorded field statistics follow summary_stream: with independent fields and
             // a random modulus that is the modulus field, which says nothing of the strengths'.
             const RandomProperties w = random_properties(ps);
             if (has_field(ps) && ps.field.independent && w.modulus &&
                 (w.tensile_strength || w.cohesion || w.friction_angle))
-                s.metrics.push_back({"field.statistics_of_modulus_field", 1});
+                s.metrics.push_back({metric::field_statistics_of_modulus_field.name, 1});
         }
         out.push_back(std::move(s));
     }
@@ -303,21 +305,21 @@ std::vector<SweepPointSummary> summarize(const Study& study,
             if (slopes.size() < 3 || study.monte_carlo.independent_streams) continue;
             const auto [mean, half] = mean_with_t_half_width(slopes, study.monte_carlo.confidence);
             std::vector<NamedValue> pm{
-                {"size_effect.paired_slope", mean},
-                {"size_effect.paired_slope_lower", mean - half},
-                {"size_effect.paired_slope_upper", mean + half},
-                {"size_effect.paired_realizations", static_cast<double>(slopes.size())}};
+                {metric::paired_slope.name, mean},
+                {metric::paired_slope_lower.name, mean - half},
+                {metric::paired_slope_upper.name, mean + half},
+                {metric::paired_realizations.name, static_cast<double>(slopes.size())}};
             const Study& ps = points[g].study;
             if (ps.monte_carlo.estimator == "control_variate" && has_field(ps)) {
                 const auto cv = paired_slope_control_variate(ps, slopes, sloped, ln_d, draws,
                                                              static_cast<int>(g * n_sizes));
                 if (cv) {
-                    pm.push_back({"size_effect.paired_slope_cv_used", cv->used ? 1.0 : 0.0});
-                    pm.push_back({"size_effect.paired_slope_cv", cv->value});
-                    pm.push_back({"size_effect.paired_slope_cv_lower", cv->interval.lower});
-                    pm.push_back({"size_effect.paired_slope_cv_upper", cv->interval.upper});
+                    pm.push_back({metric::paired_slope_cv_used.name, cv->used ? 1.0 : 0.0});
+                    pm.push_back({metric::paired_slope_cv.name, cv->value});
+                    pm.push_back({metric::paired_slope_cv_lower.name, cv->interval.lower});
+                    pm.push_back({metric::paired_slope_cv_upper.name, cv->interval.upper});
                     pm.push_back(
-                        {"size_effect.paired_slope_cv_adjusted_r_squared", cv->adjusted_r_squared});
+                        {metric::paired_slope_cv_adjusted_r_squared.name, cv->adjusted_r_squared});
                 }
             }
             for (std::size_t k = 0; k < n_sizes; ++k)

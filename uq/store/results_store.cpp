@@ -2,6 +2,7 @@
 #include "uq/store/results_store.hpp"
 #include "uq/stats/control_variate.hpp"
 #include "uq/store/hdf5_file.hpp"
+#include "uq/store/metrics.hpp"
 
 #include "uq/study/paths.hpp"
 #include "uq/study/study.hpp"
@@ -298,10 +299,6 @@ std::vector<std::uint64_t> read_offsets(const H5::Group& group, const char* name
     return offsets;
 }
 
-std::string dataset_name(const std::string& name);
-std::pair<std::string, std::string> unit_and_description(const std::string& name,
-                                                         const char* fallback);
-
 // The sweep coordinates of each realization row (its sweep point's key values and its
 // diameter), so that a partial file maps onto the grid without rebuilding it. From the stored
 // study text; none when it is not a study (the store's unit tests store other texts).
@@ -468,93 +465,7 @@ std::vector<RealizationRecord> read_realizations(const H5::Group& group) {
 }
 
 // ---- /summary ----
-std::string dataset_name(const std::string& name) {
-    if (name.empty()) throw std::invalid_argument("ResultsStore: empty coordinate or metric name");
-    std::string cleaned = name;
-    std::replace(cleaned.begin(), cleaned.end(), '/', '_');
-    if (cleaned == "." || cleaned == "..") cleaned = "_";
-    return cleaned;
-}
-
 // Columns of named values: union of the names over all rows, NaN where a row lacks one.
-// Units and descriptions of the coordinates and metrics rftdem writes; a sweep coordinate
-// named after a study key takes the key's unit (from its name's suffix) and the key itself.
-std::pair<std::string, std::string> unit_and_description(const std::string& name,
-                                                         const char* fallback) {
-    static const std::map<std::string, std::pair<std::string, std::string>> known{
-        {"diameter_mm", {"mm", "particle diameter d"}},
-        {"field.cov", {"1", "coefficient of variation of the random field (sweep coordinate)"}},
-        {"field.sof_m", {"m", "scale of fluctuation of the random field (sweep coordinate)"}},
-        {"dem.mean_wall_seconds", {"s", "mean wall time of a crush"}},
-        {"dem.mean_steps", {"1", "mean DEM steps of a crush"}},
-        {"dem.min_time_step_s", {"s", "smallest DEM time step used"}},
-        {"dem.unfailed_crushes", {"1", "crushes without a real failure (left out of the fits)"}},
-        {"field.mean_weak_fraction", {"1", "mean fraction of balls with coefficient <= 1"}},
-        {"field.min_coefficient", {"1", "smallest ball coefficient over the realizations"}},
-        {"field.max_coefficient", {"1", "largest ball coefficient over the realizations"}},
-        {"field.bounded_friction_bonds",
-         {"1", "bonds whose friction angle was capped, summed over the realizations"}},
-        {"field.statistics_of_modulus_field",
-         {"1",
-          "1 where the recorded field statistics are the modulus field's (independent fields, "
-          "random modulus and strengths): they do not describe the strengths' fields"}},
-        {"field.crushed_mean_z",
-         {"1",
-          "the crushed realizations' mean ln(mean ball coefficient) against its mean over the "
-          "field draws, in standard errors of a mean of as many fields: the luck of the crushed "
-          "fields"}},
-        {"field.mean_variance_error",
-         {"1", "field factor: mean relative variance error over the points"}},
-        {"field.max_pointwise_variance_error",
-         {"1", "field factor: worst relative variance error at a point"}},
-        {"field.max_correlation_error", {"1", "field factor: worst absolute correlation error"}},
-        {"field.jitter", {"1", "field factor: diagonal added to the Cholesky factorisation"}},
-        {"field.modes", {"1", "field factor: Karhunen-Loeve modes kept"}},
-        {"field.setup_seconds", {"s", "field factor: set-up wall time"}},
-        {"size_effect.paired_slope",
-         {"1",
-          "paired size-effect slope: mean over realizations of each one's slope of ln sigma on ln "
-          "d across the sizes"}},
-        {"size_effect.paired_slope_lower",
-         {"1", "paired size-effect slope, lower end of its t interval"}},
-        {"size_effect.paired_slope_upper",
-         {"1", "paired size-effect slope, upper end of its t interval"}},
-        {"size_effect.paired_realizations",
-         {"1", "realizations with a failure at every size (the paired slope's sample)"}},
-        {"size_effect.paired_slope_cv_used",
-         {"1",
-          "1 when the paired slope's control variate (the slopes of the field statistics) was "
-          "used, 0 when it fell back to the plain mean"}},
-        {"size_effect.paired_slope_cv",
-         {"1", "paired size-effect slope, control-variate estimate (plain where it fell back)"}},
-        {"size_effect.paired_slope_cv_lower",
-         {"1", "paired size-effect slope, control variate: lower end of its t interval"}},
-        {"size_effect.paired_slope_cv_upper",
-         {"1", "paired size-effect slope, control variate: upper end of its t interval"}},
-        {"size_effect.paired_slope_cv_adjusted_r_squared",
-         {"1", "paired size-effect slope, control variate: adjusted R^2 of its regression"}},
-        {"mc.stop_rule",
-         {"1", "sequential Monte Carlo: 1 targets met, 2 largest N reached, 0 nothing to grow"}},
-        {"mc.checkpoint_realizations",
-         {"1", "sequential Monte Carlo: the checkpoint N the cell stopped at"}},
-    };
-    if (auto it = known.find(name); it != known.end()) return it->second;
-    for (const auto& d : control_variate_metric_docs())
-        if (dataset_name(d.name) == name || d.name == name) return {d.unit, d.description};
-    auto ends = [&](const char* suffix) {
-        const std::string s(suffix);
-        return name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0;
-    };
-    const std::string what = std::string(fallback) + " " + name;
-    if (ends("_m")) return {"m", what};
-    if (ends("_mm")) return {"mm", what};
-    if (ends("_pa")) return {"Pa", what};
-    if (ends("_m_per_s")) return {"m/s", what};
-    if (ends("_s") || ends("_seconds")) return {"s", what};
-    if (ends("_deg")) return {"deg", what};
-    return {"1", what};
-}
-
 void write_named_columns(const H5::Group& group, const std::vector<std::vector<NamedValue>>& rows,
                          const char* description) {
     std::map<std::string, std::vector<double>> columns;
@@ -1145,8 +1056,9 @@ struct ResultsStore::Impl {
     Appender& appending() {
         if (appender) return *appender;
         contents.summaries.clear();
-        std::erase_if(contents.study_metrics,
-                      [](const NamedValue& m) { return m.name != "run.total_wall_seconds"; });
+        std::erase_if(contents.study_metrics, [](const NamedValue& m) {
+            return m.name != metric::run_total_wall_seconds.name;
+        });
         commit();
         try {
             appender = std::make_unique<Appender>(path, contents);

@@ -1,0 +1,191 @@
+// The checks between a study's keys, after every key has passed its own: the bond law's
+// keys, the Monte Carlo and sequential settings, the field, the calibration section.
+#include "uq/study/keys.hpp"
+#include "uq/stats/control_variate.hpp"
+
+#include "dem/bond_law.hpp"
+#include "field/kernel.hpp"
+#include "field/sampler.hpp"
+#include "uq/study/paths.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <map>
+#include <set>
+
+namespace rftdem::uq::schema_detail {
+
+// A bond key that the chosen law does not read, set away from its default or swept, would be
+// accepted and change nothing: identical cells at the cost of distinct ones.
+void validate_law_keys(const Study& s,
+                       const std::function<std::string(const std::string&)>& where) {
+    const auto& law =
+        dem::bond_laws().at(static_cast<std::size_t>(dem::bond_law_index(s.bond.law)));
+    static const Study defaults{};
+    for (const auto& e : schema()) {
+        if (e.key.rfind("bond.", 0) != 0 || e.key == "bond.law" || law_reads(law, e.key)) continue;
+        const bool swept = std::any_of(s.sweeps.begin(), s.sweeps.end(),
+                                       [&](const Sweep& w) { return w.key == e.key; });
+        if (!swept && e.get(s) == e.get(defaults)) continue;
+        fail(where(e.key), e.key, format_value(e.get(s)),
+             fmt::format("the bond law '{}' does not read this key{}; remove it, or choose a law "
+                         "that reads it",
+                         s.bond.law, swept ? " (it is swept)" : ""));
+    }
+}
+
+// Checks between keys. `line_of` gives the line of a key in the file (0: default).
+void validate_cross(const Study& s, const std::function<std::string(const std::string&)>& where) {
+    validate_law_keys(s, where);
+    const auto& mc = s.monte_carlo;
+    const bool targets = mc.target_strength_half_width > 0 || mc.target_modulus_half_width > 0;
+    if (mc.max_realizations > 0 && mc.max_realizations < mc.realizations)
+        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations",
+             std::to_string(mc.max_realizations),
+             fmt::format("below monte_carlo.realizations = {}, the first checkpoint",
+                         mc.realizations));
+    if (mc.max_realizations > 0 && !targets)
+        fail(where("monte_carlo.max_realizations"), "monte_carlo.max_realizations",
+             std::to_string(mc.max_realizations),
+             "no target to stop at: set monte_carlo.target_strength_half_width and/or "
+             "target_modulus_half_width");
+    if (targets && mc.max_realizations == 0)
+        fail(where(mc.target_strength_half_width > 0 ? "monte_carlo.target_strength_half_width"
+                                                     : "monte_carlo.target_modulus_half_width"),
+             mc.target_strength_half_width > 0 ? "monte_carlo.target_strength_half_width"
+                                               : "monte_carlo.target_modulus_half_width",
+             "", "a target needs monte_carlo.max_realizations > 0, the most a cell may run");
+    if (targets && mc.realizations < 5)
+        fail(where("monte_carlo.realizations"), "monte_carlo.realizations",
+             std::to_string(mc.realizations),
+             "the first checkpoint needs at least 5 realizations: fewer failures have no interval "
+             "to judge");
+    for (std::size_t i = 0; i < mc.controls.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+            if (mc.controls[i] == mc.controls[j])
+                fail(where("monte_carlo.controls"), "monte_carlo.controls",
+                     "\"" + mc.controls[i] + "\"",
+                     "listed twice: a statistic regressed on twice explains nothing more");
+    for (double r : s.output.vtk_realizations)
+        if (r != std::floor(r))
+            fail(where("output.vtk_realizations"), "output.vtk_realizations", format_real(r),
+                 "not a realization index (a whole number)");
+    const auto& sp = s.specimen;
+    if (sp.radius_min_mm > sp.radius_max_mm)
+        fail(where("specimen.radius_min_mm"), "specimen.radius_min_mm",
+             format_real(sp.radius_min_mm),
+             fmt::format("larger than specimen.radius_max_mm = {}", format_real(sp.radius_max_mm)));
+    for (double d : sp.diameters_mm) {
+        if (d > sp.side_mm)
+            fail(where("specimen.diameters_mm"), "specimen.diameters_mm", format_real(d),
+                 fmt::format("a particle of this diameter does not fit in the mother cube "
+                             "(specimen.side_mm = {})",
+                             format_real(sp.side_mm)));
+        if (d < 2 * sp.radius_max_mm)
+            fail(where("specimen.diameters_mm"), "specimen.diameters_mm", format_real(d),
+                 fmt::format("smaller than one ball (2 * specimen.radius_max_mm = {})",
+                             format_real(2 * sp.radius_max_mm)));
+    }
+    // Mean ball volume for radii uniform in [a, b]: (4/3) pi (b^4 - a^4) / (4 (b - a)).
+    const double a = sp.radius_min_mm, b = sp.radius_max_mm;
+    const double mean_r3 = (b > a) ? (std::pow(b, 4) - std::pow(a, 4)) / (4 * (b - a)) : a * a * a;
+    const double solid = sp.ball_count * (4.0 / 3.0) * M_PI * mean_r3 / std::pow(sp.side_mm, 3);
+    if (solid < 0.50)
+        fail(where("specimen.side_mm"), "specimen.side_mm", format_real(sp.side_mm),
+             fmt::format(
+                 "{} balls of these radii would fill only {:.2g} of the cube; a dense random "
+                 "packing "
+                 "fills 0.55-0.66 (give a side of about {:.3g} mm for this ball count, or raise "
+                 "specimen.ball_count)",
+                 sp.ball_count, solid, sp.side_mm * std::cbrt(solid / 0.66)));
+    if (solid > 0.70)
+        fail(where("specimen.ball_count"), "specimen.ball_count", fmt::format("{}", sp.ball_count),
+             fmt::format("{} balls of these radii would fill {:.2f} of the cube; a random packing "
+                         "cannot exceed about 0.64-0.70",
+                         sp.ball_count, solid));
+    if (s.field.pointwise_variance_error < s.field.variance_error)
+        fail(where("field.pointwise_variance_error"), "field.pointwise_variance_error",
+             format_real(s.field.pointwise_variance_error),
+             fmt::format("smaller than field.variance_error = {} (the worst point cannot beat the "
+                         "mean)",
+                         format_real(s.field.variance_error)));
+    const auto& c = s.calibration;
+    if (c.lower.size() != c.parameters.size() || c.upper.size() != c.parameters.size())
+        fail(where("calibration.parameters"), "calibration.parameters", "",
+             fmt::format("{} parameters but {} lower and {} upper bounds", c.parameters.size(),
+                         c.lower.size(), c.upper.size()));
+    for (std::size_t i = 0; i < c.parameters.size(); ++i) {
+        const auto keys = split_tied_keys(c.parameters[i]);
+        for (const auto& key : keys) {
+            const Entry* e = find_entry(key);
+            if (!e || !is_numeric_scalar(*e) || key.rfind("calibration.", 0) == 0)
+                fail(where("calibration.parameters"), "calibration.parameters",
+                     quote(c.parameters[i]),
+                     fmt::format("'{}' is not a numeric study key{}", key,
+                                 did_you_mean(key, numeric_keys())));
+            if (e->kind == Kind::integer)
+                fail(
+                    where("calibration.parameters"), "calibration.parameters",
+                    quote(c.parameters[i]),
+                    fmt::format(
+                        "'{}' is an integer key; a calibration varies real-valued keys only", key));
+            if (keys.size() > 1 && !(get_numeric(s, key) > 0))
+                fail(where("calibration.parameters"), "calibration.parameters",
+                     quote(c.parameters[i]),
+                     fmt::format("a tied key must be positive to move by a factor ('{}' = {})", key,
+                                 format_real(get_numeric(s, key))));
+        }
+        if (!(c.lower[i] < c.upper[i]))
+            fail(where("calibration.lower"), "calibration.lower", format_real(c.lower[i]),
+                 fmt::format("not below calibration.upper = {} for '{}'", format_real(c.upper[i]),
+                             c.parameters[i]));
+        Study probe = s;
+        set_numeric_at(probe, keys.front(), c.lower[i], where("calibration.lower"));
+        set_numeric_at(probe, keys.front(), c.upper[i], where("calibration.upper"));
+    }
+    if (c.route == "similarity") {
+        if (c.parameters.size() != 1)
+            fail(where("calibration.parameters"), "calibration.parameters", "",
+                 fmt::format(
+                     "route 'similarity' varies one scatter variable (field.cov or field.sof_m), "
+                     "not {}; the strength level is set by the similarity scaling",
+                     c.parameters.size()));
+        static const std::set<std::string> level{"contact.modulus_pa", "bond.modulus_pa",
+                                                 "bond.tensile_strength_pa", "bond.cohesion_pa",
+                                                 "loading.plate_velocity_m_per_s"};
+        for (const auto& key : split_tied_keys(c.parameters.front()))
+            if (level.count(key))
+                fail(where("calibration.parameters"), "calibration.parameters",
+                     quote(c.parameters.front()),
+                     fmt::format(
+                         "'{}' is set by the similarity scaling under route 'similarity'; list "
+                         "a scatter variable such as field.cov, or use route = \"strengths\"",
+                         key));
+    }
+    double previous = 0;
+    for (double n : c.stage_realizations) {
+        if (n != std::floor(n) || n < previous)
+            fail(where("calibration.stage_realizations"), "calibration.stage_realizations",
+                 format_real(n), "stages must be non-decreasing whole numbers of realizations");
+        previous = n;
+    }
+    const double last = c.stage_realizations.back();
+    const double resolvable = lsq_modulus_half_width(last);
+    if (c.tolerance < resolvable) {
+        const double needed = std::ceil(std::pow(1.96 * 0.98 / c.tolerance, 2));
+        fail(where("calibration.tolerance"), "calibration.tolerance", format_real(c.tolerance),
+             fmt::format(
+                 "finer than {:.0f} realizations can resolve: the 95 % interval of the "
+                 "least-squares m "
+                 "is about +/-{:.0f} % there; raise the last calibration.stage_realizations to "
+                 "at least {} or the tolerance to at least {:.2f}",
+                 last, 100 * resolvable, needed, resolvable));
+    }
+}
+
+}  // namespace rftdem::uq::schema_detail
