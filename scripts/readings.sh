@@ -32,12 +32,12 @@ VARIANTS=(
   "radius_half|bond.radius_multiplier=0.5"
   "homogeneous_average|field.cov=0.0 monte_carlo.realizations=1"
   "homogeneous_peak|field.cov=0.0 bond.shear_normal_stress=peak monte_carlo.realizations=1"
-  "cov1|field.cov=1.0 monte_carlo.realizations=12"
-  "cov1_half_speed|field.cov=1.0 loading.plate_velocity_m_per_s=0.1 monte_carlo.realizations=12"
-  "balls_coarse|specimen.ball_count=8546 specimen.radius_min_mm=0.045 specimen.radius_max_mm=0.06 monte_carlo.realizations=12"
-  "balls_fine|specimen.ball_count=68371 specimen.radius_min_mm=0.0225 specimen.radius_max_mm=0.03 monte_carlo.realizations=12"
-  "d18|specimen.diameters_mm=[1.8] monte_carlo.realizations=8"
-  "d18_half_speed|specimen.diameters_mm=[1.8] loading.plate_velocity_m_per_s=0.1 monte_carlo.realizations=8"
+  "cov1|field.cov=1.0 monte_carlo.realizations=30"
+  "cov1_half_speed|field.cov=1.0 loading.plate_velocity_m_per_s=0.1 monte_carlo.realizations=30"
+  "balls_coarse|specimen.ball_count=8546 specimen.radius_min_mm=0.045 specimen.radius_max_mm=0.06 monte_carlo.realizations=30"
+  "balls_fine|specimen.ball_count=68371 specimen.radius_min_mm=0.0225 specimen.radius_max_mm=0.03 monte_carlo.realizations=30"
+  "d18|specimen.diameters_mm=[1.8] monte_carlo.realizations=30"
+  "d18_half_speed|specimen.diameters_mm=[1.8] loading.plate_velocity_m_per_s=0.1 monte_carlo.realizations=30"
 )
 
 want=("$@")
