@@ -1,7 +1,7 @@
 # uq/: studies, in folders by job (each with its README): study/ the study file, run/ the
 # Monte Carlo over threads and ranks, stats/ the statistics, store/ the HDF5 results, report/
 # the tables. The only place field and dem meet. HDF5 headers are confined to
-# store/results_store.cpp and store/field_export.cpp, MPI to run/transport_mpi.cpp.
+# store/results_store.cpp and store/results_layout.cpp, MPI to run/transport_mpi.cpp.
 add_library(uq
   study/study.cpp
   study/keys.cpp
@@ -21,6 +21,8 @@ add_library(uq
   stats/summary.cpp
   store/record.cpp
   store/results_store.cpp
+  store/results_layout.cpp
+  store/file_checks.cpp
   store/metrics.cpp
   store/field_export.cpp
   report/report_format.cpp

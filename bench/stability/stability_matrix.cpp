@@ -126,7 +126,6 @@ uq::RealizationRecord first_step_record(const Case& c) {
     if (!o.ran) r.time_step_s = NAN;
     return r;
 }
-double first_step(const Case& c) { return first_step_record(c).time_step_s; }
 
 bool is_real_failure(const uq::RealizationRecord& r) {
     const int broken = r.bonds_broken_tension + r.bonds_broken_shear;

@@ -16,7 +16,6 @@ std::vector<double> take_vector(const std::vector<char>& in, std::size_t& pos) {
     return v;
 }
 
-
 // different sources refuse each other's messages instead of misreading them), -1 for an error.
 // The fields are those of uq/store/record.hpp's lists, in their order.
 constexpr int kCodecVersion = 2;

@@ -30,7 +30,6 @@
 #include "uq/stats/size_effect.hpp"
 #include "uq/stats/weibull.hpp"
 
-
 namespace rftdem::uq {
 namespace run_detail {
 
@@ -70,7 +69,6 @@ int realizations_of(const Study& s) {
     return is_random(s) ? static_cast<int>(s.monte_carlo.realizations) : 1;
 }
 
-
 std::string field_key(const Study& s) {
     return fmt::format("{}|{}|{}|{}|{}|{}|{}", s.field.kernel, s.field.sof_m[0], s.field.sof_m[1],
                        s.field.sof_m[2], s.field.method, s.field.variance_error,
@@ -80,7 +78,7 @@ std::string field_key(const Study& s) {
 // The shared of a study: what every realization shares. Built once per pass.
 
 Shared build_shared(const Study& study, const std::vector<SweepPoint>& points, Transport& net,
-                  Console& console, int only_point) {
+                    Console& console, int only_point) {
     const bool root = net.rank() == 0;
     Shared shared(points.size());
     const auto log = [&](const std::string& line) {
@@ -128,10 +126,10 @@ Shared build_shared(const Study& study, const std::vector<SweepPoint>& points, T
 }
 
 // One realization of one cell: its field, its bond properties, its crush, its record.
-RealizationRecord crush_realization(
-    const Cell& cell, const Study& ps, int realization, const Shared& shared,
-    const RunOptions& options, const std::filesystem::path& results_path,
-    const std::function<void(double, double, double)>& progress) {
+RealizationRecord crush_realization(const Cell& cell, const Study& ps, int realization,
+                                    const Shared& shared, const RunOptions& options,
+                                    const std::filesystem::path& results_path,
+                                    const std::function<void(double, double, double)>& progress) {
     const auto start = Clock::now();
     RealizationRecord rec;
     rec.sweep_point = cell.index;
@@ -236,7 +234,8 @@ std::vector<std::pair<int, int>> missing_draws(const std::vector<Cell>& cells,
 // each size's statistics, in `threads` threads. Deterministic: a draw depends only on its
 // stream, whatever thread computes it.
 std::vector<FieldDrawRecord> draw_fields(const Study& study, const std::vector<Cell>& cells,
-                                         const std::vector<SweepPoint>& points, const Shared& shared,
+                                         const std::vector<SweepPoint>& points,
+                                         const Shared& shared,
                                          const std::vector<std::pair<int, int>>& wanted,
                                          const std::set<std::pair<int, int>>& have,
                                          std::int64_t threads) {

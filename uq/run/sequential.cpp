@@ -126,7 +126,8 @@ StudyOutcome run_study(const Study& study, const RunOptions& options) {
         // pass's; the total adds this invocation's time to the earlier invocations'.
         total.wall_seconds = seconds_since(t0);
         set_value(total.metrics, metric::run_wall_seconds, total.wall_seconds);
-        set_value(total.metrics, metric::run_total_wall_seconds, earlier_wall_s + total.wall_seconds);
+        set_value(total.metrics, metric::run_total_wall_seconds,
+                  earlier_wall_s + total.wall_seconds);
         set_value(total.metrics, metric::run_realizations_run, total.realizations_run);
         set_value(total.metrics, metric::run_realizations_resumed, total.realizations_resumed);
         set_value(total.metrics, metric::run_realizations_reused, total.realizations_reused);

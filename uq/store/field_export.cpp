@@ -1,6 +1,5 @@
 #include "uq/store/field_export.hpp"
 
-#include <H5Cpp.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -15,7 +14,7 @@
 #include "dem/vtk.hpp"
 #include "field/lognormal.hpp"
 #include "field/sampler.hpp"
-#include "uq/store/hdf5_file.hpp"
+#include "uq/store/hdf5_writer.hpp"
 #include "uq/study/paths.hpp"
 #include "uq/run/scene.hpp"
 #include "uq/study/study.hpp"
@@ -27,69 +26,13 @@ namespace {
 // (no units, the sampler as one string), 2 since.
 constexpr int kFieldSchemaVersion = 2;
 
-// Variable-length UTF-8, as in the results store: h5py reads them as str.
-void write_string_attribute(H5::H5Object& obj, const std::string& name, const std::string& value) {
-    H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-    type.setCset(H5T_CSET_UTF8);
-    H5::Attribute a = obj.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
-    a.write(type, value);
-}
-
-void write_double_attribute(H5::H5Object& obj, const std::string& name, double value) {
-    H5::Attribute a =
-        obj.createAttribute(name, H5::PredType::NATIVE_DOUBLE, H5::DataSpace(H5S_SCALAR));
-    a.write(H5::PredType::NATIVE_DOUBLE, &value);
-}
-
-void write_int_attribute(H5::H5Object& obj, const std::string& name, std::int64_t value) {
-    H5::Attribute a =
-        obj.createAttribute(name, H5::PredType::NATIVE_INT64, H5::DataSpace(H5S_SCALAR));
-    a.write(H5::PredType::NATIVE_INT64, &value);
-}
-
-void describe(H5::H5Object& obj, const std::string& unit, const std::string& description) {
-    write_string_attribute(obj, "unit", unit);
-    write_string_attribute(obj, "description", description);
-}
-
-void write_doubles(H5::Group& group, const std::string& name, const std::vector<double>& values,
-                   const std::string& unit, const std::string& description, std::size_t rows = 1) {
-    hsize_t dims[2] = {rows, rows ? values.size() / rows : 0};
-    H5::DataSpace space(rows > 1 ? 2 : 1, rows > 1 ? dims : &dims[1]);
-    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_DOUBLE, space);
-    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_DOUBLE);
-    describe(ds, unit, description);
-}
-
-void write_ints(H5::Group& group, const std::string& name, const std::vector<int>& values,
-                const std::string& description) {
-    hsize_t n = values.size();
-    H5::DataSpace space(1, &n);
-    H5::DataSet ds = group.createDataSet(name, H5::PredType::NATIVE_INT, space);
-    if (!values.empty()) ds.write(values.data(), H5::PredType::NATIVE_INT);
-    describe(ds, "1", description);
-}
-
 // Refuses to write over anything but a field file of rftdem's own: a study file, a results
 // file or any other file is kept.
 void check_field_output(const std::filesystem::path& out_path) {
     check_output_path(out_path, "field file");
     std::error_code ec;
     if (!std::filesystem::exists(out_path, ec)) return;
-    std::string kind;
-    try {
-        if (!H5::H5File::isHdf5(out_path.string())) throw H5::FileIException();
-        const Hdf5FileOwner owner(H5Fopen(out_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT),
-                                  out_path.string());
-        H5::H5File f(owner.id());
-        H5::Group root = f.openGroup("/");
-        if (root.attrExists("kind")) {
-            H5::Attribute a = root.openAttribute("kind");
-            a.read(a.getStrType(), kind);
-        }
-    } catch (const H5::Exception&) {
-        kind.clear();
-    }
+    const std::string kind = root_string_attribute(out_path, "kind").value_or("");
     if (kind != "rftdem field draws")
         throw InputError(
             fmt::format("{}: exists and is not a field file of rftdem field; "
@@ -105,17 +48,16 @@ std::vector<FieldSizeRow> run_field_study(const Study& study, const FieldRunOpti
     std::filesystem::path out_path = options.output;
     if (out_path.empty())
         out_path = study.source.parent_path() / (study.source.stem().string() + "-field.h5");
-    H5::Exception::dontPrint();
     check_field_output(out_path);
     const std::filesystem::path tmp = out_path.string() + ".tmp";
     try {
         return write_field_file(study, options, out_path);
-    } catch (const H5::Exception& e) {
+    } catch (const Hdf5WriteError& e) {
         // a full or read-only disk: the earlier file, if any, is untouched
         std::error_code ec;
         std::filesystem::remove(tmp, ec);
         throw std::runtime_error(fmt::format("{}: cannot be written ({}); {} is unchanged",
-                                             tmp.string(), e.getDetailMsg(), out_path.string()));
+                                             tmp.string(), e.what(), out_path.string()));
     } catch (const std::filesystem::filesystem_error& e) {
         std::error_code ec;
         std::filesystem::remove(tmp, ec);
@@ -144,34 +86,28 @@ std::vector<FieldSizeRow> write_field_file(const Study& study, const FieldRunOpt
     const std::filesystem::path tmp = out_path.string() + ".tmp";
 
     std::vector<FieldSizeRow> rows;
-    H5::FileAccPropList access;
-    write_through(access);
-    Hdf5FileOwner owner(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.getId()),
-                        tmp.string());
-    H5::H5File file(owner.id());
-    {
-        H5::Group root = file.openGroup("/");
-        write_int_attribute(root, "schema_version", kFieldSchemaVersion);
-        write_string_attribute(root, "kind", "rftdem field draws");
-        write_string_attribute(root, "rftdem_version", options.version);
-        write_string_attribute(root, "study_text", to_toml(study));
-        write_int_attribute(root, "draws", options.draws);
-        H5::Group cube_group = file.createGroup("/cube");
-        write_string_attribute(cube_group, "description",
-                               "the mother cube's balls, the points the fields are drawn on");
-        write_doubles(cube_group, "x_m", packing.x, "m", "ball centre x");
-        write_doubles(cube_group, "y_m", packing.y, "m", "ball centre y");
-        write_doubles(cube_group, "z_m", packing.z, "m", "ball centre z (the loading axis)");
-        write_doubles(cube_group, "radius_m", packing.radius, "m", "ball radius");
-        H5::Group particles = file.createGroup("/particles");
-        for (std::size_t k = 0; k < specimens.size(); ++k) {
-            H5::Group g = particles.createGroup(fmt::format("d{}", k));
-            write_double_attribute(g, "diameter_mm", study.specimen.diameters_mm[k]);
-            write_ints(g, "mother_index", specimens[k].mother_index,
-                       "index into /cube of each of the particle's balls");
-        }
+    Hdf5Writer file(tmp);
+    file.attribute("/", "schema_version", std::int64_t{kFieldSchemaVersion});
+    file.attribute("/", "kind", std::string("rftdem field draws"));
+    file.attribute("/", "rftdem_version", options.version);
+    file.attribute("/", "study_text", to_toml(study));
+    file.attribute("/", "draws", std::int64_t{options.draws});
+    file.group("/cube");
+    file.attribute("/cube", "description",
+                   std::string("the mother cube's balls, the points the fields are drawn on"));
+    file.dataset("/cube", "x_m", packing.x, "m", "ball centre x");
+    file.dataset("/cube", "y_m", packing.y, "m", "ball centre y");
+    file.dataset("/cube", "z_m", packing.z, "m", "ball centre z (the loading axis)");
+    file.dataset("/cube", "radius_m", packing.radius, "m", "ball radius");
+    file.group("/particles");
+    for (std::size_t k = 0; k < specimens.size(); ++k) {
+        const std::string g = fmt::format("/particles/d{}", k);
+        file.group(g);
+        file.attribute(g, "diameter_mm", study.specimen.diameters_mm[k]);
+        file.dataset(g, "mother_index", specimens[k].mother_index, "1",
+                     "index into /cube of each of the particle's balls");
     }
-    H5::Group grid = file.createGroup("/grid_points");
+    file.group("/grid_points");
 
     std::map<std::string, std::unique_ptr<field::GaussianSampler>> samplers;
     for (const auto& p : sweep_points(study)) {
@@ -199,29 +135,30 @@ std::vector<FieldSizeRow> write_field_file(const Study& study, const FieldRunOpt
         }
         const double per_draw =
             std::chrono::duration<double>(Clock::now() - t0).count() / options.draws;
-        H5::Group g = grid.createGroup(fmt::format("p{}", p.index));
-        write_string_attribute(g, "label", p.label());
-        write_string_attribute(g, "sampler", rep.summary());
-        write_string_attribute(g, "method", rep.method);
-        write_string_attribute(g, "kernel", s.field.kernel);
-        write_double_attribute(g, "cov", s.field.cov);
-        write_double_attribute(g, "sof_x_m", s.field.sof_m[0]);
-        write_double_attribute(g, "sof_y_m", s.field.sof_m[1]);
-        write_double_attribute(g, "sof_z_m", s.field.sof_m[2]);
-        write_int_attribute(g, "modes", rep.modes);
-        write_int_attribute(g, "neighbours", rep.neighbours);
-        write_double_attribute(g, "jitter", rep.jitter);
-        write_double_attribute(g, "captured_variance", rep.captured_variance);
-        write_double_attribute(g, "mean_variance_error", rep.mean_variance_error);
-        write_double_attribute(g, "max_pointwise_variance_error", rep.max_pointwise_variance_error);
-        write_double_attribute(g, "max_correlation_error", rep.max_correlation_error);
-        write_double_attribute(g, "setup_seconds", rep.setup_seconds);
-        write_double_attribute(g, "draw_seconds", per_draw);
-        write_int_attribute(g, "memory_bytes", static_cast<std::int64_t>(rep.memory_bytes));
-        write_doubles(g, "coefficient", coefficient, "1",
-                      "lognormal field coefficient (mean 1, COV field.cov) at each /cube ball, one "
-                      "row per draw",
-                      static_cast<std::size_t>(options.draws));
+        const std::string g = fmt::format("/grid_points/p{}", p.index);
+        file.group(g);
+        file.attribute(g, "label", p.label());
+        file.attribute(g, "sampler", rep.summary());
+        file.attribute(g, "method", rep.method);
+        file.attribute(g, "kernel", s.field.kernel);
+        file.attribute(g, "cov", s.field.cov);
+        file.attribute(g, "sof_x_m", s.field.sof_m[0]);
+        file.attribute(g, "sof_y_m", s.field.sof_m[1]);
+        file.attribute(g, "sof_z_m", s.field.sof_m[2]);
+        file.attribute(g, "modes", std::int64_t{rep.modes});
+        file.attribute(g, "neighbours", std::int64_t{rep.neighbours});
+        file.attribute(g, "jitter", rep.jitter);
+        file.attribute(g, "captured_variance", rep.captured_variance);
+        file.attribute(g, "mean_variance_error", rep.mean_variance_error);
+        file.attribute(g, "max_pointwise_variance_error", rep.max_pointwise_variance_error);
+        file.attribute(g, "max_correlation_error", rep.max_correlation_error);
+        file.attribute(g, "setup_seconds", rep.setup_seconds);
+        file.attribute(g, "draw_seconds", per_draw);
+        file.attribute(g, "memory_bytes", static_cast<std::int64_t>(rep.memory_bytes));
+        file.dataset(g, "coefficient", coefficient, "1",
+                     "lognormal field coefficient (mean 1, COV field.cov) at each /cube ball, one "
+                     "row per draw",
+                     static_cast<std::size_t>(options.draws));
 
         for (std::size_t k = 0; k < specimens.size(); ++k) {
             const auto& sp = specimens[k];
@@ -265,10 +202,7 @@ std::vector<FieldSizeRow> write_field_file(const Study& study, const FieldRunOpt
             console.detail(fmt::format("wrote {}", vtk.string()));
         }
     }
-    grid.close();
-    file.flush(H5F_SCOPE_LOCAL);
     file.close();
-    owner.close();
     std::filesystem::rename(tmp, out_path);
     console.info(fmt::format("fields written to {}", out_path.string()));
     return rows;

@@ -1,5 +1,5 @@
 // `rftdem field`: random fields on the mother cube's ball centres, without DEM.
-// Writes the fields to HDF5 and VTK; HDF5 is confined to field_export.cpp.
+// Writes the fields to HDF5 (through Hdf5Writer) and VTK.
 #pragma once
 
 #include <cstdint>

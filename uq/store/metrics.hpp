@@ -21,8 +21,7 @@ struct Metric {
 
 namespace metric {
 // The run (the study's metrics).
-inline constexpr Metric run_wall_seconds{"run.wall_seconds", "s",
-                                         "wall time of this invocation"};
+inline constexpr Metric run_wall_seconds{"run.wall_seconds", "s", "wall time of this invocation"};
 inline constexpr Metric run_total_wall_seconds{
     "run.total_wall_seconds", "s", "wall time of every invocation that worked on this file"};
 inline constexpr Metric run_realizations_run{"run.realizations_run", "1",
@@ -45,12 +44,12 @@ inline constexpr Metric dem_min_time_step_s{"dem.min_time_step_s", "s",
 inline constexpr Metric dem_unfailed_crushes{
     "dem.unfailed_crushes", "1", "crushes without a real failure (left out of the fits)"};
 // The particles' fields of a cell.
-inline constexpr Metric field_mean_weak_fraction{
-    "field.mean_weak_fraction", "1", "mean fraction of balls with coefficient <= 1"};
-inline constexpr Metric field_min_coefficient{
-    "field.min_coefficient", "1", "smallest ball coefficient over the realizations"};
-inline constexpr Metric field_max_coefficient{
-    "field.max_coefficient", "1", "largest ball coefficient over the realizations"};
+inline constexpr Metric field_mean_weak_fraction{"field.mean_weak_fraction", "1",
+                                                 "mean fraction of balls with coefficient <= 1"};
+inline constexpr Metric field_min_coefficient{"field.min_coefficient", "1",
+                                              "smallest ball coefficient over the realizations"};
+inline constexpr Metric field_max_coefficient{"field.max_coefficient", "1",
+                                              "largest ball coefficient over the realizations"};
 inline constexpr Metric field_bounded_friction_bonds{
     "field.bounded_friction_bonds", "1",
     "bonds whose friction angle was capped, summed over the realizations"};
@@ -72,8 +71,7 @@ inline constexpr Metric field_max_correlation_error{
     "field.max_correlation_error", "1", "field factor: worst absolute correlation error"};
 inline constexpr Metric field_jitter{"field.jitter", "1",
                                      "field factor: diagonal added to the Cholesky factorisation"};
-inline constexpr Metric field_modes{"field.modes", "1",
-                                    "field factor: Karhunen-Loeve modes kept"};
+inline constexpr Metric field_modes{"field.modes", "1", "field factor: Karhunen-Loeve modes kept"};
 inline constexpr Metric field_setup_seconds{"field.setup_seconds", "s",
                                             "field factor: set-up wall time"};
 // The paired size effect of a study with several sizes.
@@ -109,7 +107,8 @@ inline constexpr Metric mc_stop_rule{
     "mc.stop_rule", "1",
     "sequential Monte Carlo: 1 targets met, 2 largest N reached, 0 nothing to grow"};
 inline constexpr Metric mc_checkpoint_realizations{
-    "mc.checkpoint_realizations", "1", "sequential Monte Carlo: the checkpoint N the cell stopped at"};
+    "mc.checkpoint_realizations", "1",
+    "sequential Monte Carlo: the checkpoint N the cell stopped at"};
 }  // namespace metric
 
 // Every metric of the catalogue above.

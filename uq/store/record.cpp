@@ -126,4 +126,86 @@ const FieldColumns<FieldDrawRecord>& field_draw_columns() {
     return columns;
 }
 
+const std::vector<SummaryColumn<int>>& summary_int_columns() {
+    static const std::vector<SummaryColumn<int>> columns{
+        {"sweep_point", "1", "index of the sweep point",
+         [](SweepPointSummary& s) -> int& { return s.sweep_point; }},
+        {"realizations", "1", "realizations the statistics were computed from",
+         [](SweepPointSummary& s) -> int& { return s.realizations; }},
+        {"bootstrap_resamples", "1", "bootstrap resamples requested",
+         [](SweepPointSummary& s) -> int& { return s.intervals.resamples; }},
+        {"bootstrap_resamples_used", "1", "bootstrap resamples with a Weibull fit",
+         [](SweepPointSummary& s) -> int& { return s.intervals.resamples_used; }},
+    };
+    return columns;
+}
+
+const std::vector<SummaryColumn<double>>& summary_double_columns() {
+    static const std::vector<SummaryColumn<double>> columns{
+        {"diameter_m", "m", "particle diameter d",
+         [](SweepPointSummary& s) -> double& { return s.diameter_m; }},
+        {"mean_crushing_strength_mpa", "MPa", "mean crushing strength",
+         [](SweepPointSummary& s) -> double& { return s.mean_crushing_strength_mpa; }},
+        {"sd_crushing_strength_mpa", "MPa", "standard deviation of the crushing strength",
+         [](SweepPointSummary& s) -> double& { return s.sd_crushing_strength_mpa; }},
+        {"lsq_weibull_modulus", "1", "Weibull modulus m, least squares (docs/model.md 5)",
+         [](SweepPointSummary& s) -> double& { return s.lsq.weibull_modulus; }},
+        {"lsq_characteristic_strength_mpa", "MPa", "characteristic strength sigma_c, least squares",
+         [](SweepPointSummary& s) -> double& { return s.lsq.characteristic_strength; }},
+        {"lsq_r_squared", "1", "R^2 of the least-squares Weibull plot",
+         [](SweepPointSummary& s) -> double& { return s.lsq.r_squared; }},
+        {"mle_weibull_modulus", "1", "Weibull modulus m, maximum likelihood",
+         [](SweepPointSummary& s) -> double& { return s.mle.weibull_modulus; }},
+        {"mle_characteristic_strength_mpa", "MPa", "characteristic strength, maximum likelihood",
+         [](SweepPointSummary& s) -> double& { return s.mle.characteristic_strength; }},
+        {"bootstrap_confidence", "1", "confidence level of the bootstrap intervals",
+         [](SweepPointSummary& s) -> double& { return s.intervals.confidence; }},
+        {"lsq_weibull_modulus_lower", "1", "bootstrap interval of the LSQ m, lower end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.lsq_weibull_modulus.lower; }},
+        {"lsq_weibull_modulus_upper", "1", "bootstrap interval of the LSQ m, upper end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.lsq_weibull_modulus.upper; }},
+        {"lsq_characteristic_strength_mpa_lower", "MPa", "bootstrap interval of the LSQ sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.lsq_characteristic_strength.lower;
+         }},
+        {"lsq_characteristic_strength_mpa_upper", "MPa", "bootstrap interval of the LSQ sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.lsq_characteristic_strength.upper;
+         }},
+        {"mle_weibull_modulus_lower", "1", "bootstrap interval of the MLE m, lower end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.mle_weibull_modulus.lower; }},
+        {"mle_weibull_modulus_upper", "1", "bootstrap interval of the MLE m, upper end",
+         [](SweepPointSummary& s) -> double& { return s.intervals.mle_weibull_modulus.upper; }},
+        {"mle_characteristic_strength_mpa_lower", "MPa", "bootstrap interval of the MLE sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.mle_characteristic_strength.lower;
+         }},
+        {"mle_characteristic_strength_mpa_upper", "MPa", "bootstrap interval of the MLE sigma_c",
+         [](SweepPointSummary& s) -> double& {
+             return s.intervals.mle_characteristic_strength.upper;
+         }},
+    };
+    return columns;
+}
+
+const std::vector<SizeEffectColumn>& size_effect_columns() {
+    static const std::vector<SizeEffectColumn> columns{
+        {"size_effect_slope", "1", "slope b of ln sigma_c = a + b ln d",
+         [](SizeEffectFit& f) -> double& { return f.slope; }},
+        {"size_effect_intercept", "1", "intercept a of ln sigma_c = a + b ln d",
+         [](SizeEffectFit& f) -> double& { return f.intercept; }},
+        {"size_effect_slope_standard_error", "1", "standard error of b (NaN for 2 sizes)",
+         [](SizeEffectFit& f) -> double& { return f.slope_standard_error; }},
+        {"size_effect_slope_lower", "1", "t interval of b, lower end (NaN for 2 sizes)",
+         [](SizeEffectFit& f) -> double& { return f.slope_interval.lower; }},
+        {"size_effect_slope_upper", "1", "t interval of b, upper end (NaN for 2 sizes)",
+         [](SizeEffectFit& f) -> double& { return f.slope_interval.upper; }},
+        {"size_effect_confidence", "1", "confidence level of the t interval of b",
+         [](SizeEffectFit& f) -> double& { return f.confidence; }},
+        {"size_effect_r_squared", "1", "R^2 of the size-effect fit",
+         [](SizeEffectFit& f) -> double& { return f.r_squared; }},
+    };
+    return columns;
+}
+
 }  // namespace rftdem::uq

@@ -124,4 +124,20 @@ struct SweepPointSummary {
     std::vector<NamedValue> metrics;
 };
 
+// The columns of /summary/sweep_points: the summary's scalar fields, then the size-effect fit.
+template <class T>
+using SummaryColumn = FieldColumn<T, SweepPointSummary>;
+
+const std::vector<SummaryColumn<int>>& summary_int_columns();
+const std::vector<SummaryColumn<double>>& summary_double_columns();
+// Size-effect columns: the fit may be absent (size_effect_sizes = 0, the rest NaN).
+struct SizeEffectColumn {
+    const char* name;
+    const char* unit;
+    const char* description;
+    double& (*field)(SizeEffectFit&);
+};
+
+const std::vector<SizeEffectColumn>& size_effect_columns();
+
 }  // namespace rftdem::uq

@@ -22,8 +22,8 @@ std::string format_value(const Value& v);
 // A key cut for a message, as values are.
 std::string shown_key(const std::string& key);
 // Throws StudyError "<where>: key '<key>' = <value>: <why>" (no value: without " = ").
-[[noreturn]] void fail(const std::string& where, const std::string& key,
-                       const std::string& value, const std::string& why);
+[[noreturn]] void fail(const std::string& where, const std::string& key, const std::string& value,
+                       const std::string& why);
 // "a number", "a list of strings", ...: what a key of this kind expects.
 const char* kind_name(Kind k);
 void check_range(const Entry& e, double v, const std::string& where, const std::string& shown);
