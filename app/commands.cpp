@@ -13,7 +13,7 @@
 #include "calibration/calibrated_study.hpp"
 #include "calibration/monte_carlo.hpp"
 #include "uq/study/paths.hpp"
-#include "uq/store/field_export.hpp"
+#include "uq/run/field_export.hpp"
 #include "uq/report/report_format.hpp"
 #include "uq/store/results_store.hpp"
 #include "uq/run/runner.hpp"

@@ -6,6 +6,7 @@ add_library(uq
   study/study.cpp
   study/keys.cpp
   study/checks.cpp
+  study/cells.cpp
   study/schema.cpp
   study/paths.cpp
   run/runner.cpp
@@ -18,13 +19,13 @@ add_library(uq
   stats/weibull.cpp
   stats/size_effect.cpp
   stats/control_variate.cpp
-  stats/summary.cpp
+  report/summary.cpp
   store/record.cpp
   store/results_store.cpp
   store/results_layout.cpp
   store/file_checks.cpp
   store/metrics.cpp
-  store/field_export.cpp
+  run/field_export.cpp
   report/report_format.cpp
   report/tables.cpp
 )

@@ -50,6 +50,9 @@ rftdem_script_test(cli:hostile_paths hostile_paths "fast;app" 600)
 add_test(NAME docs:schema COMMAND ${CMAKE_COMMAND} -DBIN=$<TARGET_FILE:rftdem>
          -DREADME=${PROJECT_SOURCE_DIR}/docs/schema.md -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_schema.cmake)
 set_tests_properties(docs:schema PROPERTIES LABELS "fast;app")
+# The folders include one another one way only (DESIGN.md), and docs/structure.md draws that.
+add_test(NAME docs:structure COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/structure.py --check)
+set_tests_properties(docs:structure PROPERTIES LABELS "fast;app")
 # Every study definition shipped in studies/ is valid as written.
 file(GLOB shipped_studies ${PROJECT_SOURCE_DIR}/studies/*.toml)
 foreach(study ${shipped_studies})

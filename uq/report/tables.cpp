@@ -10,7 +10,7 @@
 
 #include "uq/stats/control_variate.hpp"
 #include "uq/stats/size_effect.hpp"
-#include "uq/stats/summary.hpp"
+#include "uq/report/summary.hpp"
 #include "uq/stats/weibull.hpp"
 
 namespace rftdem::uq {

@@ -15,7 +15,7 @@
 #include "uq/study/study.hpp"
 #include "uq/run/transport.hpp"
 #include "uq/report/tables.hpp"
-#include "uq/stats/summary.hpp"
+#include "uq/report/summary.hpp"
 
 namespace rftdem::uq {
 

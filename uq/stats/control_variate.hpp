@@ -38,7 +38,7 @@
 #include <string>
 #include <vector>
 
-#include "uq/store/record.hpp"
+#include "uq/stats/named_value.hpp"
 #include "uq/stats/weibull.hpp"
 
 namespace rftdem::uq {

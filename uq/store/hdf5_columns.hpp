@@ -39,7 +39,7 @@ inline std::mutex& hdf5_mutex() {
 }
 
 inline std::runtime_error hdf5_error(const std::filesystem::path& path, const char* what,
-                              const H5::Exception& e) {
+                                     const H5::Exception& e) {
     return std::runtime_error(path.string() + ": " + what + " (HDF5: " + e.getFuncName() + ": " +
                               e.getDetailMsg() + ")");
 }
@@ -97,7 +97,7 @@ inline const H5::DSetMemXferPropList& string_transfer() {
 }
 
 inline void write_string_attribute(const H5::H5Object& object, const char* name,
-                            const std::string& value) {
+                                   const std::string& value) {
     const H5::StrType type = string_type();
     H5::Attribute attribute = object.createAttribute(name, type, H5::DataSpace(H5S_SCALAR));
     attribute.write(type, value);
@@ -124,7 +124,8 @@ T read_scalar_attribute(const H5::H5Object& object, const char* name) {
     return value;
 }
 
-inline void write_string_dataset(const H5::Group& group, const char* name, const std::string& value) {
+inline void write_string_dataset(const H5::Group& group, const char* name,
+                                 const std::string& value) {
     const H5::StrType type = string_type();
     H5::DataSet dataset = group.createDataSet(name, type, H5::DataSpace(H5S_SCALAR));
     dataset.write(value, type, H5::DataSpace::ALL, H5::DataSpace::ALL, string_transfer());
@@ -138,7 +139,7 @@ inline std::string read_string_dataset(const H5::Group& group, const char* name)
 }
 
 inline void write_string_column(const H5::Group& group, const char* name,
-                         const std::vector<std::string>& values, const char* description) {
+                                const std::vector<std::string>& values, const char* description) {
     const H5::StrType type = string_type();
     const hsize_t dims[1] = {values.size()};
     H5::DataSet dataset = group.createDataSet(name, type, H5::DataSpace(1, dims));
@@ -277,8 +278,8 @@ void read_field_column(const H5::Group& group, std::vector<Record>& rows,
 }
 
 // Row k's variable-length part is [offsets[k], offsets[k+1]) of the concatenated datasets.
-inline std::vector<std::uint64_t> read_offsets(const H5::Group& group, const char* name, std::size_t rows,
-                                        std::size_t total) {
+inline std::vector<std::uint64_t> read_offsets(const H5::Group& group, const char* name,
+                                               std::size_t rows, std::size_t total) {
     const auto offsets = read_column<std::uint64_t>(group, name, rows + 1);
     if (offsets.front() != 0 || offsets.back() > total ||
         !std::is_sorted(offsets.begin(), offsets.end()))
@@ -336,8 +337,7 @@ void write_summary(const H5::Group& group, const std::vector<SweepPointSummary>&
 std::vector<SweepPointSummary> read_summary(const H5::Group& group,
                                             std::vector<NamedValue>& study_metrics);
 void create_field_draws(const H5::Group& group);
-void put_field_draws(const H5::Group& group, const std::vector<FieldDrawRecord>& draws,
-                     hsize_t at);
+void put_field_draws(const H5::Group& group, const std::vector<FieldDrawRecord>& draws, hsize_t at);
 // A whole results file, written to `path` (the caller renames it into place).
 void write_file(const std::filesystem::path& path, const ResultsFile& contents);
 // Throws std::runtime_error or H5::Exception for a file that is not a readable results file.

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "uq/stats/named_value.hpp"
 #include "uq/stats/size_effect.hpp"
 #include "uq/stats/weibull.hpp"
 
@@ -99,12 +100,6 @@ struct FieldColumns {
 const FieldColumns<RealizationRecord>& realization_columns();
 const FieldColumns<BreakRecord>& break_columns();
 const FieldColumns<FieldDrawRecord>& field_draw_columns();
-
-// A named number: a sweep coordinate ("field.cov" = 0.3) or a metric ("kl.variance_error").
-struct NamedValue {
-    std::string name;
-    double value = 0;
-};
 
 struct SweepPointSummary {
     int sweep_point = 0;

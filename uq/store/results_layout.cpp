@@ -434,8 +434,7 @@ void Hdf5Writer::attribute(const std::string& object, const std::string& name, d
     scalar_attribute(impl_->file, object, name, value);
 }
 
-void Hdf5Writer::attribute(const std::string& object, const std::string& name,
-                           std::int64_t value) {
+void Hdf5Writer::attribute(const std::string& object, const std::string& name, std::int64_t value) {
     scalar_attribute(impl_->file, object, name, value);
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "uq/store/record.hpp"
+#include "uq/study/cells.hpp"
 #include "uq/study/study.hpp"
 
 namespace rftdem::uq {
@@ -14,18 +15,6 @@ namespace rftdem::uq {
 inline constexpr std::size_t kMinForIntervals = 5;
 // Below this many the summary says the intervals are approximate.
 inline constexpr int kFewRealizations = 10;
-
-// One (sweep point, size) cell of the study.
-struct Cell {
-    int index = 0;  // store's sweep_point: grid_point * sizes + size
-    int grid_point = 0;
-    int size_index = 0;
-    double diameter_m = 0;
-    std::string label;  // "field.cov=0.3, d=1.18mm"
-};
-
-// The cells of a study: grid points x sizes, in the store's sweep_point order.
-std::vector<Cell> study_cells(const Study& study);
 
 // Statistics of each cell from its records (Weibull LSQ and MLE with bootstrap intervals,
 // size effect across the sizes of each grid point).

@@ -1,4 +1,4 @@
-#include "uq/store/field_export.hpp"
+#include "uq/run/field_export.hpp"
 
 #include <fmt/format.h>
 
