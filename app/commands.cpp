@@ -118,7 +118,7 @@ std::string today() {
 int calibrate_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
     calibration::validate_calibration_study(study);
-    const auto& c = study.calibration;
+    const auto& c = calibration::section(study);
     uq::Console console(opt.level);
     const bool root = !opt.transport || opt.transport->rank() == 0;
     const std::filesystem::path source = opt.study_path;

@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 
+#include "calibration/section.hpp"
 #include "app/commands.hpp"
 #include "rftdem_version.hpp"
 #include "uq/store/results_store.hpp"
@@ -33,6 +34,7 @@ static int launcher_rank() {
 namespace {
 int run_main(int argc, char** argv) {
     using rftdem::app::Options;
+    rftdem::calibration::declare_section();  // [calibration] is calibration/'s
     CLI::App app{"rftdem: random-field DEM crushing studies with uncertainty quantification",
                  "rftdem"};
     app.set_version_flag("--version", version_text());

@@ -17,7 +17,7 @@ std::string file_of(const uq::Study& s) { return s.source.empty() ? "study" : s.
 
 // A target is met when it lies inside the estimate's interval and the misfit is within the
 // tolerance (which the study check keeps no finer than the last stage can resolve).
-void judge(Evaluation& e, const uq::CalibrationSection& c) {
+void judge(Evaluation& e, const CalibrationSection& c) {
     const auto& st = e.statistics;
     e.strength_inside = st.strength_interval.contains(c.target_strength_mpa);
     e.modulus_inside = st.modulus_interval.contains(c.target_weibull_modulus);
@@ -35,11 +35,11 @@ class Search {
     std::vector<Evaluation> history;
 
     bool budget_left() const {
-        return static_cast<std::int64_t>(history.size()) < study_.calibration.max_evaluations;
+        return static_cast<std::int64_t>(history.size()) < section(study_).max_evaluations;
     }
 
     const Evaluation& evaluate(const std::vector<double>& variables, double scale, int stage) {
-        const auto& c = study_.calibration;
+        const auto& c = section(study_);
         Evaluation e;
         e.stage = stage;
         e.realizations = static_cast<int>(c.stage_realizations.at(static_cast<std::size_t>(stage)));
@@ -61,10 +61,9 @@ class Search {
         const auto& st = e.statistics;
         std::string vars;
         for (std::size_t i = 0; i < e.variables.size(); ++i)
-            vars += fmt::format("{}{} = {:.4g}", i ? ", " : "", study_.calibration.parameters[i],
+            vars += fmt::format("{}{} = {:.4g}", i ? ", " : "", section(study_).parameters[i],
                                 e.variables[i]);
-        if (study_.calibration.route == "similarity")
-            vars += fmt::format(", scale = {:.4g}", e.scale);
+        if (section(study_).route == "similarity") vars += fmt::format(", scale = {:.4g}", e.scale);
         return fmt::format(
             "evaluation {} (stage {}, N = {}): {} -> sigma_c = {:.2f} [{:.2f}, {:.2f}] MPa{}, m = "
             "{:.2f} "
@@ -91,7 +90,7 @@ class Search {
 
 }  // namespace
 
-Evaluation rescaled(const Evaluation& e, const uq::CalibrationSection& c, int index) {
+Evaluation rescaled(const Evaluation& e, const CalibrationSection& c, int index) {
     Evaluation out = e;
     const double sc = e.statistics.characteristic_strength_mpa;
     if (!(std::isfinite(sc) && sc > 0)) return out;
@@ -120,7 +119,7 @@ const std::vector<std::string>& similarity_keys() {
 uq::Study apply_variables(const uq::Study& base, const std::vector<double>& variables,
                           double scale) {
     uq::Study s = base;
-    const auto& c = base.calibration;
+    const auto& c = section(base);
     for (std::size_t i = 0; i < variables.size() && i < c.parameters.size(); ++i) {
         const auto keys = uq::split_tied_keys(c.parameters[i]);
         const double first = uq::get_numeric(base, keys.front());
@@ -148,7 +147,7 @@ double to_unit(double value, double lower, double upper) {
     return (value - lower) / (upper - lower);
 }
 
-double objective(const uq::CalibrationSection& target, const Statistics& s) {
+double objective(const CalibrationSection& target, const Statistics& s) {
     if (!std::isfinite(s.characteristic_strength_mpa) || s.characteristic_strength_mpa <= 0)
         return 1e6;  // a failed or meaningless simulation: far from any target
     const double es = s.characteristic_strength_mpa / target.target_strength_mpa - 1;
@@ -170,7 +169,7 @@ void validate_calibration_study(const uq::Study& study) {
             fmt::format("{}: key 'specimen.diameters_mm': a calibration study needs exactly one "
                         "particle size (docs/model.md 7.1: 1.18 mm)",
                         file));
-    const auto& c = study.calibration;
+    const auto& c = section(study);
     bool varies_field = false;
     for (const auto& p : c.parameters)
         for (const auto& key : uq::split_tied_keys(p))
@@ -187,7 +186,7 @@ namespace {
 // Route "similarity": a safeguarded secant on ln m against ln x (x the scatter variable),
 // and the scale set after every evaluation so that sigma_c meets its target.
 void similarity_search(const uq::Study& study, Search& search, CalibrationOutcome& out) {
-    const auto& c = study.calibration;
+    const auto& c = section(study);
     const double lo = c.lower.front(), hi = c.upper.front();
     const auto key = uq::split_tied_keys(c.parameters.front()).front();
     double x = std::clamp(uq::get_numeric(study, key), lo, hi);
@@ -303,7 +302,7 @@ struct NloptContext {
 double nlopt_objective(const std::vector<double>& u, std::vector<double>& grad, void* data) {
     auto& ctx = *static_cast<NloptContext*>(data);
     if (!grad.empty()) throw std::logic_error("calibration uses derivative-free algorithms only");
-    const auto& c = ctx.study->calibration;
+    const auto& c = section(*ctx.study);
     try {
         if (!ctx.search->budget_left()) throw nlopt::forced_stop();
         std::vector<double> v;
@@ -324,7 +323,7 @@ double nlopt_objective(const std::vector<double>& u, std::vector<double>& grad, 
 
 // Route "strengths": NLopt stage by stage, each stage starting from the previous one's last point.
 void optimizer_search(const uq::Study& study, Search& search, CalibrationOutcome& out) {
-    const auto& c = study.calibration;
+    const auto& c = section(study);
     const std::size_t n = c.parameters.size();
     std::vector<double> u(n);
     for (std::size_t i = 0; i < n; ++i)
@@ -380,7 +379,7 @@ void optimizer_search(const uq::Study& study, Search& search, CalibrationOutcome
 CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate,
                              uq::Console* console) {
     validate_calibration_study(study);
-    const auto& c = study.calibration;
+    const auto& c = section(study);
     CalibrationOutcome out;
     Search search(study, simulate, console);
     if (c.route == "similarity")
@@ -425,7 +424,7 @@ CalibrationOutcome calibrate(const uq::Study& study, const Simulator& simulate,
 
 std::string history_csv(const uq::Study& study, const std::vector<Evaluation>& history) {
     std::string out = "evaluation,stage,realizations";
-    for (const auto& p : study.calibration.parameters) out += "," + p;
+    for (const auto& p : section(study).parameters) out += "," + p;
     out +=
         ",scale,sigma_c_mpa,sigma_c_lower,sigma_c_upper,m,m_lower,m_upper,m_ml,sigma_c_ml_mpa,"
         "objective,"
@@ -450,7 +449,7 @@ std::string history_csv(const uq::Study& study, const std::vector<Evaluation>& h
 namespace rftdem::calibration {
 
 uq::TableFile history_table(const uq::Study& study, const CalibrationOutcome& outcome) {
-    const auto& c = study.calibration;
+    const auto& c = section(study);
     uq::TableFile t;
     t.kind = "calibration";
     t.group = "history";

@@ -23,9 +23,11 @@
 #include <string>
 #include <vector>
 
+#include "calibration/section.hpp"
 #include "uq/run/console.hpp"
 #include "uq/store/record.hpp"
 #include "uq/store/results_store.hpp"
+#include "calibration/section.hpp"
 #include "uq/study/study.hpp"
 
 namespace rftdem::calibration {
@@ -91,13 +93,13 @@ uq::Study apply_variables(const uq::Study& base, const std::vector<double>& vari
 // by the similarity every strength is proportional to s with the motion unchanged, so sigma_c,
 // its interval and the ML sigma_c are multiplied by target / sigma_c and m is unchanged.
 // Judged anew against the targets.
-Evaluation rescaled(const Evaluation& e, const uq::CalibrationSection& c, int index);
+Evaluation rescaled(const Evaluation& e, const CalibrationSection& c, int index);
 
 // The keys the similarity scaling multiplies by s (the plate velocity takes sqrt(s)).
 const std::vector<std::string>& similarity_keys();
 
 // The objective: squared relative misfits of sigma_c and m.
-double objective(const uq::CalibrationSection& target, const Statistics& s);
+double objective(const CalibrationSection& target, const Statistics& s);
 
 // Maps between the unit cube and parameter values (log scale for positive bounds).
 double to_parameter(double u, double lower, double upper);

@@ -11,7 +11,7 @@ std::string interval_text(double value, const uq::ConfidenceInterval& ci) {
 CalibratedStudy calibrated_study(const uq::Study& input, const CalibrationOutcome& outcome,
                                  const std::filesystem::path& out_path,
                                  const Provenance& provenance) {
-    const auto& c = input.calibration;
+    const auto& c = section(input);
     CalibratedStudy out;
     for (const auto& e : outcome.history) {
         out.crushes += e.realizations - e.statistics.extended_from;

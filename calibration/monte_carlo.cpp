@@ -31,7 +31,7 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options,
         // default ones, so a calibration whose stages or tolerance were edited still finds the
         // evaluations it shares with an earlier one.
         uq::Study study = input;
-        study.calibration = uq::CalibrationSection{};
+        clear_section(study);
         // The file of an evaluation is named by its study without the number of realizations
         // and by that number: a larger evaluation of the same point (the next stage starting
         // where the last one ended) starts from a copy of the largest smaller one and runs

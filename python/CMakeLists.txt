@@ -6,11 +6,11 @@
 # A Python extension is a shared object, so the static libraries it links must be
 # position-independent. They are the same objects the command links, which is what keeps
 # Python's records bit-identical to the command line's.
-set_target_properties(dem field uq PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(dem field uq calibration PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 set(RFTDEM_PY_DIR ${CMAKE_BINARY_DIR}/python/rftdem)
 pybind11_add_module(_rftdem MODULE NO_EXTRAS bindings.cpp)  # no LTO: the libraries are linked as built
-target_link_libraries(_rftdem PRIVATE uq)
+target_link_libraries(_rftdem PRIVATE calibration uq)
 add_dependencies(_rftdem rftdem_git_revision)
 target_include_directories(_rftdem PRIVATE ${PROJECT_BINARY_DIR}/app/generated)
 set_target_properties(_rftdem PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${RFTDEM_PY_DIR})

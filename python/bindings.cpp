@@ -23,6 +23,7 @@
 #include "field/points.hpp"
 #include "field/sampler.hpp"
 #include "rftdem_version.hpp"
+#include "calibration/section.hpp"
 #include "uq/run/console.hpp"
 #include "uq/store/record.hpp"
 #include "uq/report/report_format.hpp"
@@ -348,6 +349,7 @@ py::dict read_results(const std::string& path) {
 PYBIND11_MODULE(_rftdem, m) {
     m.doc() = "rftdem's compiled core; use the `rftdem` package, not this module";
     m.attr("version") = version_text();
+    rftdem::calibration::declare_section();  // study files may hold [calibration]
 
     // Bad input is a ValueError, as a bad file is; the most derived is registered last, so that
     // it is the one a StudyError finds.

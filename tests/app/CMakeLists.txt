@@ -1,5 +1,5 @@
 # The study-file parser and the command's user-facing behaviour.
-rftdem_catch_test(test_study LABELS "fast;app" SOURCES test_study.cpp LINK uq)
+rftdem_catch_test(test_study LABELS "fast;app" SOURCES test_study.cpp LINK calibration uq)
 
 # The command itself: exit codes and messages for bad usage and bad study files.
 set(RFTDEM_BIN $<TARGET_FILE:rftdem>)

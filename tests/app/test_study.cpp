@@ -10,6 +10,10 @@
 
 #include "dem/bond_law.hpp"
 #include "uq/study/study.hpp"
+#include "calibration/section.hpp"
+
+// [calibration] is declared by calibration/, as the command declares it.
+static const bool calibration_declared = (rftdem::calibration::declare_section(), true);
 
 using rftdem::uq::parse_study;
 using rftdem::uq::Study;

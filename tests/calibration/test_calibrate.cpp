@@ -14,6 +14,10 @@
 #include "calibration/calibrate.hpp"
 #include "uq/store/results_store.hpp"
 #include "uq/study/study.hpp"
+#include "calibration/section.hpp"
+
+// [calibration] is declared by calibration/, as the command declares it.
+static const bool calibration_declared = (rftdem::calibration::declare_section(), true);
 
 using namespace rftdem;
 

@@ -28,3 +28,6 @@ if(RFTDEM_SYSTEM_PYTHON3)
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python"
     PASS_REGULAR_EXPRESSION "wrote .*size_effect.png.*wrote .*trend_field.cov.png")
 endif()
+
+# A declared section (the mechanism calibration/ uses for [calibration]); its own process.
+rftdem_catch_test(test_sections LABELS "fast;uq" SOURCES test_sections.cpp LINK uq)

@@ -19,7 +19,6 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
 
-
 namespace {
 
 // The study's control statistics as column indices into control_statistic_names() (the study

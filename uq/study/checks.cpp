@@ -1,5 +1,5 @@
 // The checks between a study's keys, after every key has passed its own: the bond law's
-// keys, the Monte Carlo and sequential settings, the field, the calibration section.
+// keys, the Monte Carlo and sequential settings, the field; then each declared section's own.
 #include "uq/study/keys.hpp"
 #include "uq/stats/control_variate.hpp"
 
@@ -114,78 +114,8 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
              fmt::format("smaller than field.variance_error = {} (the worst point cannot beat the "
                          "mean)",
                          format_real(s.field.variance_error)));
-    const auto& c = s.calibration;
-    if (c.lower.size() != c.parameters.size() || c.upper.size() != c.parameters.size())
-        fail(where("calibration.parameters"), "calibration.parameters", "",
-             fmt::format("{} parameters but {} lower and {} upper bounds", c.parameters.size(),
-                         c.lower.size(), c.upper.size()));
-    for (std::size_t i = 0; i < c.parameters.size(); ++i) {
-        const auto keys = split_tied_keys(c.parameters[i]);
-        for (const auto& key : keys) {
-            const Entry* e = find_entry(key);
-            if (!e || !is_numeric_scalar(*e) || key.rfind("calibration.", 0) == 0)
-                fail(where("calibration.parameters"), "calibration.parameters",
-                     quote(c.parameters[i]),
-                     fmt::format("'{}' is not a numeric study key{}", key,
-                                 did_you_mean(key, numeric_keys())));
-            if (e->kind == Kind::integer)
-                fail(
-                    where("calibration.parameters"), "calibration.parameters",
-                    quote(c.parameters[i]),
-                    fmt::format(
-                        "'{}' is an integer key; a calibration varies real-valued keys only", key));
-            if (keys.size() > 1 && !(get_numeric(s, key) > 0))
-                fail(where("calibration.parameters"), "calibration.parameters",
-                     quote(c.parameters[i]),
-                     fmt::format("a tied key must be positive to move by a factor ('{}' = {})", key,
-                                 format_real(get_numeric(s, key))));
-        }
-        if (!(c.lower[i] < c.upper[i]))
-            fail(where("calibration.lower"), "calibration.lower", format_real(c.lower[i]),
-                 fmt::format("not below calibration.upper = {} for '{}'", format_real(c.upper[i]),
-                             c.parameters[i]));
-        Study probe = s;
-        set_numeric_at(probe, keys.front(), c.lower[i], where("calibration.lower"));
-        set_numeric_at(probe, keys.front(), c.upper[i], where("calibration.upper"));
-    }
-    if (c.route == "similarity") {
-        if (c.parameters.size() != 1)
-            fail(where("calibration.parameters"), "calibration.parameters", "",
-                 fmt::format(
-                     "route 'similarity' varies one scatter variable (field.cov or field.sof_m), "
-                     "not {}; the strength level is set by the similarity scaling",
-                     c.parameters.size()));
-        static const std::set<std::string> level{"contact.modulus_pa", "bond.modulus_pa",
-                                                 "bond.tensile_strength_pa", "bond.cohesion_pa",
-                                                 "loading.plate_velocity_m_per_s"};
-        for (const auto& key : split_tied_keys(c.parameters.front()))
-            if (level.count(key))
-                fail(where("calibration.parameters"), "calibration.parameters",
-                     quote(c.parameters.front()),
-                     fmt::format(
-                         "'{}' is set by the similarity scaling under route 'similarity'; list "
-                         "a scatter variable such as field.cov, or use route = \"strengths\"",
-                         key));
-    }
-    double previous = 0;
-    for (double n : c.stage_realizations) {
-        if (n != std::floor(n) || n < previous)
-            fail(where("calibration.stage_realizations"), "calibration.stage_realizations",
-                 format_real(n), "stages must be non-decreasing whole numbers of realizations");
-        previous = n;
-    }
-    const double last = c.stage_realizations.back();
-    const double resolvable = lsq_modulus_half_width(last);
-    if (c.tolerance < resolvable) {
-        const double needed = std::ceil(std::pow(1.96 * 0.98 / c.tolerance, 2));
-        fail(where("calibration.tolerance"), "calibration.tolerance", format_real(c.tolerance),
-             fmt::format(
-                 "finer than {:.0f} realizations can resolve: the 95 % interval of the "
-                 "least-squares m "
-                 "is about +/-{:.0f} % there; raise the last calibration.stage_realizations to "
-                 "at least {} or the tolerance to at least {:.2f}",
-                 last, 100 * resolvable, needed, resolvable));
-    }
+    for (const auto& owner : section_owners())
+        if (owner.check) owner.check(s, where);
 }
 
 }  // namespace rftdem::uq::schema_detail

@@ -1,6 +1,7 @@
 #pragma once
-// Internal to uq/study/: the schema's keys as the parser (study.cpp) and the checks between
-// keys (checks.cpp) use them. Messages name the file (`where`), the key and the value.
+// The schema's keys as the parser (study.cpp), the checks between keys (checks.cpp) and the
+// parts that declare a section of their own (calibration/section.cpp) use them. Messages name
+// the file (`where`), the key and the value.
 #include "uq/study/schema.hpp"
 
 #include <functional>

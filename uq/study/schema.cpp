@@ -9,8 +9,9 @@
 
 namespace rftdem::uq::schema_detail {
 
-const std::vector<Entry>& schema() {
-    static const std::vector<Entry> entries = [] {
+namespace {
+std::vector<Entry>& mutable_schema() {
+    static std::vector<Entry> entries = [] {
         std::vector<Entry> s;
         // [study]
         s.push_back(text(
@@ -359,66 +360,6 @@ const std::vector<Entry>& schema() {
         s.push_back(boolean(
             "output.vtk_end", [](Study& x) -> bool& { return x.output.vtk_end; },
             "a ParaView moment at the end: \"failure\" after the force drop, else \"stop\""));
-        // [calibration]
-        s.push_back(
-            real("calibration.target_strength_mpa",
-                 [](Study& x) -> double& { return x.calibration.target_strength_mpa; }, "MPa",
-                 "target characteristic strength sigma_c (at most 10 GPa, above any mineral's)",
-                 {0, 1e4, true, false}));
-        s.push_back(real("calibration.target_weibull_modulus",
-                         [](Study& x) -> double& { return x.calibration.target_weibull_modulus; },
-                         "-", "target Weibull modulus m (at most 1000)", {0, 1e3, true, false}));
-        s.push_back(
-            text("calibration.route", [](Study& x) -> std::string& { return x.calibration.route; },
-                 "similarity: search the one scatter variable for m, then scale all moduli and "
-                 "strengths (and the plate velocity by the square root) for sigma_c; strengths: "
-                 "NLopt over all variables, moduli kept",
-                 {"similarity", "strengths"}));
-        s.push_back(text_list(
-            "calibration.parameters",
-            [](Study& x) -> std::vector<std::string>& { return x.calibration.parameters; },
-            "real-valued keys the calibration varies; \"a+b\" ties b to a (b moves by "
-            "the same factor), bounds in a's unit",
-            {}, 1));
-        s.push_back(real_list(
-            "calibration.lower",
-            [](Study& x) -> std::vector<double>& { return x.calibration.lower; }, "as key",
-            "lower bounds, one per parameter", {-inf, inf}, 1));
-        s.push_back(real_list(
-            "calibration.upper",
-            [](Study& x) -> std::vector<double>& { return x.calibration.upper; }, "as key",
-            "upper bounds, one per parameter", {-inf, inf}, 1));
-        s.push_back(real_list(
-            "calibration.stage_realizations",
-            [](Study& x) -> std::vector<double>& { return x.calibration.stage_realizations; }, "-",
-            "realizations per evaluation, stage by stage (non-decreasing integers; the "
-            "search moves on when the target is inside the stage's intervals)",
-            {5, 1.0e7}, 1));
-        s.push_back(text("calibration.algorithm",
-                         [](Study& x) -> std::string& { return x.calibration.algorithm; },
-                         "NLopt derivative-free algorithm",
-                         {"LN_BOBYQA", "LN_COBYLA", "LN_NELDERMEAD", "LN_SBPLX"}));
-        s.push_back(integer<std::int64_t>(
-            "calibration.max_evaluations",
-            [](Study& x) -> std::int64_t& { return x.calibration.max_evaluations; }, "-",
-            "objective evaluations (each a Monte Carlo run)", {1, 1.0e5}));
-        s.push_back(real(
-            "calibration.tolerance", [](Study& x) -> double& { return x.calibration.tolerance; },
-            "-",
-            "largest accepted relative misfit of sigma_c and m (refused if finer than "
-            "the last stage can resolve)",
-            fraction_open));
-        s.push_back(integer<std::int64_t>(
-            "calibration.validation_realizations",
-            [](Study& x) -> std::int64_t& { return x.calibration.validation_realizations; }, "-",
-            "realizations of the validation run on fresh seeds (0: none)", {0, 1.0e7}));
-        s.push_back(text(
-            "calibration.output", [](Study& x) -> std::string& { return x.calibration.output; },
-            "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
-        s.push_back(text(
-            "calibration.work_dir", [](Study& x) -> std::string& { return x.calibration.work_dir; },
-            "folder of the evaluations' results files and the history, relative to this file "
-            "(default: <stem>-calibration)"));
         // Each bond key says which bond laws read it (dem/bond_laws.cpp lists their keys).
         for (Entry& e : s) {
             if (e.key.rfind("bond.", 0) != 0 || e.key == "bond.law") continue;
@@ -431,6 +372,34 @@ const std::vector<Entry>& schema() {
         return s;
     }();
     return entries;
+}
+
+std::vector<SectionOwner>& owners() {
+    static std::vector<SectionOwner> list;
+    return list;
+}
+}  // namespace
+
+const std::vector<Entry>& schema() { return mutable_schema(); }
+
+const std::vector<SectionOwner>& section_owners() { return owners(); }
+
+void declare_section(const SectionOwner& owner) {
+    for (const auto& o : owners())
+        if (o.name == owner.name) return;
+    owners().push_back(owner);
+    // A study without the section reads its defaults: from a study of its own that holds them
+    // (made here, once, so that no later read writes into it).
+    auto defaults = std::make_shared<Study>();
+    auto& table = mutable_schema();
+    for (Entry& e : owner.entries()) {
+        const auto inner = e.get;
+        (void)inner(*defaults);
+        e.get = [inner, defaults, name = owner.name](const Study& s) {
+            return s.sections.count(name) ? inner(s) : inner(*defaults);
+        };
+        table.push_back(std::move(e));
+    }
 }
 
 }  // namespace rftdem::uq::schema_detail

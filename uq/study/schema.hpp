@@ -4,10 +4,12 @@
 // with, and the table itself (schema.cpp). study.cpp parses, checks and writes studies through
 // it; `rftdem schema` and docs/schema.md print it.
 #include <algorithm>
+#include <any>
 #include <cmath>
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
 #include <variant>
 #include <vector>
@@ -129,7 +131,38 @@ inline bool law_reads(const dem::BondLawEntry& law, const std::string& key) {
                        [&](const dem::LawSetting& d) { return d.key == name; });
 }
 
-// The table: every key of a study file, in the order `rftdem schema` prints them.
+// The table: every key of a study file, in the order `rftdem schema` prints them (the declared
+// sections' keys last).
 const std::vector<Entry>& schema();
+
+// A section declared by a part above uq/ (calibration/ declares [calibration], as a LAMMPS
+// style reads its own coefficients): its keys, appended to the schema after uq's own, and its
+// checks between keys, run after uq's. Its values live in the Study's `sections` under its
+// name; section_slot() reads and writes them.
+struct SectionOwner {
+    std::string name;
+    std::vector<Entry> (*entries)();
+    void (*check)(const Study&, const std::function<std::string(const std::string&)>& where);
+};
+// Declares a section once (a second declaration of the same name changes nothing). Call it
+// before the first study is parsed, from one thread.
+void declare_section(const SectionOwner& owner);
+const std::vector<SectionOwner>& section_owners();
+
+// The values of section `name` in a study, created with their defaults on first write; a study
+// without them reads the defaults.
+template <class T>
+T& section_slot(Study& s, const std::string& name) {
+    std::any& slot = s.sections[name];
+    if (!slot.has_value()) slot = T{};
+    return std::any_cast<T&>(slot);
+}
+template <class T>
+const T& section_slot(const Study& s, const std::string& name) {
+    static const T defaults{};
+    const auto it = s.sections.find(name);
+    return it == s.sections.end() || !it->second.has_value() ? defaults
+                                                             : std::any_cast<const T&>(it->second);
+}
 
 }  // namespace rftdem::uq::schema_detail

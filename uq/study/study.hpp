@@ -7,7 +7,9 @@
 
 #include <array>
 #include <cstdint>
+#include <any>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -172,30 +174,6 @@ struct OutputSection {
     bool vtk_end = true;
 };
 
-// Calibration (docs/model.md 7.1). Route "similarity": search the one listed variable that sets
-// the scatter (COV or SOF) until m matches, then scale every modulus and strength by one
-// factor (and the plate velocity by its square root) to match sigma_c. Route "strengths":
-// NLopt over the listed variables (a level variable tying the strengths, and the COV), moduli
-// kept. A variable "a+b" ties keys: a takes the value, b moves by the same factor.
-struct CalibrationSection {
-    double target_strength_mpa = 46.37;
-    double target_weibull_modulus = 2.45;
-    std::string route = "similarity";
-    std::vector<std::string> parameters{"field.cov"};
-    std::vector<double> lower{0.05};
-    std::vector<double> upper{2.0};
-    // Realizations per stage: the search starts cheap and ends with the last count.
-    std::vector<double> stage_realizations{12, 30, 60};
-    std::string algorithm = "LN_BOBYQA";
-    std::int64_t max_evaluations = 12;
-    // Largest accepted relative misfit of sigma_c and m; must not be finer than the last
-    // stage can resolve (the 95 % half-width of the least-squares m, about 1.9/sqrt(N)).
-    double tolerance = 0.3;
-    std::int64_t validation_realizations = 60;
-    std::string output;    // calibrated study file (default: <stem>-calibrated.toml)
-    std::string work_dir;  // evaluations and history (default: <stem>-calibration/)
-};
-
 // One axis of the sweep grid. Several [[sweep]] tables form a full grid.
 struct Sweep {
     std::string key;  // a numeric key path, e.g. "field.cov"
@@ -213,7 +191,9 @@ struct Study {
     FieldSection field;
     MonteCarloSection monte_carlo;
     OutputSection output;
-    CalibrationSection calibration;
+    // Sections declared by the parts above uq/ (calibration/ declares [calibration]), by name
+    // (uq/study/schema.hpp: declare_section).
+    std::map<std::string, std::any> sections;
     std::vector<Sweep> sweeps;
     std::vector<std::filesystem::path> bases;  // base study files merged in, nearest first
 
