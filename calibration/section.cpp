@@ -21,65 +21,61 @@ using uq::Study;
 
 std::vector<Entry> entries() {
     std::vector<Entry> e;
-        e.push_back(
-            real("calibration.target_strength_mpa",
-                 [](Study& x) -> double& { return section(x).target_strength_mpa; }, "MPa",
-                 "target characteristic strength sigma_c (at most 10 GPa, above any mineral's)",
-                 {0, 1e4, true, false}));
-        e.push_back(real("calibration.target_weibull_modulus",
-                         [](Study& x) -> double& { return section(x).target_weibull_modulus; },
-                         "-", "target Weibull modulus m (at most 1000)", {0, 1e3, true, false}));
-        e.push_back(
-            text("calibration.route", [](Study& x) -> std::string& { return section(x).route; },
-                 "similarity: search the one scatter variable for m, then scale all moduli and "
-                 "strengths (and the plate velocity by the square root) for sigma_c; strengths: "
-                 "NLopt over all variables, moduli kept",
-                 {"similarity", "strengths"}));
-        e.push_back(text_list(
-            "calibration.parameters",
-            [](Study& x) -> std::vector<std::string>& { return section(x).parameters; },
-            "real-valued keys the calibration varies; \"a+b\" ties b to a (b moves by "
-            "the same factor), bounds in a's unit",
-            {}, 1));
-        e.push_back(real_list(
-            "calibration.lower",
-            [](Study& x) -> std::vector<double>& { return section(x).lower; }, "as key",
-            "lower bounds, one per parameter", {-inf, inf}, 1));
-        e.push_back(real_list(
-            "calibration.upper",
-            [](Study& x) -> std::vector<double>& { return section(x).upper; }, "as key",
-            "upper bounds, one per parameter", {-inf, inf}, 1));
-        e.push_back(real_list(
-            "calibration.stage_realizations",
-            [](Study& x) -> std::vector<double>& { return section(x).stage_realizations; }, "-",
-            "realizations per evaluation, stage by stage (non-decreasing integers; the "
-            "search moves on when the target is inside the stage's intervals)",
-            {5, 1.0e7}, 1));
-        e.push_back(text("calibration.algorithm",
-                         [](Study& x) -> std::string& { return section(x).algorithm; },
-                         "NLopt derivative-free algorithm",
-                         {"LN_BOBYQA", "LN_COBYLA", "LN_NELDERMEAD", "LN_SBPLX"}));
-        e.push_back(integer<std::int64_t>(
-            "calibration.max_evaluations",
-            [](Study& x) -> std::int64_t& { return section(x).max_evaluations; }, "-",
-            "objective evaluations (each a Monte Carlo run)", {1, 1.0e5}));
-        e.push_back(real(
-            "calibration.tolerance", [](Study& x) -> double& { return section(x).tolerance; },
-            "-",
-            "largest accepted relative misfit of sigma_c and m (refused if finer than "
-            "the last stage can resolve)",
-            fraction_open));
-        e.push_back(integer<std::int64_t>(
-            "calibration.validation_realizations",
-            [](Study& x) -> std::int64_t& { return section(x).validation_realizations; }, "-",
-            "realizations of the validation run on fresh seeds (0: none)", {0, 1.0e7}));
-        e.push_back(text(
-            "calibration.output", [](Study& x) -> std::string& { return section(x).output; },
-            "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
-        e.push_back(text(
-            "calibration.work_dir", [](Study& x) -> std::string& { return section(x).work_dir; },
-            "folder of the evaluations' results files and the history, relative to this file "
-            "(default: <stem>-calibration)"));
+    e.push_back(real("calibration.target_strength_mpa",
+                     [](Study& x) -> double& { return section(x).target_strength_mpa; }, "MPa",
+                     "target characteristic strength sigma_c (at most 10 GPa, above any mineral's)",
+                     {0, 1e4, true, false}));
+    e.push_back(real("calibration.target_weibull_modulus",
+                     [](Study& x) -> double& { return section(x).target_weibull_modulus; }, "-",
+                     "target Weibull modulus m (at most 1000)", {0, 1e3, true, false}));
+    e.push_back(
+        text("calibration.route", [](Study& x) -> std::string& { return section(x).route; },
+             "similarity: search the one scatter variable for m, then scale all moduli and "
+             "strengths (and the plate velocity by the square root) for sigma_c; strengths: "
+             "NLopt over all variables, moduli kept",
+             {"similarity", "strengths"}));
+    e.push_back(text_list(
+        "calibration.parameters",
+        [](Study& x) -> std::vector<std::string>& { return section(x).parameters; },
+        "real-valued keys the calibration varies; \"a+b\" ties b to a (b moves by "
+        "the same factor), bounds in a's unit",
+        {}, 1));
+    e.push_back(real_list(
+        "calibration.lower", [](Study& x) -> std::vector<double>& { return section(x).lower; },
+        "as key", "lower bounds, one per parameter", {-inf, inf}, 1));
+    e.push_back(real_list(
+        "calibration.upper", [](Study& x) -> std::vector<double>& { return section(x).upper; },
+        "as key", "upper bounds, one per parameter", {-inf, inf}, 1));
+    e.push_back(real_list(
+        "calibration.stage_realizations",
+        [](Study& x) -> std::vector<double>& { return section(x).stage_realizations; }, "-",
+        "realizations per evaluation, stage by stage (non-decreasing integers; the "
+        "search moves on when the target is inside the stage's intervals)",
+        {5, 1.0e7}, 1));
+    e.push_back(text("calibration.algorithm",
+                     [](Study& x) -> std::string& { return section(x).algorithm; },
+                     "NLopt derivative-free algorithm",
+                     {"LN_BOBYQA", "LN_COBYLA", "LN_NELDERMEAD", "LN_SBPLX"}));
+    e.push_back(
+        integer<std::int64_t>("calibration.max_evaluations",
+                              [](Study& x) -> std::int64_t& { return section(x).max_evaluations; },
+                              "-", "objective evaluations (each a Monte Carlo run)", {1, 1.0e5}));
+    e.push_back(real(
+        "calibration.tolerance", [](Study& x) -> double& { return section(x).tolerance; }, "-",
+        "largest accepted relative misfit of sigma_c and m (refused if finer than "
+        "the last stage can resolve)",
+        fraction_open));
+    e.push_back(integer<std::int64_t>(
+        "calibration.validation_realizations",
+        [](Study& x) -> std::int64_t& { return section(x).validation_realizations; }, "-",
+        "realizations of the validation run on fresh seeds (0: none)", {0, 1.0e7}));
+    e.push_back(text(
+        "calibration.output", [](Study& x) -> std::string& { return section(x).output; },
+        "calibrated study file, relative to this one (default: <stem>-calibrated.toml)"));
+    e.push_back(text(
+        "calibration.work_dir", [](Study& x) -> std::string& { return section(x).work_dir; },
+        "folder of the evaluations' results files and the history, relative to this file "
+        "(default: <stem>-calibration)"));
     return e;
 }
 

@@ -9,7 +9,7 @@ export RFTDEM_BUILD_DIR=build-asan
 if [ ! -f build-asan/CMakeCache.txt ]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DRFTDEM_SANITIZE=ON -DRFTDEM_NATIVE=OFF
 fi
-cmake --build build-asan -j 2 --target rftdem test_study test_uq test_calibration test_dem
+cmake --build build-asan -j 2 --target rftdem test_study test_uq test_sections test_calibration test_dem
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 # run:faults preloads a fault injector, which cannot come before the sanitizers' runtime;
 # run:damaged_files (600 reads of damaged files, minutes under the sanitizers) exercises

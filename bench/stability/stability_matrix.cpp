@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "calibration/section.hpp"
 #include "uq/store/results_store.hpp"
 #include "uq/run/runner.hpp"
 #include "uq/run/scene.hpp"
@@ -351,6 +352,7 @@ void print(const std::vector<Row>& rows) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    rftdem::calibration::declare_section();  // the studies it loads hold [calibration]
     studies_dir = fs::path(RFTDEM_SOURCE_DIR) / "studies";
     scratch = fs::temp_directory_path() /
               fmt::format("rftdem-stability-{}", static_cast<long>(::getpid()));

@@ -25,8 +25,8 @@ ProbeSection& probe(Study& s) { return section_slot<ProbeSection>(s, "probe"); }
 std::vector<Entry> probe_entries() {
     return {real("probe.level", [](Study& x) -> double& { return probe(x).level; }, "-",
                  "a level in (0, 10]", {0, 10, true, false}),
-            text("probe.mode", [](Study& x) -> std::string& { return probe(x).mode; },
-                 "a choice", {"a", "b"})};
+            text("probe.mode", [](Study& x) -> std::string& { return probe(x).mode; }, "a choice",
+                 {"a", "b"})};
 }
 
 void probe_check(const Study& s, const std::function<std::string(const std::string&)>& where) {
@@ -71,9 +71,9 @@ TEST_CASE("a declared section: refused before, parsed, checked and written back 
 
     // The key's own range, its choices and the section's check between keys, each naming the
     // file and the key.
-    CHECK_THAT(error_of("[probe]\nlevel = 11.0\n"),
-               Catch::Contains("probe.toml") && Catch::Contains("probe.level") &&
-                   Catch::Contains("out of range"));
+    CHECK_THAT(error_of("[probe]\nlevel = 11.0\n"), Catch::Contains("probe.toml") &&
+                                                        Catch::Contains("probe.level") &&
+                                                        Catch::Contains("out of range"));
     CHECK_THAT(error_of("[probe]\nmode = \"c\"\n"), Catch::Contains("probe.mode"));
     CHECK_THAT(error_of("[probe]\nlevel = 6.0\nmode = \"b\"\n"),
                Catch::Contains("probe.level") && Catch::Contains("above 5 in mode b"));
