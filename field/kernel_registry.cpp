@@ -9,11 +9,12 @@
 namespace rftdem::field {
 
 // clang-format off
-#define RFTDEM_KERNELS(X) \
-    X(gaussian)           \
-    X(exponential)        \
-    X(triangular)         \
-    X(triangular_separable)
+#define RFTDEM_KERNELS(X)    \
+    X(gaussian)              \
+    X(exponential)           \
+    X(triangular)            \
+    X(triangular_separable)  \
+    /* a new kernel: one line X(<name>) above */
 // clang-format on
 
 #define RFTDEM_DECLARE_KERNEL(name) std::unique_ptr<Kernel> make_##name##_kernel(const KernelSpec&);

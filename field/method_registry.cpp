@@ -11,7 +11,8 @@ namespace rftdem::field::detail {
     X(cholesky)                 \
     X(kl_anasazi)               \
     X(kl_tensor)                \
-    X(vecchia)
+    X(vecchia)                  \
+    /* a new method: one line X(<file>) above */
 // clang-format on
 
 #define RFTDEM_DECLARE_METHOD(file) MethodEntry file##_method();
