@@ -26,7 +26,7 @@ struct BondSpec {
     double tensile_strength_pa = defaults::bond_tensile_strength_pa,
            cohesion_pa = defaults::bond_cohesion_pa;
     double friction_angle_rad = defaults::bond_friction_angle_rad;
-    int law = 0;  // index in bond_laws()
+    int law = 0;  // index in bond_laws(): 0 is defaults::bond_law
 };
 
 // The forces a bond carries (on ball B; tension positive). Laws without moments leave them 0.

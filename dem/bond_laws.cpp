@@ -1,29 +1,38 @@
 // The bond laws a study can name (bond.law). A new law: its file pair, and one line here.
 #include <stdexcept>
+#include <string_view>
 
 #include "dem/bond_law.hpp"
+#include "dem/defaults.hpp"
 #include "dem/contact_bond.hpp"
 #include "dem/parallel_bond.hpp"
 
 namespace rftdem::dem {
 
 const std::vector<BondLawEntry>& bond_laws() {
-    static const std::vector<BondLawEntry> table{
-        {"parallel_bond",
-         "PFC's parallel bond: a cemented disc carrying forces and moments, beside the linear "
-         "contact",
-         &make_parallel_bond_law,
-         {"modulus_pa", "stiffness_ratio", "radius_multiplier", "moment_contribution",
-          "tensile_strength_pa", "cohesion_pa", "friction_angle_deg"},
-         &parallel_bond_settings},
-        {"contact_bond",
-         "PFC's linear contact bond: point springs in tension and compression, force strengths, "
-         "no moments",
-         &make_contact_bond_law,
-         {"modulus_pa", "stiffness_ratio", "radius_multiplier", "tensile_strength_pa",
-          "cohesion_pa", "friction_angle_deg"},
-         &contact_bond_settings},
-    };
+    static const std::vector<BondLawEntry> table = [] {
+        std::vector<BondLawEntry> t{
+            {"parallel_bond",
+             "PFC's parallel bond: a cemented disc carrying forces and moments, beside the linear "
+             "contact",
+             &make_parallel_bond_law,
+             {"modulus_pa", "stiffness_ratio", "radius_multiplier", "moment_contribution",
+              "tensile_strength_pa", "cohesion_pa", "friction_angle_deg"},
+             &parallel_bond_settings},
+            {"contact_bond",
+             "PFC's linear contact bond: point springs in tension and compression, force "
+             "strengths, "
+             "no moments",
+             &make_contact_bond_law,
+             {"modulus_pa", "stiffness_ratio", "radius_multiplier", "tensile_strength_pa",
+              "cohesion_pa", "friction_angle_deg"},
+             &contact_bond_settings},
+        };
+        // Index 0 is the default a bond gets (BondSpec::law) and the study's bond.law.
+        if (std::string_view(t.front().name) != defaults::bond_law)
+            throw std::logic_error("the default bond law must come first in the table");
+        return t;
+    }();
     return table;
 }
 

@@ -25,6 +25,8 @@ inline constexpr double bond_friction_angle_rad = bond_friction_angle_deg * std:
 inline constexpr double bond_stiffness_ratio = 1;
 inline constexpr double bond_radius_multiplier = 1;  // lambda_bar
 inline constexpr double moment_contribution = 1;     // beta_bar
+// The bond law (bond.law): the first of dem/bond_laws.cpp's table, which checks it.
+inline constexpr const char* bond_law = "parallel_bond";
 // docs/model.md 1: a pair is bonded when its gap is below this fraction of R_A + R_B. 0: the
 // touching and overlapping pairs, as PFC's bond method does by default (its gap interval
 // (-inf, 0]; docs/readings.md measures 0.02, 0.05 and 0.1 against it).

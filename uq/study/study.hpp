@@ -78,7 +78,7 @@ struct BondSection {
     double stiffness_ratio = dem::defaults::bond_stiffness_ratio;
     double radius_multiplier = dem::defaults::bond_radius_multiplier;
     double moment_contribution = dem::defaults::moment_contribution;
-    std::string law = "parallel_bond";  // dem/bond_laws.cpp
+    std::string law = dem::defaults::bond_law;  // dem/bond_laws.cpp
     // The laws' own settings (bond.<key>, declared by each law; a choice by its index), only
     // the keys the study sets: the rest take the law's declared defaults.
     dem::LawSettings law_settings;
