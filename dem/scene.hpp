@@ -147,7 +147,7 @@ class Scene {
     ContactSettings settings_;
     static constexpr std::int64_t kTimeStepRefreshSteps = 256;
     double kinetic_energy_ = 0, damping_dissipation_ = 0, damping_activity_ = 0;
-    double safety_ = 0.8, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
+    double safety_ = defaults::time_step_safety, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;
     bool prepared_ = false, profiling_ = false, track_dissipation_ = false;
     bool any_fixed_ = false;  // some ball component has prescribed motion
