@@ -14,7 +14,8 @@ namespace rftdem::uq::store_detail {
 std::string probe_damage(const std::filesystem::path& path);
 // The keys two stored study texts give different values, for a message (at most four).
 std::string study_differences(const std::string& stored, const std::string& wanted);
-// Reads a results file (results_layout.cpp); throws for one that is not readable.
+// Reads a results file (results_layout.cpp); throws std::runtime_error or H5::Exception for
+// one that is not readable.
 ResultsFile read_file(const std::filesystem::path& path);
 
 }  // namespace rftdem::uq::store_detail

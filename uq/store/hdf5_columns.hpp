@@ -22,6 +22,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "uq/store/file_checks.hpp"
 #include "uq/store/hdf5_file.hpp"
 #include "uq/store/record.hpp"
 #include "uq/store/results_store.hpp"
@@ -340,8 +341,6 @@ void create_field_draws(const H5::Group& group);
 void put_field_draws(const H5::Group& group, const std::vector<FieldDrawRecord>& draws, hsize_t at);
 // A whole results file, written to `path` (the caller renames it into place).
 void write_file(const std::filesystem::path& path, const ResultsFile& contents);
-// Throws std::runtime_error or H5::Exception for a file that is not a readable results file.
-ResultsFile read_file(const std::filesystem::path& path);
 // The same behind the damage probe, every failure as one std::runtime_error naming the file;
 // `advice`: what the user can do, after the reason (empty: nothing to add).
 ResultsFile read_file_or_throw(const std::filesystem::path& path, const std::string& advice);

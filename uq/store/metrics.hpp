@@ -119,7 +119,6 @@ double value_of(const std::vector<NamedValue>& values, const Metric& m,
                 double absent = std::numeric_limits<double>::quiet_NaN());
 // Sets `m` among `values` (appended if absent).
 void set_value(std::vector<NamedValue>& values, const Metric& m, double value);
-inline NamedValue named(const Metric& m, double value) { return {m.name, value}; }
 
 // A metric's or a sweep coordinate's name as an HDF5 dataset name ('/' becomes '_').
 std::string dataset_name(const std::string& name);

@@ -382,19 +382,10 @@ void guarded(const Op& op) {
     }
 }
 
-H5::H5Object* object_at(H5::H5File& file, const std::string& path,
-                        std::unique_ptr<H5::Group>& holder) {
-    holder = std::make_unique<H5::Group>(file.openGroup(path));
-    return holder.get();
-}
-
 template <class T>
 void scalar_attribute(H5::H5File& file, const std::string& object, const std::string& name,
                       T value) {
-    guarded([&] {
-        std::unique_ptr<H5::Group> holder;
-        store_detail::write_scalar_attribute(*object_at(file, object, holder), name, value);
-    });
+    guarded([&] { store_detail::write_scalar_attribute(file.openGroup(object), name, value); });
 }
 
 void describe(const H5::H5Object& object, const std::string& unit, const std::string& text) {
@@ -424,9 +415,7 @@ void Hdf5Writer::group(const std::string& path) {
 void Hdf5Writer::attribute(const std::string& object, const std::string& name,
                            const std::string& value) {
     guarded([&] {
-        std::unique_ptr<H5::Group> holder;
-        store_detail::write_string_attribute(*object_at(impl_->file, object, holder), name.c_str(),
-                                             value);
+        store_detail::write_string_attribute(impl_->file.openGroup(object), name.c_str(), value);
     });
 }
 
