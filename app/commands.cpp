@@ -3,17 +3,20 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <fmt/ranges.h>
 #include <filesystem>
+#include <optional>
 
 #include "calibration/calibrate.hpp"
 #include "calibration/calibrated_study.hpp"
 #include "calibration/monte_carlo.hpp"
 #include "uq/study/paths.hpp"
 #include "uq/run/field_export.hpp"
+#include "uq/report/multi_fidelity.hpp"
 #include "uq/report/report_format.hpp"
 #include "uq/store/results_store.hpp"
 #include "uq/run/runner.hpp"
@@ -36,10 +39,88 @@ int check_command(const Options& opt) {
 namespace {
 volatile std::sig_atomic_t stop_signal = 0;
 extern "C" void on_stop_signal(int sig) { stop_signal = sig; }
+
+// The low fidelity of a multi-fidelity study: the study with its monte_carlo.low_fidelity keys
+// set, low_fidelity_ratio times as many realizations and no estimator or stopping rule of its
+// own. Checked before any crush, so that a key that would change the fields fails at once.
+uq::Study low_fidelity_study(const Options& opt, const uq::Study& high) {
+    const auto& mc = high.monte_carlo;
+    std::vector<std::string> keys = opt.overrides;
+    keys.insert(keys.end(), mc.low_fidelity.begin(), mc.low_fidelity.end());
+    const auto most = std::max(mc.realizations, mc.max_realizations);
+    keys.push_back("monte_carlo.low_fidelity=[]");
+    keys.push_back(fmt::format(
+        "monte_carlo.realizations={}",
+        static_cast<std::int64_t>(std::ceil(mc.low_fidelity_ratio * static_cast<double>(most)))));
+    keys.push_back("monte_carlo.max_realizations=0");
+    keys.push_back("monte_carlo.target_strength_half_width=0");
+    keys.push_back("monte_carlo.target_modulus_half_width=0");
+    keys.push_back("monte_carlo.estimator=\"plain\"");
+    uq::Study low;
+    try {
+        low = uq::load_study(opt.study_path, keys);
+    } catch (const uq::StudyError& e) {
+        throw UsageError(fmt::format("{}: the low fidelity (monte_carlo.low_fidelity = [{}]): {}",
+                                     opt.study_path, fmt::join(mc.low_fidelity, ", "), e.what()));
+    }
+    if (const std::string why = uq::fidelity_difference(high, low); !why.empty())
+        throw UsageError(fmt::format("{}: monte_carlo.low_fidelity: {}", opt.study_path, why));
+    return low;
+}
+
+struct LoadedResults {
+    uq::ResultsFile file;
+    uq::Study study;
+};
+
+// A results file and the study it was written by, or a UsageError naming the file.
+LoadedResults load_results(const std::string& path, uq::Console::Level level) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec))
+        throw UsageError(fmt::format("{}: results file not found", path));
+    if (!std::filesystem::is_regular_file(path, ec))
+        throw UsageError(
+            fmt::format("{}: is not a regular file (a folder, FIFO or device), so it "
+                        "is no results file",
+                        path));
+    LoadedResults out;
+    try {
+        out.file = uq::ResultsStore::read(path);
+    } catch (const std::runtime_error& e) {
+        throw UsageError(e.what());
+    }
+    if (out.file.marked_open_for_writing && level != uq::Console::Level::quiet)
+        std::fprintf(stderr,
+                     "note: %s is marked open for writing (a run is writing it, or one was "
+                     "killed): h5ls and h5py without swmr=True refuse it until the run is "
+                     "resumed, or until `h5clear -s %s` clears the mark once no run writes it\n",
+                     path.c_str(), path.c_str());
+    try {
+        out.study = uq::parse_study(out.file.study_text, path);
+    } catch (const uq::StudyError& e) {
+        throw UsageError(
+            fmt::format("{}: the stored study text does not parse with this rftdem ({}): {}", path,
+                        out.file.rftdem_version, e.what()));
+    }
+    return out;
+}
+
+// The multi-fidelity table of a study's crushes and its low fidelity's. Throws
+// std::invalid_argument when they do not pair (uq/report/multi_fidelity.hpp).
+std::string fidelity_table(const uq::Study& high, const std::vector<uq::RealizationRecord>& records,
+                           const LoadedResults& low) {
+    return uq::multi_fidelity_table(
+        uq::multi_fidelity(high, records, low.study, low.file.records,
+                           {static_cast<int>(high.monte_carlo.bootstrap_resamples),
+                            high.monte_carlo.confidence, high.study.seed}));
+}
+
 }  // namespace
 
 int run_command(const Options& opt) {
     const uq::Study study = uq::load_study(opt.study_path, opt.overrides);
+    std::optional<uq::Study> low;
+    if (!study.monte_carlo.low_fidelity.empty()) low = low_fidelity_study(opt, study);
     uq::Console console(opt.level);
     uq::RunOptions run;
     run.threads = opt.threads;
@@ -58,9 +139,16 @@ int run_command(const Options& opt) {
         std::signal(SIGTERM, on_stop_signal);
         run.progress = [](const uq::RunProgress&) { return stop_signal == 0; };
     }
-    uq::StudyOutcome outcome;
+    uq::StudyOutcome outcome, low_outcome;
     try {
         outcome = uq::run_study(study, run);
+        if (low) {
+            run.output = uq::low_fidelity_path(outcome.results_path);
+            console.info(fmt::format("the low fidelity ({}), {} realization(s) per cell, into {}",
+                                     fmt::join(study.monte_carlo.low_fidelity, ", "),
+                                     low->monte_carlo.realizations, run.output.string()));
+            low_outcome = uq::run_study(*low, run);
+        }
     } catch (const uq::RunStopped& e) {
         console.warn(fmt::format("{} ({}); run the same command to resume", e.what(),
                                  stop_signal == SIGINT ? "SIGINT" : "SIGTERM"));
@@ -78,6 +166,18 @@ int run_command(const Options& opt) {
     std::fputs(uq::error_table(outcome.summaries).c_str(), stdout);
     if (const std::string cv = uq::control_variate_table(outcome.summaries); !cv.empty())
         std::fputs(("\n" + cv).c_str(), stdout);
+    int status = 0;
+    if (low) {
+        try {
+            const LoadedResults high = load_results(outcome.results_path.string(), opt.level);
+            const LoadedResults lf = load_results(low_outcome.results_path.string(), opt.level);
+            const std::string table = fidelity_table(study, high.file.records, lf);
+            std::fprintf(stdout, "\n%s", table.c_str());
+        } catch (const std::invalid_argument& e) {
+            console.warn(fmt::format("error: no multi-fidelity estimate: {}", e.what()));
+            status = 1;
+        }
+    }
     const std::string reused =
         outcome.realizations_reused > 0
             ? fmt::format(", {} taken from study.reuse", outcome.realizations_reused)
@@ -85,9 +185,13 @@ int run_command(const Options& opt) {
     std::fprintf(stdout, "\n%d realization(s) run, %d resumed%s, %.1f s; results in %s\n",
                  outcome.realizations_run, outcome.realizations_resumed, reused.c_str(),
                  outcome.wall_seconds, outcome.results_path.string().c_str());
+    if (low)
+        std::fprintf(stdout, "low fidelity: %d realization(s) run, %d resumed, %.1f s; in %s\n",
+                     low_outcome.realizations_run, low_outcome.realizations_resumed,
+                     low_outcome.wall_seconds, low_outcome.results_path.string().c_str());
     const auto missing = uq::cells_without_fit(study, outcome.summaries);
     for (const auto& m : missing) console.warn("error: " + m);
-    return missing.empty() ? 0 : 1;
+    return missing.empty() ? status : 1;
 }
 
 namespace {
@@ -290,34 +394,9 @@ int field_command(const Options& opt) {
 }
 
 int report_command(const Options& opt) {
-    std::error_code ec;
-    if (!std::filesystem::exists(opt.study_path, ec))
-        throw UsageError(fmt::format("{}: results file not found", opt.study_path));
-    if (!std::filesystem::is_regular_file(opt.study_path, ec))
-        throw UsageError(
-            fmt::format("{}: is not a regular file (a folder, FIFO or device), so it "
-                        "is no results file",
-                        opt.study_path));
-    uq::ResultsFile file;
-    try {
-        file = uq::ResultsStore::read(opt.study_path);
-    } catch (const std::runtime_error& e) {
-        throw UsageError(e.what());
-    }
-    if (file.marked_open_for_writing && opt.level != uq::Console::Level::quiet)
-        std::fprintf(stderr,
-                     "note: %s is marked open for writing (a run is writing it, or one was "
-                     "killed): h5ls and h5py without swmr=True refuse it until the run is "
-                     "resumed, or until `h5clear -s %s` clears the mark once no run writes it\n",
-                     opt.study_path.c_str(), opt.study_path.c_str());
-    uq::Study study;
-    try {
-        study = uq::parse_study(file.study_text, opt.study_path);
-    } catch (const uq::StudyError& e) {
-        throw UsageError(
-            fmt::format("{}: the stored study text does not parse with this rftdem ({}): {}",
-                        opt.study_path, file.rftdem_version, e.what()));
-    }
+    const LoadedResults loaded = load_results(opt.study_path, opt.level);
+    const uq::ResultsFile& file = loaded.file;
+    const uq::Study& study = loaded.study;
     const auto summaries = file.summaries.empty()
                                ? uq::summarize(study, file.records, {}, file.field_draws)
                                : file.summaries;
@@ -327,6 +406,31 @@ int report_command(const Options& opt) {
             cost = uq::cost_table(study, file.records, opt.reference);
         } catch (const std::invalid_argument& e) {
             throw UsageError(fmt::format("{}: {}", opt.study_path, e.what()));
+        }
+    }
+    // Likewise a low-fidelity file that cannot pair fails first: the one named, or the one a
+    // multi-fidelity study writes beside its results.
+    std::string low_path = opt.low_fidelity;
+    if (low_path.empty() && !study.monte_carlo.low_fidelity.empty()) {
+        low_path = uq::low_fidelity_path(opt.study_path).string();
+        std::error_code ec;
+        if (!std::filesystem::exists(low_path, ec)) {
+            if (opt.level != uq::Console::Level::quiet)
+                std::fprintf(stderr,
+                             "note: the study names a low fidelity, but %s is not there (run the "
+                             "study to make it); no multi-fidelity table\n",
+                             low_path.c_str());
+            low_path.clear();
+        }
+    }
+    std::string fidelity;
+    if (!low_path.empty()) {
+        const LoadedResults low = load_results(low_path, opt.level);
+        try {
+            fidelity = fidelity_table(study, file.records, low);
+        } catch (const std::invalid_argument& e) {
+            throw UsageError(
+                fmt::format("{} with the low fidelity {}: {}", opt.study_path, low_path, e.what()));
         }
     }
     if (opt.format != "text") {
@@ -354,6 +458,7 @@ int report_command(const Options& opt) {
     for (const auto& m : file.study_metrics)
         std::fprintf(stdout, "%s = %g\n", m.name.c_str(), m.value);
     if (!cost.empty()) std::fputs(("\n" + cost).c_str(), stdout);
+    if (!fidelity.empty()) std::fputs(("\n" + fidelity).c_str(), stdout);
     return 0;
 }
 

@@ -27,6 +27,7 @@ struct Options {
     std::string rows = "cells";          // report --format csv: cells, realizations or breaks
     bool cost = false;                   // report: the paired cost table
     int reference = 0;                   // report --cost: the reference sweep point
+    std::string low_fidelity;            // report: a low-fidelity results file of the same fields
     int draws = 1;                       // field: realizations per grid point
     bool no_vtk = false;                 // field: skip the VTK files
     uq::Console::Level level = uq::Console::Level::normal;

@@ -98,6 +98,10 @@ int run_main(int argc, char** argv) {
         ->add_option("--reference", opt.reference,
                      "with --cost: the reference sweep point (default 0)")
         ->check(CLI::NonNegativeNumber);
+    report->add_option("--low-fidelity", opt.low_fidelity,
+                       "also the multi-fidelity table: a results file of the same study seed and "
+                       "field crushed at a cheaper setting (docs/model.md 5), its strengths the "
+                       "control variate of these");
 
     auto* check = app.add_subcommand("check", "validate a study file and print it in full");
     check->add_option("study", opt.study_path, "study file (TOML)")->required();

@@ -28,6 +28,7 @@ add_library(uq
   run/field_export.cpp
   report/report_format.cpp
   report/tables.cpp
+  report/multi_fidelity.cpp
 )
 target_include_directories(uq PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(uq SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -12,6 +12,15 @@
 //
 //   cv_validation RESULTS.h5 [--controls mean,low_mean] [--blocks 10,20,30,60] [--resamples 1000]
 //                 [--subsets 200]
+//
+// With --low-fidelity LOW.h5 it validates multi-fidelity Monte Carlo instead (docs/model.md
+// 5): the control is the strength of LOW.h5's crush of the same field. A block of n reference
+// crushes takes its n paired low-fidelity crushes and an equal share of LOW.h5's realizations
+// beyond the reference's (disjoint between blocks, so the blocks are independent); a random
+// subset takes n reference crushes and as many extra low-fidelity crushes as a block, at random.
+//
+//   cv_validation RESULTS.h5 --low-fidelity LOW.h5 [--blocks 12,20,30] [--resamples 1000]
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -22,6 +31,7 @@
 
 #include <fmt/format.h>
 
+#include "uq/report/multi_fidelity.hpp"
 #include "uq/stats/control_variate.hpp"
 #include "uq/store/results_store.hpp"
 #include "uq/study/study.hpp"
@@ -51,6 +61,164 @@ struct Spread {
     }
 };
 
+std::vector<RealizationRecord> pick(const std::vector<const RealizationRecord*>& from,
+                                    const std::vector<std::size_t>& rows) {
+    std::vector<RealizationRecord> out;
+    for (std::size_t k : rows) out.push_back(*from[k]);
+    return out;
+}
+
+std::vector<std::size_t> range(std::size_t begin, std::size_t end) {
+    std::vector<std::size_t> out;
+    for (std::size_t k = begin; k < end; ++k) out.push_back(k);
+    return out;
+}
+
+// Multi-fidelity blocks and random subsets of one results file against its own N crushes.
+int validate_multi_fidelity(const char* high_path, const char* low_path,
+                            const std::vector<int>& blocks, int resamples, int subsets) {
+    const ResultsFile high_file = ResultsStore::read(high_path);
+    const ResultsFile low_file = ResultsStore::read(low_path);
+    const Study high = parse_study(high_file.study_text, high_path);
+    const Study low = parse_study(low_file.study_text, low_path);
+    FidelityOptions options;
+    options.resamples = resamples;
+    std::map<int, std::vector<const RealizationRecord*>> hi, lo;
+    for (const auto& r : high_file.records)
+        if (r.failed_by_drop) hi[r.sweep_point].push_back(&r);
+    for (const auto& r : low_file.records)
+        if (r.failed_by_drop) lo[r.sweep_point].push_back(&r);
+    auto by_realization = [](const RealizationRecord* a, const RealizationRecord* b) {
+        return a->realization < b->realization;
+    };
+    std::printf("%s against %s as the low fidelity, %d bootstrap resamples\n\n", high_path,
+                low_path, resamples);
+    for (auto& [cell, h] : hi) {
+        auto& l = lo[cell];
+        std::sort(h.begin(), h.end(), by_realization);
+        std::sort(l.begin(), l.end(), by_realization);
+        // Low-fidelity rows: the pairs of reference row k, and the extra ones beyond.
+        std::map<int, std::size_t> low_row;
+        for (std::size_t k = 0; k < l.size(); ++k) low_row[l[k]->realization] = k;
+        const int top = h.empty() ? 0 : h.back()->realization;
+        std::vector<std::size_t> paired, extra;
+        std::vector<std::size_t> kept;  // reference rows that have a pair
+        for (std::size_t k = 0; k < h.size(); ++k)
+            if (const auto it = low_row.find(h[k]->realization); it != low_row.end()) {
+                kept.push_back(k);
+                paired.push_back(it->second);
+            }
+        for (std::size_t k = 0; k < l.size(); ++k)
+            if (l[k]->realization > top) extra.push_back(k);
+        const std::size_t n_all = kept.size();
+        if (n_all < 20 || extra.empty()) continue;
+        std::vector<std::size_t> all_low = paired;
+        all_low.insert(all_low.end(), extra.begin(), extra.end());
+        const auto ref = multi_fidelity(high, pick(h, kept), low, pick(l, all_low), options)[0];
+        std::printf(
+            "cell %d (%s): reference N = %zu crushes, %zu low-fidelity crushes (%zu beyond the "
+            "reference's realizations); rho = %.3f, low-fidelity bias x%.3f, w = %.3f by work "
+            "(%.3f by seconds); plain moments of the N: sigma_c = %.2f [%.2f, %.2f] MPa, m = %.2f "
+            "[%.2f, %.2f]; multi-fidelity on all: sigma_c = %.2f [%.2f, %.2f], m = %.2f [%.2f, "
+            "%.2f]\n\n",
+            cell, ref.label.c_str(), n_all, all_low.size(), extra.size(), ref.correlation,
+            ref.low_bias, ref.cost_ratio, ref.seconds_ratio, ref.fit.plain.characteristic_strength,
+            ref.fit.plain.characteristic_strength_interval.lower,
+            ref.fit.plain.characteristic_strength_interval.upper, ref.fit.plain.weibull_modulus,
+            ref.fit.plain.weibull_modulus_interval.lower,
+            ref.fit.plain.weibull_modulus_interval.upper,
+            ref.fit.controlled.characteristic_strength,
+            ref.fit.controlled.characteristic_strength_interval.lower,
+            ref.fit.controlled.characteristic_strength_interval.upper,
+            ref.fit.controlled.weibull_modulus, ref.fit.controlled.weibull_modulus_interval.lower,
+            ref.fit.controlled.weibull_modulus_interval.upper);
+        const double ref_s = ref.fit.plain.characteristic_strength,
+                     ref_m = ref.fit.plain.weibull_modulus;
+        std::printf(
+            "| n | M | blocks | rho (mean) | sigma_c plain: mean (sd) | sigma_c multi-fid.: mean "
+            "(sd) | m plain: mean (sd) | m multi-fid.: mean (sd) | interval holds ref. sigma_c / "
+            "m | worth sigma_c / m | saving (mean) |\n|---|---|---|---|---|---|---|---|---|---|---"
+            "|\n");
+        for (int n : blocks) {
+            const std::size_t count = n_all / static_cast<std::size_t>(n);
+            if (count < 2) continue;
+            const std::size_t share = extra.size() / count;
+            Spread rho, ps, cs, pm, cm, ws, wm, sv;
+            int hold_s = 0, hold_m = 0;
+            for (std::size_t b = 0; b < count; ++b) {
+                std::vector<std::size_t> hrows, lrows;
+                for (std::size_t k = b * n; k < (b + 1) * n; ++k) {
+                    hrows.push_back(kept[k]);
+                    lrows.push_back(paired[k]);
+                }
+                for (std::size_t k = b * share; k < (b + 1) * share; ++k) lrows.push_back(extra[k]);
+                options.seed = 1000 + b;
+                const auto f =
+                    multi_fidelity(high, pick(h, hrows), low, pick(l, lrows), options)[0];
+                rho.add(f.correlation);
+                ps.add(f.fit.plain.characteristic_strength);
+                cs.add(f.fit.controlled.characteristic_strength);
+                pm.add(f.fit.plain.weibull_modulus);
+                cm.add(f.fit.controlled.weibull_modulus);
+                ws.add(f.fit.strength_equivalent_crushes);
+                wm.add(f.fit.modulus_equivalent_crushes);
+                sv.add(f.measured_saving);
+                hold_s += f.fit.controlled.characteristic_strength_interval.contains(ref_s);
+                hold_m += f.fit.controlled.weibull_modulus_interval.contains(ref_m);
+            }
+            std::printf(
+                "| %d | %zu | %zu | %.3f | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | "
+                "%d/%zu / %d/%zu | %.1f / %.1f | %.2fx |\n",
+                n, n + share, count, rho.mean(), ps.mean(), ps.sd(), cs.mean(), cs.sd(), pm.mean(),
+                pm.sd(), cm.mean(), cm.sd(), hold_s, count, hold_m, count, ws.mean(), wm.mean(),
+                sv.mean());
+        }
+        // Random subsets: the spread of each estimator measured over many draws, against the
+        // worth the bootstrap intervals claim (the finite-population factor cancels in the ratio).
+        std::printf(
+            "\n| n | M | random subsets | sd of ln sigma_c plain / multi-fid. | measured worth "
+            "sigma_c | claimed worth sigma_c | sd of m plain / multi-fid. | measured worth m | "
+            "claimed worth m |\n|---|---|---|---|---|---|---|---|---|\n");
+        SplitMix64 g(99 + static_cast<std::uint64_t>(cell));
+        for (int n : blocks) {
+            const std::size_t count = n_all / static_cast<std::size_t>(n);
+            if (count < 2) continue;
+            const std::size_t share = extra.size() / count;
+            Spread ps, cs, pm, cm, ws, wm;
+            for (int k = 0; k < subsets; ++k) {
+                auto shuffled = [&](std::size_t size, std::size_t take) {
+                    std::vector<std::size_t> order = range(0, size);
+                    for (std::size_t i = 0; i < take; ++i)
+                        std::swap(order[i], order[i + g.below(size - i)]);
+                    order.resize(take);
+                    return order;
+                };
+                std::vector<std::size_t> hrows, lrows;
+                for (std::size_t i : shuffled(n_all, static_cast<std::size_t>(n))) {
+                    hrows.push_back(kept[i]);
+                    lrows.push_back(paired[i]);
+                }
+                for (std::size_t i : shuffled(extra.size(), share)) lrows.push_back(extra[i]);
+                options.seed = 5000 + static_cast<std::uint64_t>(k);
+                const auto f =
+                    multi_fidelity(high, pick(h, hrows), low, pick(l, lrows), options)[0];
+                ps.add(std::log(f.fit.plain.characteristic_strength));
+                cs.add(std::log(f.fit.controlled.characteristic_strength));
+                pm.add(f.fit.plain.weibull_modulus);
+                cm.add(f.fit.controlled.weibull_modulus);
+                ws.add(f.fit.strength_equivalent_crushes);
+                wm.add(f.fit.modulus_equivalent_crushes);
+            }
+            std::printf(
+                "| %d | %zu | %d | %.4f / %.4f | %.1f | %.1f | %.3f / %.3f | %.1f | %.1f |\n", n,
+                n + share, subsets, ps.sd(), cs.sd(), ps.sd() * ps.sd() / (cs.sd() * cs.sd()),
+                ws.mean(), pm.sd(), cm.sd(), pm.sd() * pm.sd() / (cm.sd() * cm.sd()), wm.mean());
+        }
+        std::printf("\n");
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -63,9 +231,12 @@ int main(int argc, char** argv) {
     std::vector<std::string> controls{"mean", "low_mean"};
     std::vector<int> blocks{10, 15, 20, 30, 40, 60};
     int resamples = 1000, subsets = 200;
+    std::string low_fidelity;
     for (int i = 2; i + 1 < argc; i += 2) {
         const std::string flag = argv[i], value = argv[i + 1];
-        if (flag == "--controls")
+        if (flag == "--low-fidelity")
+            low_fidelity = value;
+        else if (flag == "--controls")
             controls = split(value);
         else if (flag == "--blocks") {
             blocks.clear();
@@ -79,6 +250,8 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
+    if (!low_fidelity.empty())
+        return validate_multi_fidelity(argv[1], low_fidelity.c_str(), blocks, resamples, subsets);
     const ResultsFile file = ResultsStore::read(argv[1]);
     if (file.field_draws.empty()) {
         std::fprintf(stderr,

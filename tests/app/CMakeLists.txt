@@ -42,6 +42,8 @@ rftdem_script_test(run:resume_after_kill resume "fast;app" 900)
 # The VTK output reads back through VTK's legacy reader (ParaView's), arrays and all.
 rftdem_script_test(run:vtk_readback vtk_readback "fast;app" 600)
 rftdem_script_test(run:bond_laws bond_laws "fast;app" 600)
+# Multi-fidelity Monte Carlo end to end: the low fidelity on the same fields, resumed, refused.
+rftdem_script_test(run:multi_fidelity multi_fidelity "fast;app" 600)
 # rftdem calibrate end to end on the tiny particle, from a folder where nothing exists yet.
 rftdem_script_test(run:calibrate_tiny calibrate_tiny "fast;app;calibration" 600)
 # Hostile paths and inputs: FIFOs, devices, links, missing folders, deep bases, line breaks.

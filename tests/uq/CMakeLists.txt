@@ -7,6 +7,7 @@ rftdem_catch_test(test_uq LABELS "fast;uq"
     test_summary.cpp
     test_mapping.cpp
     test_control_variate.cpp
+    test_multi_fidelity.cpp
     test_run_control.cpp
   LINK uq)
 

@@ -66,6 +66,9 @@ bool same_runs(const std::string& stored, const Study& study, const std::string&
         o.field_draws = n.field_draws;
         o.controls = n.controls;
         o.control_min_r2 = n.control_min_r2;
+        // The low fidelity is another file's crushes.
+        o.low_fidelity = n.low_fidelity;
+        o.low_fidelity_ratio = n.low_fidelity_ratio;
         // Crushes copied from other files are the crushes this study would run.
         old.study.reuse = study.study.reuse;
         return to_toml(old) == text;

@@ -255,7 +255,9 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
                                       const std::vector<std::vector<double>>& draw_statistics,
                                       const ControlVariateSettings& settings) {
     const std::size_t n = strengths.size(), m_draws = draw_statistics.size();
-    const std::size_t width = control_statistic_names().size();
+    const std::vector<std::string>& names =
+        settings.column_names.empty() ? control_statistic_names() : settings.column_names;
+    const std::size_t width = names.size();
     if (n < 3)
         throw std::invalid_argument(
             fmt::format("fit_control_variate: needs at least 3 strengths, got {}", n));
@@ -290,7 +292,7 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
                 if (!(rows[r][j] > 0))
                     throw std::invalid_argument(fmt::format(
                         "fit_control_variate: {} row {}: statistic '{}' = {} is not positive", what,
-                        r, control_statistic_names()[j], rows[r][j]));
+                        r, names[j], rows[r][j]));
                 out[r][j] = std::log(rows[r][j]);
             }
         }
@@ -318,9 +320,10 @@ ControlVariateFit fit_control_variate(std::span<const double> strengths,
     fit.adjusted_r_squared = can_regress ? point.adjusted_r_squared : kNaN;
     fit.plain = from_moments(point.mean_plain, point.sd_plain);
     if (!can_regress)
-        fit.reason =
-            n < p + 3 ? fmt::format("{} crushes are too few to regress on {} control(s)", n, p)
-                      : fmt::format("{} field draws are not more than the {} crushes", m_draws, n);
+        fit.reason = n < p + 3
+                         ? fmt::format("{} crushes are too few to regress on {} control(s)", n, p)
+                         : fmt::format("{} draws of the controls are not more than the {} crushes",
+                                       m_draws, n);
     else if (!(point.adjusted_r_squared >= settings.min_r_squared))
         fit.reason =
             fmt::format("adjusted R^2 = {:.2f} is below monte_carlo.control_min_r2 = {:.2f}",

@@ -59,7 +59,10 @@ std::vector<double> control_statistics(std::span<const double> ball_coefficient,
                                        std::span<const double> z, double diameter_m);
 
 struct ControlVariateSettings {
-    std::vector<int> controls;   // indices into control_statistic_names()
+    std::vector<int> controls;  // indices into the columns (control_statistic_names() by default)
+    // The names of the statistics' columns, when they are not the field's (a low-fidelity
+    // crush's strength, uq/report/multi_fidelity.hpp): empty means control_statistic_names().
+    std::vector<std::string> column_names;
     double min_r_squared = 0.3;  // adjusted R^2 below which the estimate falls back to plain
     int resamples = 1000;        // bootstrap
     double confidence = 0.95;
@@ -104,10 +107,12 @@ const std::vector<MetricDoc>& control_variate_metric_docs();
 void moment_weibull(double mean_log, double sd_log, double& weibull_modulus,
                     double& characteristic_strength);
 
-// strengths[k] and crushed_statistics[k] (one row per crush, columns as control_statistic_names())
-// belong to the same realization; draw_statistics are the M field draws' rows (they may include
-// the crushed realizations). Needs n >= 3 strengths; throws std::invalid_argument for rows of
-// the wrong width, a control index out of range or a non-positive statistic.
+// strengths[k] and crushed_statistics[k] (one row per crush, columns as control_statistic_names()
+// or settings.column_names) belong to the same realization; draw_statistics are the M draws' rows
+// (they may include the crushed realizations: the estimate's first-order variance,
+// s^2 (1 - rho^2) / n + rho^2 s^2 / M, is the same for nested and for disjoint samples, so the
+// two are resampled apart either way). Needs n >= 3 strengths; throws std::invalid_argument for
+// rows of the wrong width, a control index out of range or a non-positive statistic.
 ControlVariateFit fit_control_variate(std::span<const double> strengths,
                                       const std::vector<std::vector<double>>& crushed_statistics,
                                       const std::vector<std::vector<double>>& draw_statistics,

@@ -71,6 +71,29 @@ void validate_cross(const Study& s, const std::function<std::string(const std::s
                 fail(where("monte_carlo.controls"), "monte_carlo.controls",
                      "\"" + mc.controls[i] + "\"",
                      "listed twice: a statistic regressed on twice explains nothing more");
+    // A low fidelity must crush the same fields: it may change how a crush is computed, not
+    // which field or particle it is, nor how the realizations are counted or written.
+    for (const auto& entry : mc.low_fidelity) {
+        const auto eq = entry.find('=');
+        const std::string key = entry.substr(0, eq);
+        static const char* allowed[] = {"specimen.", "contact.", "bond.", "motion.", "loading."};
+        const auto keys = schema_keys();
+        const bool known = std::find(keys.begin(), keys.end(), key) != keys.end();
+        if (eq == std::string::npos || eq == 0 || eq + 1 == entry.size())
+            fail(where("monte_carlo.low_fidelity"), "monte_carlo.low_fidelity", "\"" + entry + "\"",
+                 "not \"key=value\"");
+        else if (!known)
+            fail(where("monte_carlo.low_fidelity"), "monte_carlo.low_fidelity", "\"" + entry + "\"",
+                 fmt::format("'{}' is no study key", key));
+        else if (key == "specimen.diameters_mm" || key == "specimen.packing_seed" ||
+                 std::none_of(std::begin(allowed), std::end(allowed),
+                              [&](const char* p) { return key.rfind(p, 0) == 0; }))
+            fail(where("monte_carlo.low_fidelity"), "monte_carlo.low_fidelity", "\"" + entry + "\"",
+                 fmt::format("'{}' would change the fields, the particles or the realizations; "
+                             "a low fidelity may set [specimen] (but the diameters and the "
+                             "packing seed), [contact], [bond], [motion] and [loading] keys",
+                             key));
+    }
     for (double r : s.output.vtk_realizations)
         if (r != std::floor(r))
             fail(where("output.vtk_realizations"), "output.vtk_realizations", format_real(r),

@@ -322,6 +322,18 @@ std::vector<Entry>& mutable_schema() {
                  [](Study& x) -> double& { return x.monte_carlo.control_min_r2; }, "-",
                  "adjusted R^2 below which the control variate falls back to the plain estimate",
                  {0, 1, false, true}));
+        s.push_back(text_list(
+            "monte_carlo.low_fidelity",
+            [](Study& x) -> std::vector<std::string>& { return x.monte_carlo.low_fidelity; },
+            "keys (\"key=value\", as --set takes them) that make the low fidelity of "
+            "multi-fidelity "
+            "Monte Carlo: the same fields crushed more cheaply, run into <output stem>.low.h5 "
+            "(docs/model.md 5; empty: none)",
+            {}, 0));
+        s.push_back(real("monte_carlo.low_fidelity_ratio",
+                         [](Study& x) -> double& { return x.monte_carlo.low_fidelity_ratio; }, "-",
+                         "low-fidelity realizations per realization of the study",
+                         {1, 1000, true, false}));
         // [output]
         s.push_back(boolean(
             "output.curves", [](Study& x) -> bool& { return x.output.curves; },

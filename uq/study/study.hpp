@@ -155,6 +155,13 @@ struct MonteCarloSection {
     std::int64_t field_draws = 2000;
     std::vector<std::string> controls{"mean", "low_mean"};
     double control_min_r2 = 0.3;
+    // Multi-fidelity Monte Carlo (docs/model.md 5, uq/report/multi_fidelity.hpp): keys set on
+    // top of this study ("loading.plate_velocity_m_per_s=1.6") make the low fidelity, the same
+    // fields crushed more cheaply; `rftdem run` crushes low_fidelity_ratio times as many
+    // realizations of it into <output stem>.low.h5 after this study and prints the
+    // multi-fidelity estimate. Empty: none.
+    std::vector<std::string> low_fidelity;
+    double low_fidelity_ratio = 4;
 };
 
 struct OutputSection {
