@@ -15,7 +15,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     const std::int64_t* __restrict ib3 = B.b3.data();
     std::uint8_t* __restrict fail = B.failure.data();
     const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
-    const bool peak_in_shear = B.peak_stress_in_shear;
+    const double peak_factor = B.peak_stress_in_shear ? 1.0 : 0.0;
     int failures = 0;
     // Five passes per block of bonds, so each loop keeps few enough values live to stay
     // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
@@ -158,12 +158,15 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             mb -= (rotation_increment - nrm * twist_increment) * (kn[j] * quarter_r2[j]);  // k_n I
             // docs/model.md 2 stresses and failure
             const double sigma_average = f_normal * inv_area[j];
-            const double sigma = sigma_average + bend_stress[j] * std::sqrt(dot(mb, mb));
+            const double sigma_bending = bend_stress[j] * std::sqrt(dot(mb, mb));
+            const double sigma = sigma_average + sigma_bending;
             const double tau =
                 std::sqrt(dot(fs, fs)) * inv_area[j] + 0.5 * bend_stress[j] * std::abs(m_twist);
-            // the normal stress of the shear strength: the average, or the peak (a blend of two
-            // computed values, so the loop stays branch-free)
-            const double sigma_shear = peak_in_shear ? sigma : sigma_average;
+            // the normal stress of the shear strength: the average, or the peak. A 0/1 factor
+            // rather than a select on the flag: GCC finds no vector type for a bool in the loop
+            // and leaves the whole law scalar. Exact either way: x + 1 * y is the sum sigma,
+            // x + 0 * y is x.
+            const double sigma_shear = sigma_average + peak_factor * sigma_bending;
             // (arithmetic rather than || so that the loop stays branch-free and vectorises)
             const double tension = sigma > tensile[j] ? 1.0 : 0.0;
             const double shear =

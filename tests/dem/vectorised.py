@@ -1,0 +1,54 @@
+#!/usr/bin/env python3
+"""The step kernel's loops are vector loops in this build.
+
+Every loop of the bond and contact kernels that carries `#pragma GCC ivdep` is written to be
+auto-vectorised, and the engine's speed rests on it: one flag read in the bond law as a
+select on a bool once left that whole loop scalar (GCC found no vector type for the bool),
+and the bond pass ran 1.45 times slower with results bit for bit the same, so no other test
+saw it. This compiles each kernel file again with the build's own command plus
+-fopt-info-vec-optimized and fails if GCC does not report every such loop vectorised.
+
+    vectorised.py BUILD_DIR SOURCE_FILE...
+"""
+import json
+import re
+import shlex
+import subprocess
+import sys
+
+
+def main():
+    build, sources = sys.argv[1], sys.argv[2:]
+    commands = {e["file"]: e for e in json.load(open(f"{build}/compile_commands.json"))}
+    failed = False
+    for source in sources:
+        entry = commands.get(source)
+        if entry is None:
+            print(f"vectorised: {source} is not in {build}/compile_commands.json")
+            return 1
+        lines = open(source).read().splitlines()
+        # the loop follows its pragma (line numbers from 1)
+        loops = [i + 2 for i, line in enumerate(lines) if line.strip() == "#pragma GCC ivdep"]
+        if not loops:
+            print(f"vectorised: {source} has no '#pragma GCC ivdep' loop")
+            return 1
+        args = shlex.split(entry["command"]) if "command" in entry else entry["arguments"]
+        out = args.index("-o")
+        args[out + 1] = "/dev/null"
+        args += ["-fopt-info-vec-optimized"]
+        run = subprocess.run(args, cwd=entry["directory"], capture_output=True, text=True)
+        if run.returncode != 0:
+            print(run.stderr)
+            return 1
+        name = re.escape(source)
+        done = {int(m.group(1)) for m in
+                re.finditer(rf"{name}:(\d+):\d+: optimized: loop vectorized", run.stderr)}
+        for line in loops:
+            ok = line in done
+            failed |= not ok
+            print(f"{source}:{line}: {'vectorised' if ok else 'NOT vectorised'}: {lines[line - 1].strip()}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
