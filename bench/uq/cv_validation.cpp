@@ -31,6 +31,7 @@
 
 #include <fmt/format.h>
 
+#include "calibration/section.hpp"
 #include "uq/report/multi_fidelity.hpp"
 #include "uq/stats/control_variate.hpp"
 #include "uq/store/results_store.hpp"
@@ -132,19 +133,41 @@ int validate_multi_fidelity(const char* high_path, const char* low_path,
             ref.fit.controlled.characteristic_strength_interval.upper,
             ref.fit.controlled.weibull_modulus, ref.fit.controlled.weibull_modulus_interval.lower,
             ref.fit.controlled.weibull_modulus_interval.upper);
-        const double ref_s = ref.fit.plain.characteristic_strength,
-                     ref_m = ref.fit.plain.weibull_modulus;
+        // The reference is the multi-fidelity estimate on every crush, not the plain moments
+        // of the N: those carry the luck of the N crushed fields (how far their low-fidelity
+        // mean lies from that of all the low-fidelity fields), which is what the method
+        // removes. The plain blocks are judged against the same value, side by side.
+        const double ref_s = ref.fit.controlled.characteristic_strength,
+                     ref_m = ref.fit.controlled.weibull_modulus;
+        double luck = 0;
+        {
+            double sum_p = 0, sum_a = 0, ss_a = 0;
+            for (std::size_t k : paired) sum_p += std::log(l[k]->crushing_strength_mpa);
+            for (std::size_t k : all_low) {
+                const double v = std::log(l[k]->crushing_strength_mpa);
+                sum_a += v;
+                ss_a += v * v;
+            }
+            const double na = static_cast<double>(all_low.size()),
+                         np = static_cast<double>(paired.size());
+            const double mean_a = sum_a / na, var_a = (ss_a - na * mean_a * mean_a) / (na - 1);
+            luck = (sum_p / np - mean_a) / std::sqrt(var_a * (1 / np - 1 / na));
+        }
+        std::printf(
+            "the N crushed fields' luck: their mean low-fidelity ln sigma lies %.2f standard "
+            "errors from the mean over all %zu low-fidelity crushes\n\n",
+            luck, all_low.size());
         std::printf(
             "| n | M | blocks | rho (mean) | sigma_c plain: mean (sd) | sigma_c multi-fid.: mean "
-            "(sd) | m plain: mean (sd) | m multi-fid.: mean (sd) | interval holds ref. sigma_c / "
-            "m | worth sigma_c / m | saving (mean) |\n|---|---|---|---|---|---|---|---|---|---|---"
-            "|\n");
+            "(sd) | m plain: mean (sd) | m multi-fid.: mean (sd) | multi-fid. interval holds ref. "
+            "sigma_c / m | plain interval holds ref. sigma_c / m | worth sigma_c / m | saving "
+            "(mean) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (int n : blocks) {
             const std::size_t count = n_all / static_cast<std::size_t>(n);
             if (count < 2) continue;
             const std::size_t share = extra.size() / count;
             Spread rho, ps, cs, pm, cm, ws, wm, sv;
-            int hold_s = 0, hold_m = 0;
+            int hold_s = 0, hold_m = 0, plain_s = 0, plain_m = 0;
             for (std::size_t b = 0; b < count; ++b) {
                 std::vector<std::size_t> hrows, lrows;
                 for (std::size_t k = b * n; k < (b + 1) * n; ++k) {
@@ -165,13 +188,15 @@ int validate_multi_fidelity(const char* high_path, const char* low_path,
                 sv.add(f.measured_saving);
                 hold_s += f.fit.controlled.characteristic_strength_interval.contains(ref_s);
                 hold_m += f.fit.controlled.weibull_modulus_interval.contains(ref_m);
+                plain_s += f.fit.plain.characteristic_strength_interval.contains(ref_s);
+                plain_m += f.fit.plain.weibull_modulus_interval.contains(ref_m);
             }
             std::printf(
                 "| %d | %zu | %zu | %.3f | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | %.2f (%.2f) | "
-                "%d/%zu / %d/%zu | %.1f / %.1f | %.2fx |\n",
+                "%d/%zu / %d/%zu | %d/%zu / %d/%zu | %.1f / %.1f | %.2fx |\n",
                 n, n + share, count, rho.mean(), ps.mean(), ps.sd(), cs.mean(), cs.sd(), pm.mean(),
-                pm.sd(), cm.mean(), cm.sd(), hold_s, count, hold_m, count, ws.mean(), wm.mean(),
-                sv.mean());
+                pm.sd(), cm.mean(), cm.sd(), hold_s, count, hold_m, count, plain_s, count, plain_m,
+                count, ws.mean(), wm.mean(), sv.mean());
         }
         // Random subsets: the spread of each estimator measured over many draws, against the
         // worth the bootstrap intervals claim (the finite-population factor cancels in the ratio).
@@ -222,6 +247,8 @@ int validate_multi_fidelity(const char* high_path, const char* low_path,
 }  // namespace
 
 int main(int argc, char** argv) {
+    // results files of calibrated studies carry their [calibration] table
+    rftdem::calibration::declare_section();
     if (argc < 2) {
         std::fprintf(
             stderr,
