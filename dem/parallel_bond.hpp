@@ -16,7 +16,9 @@
 // (carry_tangential), so a rigid motion creates no bond force.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <new>
 #include <numbers>
 #include <stdexcept>
 #include <vector>
@@ -26,6 +28,26 @@
 #include "dem/vec3.hpp"
 
 namespace rftdem::dem {
+
+// Storage on cache-line boundaries: the bond batch's rows are whole cache lines long, so with
+// the base aligned every row is, and the kernel's vector loads and stores never straddle two
+// lines (malloc gives 16 bytes).
+template <class T, std::size_t Alignment = 64>
+struct CacheAligned {
+    using value_type = T;
+    CacheAligned() = default;
+    template <class U>
+    CacheAligned(const CacheAligned<U, Alignment>&) {}
+    template <class U>
+    struct rebind {
+        using other = CacheAligned<U, Alignment>;
+    };
+    T* allocate(std::size_t n) {
+        return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(Alignment)));
+    }
+    void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(Alignment)); }
+    friend bool operator==(const CacheAligned&, const CacheAligned&) { return true; }
+};
 
 // The law's entry in dem/bond_laws.cpp: the Batch kernel behind the BondLaw interface, and the
 // law's own settings (bond.shear_normal_stress, bond.stiffness_length).
@@ -186,7 +208,7 @@ struct ParallelBond {
         std::vector<int> a, b, id;         // balls and the bond's index in the scene
         std::vector<std::int64_t> a3, b3;  // 3 a, 3 b: 64-bit offsets into the xyz arrays (keeps
                                            // the kernel at one vector width)
-        std::vector<double> data;          // field f of slot k at offset(f, k)
+        std::vector<double, CacheAligned<double>> data;  // field f of slot k at offset(f, k)
         // shared by every bonded pair (one ball stiffness ratio and friction per scene)
         double contact_shear_per_normal = 0, contact_friction = 0;
         // the law's reading of sigma_s (Settings), one for every bond of the batch
