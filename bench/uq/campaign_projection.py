@@ -5,8 +5,9 @@ The campaign's results files record every crush's steps. The engine's cost per s
 particle size comes from bench_dem on this machine (a crush of that size for --steps steps,
 one thread); the cost per step does not depend on the bond parameters or the field. The
 projection is the sum over the sizes of (steps crushed) x (seconds per step) over the
-threads, as the campaign runs one crush per thread (two crushes at once run as fast as one:
-dem/README.md). Crushes copied between the files (study.reuse) are counted once. Not counted:
+threads, as the campaign runs one crush per thread. Two crushes at once ran 1.27 times slower
+than one alone on a Zen 5 (the size-effect study end to end, docs/accuracy.md): the projection
+is that of one crush per core with nothing beside it. Crushes copied between the files (study.reuse) are counted once. Not counted:
 the packing (cached), the field set-up per SOF and the control variate's field draws (about
 2,000 draws per cell, docs/accuracy.md), so the projection is a lower bound by those.
 
