@@ -23,6 +23,71 @@ std::uint64_t stable_hash(const std::string& text) {
     return h;
 }
 
+namespace {
+
+// The study text stored in a results file; empty if the file cannot be read.
+std::string stored_study(const std::filesystem::path& path, int& records, double& wall_seconds) {
+    try {
+        const auto file = uq::ResultsStore::read(path);
+        records = static_cast<int>(file.records.size());
+        wall_seconds = uq::value_of(file.study_metrics, uq::metric::run_total_wall_seconds, 0);
+        return file.study_text;
+    } catch (const std::exception&) {
+        return {};
+    }
+}
+
+}  // namespace
+
+std::string evaluation_file(const std::filesystem::path& work_dir, const uq::Study& study,
+                            const uq::Study& unsized, int n, int& extended_from,
+                            double& earlier_seconds, uq::Transport* transport) {
+    // The name comes from the keys that differ from their defaults, so that keys rftdem adds
+    // later at their defaults leave it alone. Two other names are looked for as well: the hash
+    // of the full study text (how earlier versions named them), and the one below that keeps a
+    // file of other runs from being overwritten after a default changed.
+    const std::string stem =
+        fmt::format("eval-{:016x}", stable_hash(uq::changed_keys_toml(unsized)));
+    const std::string full = fmt::format("{:016x}", stable_hash(uq::to_toml(unsized)));
+    const std::string stems[] = {stem, stem + "-" + full, "eval-" + full};
+    auto name = [](const std::string& st, int m) { return fmt::format("{}-n{}.h5", st, m); };
+    std::string chosen = name(stem, n);
+    if (!transport || transport->rank() == 0) {
+        std::error_code ec;
+        int records = 0;
+        double seconds = 0;
+        // A file under the chosen name that holds other runs (made before a default changed)
+        // is left as it is; this evaluation goes under the name with the full text's hash.
+        if (std::filesystem::exists(work_dir / chosen, ec) &&
+            !uq::describes_same_runs(stored_study(work_dir / chosen, records, seconds), study))
+            chosen = name(stems[1], n);
+        const auto target = work_dir / chosen;
+        // Otherwise the largest finished evaluation of this point under any of its names
+        // starts it: the same one under another name is a replay, a smaller one is extended.
+        bool found = std::filesystem::exists(target, ec);
+        for (int m = n; m >= 1 && !found; --m)
+            for (const auto& st : stems) {
+                const auto from = work_dir / name(st, m);
+                if (from == target || !std::filesystem::is_regular_file(from, ec)) continue;
+                const std::string text = stored_study(from, records, seconds);
+                if (records != m || !uq::describes_same_runs(text, study)) continue;
+                std::filesystem::copy_file(from, target);
+                if (m < n) {
+                    extended_from = m;
+                    earlier_seconds = seconds;
+                }
+                found = true;
+                break;
+            }
+    }
+    if (transport && transport->size() > 1) {
+        std::vector<char> bytes(chosen.begin(), chosen.end());
+        transport->broadcast(bytes);
+        chosen.assign(bytes.begin(), bytes.end());
+    }
+    return chosen;
+}
+
 Simulator monte_carlo_simulator(const uq::RunOptions& options,
                                 const std::filesystem::path& work_dir) {
     return [options, work_dir](const uq::Study& input, int) {
@@ -39,33 +104,10 @@ Simulator monte_carlo_simulator(const uq::RunOptions& options,
         const int n = static_cast<int>(study.monte_carlo.realizations);
         uq::Study unsized = study;
         unsized.monte_carlo.realizations = 1;
-        const std::string stem = fmt::format("eval-{:016x}", stable_hash(uq::to_toml(unsized)));
-        run.output = work_dir / fmt::format("{}-n{}.h5", stem, n);
         Statistics s;
         double earlier_seconds = 0;
-        const bool root = !options.transport || options.transport->rank() == 0;
-        std::error_code ec;
-        if (root && !std::filesystem::exists(run.output, ec)) {
-            int best = 0;
-            for (int m = n - 1; m >= 1 && best == 0; --m)
-                if (std::filesystem::is_regular_file(work_dir / fmt::format("{}-n{}.h5", stem, m),
-                                                     ec))
-                    best = m;
-            if (best > 0) {
-                const auto from = work_dir / fmt::format("{}-n{}.h5", stem, best);
-                try {
-                    const auto file = uq::ResultsStore::read(from);
-                    if (static_cast<int>(file.records.size()) == best) {  // a finished evaluation
-                        earlier_seconds =
-                            uq::value_of(file.study_metrics, uq::metric::run_total_wall_seconds, 0);
-                        std::filesystem::copy_file(from, run.output);
-                        s.extended_from = best;
-                    }
-                } catch (const std::exception&) {
-                    // unreadable: run this evaluation from scratch
-                }
-            }
-        }
+        run.output = work_dir / evaluation_file(work_dir, study, unsized, n, s.extended_from,
+                                                earlier_seconds, options.transport);
         const auto start = std::chrono::steady_clock::now();
         const uq::StudyOutcome outcome = uq::run_study(study, run);
         if (!outcome.summaries.empty()) {

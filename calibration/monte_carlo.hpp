@@ -13,7 +13,19 @@ namespace rftdem::calibration {
 // A 64-bit FNV-1a hash of a text, identical on every platform.
 std::uint64_t stable_hash(const std::string& text);
 
-// Each evaluation runs uq::run_study into work_dir/eval-<stable hash of its study text>.h5, so an
+// The file name of an evaluation of `study` (`unsized`: the same with one realization) with n
+// realizations in work_dir: eval-<stable hash of unsized's keys that differ from their
+// defaults>-n<n>.h5, or, if a file of other runs already has that name (made before a default
+// changed), eval-<that hash>-<hash of the full study text>-n<n>.h5. When the file does not exist
+// yet, the largest finished evaluation of the same point under any of these names or the
+// earlier one (eval-<hash of the full text>-n<m>.h5) with m <= n is copied to it; for m < n,
+// extended_from = m and earlier_seconds = its stored run time. Rank 0 looks at the files;
+// every rank gets the name.
+std::string evaluation_file(const std::filesystem::path& work_dir, const uq::Study& study,
+                            const uq::Study& unsized, int n, int& extended_from,
+                            double& earlier_seconds, uq::Transport* transport);
+
+// Each evaluation runs uq::run_study into work_dir/evaluation_file(...), so an
 // interrupted calibration re-run with the same inputs resumes every finished evaluation
 // (the optimiser's path is deterministic given the same objective values). Under MPI every
 // rank gets the statistics, so all ranks follow the same optimiser path.

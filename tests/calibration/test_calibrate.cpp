@@ -11,7 +11,10 @@
 #include <stdexcept>
 #include <string>
 
+#include <fmt/format.h>
+
 #include "calibration/calibrate.hpp"
+#include "calibration/monte_carlo.hpp"
 #include "uq/store/results_store.hpp"
 #include "uq/study/study.hpp"
 #include "calibration/section.hpp"
@@ -293,4 +296,86 @@ TEST_CASE("the history is written as an HDF5 table with the result as its last r
     table.columns.front().values.pop_back();
     CHECK_THROWS_AS(uq::write_table_file(path, table), std::invalid_argument);
     CHECK_FALSE(std::filesystem::exists(path));
+}
+
+namespace {
+
+// A finished evaluation file of `text` with `n` records (their values do not matter here).
+void write_evaluation(const std::filesystem::path& path, const std::string& text, int n) {
+    auto store = uq::ResultsStore::open(path, text, "test");
+    for (int k = 0; k < n; ++k) {
+        uq::RealizationRecord r;
+        r.realization = k;
+        r.diameter_m = 1.2e-3;
+        r.crushing_force_n = 10.0 + k;
+        r.crushing_strength_mpa = r.crushing_force_n / (r.diameter_m * r.diameter_m) * 1e-6;
+        store.append(r);
+    }
+}
+
+}  // namespace
+
+TEST_CASE("evaluation files keep their names when keys are added and never take another's runs",
+          "[calibration]") {
+    namespace fs = std::filesystem;
+    const fs::path dir =
+        fs::temp_directory_path() / ("rftdem-eval-names-" + std::to_string(getpid()));
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const auto load = [&](int n) {
+        return uq::parse_study(
+            "[field]\ncov = 0.4\n[monte_carlo]\nrealizations = " + std::to_string(n) + "\n",
+            dir / "s.toml");
+    };
+    const uq::Study study8 = load(8), unsized = load(1);
+    // only the keys that differ from their defaults name the point: here the changed field
+    // and realization count (and the paths, which come from where the study lives), no bond key
+    const std::string changed = uq::changed_keys_toml(unsized);
+    CHECK(changed.find("field.cov = 0.4\n") != std::string::npos);
+    CHECK(changed.find("monte_carlo.realizations = 1\n") != std::string::npos);
+    CHECK(changed.find("bond.") == std::string::npos);
+    const std::string stem = fmt::format("eval-{:016x}", calibration::stable_hash(changed));
+    const std::string full = fmt::format("{:016x}", calibration::stable_hash(uq::to_toml(unsized)));
+
+    int extended = 0;
+    double earlier = 0;
+    SECTION("a new point gets the name of its changed keys, and nothing is copied") {
+        CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
+              stem + "-n8.h5");
+        CHECK(extended == 0);
+    }
+    SECTION("a smaller evaluation under the full text's name (earlier versions) is extended") {
+        write_evaluation(dir / ("eval-" + full + "-n6.h5"), uq::to_toml(load(6)), 6);
+        CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
+              stem + "-n8.h5");
+        CHECK(extended == 6);
+        CHECK(uq::ResultsStore::read(dir / (stem + "-n8.h5")).records.size() == 6);
+    }
+    SECTION("a stored text without a key added since, at its default, is the same point") {
+        std::string text = uq::to_toml(load(6));
+        const auto at = text.find("\nrotational_inertia_scale = ");
+        REQUIRE(at != std::string::npos);
+        text.erase(at, text.find('\n', at + 1) - at);  // as a file from before that key
+        write_evaluation(dir / (stem + "-n6.h5"), text, 6);
+        CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
+              stem + "-n8.h5");
+        CHECK(extended == 6);
+    }
+    SECTION("a file of other runs under the name (a default changed since) is left alone") {
+        // the same name, but its text holds another value of a key that is now at its default
+        uq::Study other = load(8);
+        other.bond.tensile_strength_pa *= 2;
+        const std::string other_text = uq::to_toml(other);
+        write_evaluation(dir / (stem + "-n8.h5"), other_text, 8);
+        CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
+              stem + "-" + full + "-n8.h5");
+        CHECK(extended == 0);
+        CHECK(uq::ResultsStore::read(dir / (stem + "-n8.h5")).study_text == other_text);
+        // nor is a smaller file of other runs taken for this point's
+        write_evaluation(dir / (stem + "-n4.h5"), uq::to_toml(other), 4);
+        CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
+              stem + "-" + full + "-n8.h5");
+        CHECK(extended == 0);
+    }
+    fs::remove_all(dir);
 }

@@ -592,3 +592,11 @@ StudyOutcome run_pass(const Study& study, const RunOptions& options, const std::
 }
 
 }  // namespace rftdem::uq::run_detail
+
+namespace rftdem::uq {
+
+bool describes_same_runs(const std::string& stored_text, const Study& study) {
+    return run_detail::same_runs(stored_text, study, to_toml(study));
+}
+
+}  // namespace rftdem::uq

@@ -66,6 +66,12 @@ struct StudyOutcome {
 // kernel, say), std::runtime_error for a failed realization (the finished ones are kept).
 StudyOutcome run_study(const Study& study, const RunOptions& options);
 
+// Whether a results file's stored study text (`/study_text`) describes runs of `study`, so
+// that run_study() would resume it rather than refuse it: the same study written by an earlier
+// rftdem (keys added since at their defaults), or with other realization counts, sequential
+// targets, estimator or low fidelity (which read or extend the same crushes).
+bool describes_same_runs(const std::string& stored_text, const Study& study);
+
 // Realization `realization`'s rotation of the particle when loading.random_orientation is set
 // (row-major, uniform over all rotations), from the stream seed of its cell: the same for
 // every size of the realization.

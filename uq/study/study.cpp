@@ -507,6 +507,19 @@ std::string to_toml(const Study& s) {
     return out;
 }
 
+std::string changed_keys_toml(const Study& s) {
+    static const Study defaults{};
+    std::string out;
+    for (const auto& e : schema()) {
+        const std::string value = format_value(e.get(s));
+        if (value != format_value(e.get(defaults))) out += fmt::format("{} = {}\n", e.key, value);
+    }
+    for (const auto& sw : s.sweeps)
+        out += fmt::format("[[sweep]]\nkey = {}\nvalues = {}\n", quote(sw.key),
+                           format_value(sw.values));
+    return out;
+}
+
 std::vector<SweepPoint> sweep_points(const Study& study) {
     std::vector<SweepPoint> points;
     std::vector<std::size_t> index(study.sweeps.size(), 0);

@@ -231,6 +231,11 @@ Study parse_study(const std::string& text, const std::filesystem::path& path,
 // The study written back out in full, every default filled in, in schema order.
 // Parsing it gives the same study; equal studies give identical text.
 std::string to_toml(const Study& study);
+// Only the keys whose values differ from their defaults (full key names, schema order), and
+// the sweeps: a text that stays the same when rftdem adds a key at a default that changes
+// nothing, as to_toml()'s does not. Equal studies give identical text; it names a study only
+// for one rftdem's defaults.
+std::string changed_keys_toml(const Study& study);
 
 // The sweep grid (one point, "base", when there are no sweeps).
 std::vector<SweepPoint> sweep_points(const Study& study);
