@@ -42,43 +42,76 @@ std::string stored_study(const std::filesystem::path& path, int& records, double
 std::string evaluation_file(const std::filesystem::path& work_dir, const uq::Study& study,
                             const uq::Study& unsized, int n, int& extended_from,
                             double& earlier_seconds, uq::Transport* transport) {
+    namespace fs = std::filesystem;
     // The name comes from the keys that differ from their defaults, so that keys rftdem adds
-    // later at their defaults leave it alone. Two other names are looked for as well: the hash
-    // of the full study text (how earlier versions named them), and the one below that keeps a
-    // file of other runs from being overwritten after a default changed.
+    // later at their defaults leave it alone. Files of this point may also carry the stem and
+    // a second hash (made when a default had changed, below) or the hash of the full study text
+    // alone (how earlier versions named them).
     const std::string stem =
         fmt::format("eval-{:016x}", stable_hash(uq::changed_keys_toml(unsized)));
     const std::string full = fmt::format("{:016x}", stable_hash(uq::to_toml(unsized)));
-    const std::string stems[] = {stem, stem + "-" + full, "eval-" + full};
     auto name = [](const std::string& st, int m) { return fmt::format("{}-n{}.h5", st, m); };
     std::string chosen = name(stem, n);
     if (!transport || transport->rank() == 0) {
         std::error_code ec;
+        // the files that may hold this point's crushes, by their realization count
+        std::vector<std::pair<int, fs::path>> candidates;
+        for (const auto& entry : fs::directory_iterator(work_dir, ec)) {
+            const std::string f = entry.path().filename().string();
+            const auto dash = f.rfind("-n");
+            if (dash == std::string::npos || f.size() < dash + 6 || f.substr(f.size() - 3) != ".h5")
+                continue;
+            const std::string prefix = f.substr(0, dash),
+                              count = f.substr(dash + 2, f.size() - dash - 5);
+            if (count.empty() || count.find_first_not_of("0123456789") != std::string::npos ||
+                count.size() > 7)
+                continue;
+            if (prefix == stem || prefix.rfind(stem + "-", 0) == 0 || prefix == "eval-" + full)
+                candidates.emplace_back(std::stoi(count), entry.path());
+        }
+        auto same = [&](const fs::path& p, int& records, double& seconds) {
+            const std::string text = stored_study(p, records, seconds);
+            return !text.empty() && uq::describes_same_runs(text, study);
+        };
         int records = 0;
         double seconds = 0;
         // A file under the chosen name that holds other runs (made before a default changed)
-        // is left as it is; this evaluation goes under the name with the full text's hash.
-        if (std::filesystem::exists(work_dir / chosen, ec) &&
-            !uq::describes_same_runs(stored_study(work_dir / chosen, records, seconds), study))
-            chosen = name(stems[1], n);
-        const auto target = work_dir / chosen;
-        // Otherwise the largest finished evaluation of this point under any of its names
-        // starts it: the same one under another name is a replay, a smaller one is extended.
-        bool found = std::filesystem::exists(target, ec);
-        for (int m = n; m >= 1 && !found; --m)
-            for (const auto& st : stems) {
-                const auto from = work_dir / name(st, m);
-                if (from == target || !std::filesystem::is_regular_file(from, ec)) continue;
-                const std::string text = stored_study(from, records, seconds);
-                if (records != m || !uq::describes_same_runs(text, study)) continue;
-                std::filesystem::copy_file(from, target);
+        // is left as it is: this evaluation goes under a second name, one found earlier if any.
+        if (fs::exists(work_dir / chosen, ec) && !same(work_dir / chosen, records, seconds)) {
+            chosen = name(stem + "-" + full, n);
+            for (const auto& [m, p] : candidates)
+                if (m == n && p.filename().string().rfind(stem + "-", 0) == 0 &&
+                    same(p, records, seconds)) {
+                    chosen = p.filename().string();
+                    break;
+                }
+        }
+        const fs::path target = work_dir / chosen;
+        // Otherwise the best file of this point under another name starts it: one of the same
+        // count (a replay, or an interrupted evaluation to resume), else the largest finished
+        // smaller one (extended). Copied under a temporary name and renamed, so that a kill
+        // leaves no partial file under the real one; a copy that fails starts from scratch.
+        if (!fs::exists(target, ec)) {
+            std::sort(candidates.begin(), candidates.end(),
+                      [](const auto& x, const auto& y) { return x.first > y.first; });
+            for (const auto& [m, from] : candidates) {
+                if (m > n || from == target || !same(from, records, seconds)) continue;
+                if (m < n && records != m) continue;  // an unfinished smaller evaluation
+                const fs::path part = fs::path(target).concat(".part");
+                try {
+                    fs::copy_file(from, part, fs::copy_options::overwrite_existing);
+                    fs::rename(part, target);
+                } catch (const fs::filesystem_error&) {
+                    fs::remove(part, ec);
+                    break;
+                }
                 if (m < n) {
                     extended_from = m;
                     earlier_seconds = seconds;
                 }
-                found = true;
                 break;
             }
+        }
     }
     if (transport && transport->size() > 1) {
         std::vector<char> bytes(chosen.begin(), chosen.end());

@@ -361,6 +361,14 @@ TEST_CASE("evaluation files keep their names when keys are added and never take 
               stem + "-n8.h5");
         CHECK(extended == 6);
     }
+    SECTION("an interrupted evaluation of the same count under the earlier name is resumed") {
+        write_evaluation(dir / ("eval-" + full + "-n8.h5"), uq::to_toml(study8), 3);
+        CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
+              stem + "-n8.h5");
+        CHECK(extended == 0);  // the same evaluation, not an extension of a smaller one
+        CHECK(uq::ResultsStore::read(dir / (stem + "-n8.h5")).records.size() == 3);
+        CHECK_FALSE(fs::exists(dir / (stem + "-n8.h5.part")));
+    }
     SECTION("a file of other runs under the name (a default changed since) is left alone") {
         // the same name, but its text holds another value of a key that is now at its default
         uq::Study other = load(8);
@@ -376,6 +384,11 @@ TEST_CASE("evaluation files keep their names when keys are added and never take 
         CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
               stem + "-" + full + "-n8.h5");
         CHECK(extended == 0);
+        // and once this point has such a second name, it keeps it when the full text's hash
+        // changes (a key added since): here a second name with another hash
+        write_evaluation(dir / (stem + "-0123456789abcdef-n8.h5"), uq::to_toml(study8), 8);
+        CHECK(calibration::evaluation_file(dir, study8, unsized, 8, extended, earlier, nullptr) ==
+              stem + "-0123456789abcdef-n8.h5");
     }
     fs::remove_all(dir);
 }

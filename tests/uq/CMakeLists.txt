@@ -32,3 +32,11 @@ endif()
 
 # A declared section (the mechanism calibration/ uses for [calibration]); its own process.
 rftdem_catch_test(test_sections LABELS "fast;uq" SOURCES test_sections.cpp LINK uq)
+
+# The shared counter that hands crushes to whichever MPI rank is free: 3 ranks on any machine.
+add_executable(mpi_counter mpi_counter.cpp)
+target_link_libraries(mpi_counter PRIVATE uq)
+add_test(NAME uq:mpi_counter
+  COMMAND ${MPIEXEC_EXECUTABLE} --oversubscribe ${MPIEXEC_NUMPROC_FLAG} 3 $<TARGET_FILE:mpi_counter>)
+set_tests_properties(uq:mpi_counter PROPERTIES LABELS "fast;uq;mpi" TIMEOUT 120
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

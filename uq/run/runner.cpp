@@ -19,6 +19,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 
@@ -168,24 +169,19 @@ class Pass {
         check_stop(total_ > 0);
     }
 
-    // 4. This rank's share and its threads. Each unit, in the pending order, goes to the rank
-    //    with the least estimated work so far (a crush costs about d^4; ties to the lowest
-    //    rank), the same deal on every rank. Dealt i mod R instead, a rank count that divides
-    //    the units of a realization gives some ranks every large particle: with the campaign's
-    //    crush lengths, 8 ranks reach 0.62 of the ideal dealt so and 0.75 dealt by cost
-    //    (bench/uq/scale_projection.py).
+    // 4. This rank's share and its threads. One rank: every unit, in the pending order.
+    //    Several: no share is fixed in advance; each unit, in the pending order, goes to the
+    //    first worker of any rank that is free (a counter on rank 0 that every rank fetches
+    //    from: take_unit()). Crush lengths vary 2-3x within a cell, which no estimate made
+    //    before the crush foresees: on the campaign's crush lengths, 8 ranks reach 0.64 of the
+    //    ideal dealt i mod R, 0.71 dealt by estimated cost (d^4) and 0.92 dealt as they free
+    //    up (bench/uq/scale_projection.py, docs/scale.md).
     void share_work() {
-        std::vector<std::pair<double, int>> load;  // (estimated work, rank), a min-heap
-        for (int r = 0; r < net_.size(); ++r) load.emplace_back(0.0, r);
-        const auto later = [](const auto& a, const auto& b) { return a > b; };
-        std::make_heap(load.begin(), load.end(), later);
-        for (const Unit& u : pending_) {
-            std::pop_heap(load.begin(), load.end(), later);
-            auto& [work, rank] = load.back();
-            if (rank == net_.rank()) mine_.push_back(u);
-            work += crush_cost(u);
-            std::push_heap(load.begin(), load.end(), later);
-        }
+        dynamic_ = net_.size() > 1;
+        if (dynamic_)
+            net_.reset_counter();
+        else
+            mine_ = pending_;
         threads_ = options_.threads >= 0 ? options_.threads : study_.monte_carlo.threads;
         if (threads_ <= 0) {
             const int hw = std::max(1u, std::thread::hardware_concurrency());
@@ -193,14 +189,14 @@ class Pass {
         }
         draw_threads_ = threads_;
         threads_ = std::max<std::int64_t>(
-            1, std::min<std::int64_t>(threads_, static_cast<std::int64_t>(mine_.size())));
+            1, std::min<std::int64_t>(threads_, static_cast<std::int64_t>(pending_.size())));
     }
 
     // 5. Workers crush; rank 0 stores every record as it arrives (durable before the next),
     //    other ranks forward theirs. A failed crush stops the run (the finished ones are kept);
     //    so does the caller's progress hook.
     void crush_and_store() {
-        workers_left_ = mine_.empty() ? 0 : static_cast<int>(threads_);
+        workers_left_ = pending_.empty() ? 0 : static_cast<int>(threads_);
         // The crushes in progress join the progress line on a terminal and, at the console's
         // plain interval, in a log, so that a long crush is not minutes of silence.
         live_ = root_ && console_.level() != Console::Level::quiet;
@@ -209,7 +205,7 @@ class Pass {
         status_.assign(static_cast<std::size_t>(threads_), {});
         last_line_ = fmt::format("[0/{}]", total_);
         std::vector<std::thread> pool;
-        if (!mine_.empty())
+        if (!pending_.empty())
             for (std::int64_t t = 0; t < threads_; ++t) pool.emplace_back([this] { work(); });
         coordinate();
         for (auto& t : pool) t.join();
@@ -370,16 +366,52 @@ class Pass {
         }
     }
 
-    // A worker thread: takes this rank's units in turn, crushes, queues the encoded record (or
+    // The next unit for a worker of this rank, or none when there is no more work (or the run
+    // stops). One rank: the next of its units. Several: the worker asks the coordinator, the
+    // one thread that calls MPI, which takes the next unit from the counter shared by all the
+    // ranks (grant()).
+    std::optional<Unit> take_unit() {
+        if (!dynamic_) {
+            const std::size_t k = next_.fetch_add(1);
+            if (k >= mine_.size()) return std::nullopt;
+            return mine_[k];
+        }
+        std::unique_lock lock(queue_mutex_);
+        ++wanting_;
+        queue_cv_.notify_one();
+        grant_cv_.wait(lock, [&] { return !granted_.empty() || exhausted_ || stop_.load(); });
+        --wanting_;
+        // after a stop, no new crush: what was granted is not run
+        if (granted_.empty() || stop_.load()) return std::nullopt;
+        const Unit u = granted_.front();
+        granted_.pop_front();
+        return u;
+    }
+
+    // Coordinator, several ranks, queue_mutex_ held: a unit from the shared counter for each
+    // worker that waits for one. The counter runs over pending_, which every rank lists alike.
+    void grant() {
+        if (stop_.load()) exhausted_ = true;
+        while (!exhausted_ && granted_.size() < wanting_) {
+            const std::int64_t k = net_.fetch_add(1);
+            if (k >= static_cast<std::int64_t>(pending_.size()))
+                exhausted_ = true;
+            else
+                granted_.push_back(pending_[static_cast<std::size_t>(k)]);
+        }
+        grant_cv_.notify_all();
+    }
+
+    // A worker thread: takes units (take_unit()), crushes, queues the encoded record (or
     // the error) for the coordinator. On a terminal, its crush in progress (plate travel,
     // force against its running maximum) joins the progress line, so a long crush is not
     // minutes of silence.
     void work() {
         const std::size_t slot = next_slot_.fetch_add(1);
         while (!stop_.load()) {
-            const std::size_t k = next_.fetch_add(1);
-            if (k >= mine_.size()) break;
-            const Unit u = mine_[k];
+            const std::optional<Unit> next = take_unit();
+            if (!next) break;
+            const Unit u = *next;
             const Cell& cell = cells_[static_cast<std::size_t>(u.cell)];
             std::function<void(double, double, double)> report;
             if (live_ || options_.progress)
@@ -477,10 +509,13 @@ class Pass {
             std::deque<std::vector<char>> batch;
             {
                 std::unique_lock lock(queue_mutex_);
-                queue_cv_.wait_for(lock,
-                                   std::chrono::milliseconds(root_ && net_.size() > 1 ? 20 : 500),
-                                   [&] { return !finished_.empty() || workers_left_.load() == 0; });
+                queue_cv_.wait_for(
+                    lock, std::chrono::milliseconds(root_ && net_.size() > 1 ? 20 : 500), [&] {
+                        return !finished_.empty() || workers_left_.load() == 0 ||
+                               (dynamic_ && !exhausted_ && granted_.size() < wanting_);
+                    });
                 batch.swap(finished_);
+                if (dynamic_) grant();
             }
             if (root_) {
                 std::vector<std::vector<char>> arrived(std::make_move_iterator(batch.begin()),
@@ -565,8 +600,13 @@ class Pass {
     std::int64_t threads_ = 1, draw_threads_ = 1;
     // 5: the workers and the coordinator
     std::mutex queue_mutex_, status_mutex_;
-    std::condition_variable queue_cv_;
+    std::condition_variable queue_cv_, grant_cv_;
     std::deque<std::vector<char>> finished_;  // encoded records (or errors) of this rank
+    // several ranks: units taken from the shared counter for the workers that wait (wanting_),
+    // until it runs past pending_ (exhausted_); under queue_mutex_
+    bool dynamic_ = false, exhausted_ = false;
+    std::deque<Unit> granted_;
+    std::size_t wanting_ = 0;
     std::atomic<std::size_t> next_{0}, next_slot_{0};
     std::atomic<bool> stop_{false};
     std::atomic<bool> abandon_{false};  // a stop on request: crushes in progress are abandoned
