@@ -132,6 +132,17 @@ int run_main(int argc, char** argv) {
                       : (verbose ? rftdem::uq::Console::Level::verbose
                                  : rftdem::uq::Console::Level::normal);
     std::unique_ptr<rftdem::uq::Transport> transport;
+    // An error ends this process with `code`. Under several MPI ranks it ends them all: an error
+    // met by one rank alone would otherwise leave the others waiting in a collective for ever
+    // (and this one in MPI's finalisation), a job that never ends.
+    const auto fail = [](rftdem::uq::Transport* net, const char* what, int code) {
+        std::fprintf(stderr, "rftdem: error: %s\n", what);
+        if (net && net->size() > 1) {
+            std::fflush(nullptr);
+            net->abort(code);
+        }
+        return code;
+    };
     try {
         if (run->parsed() || calibrate->parsed()) {
             transport = rftdem::uq::make_transport(argc, argv);
@@ -153,14 +164,11 @@ int run_main(int argc, char** argv) {
             return 0;
         }
     } catch (const rftdem::uq::InputError& e) {
-        std::fprintf(stderr, "rftdem: error: %s\n", e.what());
-        return 2;
+        return fail(transport.get(), e.what(), 2);
     } catch (const rftdem::app::UsageError& e) {
-        std::fprintf(stderr, "rftdem: error: %s\n", e.what());
-        return 2;
+        return fail(transport.get(), e.what(), 2);
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "rftdem: error: %s\n", e.what());
-        return 1;
+        return fail(transport.get(), e.what(), 1);
     }
     return 2;
 }

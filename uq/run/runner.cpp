@@ -511,7 +511,10 @@ class Pass {
                 std::unique_lock lock(queue_mutex_);
                 queue_cv_.wait_for(
                     lock, std::chrono::milliseconds(root_ && net_.size() > 1 ? 20 : 500), [&] {
-                        return !finished_.empty() || workers_left_.load() == 0 ||
+                        // rank 0 of several, its own workers done, waits for the others'
+                        // records at the poll's pace rather than spinning
+                        return !finished_.empty() ||
+                               (workers_left_.load() == 0 && (!root_ || net_.size() == 1)) ||
                                (dynamic_ && !exhausted_ && granted_.size() < wanting_);
                     });
                 batch.swap(finished_);
