@@ -178,10 +178,7 @@ class Pass {
     //    up (bench/uq/scale_projection.py, docs/scale.md).
     void share_work() {
         dynamic_ = net_.size() > 1;
-        if (dynamic_)
-            net_.reset_counter();
-        else
-            mine_ = pending_;
+        if (dynamic_) net_.reset_counter();
         threads_ = options_.threads >= 0 ? options_.threads : study_.monte_carlo.threads;
         if (threads_ <= 0) {
             const int hw = std::max(1u, std::thread::hardware_concurrency());
@@ -367,14 +364,14 @@ class Pass {
     }
 
     // The next unit for a worker of this rank, or none when there is no more work (or the run
-    // stops). One rank: the next of its units. Several: the worker asks the coordinator, the
+    // stops). One rank: the next pending unit. Several: the worker asks the coordinator, the
     // one thread that calls MPI, which takes the next unit from the counter shared by all the
     // ranks (grant()).
     std::optional<Unit> take_unit() {
         if (!dynamic_) {
             const std::size_t k = next_.fetch_add(1);
-            if (k >= mine_.size()) return std::nullopt;
-            return mine_[k];
+            if (k >= pending_.size()) return std::nullopt;
+            return pending_[k];
         }
         std::unique_lock lock(queue_mutex_);
         ++wanting_;
@@ -596,8 +593,8 @@ class Pass {
     std::vector<std::pair<int, int>> draws_to_do_;    // (grid point, realization), rank 0
     int reused_ = 0;                                  // of done_, copied from study.reuse
     bool need_draws_ = false;
-    // 2-4: what is left, the shared, this rank's share
-    std::vector<Unit> pending_, mine_;
+    // 2-4: what is left, the shared, how the units are dealt
+    std::vector<Unit> pending_;
     int total_ = 0;
     Shared shared_{0};
     std::int64_t threads_ = 1, draw_threads_ = 1;
