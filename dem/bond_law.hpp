@@ -46,9 +46,18 @@ struct BondConstants {
     double tensile_strength_pa = 0, cohesion_pa = 0, tan_friction = 0;
 };
 
+// Whether a law's kernel asks for its next block of bonds ahead of use (software prefetch).
+// Never changes a number: only when the memory is read. automatic: the kernel times itself both
+// ways now and then and keeps the faster (a particle whose bonds outgrow the cache gains, one
+// whose bonds stay in it would lose by the extra instructions).
+enum class BondPrefetch { automatic, on, off };
+
 class BondLaw {
   public:
     virtual ~BondLaw() = default;
+
+    // Laws without a blocked kernel ignore it.
+    virtual void set_prefetch(BondPrefetch) {}
 
     // Adds the bond `id` (the scene's index) between balls a and b whose centres are now
     // rest_distance_m apart along `normal`; `contact` is the pair's linear contact.

@@ -79,6 +79,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     scene.set_time_step_safety(cs.time_step_safety);
     scene.set_fixed_time_step(cs.fixed_time_step_s);
     scene.set_profiling(cs.profile);
+    scene.set_bond_prefetch(cs.bond_prefetch);
     scene.initialize();
 
     CrushResult r;

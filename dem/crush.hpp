@@ -53,6 +53,9 @@ struct CrushSettings {
     // moment lies within that many steps of the peak (1: exactly at it, at a copy per rise).
     std::int64_t vtk_peak_stride = 8;
     bool profile = false;  // time the phases of the step (CrushResult::profile_*)
+    // Whether the bond kernel prefetches its next block (dem/bond_law.hpp): automatic by
+    // default, the kernel timing itself both ways; the results are the same every way.
+    BondPrefetch bond_prefetch = BondPrefetch::automatic;
     // Optional: called every progress_stride steps with the plate travel / d, the plate force
     // and its running maximum (N), for progress displays. Must be cheap; it runs on the
     // crushing thread.

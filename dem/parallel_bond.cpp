@@ -4,12 +4,13 @@
 #include "dem/parallel_bond.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 namespace rftdem::dem {
 
 int ParallelBond::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
                              const double* __restrict spin, double dt, double* __restrict force,
-                             double* __restrict torque) {
+                             double* __restrict torque, bool prefetch) {
     const int n = static_cast<int>(B.size());
     const std::int64_t* __restrict ia3 = B.a3.data();
     const std::int64_t* __restrict ib3 = B.b3.data();
@@ -17,6 +18,13 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
     const double peak_factor = B.peak_stress_in_shear ? 1.0 : 0.0;
     int failures = 0;
+    // The software prefetch of the next block: kLinesPerRow cache lines of each field row
+    // (rows start on lines: the storage is aligned and kStride doubles are whole lines).
+    constexpr int kLinesPerRow = Batch::kBlock * 8 / 64;
+    constexpr int kRowBytes = Batch::kStride * 8;
+    constexpr int kPrefetchIterations = Batch::kFields * kLinesPerRow / 4;
+    static_assert(Batch::kFields * kLinesPerRow % 4 == 0 && kPrefetchIterations <= Batch::kBlock);
+    static_assert(kRowBytes % 64 == 0);
     // Five passes per block of bonds, so each loop keeps few enough values live to stay
     // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
     // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
@@ -211,9 +219,24 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         // run instead of a load-add-store chain through memory per slot.
         std::int64_t run_a = ia3[base];
         double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
+        // With prefetch, the first iterations ask for the next block's rows, four cache lines
+        // each (as writes: most rows are written back), so they arrive while this block and
+        // the passes of the next run. Spread over the loop rather than in one burst, they do
+        // not fill the core's queue of outstanding misses at once.
+        const char* const next_block =
+            reinterpret_cast<const char*>(blk + Batch::kFields * Batch::kStride);
+        const int prefetch_iterations = prefetch && base + kBlock < n ? kPrefetchIterations : 0;
         for (int j = 0; j < m; ++j) {
             const int k = base + j;
             const std::int64_t a3 = ia3[k], b3 = ib3[k];
+            if (j < prefetch_iterations) {
+                for (int q = 0; q < 4; ++q) {
+                    const int line = 4 * j + q;
+                    __builtin_prefetch(
+                        next_block + (line / kLinesPerRow) * kRowBytes + (line % kLinesPerRow) * 64,
+                        1);
+                }
+            }
             fail[k] = static_cast<std::uint8_t>(t_fail[j]);
             if (a3 != run_a) {
                 force[run_a] += sfx;
@@ -277,8 +300,18 @@ class ParallelBondLaw final : public BondLaw {
     int id(std::size_t slot) const override { return batch_.id[slot]; }
     int update_all(const double* pos, const double* vel, const double* spin, double dt,
                    double* force, double* torque) override {
-        return ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque);
+        if (prefetch_ != BondPrefetch::automatic)
+            return ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque,
+                                            prefetch_ == BondPrefetch::on);
+        const bool prefetch = choice_.next();
+        const auto start = std::chrono::steady_clock::now();
+        const int failed =
+            ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque, prefetch);
+        choice_.took(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        return failed;
     }
+    void set_prefetch(BondPrefetch mode) override { prefetch_ = mode; }
     int failure(std::size_t slot) const override { return batch_.failure[slot]; }
     void remove_failed() override { batch_.remove_failed(); }
     BondState state(std::size_t slot, double distance_m) const override {
@@ -339,6 +372,8 @@ class ParallelBondLaw final : public BondLaw {
 
   private:
     ParallelBond::Settings settings_;
+    BondPrefetch prefetch_ = BondPrefetch::automatic;
+    PrefetchChoice choice_;
     Batch batch_;
     std::vector<Params> params_;  // by bond id
 };

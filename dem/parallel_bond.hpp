@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <iterator>
 #include <new>
 #include <numbers>
 #include <stdexcept>
@@ -47,6 +48,46 @@ struct CacheAligned {
     }
     void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(Alignment)); }
     friend bool operator==(const CacheAligned&, const CacheAligned&) { return true; }
+};
+
+// Chooses, by the kernel's own times, whether it prefetches (BondPrefetch::automatic). Every
+// kPeriod calls it runs kTrials calls each way, alternating, and then keeps prefetching for the
+// rest of the period only if its median time is below (1 - kMargin) of the median without: the
+// cache a process gets on a shared machine changes from minute to minute, and a prefetch that
+// does not pay costs its instructions. The trials cost at most 2 kTrials / kPeriod (0.8 %) of
+// the calls at the slower setting.
+class PrefetchChoice {
+  public:
+    static constexpr std::int64_t kPeriod = 4096;
+    static constexpr int kTrials = 16;
+    static constexpr double kMargin = 0.03;
+
+    // Whether the next call prefetches.
+    bool next() const {
+        const std::int64_t phase = call_ % kPeriod;
+        return phase < 2 * kTrials ? phase % 2 == 0 : chosen_;
+    }
+    // The seconds the call that next() described took.
+    void took(double seconds) {
+        const std::int64_t phase = call_ % kPeriod;
+        if (phase < 2 * kTrials) {
+            (phase % 2 == 0 ? on_ : off_)[phase / 2] = seconds;
+            if (phase == 2 * kTrials - 1) chosen_ = median(on_) < (1 - kMargin) * median(off_);
+        }
+        ++call_;
+    }
+    bool chosen() const { return chosen_; }  // the choice of the last trials
+
+  private:
+    static double median(const double (&t)[kTrials]) {
+        double s[kTrials];
+        std::copy(std::begin(t), std::end(t), s);
+        std::nth_element(s, s + kTrials / 2, s + kTrials);
+        return s[kTrials / 2];
+    }
+    std::int64_t call_ = 0;
+    bool chosen_ = false;
+    double on_[kTrials] = {}, off_[kTrials] = {};
 };
 
 // The law's entry in dem/bond_laws.cpp: the Batch kernel behind the BondLaw interface, and the
@@ -327,8 +368,10 @@ struct ParallelBond {
     // (block by block, while they are in cache). Returns the number of bonds that failed
     // this step: their slots carry the failure flag, their bond forces are not applied
     // (the linear contact part is), and the engine moves the pair to the contact list.
+    // prefetch: while it scatters a block, ask for the next block's fields (the same results
+    // bit for bit; faster where the bonds do not stay in the cache between steps).
     static int update_all(Batch& B, const double* pos, const double* vel, const double* spin,
-                          double dt, double* force, double* torque);
+                          double dt, double* force, double* torque, bool prefetch = false);
 
     static double strain_energy(const Params& p, const State& s) {
         return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +

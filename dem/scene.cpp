@@ -63,6 +63,12 @@ void Scene::set_bond_law_settings(const LawSettings& settings) {
     law_settings_ = settings;
 }
 
+void Scene::set_bond_prefetch(BondPrefetch mode) {
+    bond_prefetch_ = mode;
+    for (const auto& law : laws_)
+        if (law) law->set_prefetch(mode);
+}
+
 int Scene::add_bond(int a, int b, const BondSpec& s) {
     const int n = static_cast<int>(position.size());
     if (a < 0 || b < 0 || a >= n || b >= n || a == b)
@@ -79,7 +85,10 @@ int Scene::add_bond(int a, int b, const BondSpec& s) {
     const int id = static_cast<int>(bond_a_.size());
     if (laws_.size() < bond_laws().size()) laws_.resize(bond_laws().size());
     auto& law = laws_[static_cast<std::size_t>(s.law)];
-    if (!law) law = bond_laws()[static_cast<std::size_t>(s.law)].make(law_settings_);
+    if (!law) {
+        law = bond_laws()[static_cast<std::size_t>(s.law)].make(law_settings_);
+        law->set_prefetch(bond_prefetch_);
+    }
     bond_a_.push_back(a);
     bond_b_.push_back(b);
     law_of_.push_back(s.law);

@@ -47,6 +47,8 @@ class Scene {
     // The settings of the bond laws as a whole (each law reads its own keys; defaults where a
     // key is missing). Before the first add_bond.
     void set_bond_law_settings(const LawSettings& settings);
+    // Whether the bond kernels prefetch (dem/bond_law.hpp; the same results every way).
+    void set_bond_prefetch(BondPrefetch mode);
     // The rest distance is the current centre distance.
     int add_bond(int a, int b, const BondSpec& spec);
     int add_wall(const Vec3& point, const Vec3& normal, const Vec3& velocity = {});
@@ -162,6 +164,7 @@ class Scene {
     std::vector<BondState> broken_state_;
     std::vector<std::unique_ptr<BondLaw>> laws_;
     LawSettings law_settings_;
+    BondPrefetch bond_prefetch_ = BondPrefetch::automatic;
     LinearContact::Batch pairs_, pairs_scratch_;
     std::vector<LinearContact::Params> wall_params_;  // per ball
     std::vector<std::vector<int>> wall_candidates_;

@@ -5,7 +5,10 @@
 //
 //   bench_dem [--cache DIR] [--sizes 1.0,1.18,1.8] [--velocity V] [--safety S] [--halve]
 //             [--inertia-scale S] [--max-steps N] [--repeat N] [--rebuild-packing] [--vtk DIR]
+//             [--prefetch auto|on|off]
 //
+// --prefetch sets whether the bond kernel prefetches its next block (default auto: it times
+// itself both ways and keeps the faster; dem/bond_law.hpp). The results are the same.
 // --repeat N runs each crush N times (identical results, bit for bit) and prints a
 // row per run plus the minimum, median and maximum throughput: on a shared machine
 // the speed of one binary drifts by tens of per cent, so quote the median.
@@ -110,6 +113,18 @@ int main(int argc, char** argv) {
                 std::fprintf(stderr, "--repeat must be >= 1\n");
                 return 2;
             }
+        } else if (a == "--prefetch") {
+            const std::string v = next();
+            if (v == "auto")
+                settings.bond_prefetch = BondPrefetch::automatic;
+            else if (v == "on")
+                settings.bond_prefetch = BondPrefetch::on;
+            else if (v == "off")
+                settings.bond_prefetch = BondPrefetch::off;
+            else {
+                std::fprintf(stderr, "--prefetch takes auto, on or off, not %s\n", v.c_str());
+                return 2;
+            }
         } else if (a == "--vtk") {
             settings.vtk_directory = next();
             settings.vtk_at_stop = true;
@@ -133,8 +148,13 @@ int main(int argc, char** argv) {
         100 * packing.mean_overlap_ratio, packing.unbalanced_force_ratio,
         packing.coordination_number, packing.build_seconds, cpu_seconds() - c0);
     std::printf("machine: %s\n", machine_line().c_str());
-    std::printf("plate velocity %.4g m/s, time step safety %.2f, rotational inertia scale %.3g\n\n",
-                settings.plate_velocity_m_per_s, settings.time_step_safety, inertia_scale);
+    const char* prefetch = settings.bond_prefetch == BondPrefetch::automatic ? "auto"
+                           : settings.bond_prefetch == BondPrefetch::on      ? "on"
+                                                                             : "off";
+    std::printf(
+        "plate velocity %.4g m/s, time step safety %.2f, rotational inertia scale %.3g, bond "
+        "prefetch %s\n\n",
+        settings.plate_velocity_m_per_s, settings.time_step_safety, inertia_scale, prefetch);
     std::printf("%6s %6s %6s %10s %9s %9s %8s %8s %10s %8s %8s | %5s %5s %5s %5s %5s\n", "d_mm",
                 "balls", "bonds", "dt_s", "steps", "sigma", "F_p_N", "CPU_s", "Mball-st/s",
                 "broken", "RSS_MiB", "bond%", "cont%", "wall%", "srch%", "intg%");

@@ -5,6 +5,7 @@
 // the same arithmetic up to round-off.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -85,9 +86,22 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
         params.push_back(p);
         states.push_back(s);
     }
+    // The prefetch asks the memory for the next block early and changes no number: the same
+    // step with it, on a copy of the batch (three blocks: it fires for the first two), must give
+    // every field, failure code, force and torque bit for bit.
+    ParallelBond::Batch prefetched = batch;
     std::vector<double> force(6 * kPairs, 0.0), torque(6 * kPairs, 0.0);
+    std::vector<double> force_p(6 * kPairs, 0.0), torque_p(6 * kPairs, 0.0);
     const int failures = ParallelBond::update_all(batch, pos.data(), vel.data(), spin.data(), dt,
                                                   force.data(), torque.data());
+    const int failures_p = ParallelBond::update_all(prefetched, pos.data(), vel.data(), spin.data(),
+                                                    dt, force_p.data(), torque_p.data(), true);
+    CHECK(failures_p == failures);
+    CHECK(prefetched.failure == batch.failure);
+    CHECK(std::equal(prefetched.data.begin(), prefetched.data.end(), batch.data.begin(),
+                     batch.data.end()));
+    CHECK(force_p == force);
+    CHECK(torque_p == torque);
 
     int tension = 0, shear = 0;
     for (int k = 0; k < kPairs; ++k) {
@@ -147,4 +161,33 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
     CHECK(tension > 0);
     CHECK(shear > 0);
     CHECK(tension + shear < kPairs / 2);
+}
+
+TEST_CASE("the prefetch choice keeps the faster way, by the median of its trials", "[dem][bond]") {
+    using Choice = PrefetchChoice;
+    // Feeds one period: the trial calls take `on` or `off` seconds as next() says (one call of
+    // each kind `spike` times slower, a neighbour's interruption), the rest 1 s.
+    auto period = [](Choice& c, double on, double off, double spike) {
+        for (std::int64_t call = 0; call < Choice::kPeriod; ++call) {
+            const bool trial = call < 2 * Choice::kTrials;
+            if (trial) REQUIRE(c.next() == (call % 2 == 0));  // alternating, prefetch first
+            if (!trial) REQUIRE(c.next() == c.chosen());      // the choice for the rest
+            const double t = !trial ? 1.0 : c.next() ? on : off;
+            c.took(call == 2 || call == 5 ? t * spike : t);
+        }
+    };
+    Choice c;
+    CHECK_FALSE(c.chosen());   // before any trial: no prefetch
+    period(c, 0.8, 1.0, 1.0);  // prefetching 20 % faster: kept
+    CHECK(c.chosen());
+    period(c, 1.0, 0.8, 1.0);  // the cache changed, now it costs: dropped at the next trials
+    CHECK_FALSE(c.chosen());
+    // Within the margin (3 %) the cheaper code wins: 2 % faster is not enough.
+    period(c, 0.98, 1.0, 1.0);
+    CHECK_FALSE(c.chosen());
+    // A median, not a mean: one call each way 50 times slower does not flip the choice.
+    period(c, 0.8, 1.0, 50.0);
+    CHECK(c.chosen());
+    period(c, 1.0, 0.8, 50.0);
+    CHECK_FALSE(c.chosen());
 }

@@ -132,3 +132,29 @@ TEST_CASE("a faster plate until the first break: the travel follows the two spee
     CHECK(static_cast<double>(first.step) == Approx(plain.breaks.front().step / 4.0).epsilon(0.15));
     CHECK(fast.steps < plain.steps);
 }
+
+TEST_CASE("the bond kernel's prefetch changes no number of a crush", "[dem][crush]") {
+    // dem/bond_law.hpp: prefetching only asks for memory sooner. A lattice particle of more than
+    // two blocks of bonds (the prefetch fires from the first block on), crushed to failure with
+    // it always on, always off and chosen by the kernel's timing, must fail the same way bit for
+    // bit: the automatic choice, which may differ from run to run, must not show in a result.
+    const Specimen sp = carve(testing::cubic_lattice(9, 3.5e-5), 0.6e-3, 0.05);
+    REQUIRE(sp.bond_count() > 2 * 128);
+    auto run = [&](BondPrefetch mode) {
+        CrushSettings cs;
+        cs.plate_velocity_m_per_s = 0.5;
+        cs.bond_prefetch = mode;
+        return crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
+    };
+    const CrushResult off = run(BondPrefetch::off);
+    REQUIRE(off.failed_by_drop);
+    for (BondPrefetch mode : {BondPrefetch::on, BondPrefetch::automatic}) {
+        const CrushResult r = run(mode);
+        CHECK(r.steps == off.steps);
+        CHECK(r.peak_force_n == off.peak_force_n);
+        CHECK(r.displacement_at_peak_m == off.displacement_at_peak_m);
+        CHECK(r.bonds_broken_tension == off.bonds_broken_tension);
+        CHECK(r.bonds_broken_shear == off.bonds_broken_shear);
+        CHECK(r.curve_force_n == off.curve_force_n);
+    }
+}
