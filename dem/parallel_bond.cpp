@@ -25,6 +25,10 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     constexpr int kPrefetchIterations = Batch::kFields * kLinesPerRow / 4;
     static_assert(Batch::kFields * kLinesPerRow % 4 == 0 && kPrefetchIterations <= Batch::kBlock);
     static_assert(kRowBytes % 64 == 0);
+    // the last line asked for ends inside the next block (rows of kBlock doubles, kStride apart)
+    static_assert((Batch::kFields - 1) * kRowBytes + kLinesPerRow * 64 <=
+                  Batch::kFields * kRowBytes);
+    static_assert(kLinesPerRow * 64 == Batch::kBlock * 8);
     // Five passes per block of bonds, so each loop keeps few enough values live to stay
     // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
     // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
@@ -220,9 +224,10 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         std::int64_t run_a = ia3[base];
         double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
         // With prefetch, the first iterations ask for the next block's rows, four cache lines
-        // each (as writes: most rows are written back), so they arrive while this block and
-        // the passes of the next run. Spread over the loop rather than in one burst, they do
-        // not fill the core's queue of outstanding misses at once.
+        // each, so they arrive while this block and the passes of the next run (as writes, the
+        // one kind keeping the loop short: 13 of the 25 rows are written back). Spread over the
+        // loop rather than in one burst, they do not fill the core's queue of outstanding misses at
+        // once.
         const char* const next_block =
             reinterpret_cast<const char*>(blk + Batch::kFields * Batch::kStride);
         const int prefetch_iterations = prefetch && base + kBlock < n ? kPrefetchIterations : 0;
@@ -304,6 +309,10 @@ class ParallelBondLaw final : public BondLaw {
             return ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque,
                                             prefetch_ == BondPrefetch::on);
         const bool prefetch = choice_.next();
+        if (!choice_.trial()) {
+            choice_.took(0);
+            return ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque, prefetch);
+        }
         const auto start = std::chrono::steady_clock::now();
         const int failed =
             ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque, prefetch);

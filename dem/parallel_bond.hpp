@@ -54,20 +54,22 @@ struct CacheAligned {
 // kPeriod calls it runs kTrials calls each way, alternating, and then keeps prefetching for the
 // rest of the period only if its median time is below (1 - kMargin) of the median without: the
 // cache a process gets on a shared machine changes from minute to minute, and a prefetch that
-// does not pay costs its instructions. The trials cost at most 2 kTrials / kPeriod (0.8 %) of
-// the calls at the slower setting.
+// does not pay costs its instructions. The trials run kTrials of every kPeriod calls (0.4 %)
+// at the slower setting; only they are timed.
 class PrefetchChoice {
   public:
     static constexpr std::int64_t kPeriod = 4096;
     static constexpr int kTrials = 16;
     static constexpr double kMargin = 0.03;
 
+    // Whether the next call is a trial (the only ones took() needs the time of).
+    bool trial() const { return call_ % kPeriod < 2 * kTrials; }
     // Whether the next call prefetches.
     bool next() const {
         const std::int64_t phase = call_ % kPeriod;
         return phase < 2 * kTrials ? phase % 2 == 0 : chosen_;
     }
-    // The seconds the call that next() described took.
+    // The seconds the call that next() described took (any value outside the trials).
     void took(double seconds) {
         const std::int64_t phase = call_ % kPeriod;
         if (phase < 2 * kTrials) {

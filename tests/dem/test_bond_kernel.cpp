@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <vector>
 
@@ -96,12 +97,16 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
                                                   force.data(), torque.data());
     const int failures_p = ParallelBond::update_all(prefetched, pos.data(), vel.data(), spin.data(),
                                                     dt, force_p.data(), torque_p.data(), true);
+    // byte for byte (== on doubles would take -0.0 for 0.0)
+    auto same_bytes = [](const auto& x, const auto& y) {
+        return x.size() == y.size() &&
+               std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+    };
     CHECK(failures_p == failures);
     CHECK(prefetched.failure == batch.failure);
-    CHECK(std::equal(prefetched.data.begin(), prefetched.data.end(), batch.data.begin(),
-                     batch.data.end()));
-    CHECK(force_p == force);
-    CHECK(torque_p == torque);
+    CHECK(same_bytes(prefetched.data, batch.data));
+    CHECK(same_bytes(force_p, force));
+    CHECK(same_bytes(torque_p, torque));
 
     int tension = 0, shear = 0;
     for (int k = 0; k < kPairs; ++k) {
@@ -170,6 +175,7 @@ TEST_CASE("the prefetch choice keeps the faster way, by the median of its trials
     auto period = [](Choice& c, double on, double off, double spike) {
         for (std::int64_t call = 0; call < Choice::kPeriod; ++call) {
             const bool trial = call < 2 * Choice::kTrials;
+            REQUIRE(c.trial() == trial);
             if (trial) REQUIRE(c.next() == (call % 2 == 0));  // alternating, prefetch first
             if (!trial) REQUIRE(c.next() == c.chosen());      // the choice for the rest
             const double t = !trial ? 1.0 : c.next() ? on : off;
@@ -182,7 +188,12 @@ TEST_CASE("the prefetch choice keeps the faster way, by the median of its trials
     CHECK(c.chosen());
     period(c, 1.0, 0.8, 1.0);  // the cache changed, now it costs: dropped at the next trials
     CHECK_FALSE(c.chosen());
-    // Within the margin (3 %) the cheaper code wins: 2 % faster is not enough.
+    // Within the margin (3 %) the cheaper code wins: 2 % faster is not enough, whether the
+    // prefetch was off or on before.
+    period(c, 0.98, 1.0, 1.0);
+    CHECK_FALSE(c.chosen());
+    period(c, 0.8, 1.0, 1.0);
+    REQUIRE(c.chosen());
     period(c, 0.98, 1.0, 1.0);
     CHECK_FALSE(c.chosen());
     // A median, not a mean: one call each way 50 times slower does not flip the choice.
