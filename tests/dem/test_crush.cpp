@@ -135,10 +135,11 @@ TEST_CASE("a faster plate until the first break: the travel follows the two spee
 
 TEST_CASE("the bond kernel's prefetch changes no number of a crush", "[dem][crush]") {
     // dem/bond_law.hpp: prefetching only asks for memory sooner. A lattice particle of more than
-    // two blocks of bonds (the prefetch fires from the first block on), crushed to failure with
+    // two blocks of bonds (the prefetch fires in every block but the last), crushed to failure with
     // it always on, always off and chosen by the kernel's timing, must fail the same way bit for
     // bit: the automatic choice, which may differ from run to run, must not show in a result.
-    const Specimen sp = carve(testing::cubic_lattice(9, 3.5e-5), 0.6e-3, 0.05);
+    // (492 bonds, four blocks; some 16,500 steps to failure: four periods of the choice)
+    const Specimen sp = carve(testing::cubic_lattice(8, 3.5e-5), 0.5e-3, 0.05);
     REQUIRE(sp.bond_count() > 2 * 128);
     auto run = [&](BondPrefetch mode) {
         CrushSettings cs;
