@@ -1,12 +1,78 @@
 // The vectorised step-loop kernel of the ParallelBond law (see parallel_bond.hpp for the
-// equations). GCC auto-vectorises the loop (AVX2/AVX-512 gathers with -march=native); `omp simd`
-// would privatise the Vec3 temporaries into per-lane arrays and block it.
+// equations). GCC auto-vectorises the loops with -march=native; `omp simd` would privatise the
+// Vec3 temporaries into per-lane arrays and block it. The balls' data reach pass (1) by AVX2
+// gathers, or on AVX-512 by loads and a transpose (below), the one hand-written part.
 #include "dem/parallel_bond.hpp"
 
 #include <algorithm>
 #include <chrono>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
 
 namespace rftdem::dem {
+
+namespace {
+
+// Pass (1)'s kinematics of one slot from its balls' data, shared by both ways of reading them
+// (gathers, or the rows of the AVX-512 transpose below): the same expressions, so the same
+// numbers either way.
+struct Kinematics {
+    double *nx, *ny, *nz, *dist, *sx, *sy, *sz, *rx, *ry, *rz, *tw;
+};
+[[gnu::always_inline]] inline void kinematics(const Vec3& pa, const Vec3& pb, const Vec3& va,
+                                              const Vec3& vb, const Vec3& wa, const Vec3& wb,
+                                              double hrd, double dt, const Kinematics& t, int j) {
+    const Vec3 d = pb - pa;
+    const double dist = std::sqrt(dot(d, d));
+    const Vec3 nrm = d * (1.0 / dist);
+    // contact point in the middle of the gap: arms la n from A and -lb n from B
+    const double la = 0.5 * dist + hrd, lb = 0.5 * dist - hrd;
+    // v_B + w_B x (-lb n) - v_A - w_A x (la n)
+    const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
+    const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
+    const Vec3 rotation_increment = (wb - wa) * dt;
+    t.nx[j] = nrm.x;
+    t.ny[j] = nrm.y;
+    t.nz[j] = nrm.z;
+    t.dist[j] = dist;
+    t.sx[j] = shear_increment.x;
+    t.sy[j] = shear_increment.y;
+    t.sz[j] = shear_increment.z;
+    t.rx[j] = rotation_increment.x;
+    t.ry[j] = rotation_increment.y;
+    t.rz[j] = rotation_increment.z;
+    t.tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
+}
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// Eight balls' x, y, z (three consecutive doubles at src + at[i]) into rows x, y, z of eight
+// lanes: eight masked 256-bit loads (the fourth lane is never read, so the last ball's data
+// needs no padding) and a 4 x 8 transpose. On the AVX-512 processors measured a gather of
+// eight lanes costs several times the loads and shuffles that replace it.
+inline void transpose8(const double* __restrict src, const std::int64_t* __restrict at,
+                       double* __restrict x, double* __restrict y, double* __restrict z) {
+    constexpr __mmask8 kXyz = 0x7;
+    const auto pair = [&](int lo, int hi) {  // ball lo in the lower half, ball hi in the upper
+        return _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_maskz_loadu_pd(kXyz, src + at[lo])),
+                                  _mm256_maskz_loadu_pd(kXyz, src + at[hi]), 1);
+    };
+    const __m512d r0 = pair(0, 4), r1 = pair(1, 5), r2 = pair(2, 6), r3 = pair(3, 7);
+    // r_p = x_p y_p z_p 0 | x_p+4 y_p+4 z_p+4 0
+    const __m512d xz01 = _mm512_unpacklo_pd(r0, r1);  // x0 x1 z0 z1 | x4 x5 z4 z5
+    const __m512d y01 = _mm512_unpackhi_pd(r0, r1);   // y0 y1 0 0 | y4 y5 0 0
+    const __m512d xz23 = _mm512_unpacklo_pd(r2, r3);  // x2 x3 z2 z3 | x6 x7 z6 z7
+    const __m512d y23 = _mm512_unpackhi_pd(r2, r3);
+    const __m512i first = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13);
+    const __m512i second = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+    _mm512_store_pd(x, _mm512_permutex2var_pd(xz01, first, xz23));
+    _mm512_store_pd(y, _mm512_permutex2var_pd(y01, first, y23));
+    _mm512_store_pd(z, _mm512_permutex2var_pd(xz01, second, xz23));
+}
+
+#endif
+
+}  // namespace
 
 int ParallelBond::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
                              const double* __restrict spin, double dt, double* __restrict force,
@@ -30,14 +96,19 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
                   Batch::kFields * kRowBytes);
     static_assert(kLinesPerRow * 64 == Batch::kBlock * 8);
     // Five passes per block of bonds, so each loop keeps few enough values live to stay
-    // in registers: (1) gathers and kinematics, (2) the carry of the tangential vectors,
-    // (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
+    // in registers: (1) the balls' data and the kinematics, (2) the carry of the tangential
+    // vectors, (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
     // The block's fields and temporaries stay in L1/L2.
     constexpr int kBlock = Batch::kBlock;
     // The block's temporaries: the outputs (force on B, torques on A and B, scattered at
-    // the block's end) and the kinematics of pass (1). Rows kStride apart, like the
-    // fields, so that they do not compete for the same L1 sets.
+    // the block's end), the kinematics of pass (1) and, on AVX-512, the nine rows that with
+    // the outputs' hold the balls' data for pass (1). Rows kStride apart, like the fields, so
+    // that they do not compete for the same L1 sets.
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    constexpr int kTemporaries = 31;
+#else
     constexpr int kTemporaries = 22;
+#endif
     alignas(64) double scratch[kTemporaries][Batch::kStride];
     double* __restrict ofx = scratch[0];
     double* __restrict ofy = scratch[1];
@@ -90,34 +161,70 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         double* __restrict cfsx = blk + Batch::kCfsx * Batch::kStride;
         double* __restrict cfsy = blk + Batch::kCfsy * Batch::kStride;
         double* __restrict cfsz = blk + Batch::kCfsz * Batch::kStride;
+        const Kinematics kin{t_nx, t_ny, t_nz, t_dist, t_sx, t_sy, t_sz, t_rx, t_ry, t_rz, t_tw};
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+        const int m8 = m & ~7;  // slots in whole groups of eight
+        // the balls' data as rows, eight slots at a time; the rows of the outputs of pass (4)
+        // hold them until then, with nine rows of their own
+        double* const ball_rows[18] = {
+            ofx,         ofy,         ofz,         otax,        otay,        otaz,
+            otbx,        otby,        otbz,        scratch[22], scratch[23], scratch[24],
+            scratch[25], scratch[26], scratch[27], scratch[28], scratch[29], scratch[30]};
+        for (int j = 0; j < m8; j += 8) {
+            const std::int64_t* const at[2] = {ia3 + base + j, ib3 + base + j};
+            const double* const src[3] = {pos, vel, spin};
+            for (int q = 0; q < 3; ++q)
+                for (int side = 0; side < 2; ++side) {
+                    double* const* const row = ball_rows + 6 * q + 3 * side;
+                    transpose8(src[q], at[side], row[0] + j, row[1] + j, row[2] + j);
+                }
+        }
+        for (int j = m8; j < m; ++j) {
+            const std::int64_t at[2] = {ia3[base + j], ib3[base + j]};
+            const double* const src[3] = {pos, vel, spin};
+            for (int q = 0; q < 3; ++q)
+                for (int side = 0; side < 2; ++side)
+                    for (int c = 0; c < 3; ++c)
+                        ball_rows[6 * q + 3 * side + c][j] = src[q][at[side] + c];
+        }
+        {
+            const double* __restrict pax = ball_rows[0];
+            const double* __restrict pay = ball_rows[1];
+            const double* __restrict paz = ball_rows[2];
+            const double* __restrict pbx = ball_rows[3];
+            const double* __restrict pby = ball_rows[4];
+            const double* __restrict pbz = ball_rows[5];
+            const double* __restrict vax = ball_rows[6];
+            const double* __restrict vay = ball_rows[7];
+            const double* __restrict vaz = ball_rows[8];
+            const double* __restrict vbx = ball_rows[9];
+            const double* __restrict vby = ball_rows[10];
+            const double* __restrict vbz = ball_rows[11];
+            const double* __restrict wax = ball_rows[12];
+            const double* __restrict way = ball_rows[13];
+            const double* __restrict waz = ball_rows[14];
+            const double* __restrict wbx = ball_rows[15];
+            const double* __restrict wby = ball_rows[16];
+            const double* __restrict wbz = ball_rows[17];
+#pragma GCC ivdep
+            for (int j = 0; j < m; ++j)
+                kinematics(Vec3{pax[j], pay[j], paz[j]}, Vec3{pbx[j], pby[j], pbz[j]},
+                           Vec3{vax[j], vay[j], vaz[j]}, Vec3{vbx[j], vby[j], vbz[j]},
+                           Vec3{wax[j], way[j], waz[j]}, Vec3{wbx[j], wby[j], wbz[j]}, hrd[j], dt,
+                           kin, j);
+        }
+#else
 #pragma GCC ivdep
         for (int j = 0; j < m; ++j) {
             const int k = base + j;
             const std::int64_t a3 = ia3[k], b3 = ib3[k];
-            const Vec3 d{pos[b3] - pos[a3], pos[b3 + 1] - pos[a3 + 1], pos[b3 + 2] - pos[a3 + 2]};
-            const double dist = std::sqrt(dot(d, d));
-            const Vec3 nrm = d * (1.0 / dist);
-            // contact point in the middle of the gap: arms la n from A and -lb n from B
-            const double la = 0.5 * dist + hrd[j], lb = 0.5 * dist - hrd[j];
-            const Vec3 wa{spin[a3], spin[a3 + 1], spin[a3 + 2]},
-                wb{spin[b3], spin[b3 + 1], spin[b3 + 2]};
-            const Vec3 va{vel[a3], vel[a3 + 1], vel[a3 + 2]}, vb{vel[b3], vel[b3 + 1], vel[b3 + 2]};
-            // v_B + w_B x (-lb n) - v_A - w_A x (la n)
-            const Vec3 vrel = vb - va - cross(wb * lb + wa * la, nrm);
-            const Vec3 shear_increment = (vrel - nrm * dot(vrel, nrm)) * dt;
-            const Vec3 rotation_increment = (wb - wa) * dt;
-            t_nx[j] = nrm.x;
-            t_ny[j] = nrm.y;
-            t_nz[j] = nrm.z;
-            t_dist[j] = dist;
-            t_sx[j] = shear_increment.x;
-            t_sy[j] = shear_increment.y;
-            t_sz[j] = shear_increment.z;
-            t_rx[j] = rotation_increment.x;
-            t_ry[j] = rotation_increment.y;
-            t_rz[j] = rotation_increment.z;
-            t_tw[j] = 0.5 * dot(wa + wb, nrm) * dt;
+            kinematics(
+                Vec3{pos[a3], pos[a3 + 1], pos[a3 + 2]}, Vec3{pos[b3], pos[b3 + 1], pos[b3 + 2]},
+                Vec3{vel[a3], vel[a3 + 1], vel[a3 + 2]}, Vec3{vel[b3], vel[b3 + 1], vel[b3 + 2]},
+                Vec3{spin[a3], spin[a3 + 1], spin[a3 + 2]},
+                Vec3{spin[b3], spin[b3 + 1], spin[b3 + 2]}, hrd[j], dt, kin, j);
         }
+#endif
         // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
         // contact shear force) carried into the new contact plane by one shared rotation
 #pragma GCC ivdep
@@ -221,8 +328,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         // scatter (not vectorisable: balls repeat). Carving lists each bond under its
         // smaller ball, so runs of slots share ball a: its sums stay in registers for the
         // run instead of a load-add-store chain through memory per slot.
-        std::int64_t run_a = ia3[base];
-        double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
         // With prefetch, the first iterations ask for the next block's rows, four cache lines
         // each, so they arrive while this block and the passes of the next run (as writes, the
         // one kind keeping the loop short: 13 of the 25 rows are written back). Spread over the
@@ -231,9 +336,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         const char* const next_block =
             reinterpret_cast<const char*>(blk + Batch::kFields * Batch::kStride);
         const int prefetch_iterations = prefetch && base + kBlock < n ? kPrefetchIterations : 0;
-        for (int j = 0; j < m; ++j) {
-            const int k = base + j;
-            const std::int64_t a3 = ia3[k], b3 = ib3[k];
+        const auto prefetch_lines = [&](int j) {
             if (j < prefetch_iterations) {
                 for (int q = 0; q < 4; ++q) {
                     const int line = 4 * j + q;
@@ -242,6 +345,13 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
                         1);
                 }
             }
+        };
+        std::int64_t run_a = ia3[base];
+        double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
+        for (int j = 0; j < m; ++j) {
+            const int k = base + j;
+            const std::int64_t a3 = ia3[k], b3 = ib3[k];
+            prefetch_lines(j);
             fail[k] = static_cast<std::uint8_t>(t_fail[j]);
             if (a3 != run_a) {
                 force[run_a] += sfx;

@@ -27,14 +27,32 @@ def main():
             print(f"vectorised: {source} is not in {build}/compile_commands.json")
             return 1
         lines = open(source).read().splitlines()
-        # the loop follows its pragma (line numbers from 1)
-        loops = [i + 2 for i, line in enumerate(lines) if line.strip() == "#pragma GCC ivdep"]
-        if not loops:
-            print(f"vectorised: {source} has no '#pragma GCC ivdep' loop")
-            return 1
         args = shlex.split(entry["command"]) if "command" in entry else entry["arguments"]
         out = args.index("-o")
         args[out + 1] = "/dev/null"
+        # Only the pragmas this build compiles: a loop in an #if branch for other processors
+        # (the AVX-512 and the AVX2 forms of a pass) is checked on a machine that builds it.
+        # The preprocessor's line markers say which of the file's lines reach the compiler.
+        pre = subprocess.run(args[:out] + ["-E"] + [a for a in args[out + 2:] if a != "-c"],
+                             cwd=entry["directory"], capture_output=True, text=True)
+        if pre.returncode != 0:
+            print(pre.stderr)
+            return 1
+        compiled, current, line_no = set(), None, 0
+        for text in pre.stdout.splitlines():
+            marker = re.match(r'# (\d+) "([^"]*)"', text)
+            if marker:
+                line_no, current = int(marker.group(1)), marker.group(2)
+                continue
+            if current is not None and current.endswith(source):
+                compiled.add(line_no)
+            line_no += 1
+        # the loop follows its pragma (line numbers from 1)
+        loops = [i + 2 for i, line in enumerate(lines)
+                 if line.strip() == "#pragma GCC ivdep" and i + 1 in compiled]
+        if not loops:
+            print(f"vectorised: {source} has no '#pragma GCC ivdep' loop in this build")
+            return 1
         args += ["-fopt-info-vec-optimized"]
         run = subprocess.run(args, cwd=entry["directory"], capture_output=True, text=True)
         if run.returncode != 0:
