@@ -17,6 +17,9 @@ import subprocess
 import sys
 
 
+PRAGMA = "#pragma GCC ivdep"
+
+
 def main():
     build, sources = sys.argv[1], sys.argv[2:]
     commands = {e["file"]: e for e in json.load(open(f"{build}/compile_commands.json"))}
@@ -44,12 +47,13 @@ def main():
             if marker:
                 line_no, current = int(marker.group(1)), marker.group(2)
                 continue
-            if current is not None and current.endswith(source):
+            # (a short skipped branch reaches -E as blank lines: only the pragma itself counts)
+            if current is not None and current.endswith(source) and text.strip() == PRAGMA:
                 compiled.add(line_no)
             line_no += 1
         # the loop follows its pragma (line numbers from 1)
         loops = [i + 2 for i, line in enumerate(lines)
-                 if line.strip() == "#pragma GCC ivdep" and i + 1 in compiled]
+                 if line.strip() == PRAGMA and i + 1 in compiled]
         if not loops:
             print(f"vectorised: {source} has no '#pragma GCC ivdep' loop in this build")
             return 1
