@@ -171,13 +171,16 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             otbx,        otby,        otbz,        scratch[22], scratch[23], scratch[24],
             scratch[25], scratch[26], scratch[27], scratch[28], scratch[29], scratch[30]};
         for (int j = 0; j < m8; j += 8) {
-            const std::int64_t* const at[2] = {ia3 + base + j, ib3 + base + j};
-            const double* const src[3] = {pos, vel, spin};
-            for (int q = 0; q < 3; ++q)
-                for (int side = 0; side < 2; ++side) {
-                    double* const* const row = ball_rows + 6 * q + 3 * side;
-                    transpose8(src[q], at[side], row[0] + j, row[1] + j, row[2] + j);
-                }
+            // six transposes on the same sixteen indices, loaded once
+            const std::int64_t* const at_a = ia3 + base + j;
+            const std::int64_t* const at_b = ib3 + base + j;
+            double* const* const r = ball_rows;
+            transpose8(pos, at_a, r[0] + j, r[1] + j, r[2] + j);
+            transpose8(pos, at_b, r[3] + j, r[4] + j, r[5] + j);
+            transpose8(vel, at_a, r[6] + j, r[7] + j, r[8] + j);
+            transpose8(vel, at_b, r[9] + j, r[10] + j, r[11] + j);
+            transpose8(spin, at_a, r[12] + j, r[13] + j, r[14] + j);
+            transpose8(spin, at_b, r[15] + j, r[16] + j, r[17] + j);
         }
         for (int j = m8; j < m; ++j) {
             const std::int64_t at[2] = {ia3[base + j], ib3[base + j]};
