@@ -81,6 +81,13 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     const std::int64_t* __restrict ia3 = B.a3.data();
     const std::int64_t* __restrict ib3 = B.b3.data();
     std::uint8_t* __restrict fail = B.failure.data();
+    // Only a block with a failure writes its flags (below), so the flags a step before left set
+    // are cleared here; after a step with failures the scene removes the bonds, which clears
+    // them too, and this costs nothing.
+    if (B.failure_flags_set) {
+        std::fill(B.failure.begin(), B.failure.end(), std::uint8_t{0});
+        B.failure_flags_set = false;
+    }
     const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
     const double peak_factor = B.peak_stress_in_shear ? 1.0 : 0.0;
     int failures = 0;
@@ -328,6 +335,10 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         std::int64_t block_failures = 0;  // integers: the sum may be vectorised
         for (int j = 0; j < m; ++j) block_failures += t_fail[j] != 0.0 ? 1 : 0;
         failures += static_cast<int>(block_failures);
+        if (block_failures > 0) {  // rare: most steps break no bond, and then no flag is written
+            for (int j = 0; j < m; ++j) fail[base + j] = static_cast<std::uint8_t>(t_fail[j]);
+            B.failure_flags_set = true;
+        }
         // scatter (not vectorisable: balls repeat). Carving lists each bond under its
         // smaller ball, so runs of slots share ball a: its sums stay in registers for the
         // run instead of a load-add-store chain through memory per slot.
@@ -355,7 +366,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             const int k = base + j;
             const std::int64_t a3 = ia3[k], b3 = ib3[k];
             prefetch_lines(j);
-            fail[k] = static_cast<std::uint8_t>(t_fail[j]);
             if (a3 != run_a) {
                 force[run_a] += sfx;
                 force[run_a + 1] += sfy;

@@ -258,6 +258,7 @@ struct ParallelBond {
         bool peak_stress_in_shear = false;
         // per-step output: failure (0 none, 1 tension, 2 shear)
         std::vector<std::uint8_t> failure;
+        bool failure_flags_set = false;  // a nonzero flag may be left from the last step
 
         std::size_t size() const { return a.size(); }
         static std::size_t offset(int f, std::size_t k) {
@@ -361,6 +362,7 @@ struct ParallelBond {
             a3.resize(w);
             b3.resize(w);
             failure.assign(w, 0);
+            failure_flags_set = false;
             data.resize((w + kBlock - 1) / kBlock * (kFields * kStride));
         }
     };

@@ -166,6 +166,18 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
     CHECK(tension > 0);
     CHECK(shear > 0);
     CHECK(tension + shear < kPairs / 2);
+
+    // Only a block with a failure writes failure codes, so a step after one must clear what the
+    // last left. With every strength out of reach the same bonds cannot fail again: no code
+    // may stay set, even when the failed bonds were not removed in between.
+    for (std::size_t k = 0; k < batch.size(); ++k) {
+        batch.at(ParallelBond::Batch::kTensile, k) = 1e300;
+        batch.at(ParallelBond::Batch::kCohesion, k) = 1e300;
+    }
+    REQUIRE(ParallelBond::update_all(batch, pos.data(), vel.data(), spin.data(), dt, force.data(),
+                                     torque.data()) == 0);
+    CHECK(std::count(batch.failure.begin(), batch.failure.end(), std::uint8_t{0}) ==
+          static_cast<std::ptrdiff_t>(batch.size()));
 }
 
 TEST_CASE("the prefetch choice keeps the faster way, by the median of its trials", "[dem][bond]") {
