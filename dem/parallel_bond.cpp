@@ -108,14 +108,9 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     // The block's fields and temporaries stay in L1/L2.
     constexpr int kBlock = Batch::kBlock;
     // The block's temporaries: the outputs (force on B, torques on A and B, scattered at
-    // the block's end), the kinematics of pass (1) and, on AVX-512, the nine rows that with
-    // the outputs' hold the balls' data for pass (1). Rows kStride apart, like the fields, so
-    // that they do not compete for the same L1 sets.
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-    constexpr int kTemporaries = 31;
-#else
+    // the block's end) and the kinematics of pass (1). Rows kStride apart, like the
+    // fields, so that they do not compete for the same L1 sets.
     constexpr int kTemporaries = 22;
-#endif
     alignas(64) double scratch[kTemporaries][Batch::kStride];
     double* __restrict ofx = scratch[0];
     double* __restrict ofy = scratch[1];
@@ -170,58 +165,33 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         double* __restrict cfsz = blk + Batch::kCfsz * Batch::kStride;
         const Kinematics kin{t_nx, t_ny, t_nz, t_dist, t_sx, t_sy, t_sz, t_rx, t_ry, t_rz, t_tw};
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-        const int m8 = m & ~7;  // slots in whole groups of eight
-        // the balls' data as rows, eight slots at a time; the rows of the outputs of pass (4)
-        // hold them until then, with nine rows of their own
-        double* const ball_rows[18] = {
-            ofx,         ofy,         ofz,         otax,        otay,        otaz,
-            otbx,        otby,        otbz,        scratch[22], scratch[23], scratch[24],
-            scratch[25], scratch[26], scratch[27], scratch[28], scratch[29], scratch[30]};
+        const int m8 = m & ~7;  // slots in whole groups of eight; the rest read one by one
         for (int j = 0; j < m8; j += 8) {
-            // six transposes on the same sixteen indices, loaded once
+            // six transposes on the same sixteen indices, loaded once, into rows that stay in
+            // registers or the store buffer for the kinematics of the same eight slots
             const std::int64_t* const at_a = ia3 + base + j;
             const std::int64_t* const at_b = ib3 + base + j;
-            double* const* const r = ball_rows;
-            transpose8(pos, at_a, r[0] + j, r[1] + j, r[2] + j);
-            transpose8(pos, at_b, r[3] + j, r[4] + j, r[5] + j);
-            transpose8(vel, at_a, r[6] + j, r[7] + j, r[8] + j);
-            transpose8(vel, at_b, r[9] + j, r[10] + j, r[11] + j);
-            transpose8(spin, at_a, r[12] + j, r[13] + j, r[14] + j);
-            transpose8(spin, at_b, r[15] + j, r[16] + j, r[17] + j);
+            alignas(64) double r[18][8];
+            transpose8(pos, at_a, r[0], r[1], r[2]);
+            transpose8(pos, at_b, r[3], r[4], r[5]);
+            transpose8(vel, at_a, r[6], r[7], r[8]);
+            transpose8(vel, at_b, r[9], r[10], r[11]);
+            transpose8(spin, at_a, r[12], r[13], r[14]);
+            transpose8(spin, at_b, r[15], r[16], r[17]);
+#pragma GCC ivdep
+            for (int i = 0; i < 8; ++i)
+                kinematics(Vec3{r[0][i], r[1][i], r[2][i]}, Vec3{r[3][i], r[4][i], r[5][i]},
+                           Vec3{r[6][i], r[7][i], r[8][i]}, Vec3{r[9][i], r[10][i], r[11][i]},
+                           Vec3{r[12][i], r[13][i], r[14][i]}, Vec3{r[15][i], r[16][i], r[17][i]},
+                           hrd[j + i], dt, kin, j + i);
         }
         for (int j = m8; j < m; ++j) {
-            const std::int64_t at[2] = {ia3[base + j], ib3[base + j]};
-            const double* const src[3] = {pos, vel, spin};
-            for (int q = 0; q < 3; ++q)
-                for (int side = 0; side < 2; ++side)
-                    for (int c = 0; c < 3; ++c)
-                        ball_rows[6 * q + 3 * side + c][j] = src[q][at[side] + c];
-        }
-        {
-            const double* __restrict pax = ball_rows[0];
-            const double* __restrict pay = ball_rows[1];
-            const double* __restrict paz = ball_rows[2];
-            const double* __restrict pbx = ball_rows[3];
-            const double* __restrict pby = ball_rows[4];
-            const double* __restrict pbz = ball_rows[5];
-            const double* __restrict vax = ball_rows[6];
-            const double* __restrict vay = ball_rows[7];
-            const double* __restrict vaz = ball_rows[8];
-            const double* __restrict vbx = ball_rows[9];
-            const double* __restrict vby = ball_rows[10];
-            const double* __restrict vbz = ball_rows[11];
-            const double* __restrict wax = ball_rows[12];
-            const double* __restrict way = ball_rows[13];
-            const double* __restrict waz = ball_rows[14];
-            const double* __restrict wbx = ball_rows[15];
-            const double* __restrict wby = ball_rows[16];
-            const double* __restrict wbz = ball_rows[17];
-#pragma GCC ivdep
-            for (int j = 0; j < m; ++j)
-                kinematics(Vec3{pax[j], pay[j], paz[j]}, Vec3{pbx[j], pby[j], pbz[j]},
-                           Vec3{vax[j], vay[j], vaz[j]}, Vec3{vbx[j], vby[j], vbz[j]},
-                           Vec3{wax[j], way[j], waz[j]}, Vec3{wbx[j], wby[j], wbz[j]}, hrd[j], dt,
-                           kin, j);
+            const std::int64_t a3 = ia3[base + j], b3 = ib3[base + j];
+            kinematics(
+                Vec3{pos[a3], pos[a3 + 1], pos[a3 + 2]}, Vec3{pos[b3], pos[b3 + 1], pos[b3 + 2]},
+                Vec3{vel[a3], vel[a3 + 1], vel[a3 + 2]}, Vec3{vel[b3], vel[b3 + 1], vel[b3 + 2]},
+                Vec3{spin[a3], spin[a3 + 1], spin[a3 + 2]},
+                Vec3{spin[b3], spin[b3 + 1], spin[b3 + 2]}, hrd[j], dt, kin, j);
         }
 #else
 #pragma GCC ivdep
