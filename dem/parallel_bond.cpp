@@ -164,6 +164,15 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         double* __restrict cfsy = blk + Batch::kCfsy * Batch::kStride;
         double* __restrict cfsz = blk + Batch::kCfsz * Batch::kStride;
         const Kinematics kin{t_nx, t_ny, t_nz, t_dist, t_sx, t_sy, t_sz, t_rx, t_ry, t_rz, t_tw};
+        // slot j's kinematics read straight from the balls' arrays (gathers where vectorised)
+        const auto kinematics_of_slot = [&](int j) {
+            const std::int64_t a3 = ia3[base + j], b3 = ib3[base + j];
+            kinematics(
+                Vec3{pos[a3], pos[a3 + 1], pos[a3 + 2]}, Vec3{pos[b3], pos[b3 + 1], pos[b3 + 2]},
+                Vec3{vel[a3], vel[a3 + 1], vel[a3 + 2]}, Vec3{vel[b3], vel[b3 + 1], vel[b3 + 2]},
+                Vec3{spin[a3], spin[a3 + 1], spin[a3 + 2]},
+                Vec3{spin[b3], spin[b3 + 1], spin[b3 + 2]}, hrd[j], dt, kin, j);
+        };
 #if defined(__AVX512F__) && defined(__AVX512VL__)
         const int m8 = m & ~7;  // slots in whole groups of eight; the rest read one by one
         for (int j = 0; j < m8; j += 8) {
@@ -185,28 +194,13 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
                            Vec3{r[12][i], r[13][i], r[14][i]}, Vec3{r[15][i], r[16][i], r[17][i]},
                            hrd[j + i], dt, kin, j + i);
         }
-        for (int j = m8; j < m; ++j) {
-            const std::int64_t a3 = ia3[base + j], b3 = ib3[base + j];
-            kinematics(
-                Vec3{pos[a3], pos[a3 + 1], pos[a3 + 2]}, Vec3{pos[b3], pos[b3 + 1], pos[b3 + 2]},
-                Vec3{vel[a3], vel[a3 + 1], vel[a3 + 2]}, Vec3{vel[b3], vel[b3 + 1], vel[b3 + 2]},
-                Vec3{spin[a3], spin[a3 + 1], spin[a3 + 2]},
-                Vec3{spin[b3], spin[b3 + 1], spin[b3 + 2]}, hrd[j], dt, kin, j);
-        }
+        for (int j = m8; j < m; ++j) kinematics_of_slot(j);
 #else
 #pragma GCC ivdep
-        for (int j = 0; j < m; ++j) {
-            const int k = base + j;
-            const std::int64_t a3 = ia3[k], b3 = ib3[k];
-            kinematics(
-                Vec3{pos[a3], pos[a3 + 1], pos[a3 + 2]}, Vec3{pos[b3], pos[b3 + 1], pos[b3 + 2]},
-                Vec3{vel[a3], vel[a3 + 1], vel[a3 + 2]}, Vec3{vel[b3], vel[b3 + 1], vel[b3 + 2]},
-                Vec3{spin[a3], spin[a3 + 1], spin[a3 + 2]},
-                Vec3{spin[b3], spin[b3 + 1], spin[b3 + 2]}, hrd[j], dt, kin, j);
-        }
+        for (int j = 0; j < m; ++j) kinematics_of_slot(j);
 #endif
-        // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
-        // contact shear force) carried into the new contact plane by one shared rotation
+            // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
+            // contact shear force) carried into the new contact plane by one shared rotation
 #pragma GCC ivdep
         for (int j = 0; j < m; ++j) {
             const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
