@@ -82,8 +82,8 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     const std::int64_t* __restrict ib3 = B.b3.data();
     std::uint8_t* __restrict fail = B.failure.data();
     // Only a block with a failure writes its flags (below), so the flags a step before left set
-    // are cleared here; after a step with failures the scene removes the bonds, which clears
-    // them too, and this costs nothing.
+    // are cleared here (rarely: after a step with failures the scene removes the bonds, which
+    // clears them too).
     if (B.failure_flags_set) {
         std::fill(B.failure.begin(), B.failure.end(), std::uint8_t{0});
         B.failure_flags_set = false;
@@ -194,13 +194,17 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
                            Vec3{r[12][i], r[13][i], r[14][i]}, Vec3{r[15][i], r[16][i], r[17][i]},
                            hrd[j + i], dt, kin, j + i);
         }
-        for (int j = m8; j < m; ++j) kinematics_of_slot(j);
+        for (int j = m8; j < m; ++j) {
+            kinematics_of_slot(j);
+        }
 #else
 #pragma GCC ivdep
-        for (int j = 0; j < m; ++j) kinematics_of_slot(j);
+        for (int j = 0; j < m; ++j) {
+            kinematics_of_slot(j);
+        }
 #endif
-            // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
-            // contact shear force) carried into the new contact plane by one shared rotation
+        // (2) the bond's and its contact's tangential vectors (shear force, bending moment,
+        // contact shear force) carried into the new contact plane by one shared rotation
 #pragma GCC ivdep
         for (int j = 0; j < m; ++j) {
             const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
@@ -306,6 +310,8 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         // scatter (not vectorisable: balls repeat). Carving lists each bond under its
         // smaller ball, so runs of slots share ball a: its sums stay in registers for the
         // run instead of a load-add-store chain through memory per slot.
+        std::int64_t run_a = ia3[base];
+        double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
         // With prefetch, the first iterations ask for the next block's rows, four cache lines
         // each, so they arrive while this block and the passes of the next run (as writes, the
         // one kind keeping the loop short: 13 of the 25 rows are written back). Spread over the
@@ -314,7 +320,9 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         const char* const next_block =
             reinterpret_cast<const char*>(blk + Batch::kFields * Batch::kStride);
         const int prefetch_iterations = prefetch && base + kBlock < n ? kPrefetchIterations : 0;
-        const auto prefetch_lines = [&](int j) {
+        for (int j = 0; j < m; ++j) {
+            const int k = base + j;
+            const std::int64_t a3 = ia3[k], b3 = ib3[k];
             if (j < prefetch_iterations) {
                 for (int q = 0; q < 4; ++q) {
                     const int line = 4 * j + q;
@@ -323,13 +331,6 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
                         1);
                 }
             }
-        };
-        std::int64_t run_a = ia3[base];
-        double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
-        for (int j = 0; j < m; ++j) {
-            const int k = base + j;
-            const std::int64_t a3 = ia3[k], b3 = ib3[k];
-            prefetch_lines(j);
             if (a3 != run_a) {
                 force[run_a] += sfx;
                 force[run_a + 1] += sfy;
