@@ -1,7 +1,8 @@
 // The vectorised step-loop kernel of the ParallelBond law (see parallel_bond.hpp for the
 // equations). GCC auto-vectorises the loops with -march=native; `omp simd` would privatise the
 // Vec3 temporaries into per-lane arrays and block it. The balls' data reach pass (1) by AVX2
-// gathers, or on AVX-512 by loads and a transpose (below), the one hand-written part.
+// gathers, or on AVX-512 by loads and a transpose (below); on AVX-512 the scatter of pass (4)
+// is written by hand too, in 256-bit records. These are the hand-written parts.
 #include "dem/parallel_bond.hpp"
 
 #include <algorithm>
@@ -70,6 +71,73 @@ inline void transpose8(const double* __restrict src, const std::int64_t* __restr
     _mm512_store_pd(z, _mm512_permutex2var_pd(xz01, second, xz23));
 }
 
+// The reverse: rows x, y, z of eight slots into eight records (x, y, z, 0), one per slot, for
+// the scatter's 256-bit adds into the padded sums (four unpacks and four two-source permutes,
+// then the upper halves). Lane 3 is +0: the pad lane's sums are never read.
+inline void records8(const double* __restrict x, const double* __restrict y,
+                     const double* __restrict z, __m256d* __restrict r) {
+    const __m512d vx = _mm512_load_pd(x), vy = _mm512_load_pd(y), vz = _mm512_load_pd(z);
+    const __m512d zero = _mm512_setzero_pd();
+    const __m512d xy_even = _mm512_unpacklo_pd(vx, vy);   // x0 y0 x2 y2 | x4 y4 x6 y6
+    const __m512d xy_odd = _mm512_unpackhi_pd(vx, vy);    // x1 y1 x3 y3 | x5 y5 x7 y7
+    const __m512d z_even = _mm512_unpacklo_pd(vz, zero);  // z0 0 z2 0 | z4 0 z6 0
+    const __m512d z_odd = _mm512_unpackhi_pd(vz, zero);
+    const __m512i low = _mm512_setr_epi64(0, 1, 8, 9, 2, 3, 10, 11);     // records 0|2 (1|3)
+    const __m512i high = _mm512_setr_epi64(4, 5, 12, 13, 6, 7, 14, 15);  // records 4|6 (5|7)
+    const __m512d r02 = _mm512_permutex2var_pd(xy_even, low, z_even);
+    const __m512d r46 = _mm512_permutex2var_pd(xy_even, high, z_even);
+    const __m512d r13 = _mm512_permutex2var_pd(xy_odd, low, z_odd);
+    const __m512d r57 = _mm512_permutex2var_pd(xy_odd, high, z_odd);
+    r[0] = _mm512_castpd512_pd256(r02);
+    r[1] = _mm512_castpd512_pd256(r13);
+    r[2] = _mm512_extractf64x4_pd(r02, 1);
+    r[3] = _mm512_extractf64x4_pd(r13, 1);
+    r[4] = _mm512_castpd512_pd256(r46);
+    r[5] = _mm512_castpd512_pd256(r57);
+    r[6] = _mm512_extractf64x4_pd(r46, 1);
+    r[7] = _mm512_extractf64x4_pd(r57, 1);
+}
+
+// Balls' xyz (three doubles each) into records of four (x, y, z, +0), and back: eight balls at
+// a time by two-source permutes, the rest one by one by masked loads and stores.
+constexpr __mmask8 kXyz = 0x7;
+inline void pad_xyz(const double* __restrict xyz, double* __restrict padded, std::int64_t balls) {
+    const __m512i i0 = _mm512_setr_epi64(0, 1, 2, 0, 3, 4, 5, 0);
+    const __m512i i1 = _mm512_setr_epi64(6, 7, 8, 0, 9, 10, 11, 0);
+    const __m512i i2 = _mm512_setr_epi64(4, 5, 6, 0, 7, 8, 9, 0);
+    const __m512i i3 = _mm512_setr_epi64(2, 3, 4, 0, 5, 6, 7, 0);
+    constexpr __mmask8 kRecords = 0x77;
+    std::int64_t i = 0;
+    for (; i + 8 <= balls; i += 8) {
+        const double* const in = xyz + 3 * i;
+        double* const out = padded + 4 * i;
+        const __m512d v0 = _mm512_loadu_pd(in), v1 = _mm512_loadu_pd(in + 8),
+                      v2 = _mm512_loadu_pd(in + 16);
+        _mm512_store_pd(out, _mm512_maskz_permutexvar_pd(kRecords, i0, v0));
+        _mm512_store_pd(out + 8, _mm512_maskz_permutex2var_pd(kRecords, v0, i1, v1));
+        _mm512_store_pd(out + 16, _mm512_maskz_permutex2var_pd(kRecords, v1, i2, v2));
+        _mm512_store_pd(out + 24, _mm512_maskz_permutexvar_pd(kRecords, i3, v2));
+    }
+    for (; i < balls; ++i)
+        _mm256_store_pd(padded + 4 * i, _mm256_maskz_loadu_pd(kXyz, xyz + 3 * i));
+}
+inline void unpad_xyz(const double* __restrict padded, double* __restrict xyz, std::int64_t balls) {
+    const __m512i o0 = _mm512_setr_epi64(0, 1, 2, 4, 5, 6, 8, 9);
+    const __m512i o1 = _mm512_setr_epi64(2, 4, 5, 6, 8, 9, 10, 12);
+    const __m512i o2 = _mm512_setr_epi64(5, 6, 8, 9, 10, 12, 13, 14);
+    std::int64_t i = 0;
+    for (; i + 8 <= balls; i += 8) {
+        const double* const in = padded + 4 * i;
+        double* const out = xyz + 3 * i;
+        const __m512d a = _mm512_load_pd(in), b = _mm512_load_pd(in + 8),
+                      c = _mm512_load_pd(in + 16), d = _mm512_load_pd(in + 24);
+        _mm512_storeu_pd(out, _mm512_permutex2var_pd(a, o0, b));
+        _mm512_storeu_pd(out + 8, _mm512_permutex2var_pd(b, o1, c));
+        _mm512_storeu_pd(out + 16, _mm512_permutex2var_pd(c, o2, d));
+    }
+    for (; i < balls; ++i) _mm256_mask_storeu_pd(xyz + 3 * i, kXyz, _mm256_load_pd(padded + 4 * i));
+}
+
 #endif
 
 }  // namespace
@@ -88,6 +156,19 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         std::fill(B.failure.begin(), B.failure.end(), std::uint8_t{0});
         B.failure_flags_set = false;
     }
+    if (n == 0) return 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    // The padded scatter (below) adds into sums of four doubles per ball, started from the
+    // balls' arrays and copied back at the end: the balls the batch reaches, 0 to balls - 1.
+    const bool padded = B.padded_scatter;
+    const std::int64_t balls = padded ? B.ball_count : 0;
+    B.force4.resize(static_cast<std::size_t>(4 * balls));
+    B.torque4.resize(static_cast<std::size_t>(4 * balls));
+    double* __restrict f4 = B.force4.data();
+    double* __restrict t4 = B.torque4.data();
+    pad_xyz(force, f4, balls);
+    pad_xyz(torque, t4, balls);
+#endif
     const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
     const double peak_factor = B.peak_stress_in_shear ? 1.0 : 0.0;
     int failures = 0;
@@ -102,15 +183,17 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     static_assert((Batch::kFields - 1) * kRowBytes + kLinesPerRow * 64 <=
                   Batch::kFields * kRowBytes);
     static_assert(kLinesPerRow * 64 == Batch::kBlock * 8);
-    // Five passes per block of bonds, so each loop keeps few enough values live to stay
+    // Four passes per block of bonds, so each loop keeps few enough values live to stay
     // in registers: (1) the balls' data and the kinematics, (2) the carry of the tangential
-    // vectors, (3) the pair's linear contact, (4) the bond law and the outputs, (5) the scatter.
+    // vectors, (3) the pair's linear contact, the bond law and the outputs, (4) the scatter.
+    // (One loop fewer than with the contact in a pass of its own: 0.987 [0.971, 1.014] of the
+    // time on a Zen 5.)
     // The block's fields and temporaries stay in L1/L2.
     constexpr int kBlock = Batch::kBlock;
     // The block's temporaries: the outputs (force on B, torques on A and B, scattered at
     // the block's end) and the kinematics of pass (1). Rows kStride apart, like the
     // fields, so that they do not compete for the same L1 sets.
-    constexpr int kTemporaries = 22;
+    constexpr int kTemporaries = 21;
     alignas(64) double scratch[kTemporaries][Batch::kStride];
     double* __restrict ofx = scratch[0];
     double* __restrict ofy = scratch[1];
@@ -132,8 +215,7 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
     double* __restrict t_ry = scratch[17];
     double* __restrict t_rz = scratch[18];
     double* __restrict t_tw = scratch[19];
-    double* __restrict t_fc = scratch[20];
-    double* __restrict t_fail = scratch[21];
+    double* __restrict t_fail = scratch[20];
     for (int base = 0; base < n; base += kBlock) {
         const int m = std::min(kBlock, n - base);
         // this block's fields, contiguous (Batch's block-major layout)
@@ -225,28 +307,23 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             ny[j] = nrm.y;
             nz[j] = nrm.z;
         }
-        // (3) the pair's linear contact (compression only), on the same kinematics; it
-        // also acts in the step its bond fails. Its shear force goes back to the state, its
-        // normal force to t_fc; pass (4) adds both to the bond's.
-#pragma GCC ivdep
-        for (int j = 0; j < m; ++j) {
-            Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};  // carried in pass (2)
-            double slide;
-            // was_touching = 1: the stored shear force is already zero if the pair did not touch
-            t_fc[j] = LinearContact::apply(ckn[j], ckn[j] * shear_per_normal, friction,
-                                           csum[j] - t_dist[j], 1.0,
-                                           Vec3{t_sx[j], t_sy[j], t_sz[j]}, cfs, slide);
-            cfsx[j] = cfs.x;
-            cfsy[j] = cfs.y;
-            cfsz[j] = cfs.z;
-        }
-        // (4) the bond law; the outputs sum the bond and its pair's contact
+        // (3) the pair's linear contact (compression only), on the same kinematics (it also
+        // acts in the step its bond fails), then the bond law; the outputs sum the two
 #pragma GCC ivdep
         for (int j = 0; j < m; ++j) {
             const Vec3 nrm{t_nx[j], t_ny[j], t_nz[j]};
             const Vec3 shear_increment{t_sx[j], t_sy[j], t_sz[j]},
                 rotation_increment{t_rx[j], t_ry[j], t_rz[j]};
             Vec3 fs{fsx[j], fsy[j], fsz[j]}, mb{mbx[j], mby[j], mbz[j]};  // carried in pass (2)
+            Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};                          // carried in pass (2)
+            double slide;
+            // was_touching = 1: the stored shear force is already zero if the pair did not touch
+            const double fc =
+                LinearContact::apply(ckn[j], ckn[j] * shear_per_normal, friction,
+                                     csum[j] - t_dist[j], 1.0, shear_increment, cfs, slide);
+            cfsx[j] = cfs.x;
+            cfsy[j] = cfs.y;
+            cfsz[j] = cfs.z;
             const double f_normal = kn[j] * (t_dist[j] - rest[j]);
             fs -= shear_increment * ks[j];
             const double twist_increment = dot(rotation_increment, nrm);
@@ -282,8 +359,8 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             mby[j] = mb.y;
             mbz[j] = mb.z;
             // on B: tangential T = bond shear + contact shear, normal (F_c - F_n) n
-            const Vec3 tangential = fs * bond_on + Vec3{cfsx[j], cfsy[j], cfsz[j]};
-            const Vec3 fb = tangential + nrm * (t_fc[j] - f_normal * bond_on);
+            const Vec3 tangential = fs * bond_on + cfs;
+            const Vec3 fb = tangential + nrm * (fc - f_normal * bond_on);
             const Vec3 moment = (mb + nrm * m_twist) * bond_on;  // on B
             const Vec3 n_cross_t = cross(nrm, tangential);
             const double la = 0.5 * t_dist[j] + hrd[j],
@@ -307,11 +384,9 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
             for (int j = 0; j < m; ++j) fail[base + j] = static_cast<std::uint8_t>(t_fail[j]);
             B.failure_flags_set = true;
         }
-        // scatter (not vectorisable: balls repeat). Carving lists each bond under its
+        // (4) the scatter (not vectorisable: balls repeat). Carving lists each bond under its
         // smaller ball, so runs of slots share ball a: its sums stay in registers for the
         // run instead of a load-add-store chain through memory per slot.
-        std::int64_t run_a = ia3[base];
-        double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
         // With prefetch, the first iterations ask for the next block's rows, four cache lines
         // each, so they arrive while this block and the passes of the next run (as writes, the
         // one kind keeping the loop short: 13 of the 25 rows are written back). Spread over the
@@ -320,17 +395,64 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         const char* const next_block =
             reinterpret_cast<const char*>(blk + Batch::kFields * Batch::kStride);
         const int prefetch_iterations = prefetch && base + kBlock < n ? kPrefetchIterations : 0;
-        for (int j = 0; j < m; ++j) {
-            const int k = base + j;
-            const std::int64_t a3 = ia3[k], b3 = ib3[k];
-            if (j < prefetch_iterations) {
-                for (int q = 0; q < 4; ++q) {
-                    const int line = 4 * j + q;
-                    __builtin_prefetch(
-                        next_block + (line / kLinesPerRow) * kRowBytes + (line % kLinesPerRow) * 64,
-                        1);
-                }
+        const auto prefetch_lines = [&](int j) {
+            for (int q = 0; q < 4; ++q) {
+                const int line = 4 * j + q;
+                __builtin_prefetch(
+                    next_block + (line / kLinesPerRow) * kRowBytes + (line % kLinesPerRow) * 64, 1);
             }
+        };
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+        if (padded) {
+            // Each slot's three outputs as one 256-bit record (x, y, z, 0) into the padded sums:
+            // two adds per slot on ball b and two per run on ball a, instead of six and six.
+            // The same additions in the same order, lane by lane, so the same sums.
+            const int* __restrict ball_a = B.a.data() + base;
+            const int* __restrict ball_b = B.b.data() + base;
+            std::int64_t run4 = 4 * static_cast<std::int64_t>(ball_a[0]);
+            __m256d run_f = _mm256_setzero_pd(), run_t = _mm256_setzero_pd();
+            const auto add_to = [](double* at, __m256d v) {
+                _mm256_store_pd(at, _mm256_add_pd(_mm256_load_pd(at), v));
+            };
+            const auto scatter_record = [&](int j, __m256d fb, __m256d ta, __m256d tb) {
+                const std::int64_t a4 = 4 * static_cast<std::int64_t>(ball_a[j]);
+                if (a4 != run4) {
+                    add_to(f4 + run4, run_f);
+                    add_to(t4 + run4, run_t);
+                    run4 = a4;
+                    run_f = run_t = _mm256_setzero_pd();
+                }
+                run_f = _mm256_sub_pd(run_f, fb);
+                run_t = _mm256_add_pd(run_t, ta);
+                const std::int64_t b4 = 4 * static_cast<std::int64_t>(ball_b[j]);
+                add_to(f4 + b4, fb);
+                add_to(t4 + b4, tb);
+            };
+            for (int j = 0; j < m8; j += 8) {
+                if (j < prefetch_iterations)
+                    for (int i = 0; i < 8; ++i) prefetch_lines(j + i);
+                __m256d fb[8], ta[8], tb[8];
+                records8(ofx + j, ofy + j, ofz + j, fb);
+                records8(otax + j, otay + j, otaz + j, ta);
+                records8(otbx + j, otby + j, otbz + j, tb);
+                for (int i = 0; i < 8; ++i) scatter_record(j + i, fb[i], ta[i], tb[i]);
+            }
+            for (int j = m8; j < m; ++j) {
+                if (j < prefetch_iterations) prefetch_lines(j);
+                scatter_record(j, _mm256_setr_pd(ofx[j], ofy[j], ofz[j], 0.0),
+                               _mm256_setr_pd(otax[j], otay[j], otaz[j], 0.0),
+                               _mm256_setr_pd(otbx[j], otby[j], otbz[j], 0.0));
+            }
+            add_to(f4 + run4, run_f);
+            add_to(t4 + run4, run_t);
+            continue;
+        }
+#endif
+        std::int64_t run_a = ia3[base];
+        double sfx = 0, sfy = 0, sfz = 0, stx = 0, sty = 0, stz = 0;
+        for (int j = 0; j < m; ++j) {
+            const std::int64_t a3 = ia3[base + j], b3 = ib3[base + j];
+            if (j < prefetch_iterations) prefetch_lines(j);
             if (a3 != run_a) {
                 force[run_a] += sfx;
                 force[run_a + 1] += sfy;
@@ -361,6 +483,11 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         torque[run_a + 1] += sty;
         torque[run_a + 2] += stz;
     }
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    // the padded sums back into the balls' arrays
+    unpad_xyz(f4, force, balls);
+    unpad_xyz(t4, torque, balls);
+#endif
     return failures;
 }
 

@@ -259,6 +259,13 @@ struct ParallelBond {
         // per-step output: failure (0 none, 1 tension, 2 shear)
         std::vector<std::uint8_t> failure;
         bool failure_flags_set = false;  // a nonzero flag may be left from the last step
+        // Where the build has AVX-512, the kernel scatters into sums of force and torque
+        // padded to four doubles per ball (its scratch, meaningless between steps) for the
+        // balls 0 to ball_count - 1 (1 + the largest ball of any bond pushed); false: the
+        // plain scatter into the balls' arrays. The same numbers either way.
+        bool padded_scatter = true;
+        int ball_count = 0;
+        std::vector<double, CacheAligned<double>> force4, torque4;
 
         std::size_t size() const { return a.size(); }
         static std::size_t offset(int f, std::size_t k) {
@@ -290,6 +297,7 @@ struct ParallelBond {
             if (k % kBlock == 0) data.resize(data.size() + kFields * kStride, 0.0);
             a.push_back(ball_a);
             b.push_back(ball_b);
+            ball_count = std::max({ball_count, ball_a + 1, ball_b + 1});
             a3.push_back(3 * static_cast<std::int64_t>(ball_a));
             b3.push_back(3 * static_cast<std::int64_t>(ball_b));
             id.push_back(bond_id);

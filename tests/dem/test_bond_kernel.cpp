@@ -1,4 +1,4 @@
-// The vectorised bond kernel (ParallelBond::update_all, five passes over blocks of 128 bonds,
+// The vectorised bond kernel (ParallelBond::update_all, four passes over blocks of 128 bonds,
 // branch-free) against the scalar statement of the same law (ParallelBond::update, failure):
 // random bonded pairs in random motion, one step each, every state component, failure mode,
 // force and torque compared. The scalar law is the readable reference; the kernel must be
@@ -178,6 +178,82 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
                                      torque.data()) == 0);
     CHECK(std::count(batch.failure.begin(), batch.failure.end(), std::uint8_t{0}) ==
           static_cast<std::ptrdiff_t>(batch.size()));
+}
+
+TEST_CASE("the padded scatter gives the plain scatter's sums bit for bit", "[dem][bond]") {
+    // Balls shared as in a packing: each of the first 200 balls bonded to a few of the next
+    // six, listed under the smaller ball (runs of slots on one ball a, and a ball b met again a
+    // few slots later), 5 blocks with a partial group of eight at the end. 203 balls, so the
+    // padding's copies have a tail, and the last three take no bond: their sums must stay as
+    // they came. The incoming sums are not zero (the scatter adds to what is there). Where
+    // the build has AVX-512 the kernel adds into padded 256-bit records; the plain scatter
+    // adds component by component. Same additions in the same order: same bytes. (Without
+    // AVX-512 both runs take the plain scatter.)
+    constexpr int kBalls = 203, kBonded = 200;
+    constexpr double dt = 2e-8;
+    Rng rng{778};
+    std::vector<double> pos(3 * kBalls), vel(3 * kBalls), spin(3 * kBalls), radius(kBalls);
+    for (int i = 0; i < kBalls; ++i) {
+        radius[i] = rng.uniform(30e-6, 40e-6);
+        const Vec3 x{i * 60e-6 + rng.uniform(-5e-6, 5e-6), rng.uniform(-60e-6, 60e-6),
+                     rng.uniform(-60e-6, 60e-6)};
+        const Vec3 v = rng.vec(0.1), w = rng.vec(3000);
+        const double xc[3] = {x.x, x.y, x.z}, vc[3] = {v.x, v.y, v.z}, wc[3] = {w.x, w.y, w.z};
+        for (int c = 0; c < 3; ++c) {
+            pos[3 * i + c] = xc[c];
+            vel[3 * i + c] = vc[c];
+            spin[3 * i + c] = wc[c];
+        }
+    }
+    ParallelBond::Batch batch;
+    const LinearContact::Params contact{1e5, 1e5, 0.5};
+    int bonds = 0;
+    for (int a = 0; a < kBonded; ++a)
+        for (int b = a + 1; b <= std::min(a + 6, kBonded - 1); ++b) {
+            if (rng.uniform(0, 1) < 0.45) continue;
+            const Vec3 d{pos[3 * b] - pos[3 * a], pos[3 * b + 1] - pos[3 * a + 1],
+                         pos[3 * b + 2] - pos[3 * a + 2]};
+            const double dist = std::sqrt(norm2(d));
+            const auto p = ParallelBond::make(
+                radius[a], radius[b], dist * (1 + rng.uniform(-3e-3, 3e-3)), 2.3e9, 1.0, 1.0, 1.0,
+                rng.uniform(5e6, 1e8), rng.uniform(5e6, 1e8), rng.uniform(0, 0.7));
+            ParallelBond::State s;
+            s.normal = d * (1 / dist);
+            batch.push(a, b, bonds++, radius[a], radius[b], p, s, contact);
+        }
+    REQUIRE(bonds > 4 * ParallelBond::Batch::kBlock);
+    REQUIRE(bonds % 8 != 0);
+    ParallelBond::Batch plain = batch;
+    plain.padded_scatter = false;
+    std::vector<double> force(3 * kBalls), torque(3 * kBalls);
+    for (int q = 0; q < 3 * kBalls; ++q) {
+        force[q] = rng.uniform(-1e-3, 1e-3);
+        torque[q] = rng.uniform(-1e-9, 1e-9);
+    }
+    const std::vector<double> force_in = force, torque_in = torque;
+    std::vector<double> force_plain = force, torque_plain = torque;
+    auto same_bytes = [](const auto& x, const auto& y) {
+        return x.size() == y.size() &&
+               std::memcmp(x.data(), y.data(), x.size() * sizeof(x[0])) == 0;
+    };
+    for (int step = 0; step < 3; ++step) {  // the padded sums start again at each step
+        const int failures = ParallelBond::update_all(batch, pos.data(), vel.data(), spin.data(),
+                                                      dt, force.data(), torque.data());
+        const int failures_plain =
+            ParallelBond::update_all(plain, pos.data(), vel.data(), spin.data(), dt,
+                                     force_plain.data(), torque_plain.data());
+        CHECK(failures == failures_plain);
+        CHECK(batch.failure == plain.failure);
+        CHECK(same_bytes(batch.data, plain.data));
+        CHECK(same_bytes(force, force_plain));
+        CHECK(same_bytes(torque, torque_plain));
+    }
+    // the sums did change where bonds act, and not on the balls without one
+    CHECK(force[3 * 100] != force_in[3 * 100]);
+    for (int q = 3 * kBonded; q < 3 * kBalls; ++q) {
+        CHECK(force[q] == force_in[q]);
+        CHECK(torque[q] == torque_in[q]);
+    }
 }
 
 TEST_CASE("the prefetch choice keeps the faster way, by the median of its trials", "[dem][bond]") {
