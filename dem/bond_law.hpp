@@ -9,6 +9,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <stdexcept>
 #include <vector>
 
 #include "dem/defaults.hpp"
@@ -76,6 +77,18 @@ class BondLaw {
     // returns how many failed this step (failure(slot) != 0; their bond forces not applied).
     virtual int update_all(const double* pos, const double* vel, const double* spin, double dt,
                            double* force, double* torque) = 0;
+    // The same step adding into padded sums (dem/padded_sums.hpp: four doubles a ball) of every
+    // ball of the scene, for a law that adds_padded(): the scene then keeps one padded sum for
+    // all its laws and converts it once a step. The same numbers either way. The scene turns it
+    // off with set_padded_sums(false) (a law that has it then adds into the balls' arrays
+    // component by component).
+    virtual bool adds_padded() const { return false; }
+    virtual void set_padded_sums(bool) {}
+    virtual int update_all_padded(const double* /*pos*/, const double* /*vel*/,
+                                  const double* /*spin*/, double /*dt*/, double* /*force4*/,
+                                  double* /*torque4*/) {
+        throw std::logic_error("BondLaw::update_all_padded: the law has no padded sums");
+    }
     virtual int failure(std::size_t slot) const = 0;  // this step: 0 none, 1 tension, 2 shear
     virtual void remove_failed() = 0;                 // drops the failed slots, keeps the order
 

@@ -80,6 +80,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     scene.set_fixed_time_step(cs.fixed_time_step_s);
     scene.set_profiling(cs.profile);
     scene.set_bond_prefetch(cs.bond_prefetch);
+    scene.set_padded_sums(cs.padded_sums);
     scene.initialize();
 
     CrushResult r;

@@ -98,53 +98,19 @@ inline void records8(const double* __restrict x, const double* __restrict y,
     r[7] = _mm512_extractf64x4_pd(r57, 1);
 }
 
-// Balls' xyz (three doubles each) into records of four (x, y, z, +0), and back: eight balls at
-// a time by two-source permutes, the rest one by one by masked loads and stores.
-constexpr __mmask8 kXyz = 0x7;
-inline void pad_xyz(const double* __restrict xyz, double* __restrict padded, std::int64_t balls) {
-    const __m512i i0 = _mm512_setr_epi64(0, 1, 2, 0, 3, 4, 5, 0);
-    const __m512i i1 = _mm512_setr_epi64(6, 7, 8, 0, 9, 10, 11, 0);
-    const __m512i i2 = _mm512_setr_epi64(4, 5, 6, 0, 7, 8, 9, 0);
-    const __m512i i3 = _mm512_setr_epi64(2, 3, 4, 0, 5, 6, 7, 0);
-    constexpr __mmask8 kRecords = 0x77;
-    std::int64_t i = 0;
-    for (; i + 8 <= balls; i += 8) {
-        const double* const in = xyz + 3 * i;
-        double* const out = padded + 4 * i;
-        const __m512d v0 = _mm512_loadu_pd(in), v1 = _mm512_loadu_pd(in + 8),
-                      v2 = _mm512_loadu_pd(in + 16);
-        _mm512_store_pd(out, _mm512_maskz_permutexvar_pd(kRecords, i0, v0));
-        _mm512_store_pd(out + 8, _mm512_maskz_permutex2var_pd(kRecords, v0, i1, v1));
-        _mm512_store_pd(out + 16, _mm512_maskz_permutex2var_pd(kRecords, v1, i2, v2));
-        _mm512_store_pd(out + 24, _mm512_maskz_permutexvar_pd(kRecords, i3, v2));
-    }
-    for (; i < balls; ++i)
-        _mm256_store_pd(padded + 4 * i, _mm256_maskz_loadu_pd(kXyz, xyz + 3 * i));
-}
-inline void unpad_xyz(const double* __restrict padded, double* __restrict xyz, std::int64_t balls) {
-    const __m512i o0 = _mm512_setr_epi64(0, 1, 2, 4, 5, 6, 8, 9);
-    const __m512i o1 = _mm512_setr_epi64(2, 4, 5, 6, 8, 9, 10, 12);
-    const __m512i o2 = _mm512_setr_epi64(5, 6, 8, 9, 10, 12, 13, 14);
-    std::int64_t i = 0;
-    for (; i + 8 <= balls; i += 8) {
-        const double* const in = padded + 4 * i;
-        double* const out = xyz + 3 * i;
-        const __m512d a = _mm512_load_pd(in), b = _mm512_load_pd(in + 8),
-                      c = _mm512_load_pd(in + 16), d = _mm512_load_pd(in + 24);
-        _mm512_storeu_pd(out, _mm512_permutex2var_pd(a, o0, b));
-        _mm512_storeu_pd(out + 8, _mm512_permutex2var_pd(b, o1, c));
-        _mm512_storeu_pd(out + 16, _mm512_permutex2var_pd(c, o2, d));
-    }
-    for (; i < balls; ++i) _mm256_mask_storeu_pd(xyz + 3 * i, kXyz, _mm256_load_pd(padded + 4 * i));
-}
-
 #endif
 
 }  // namespace
 
-int ParallelBond::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
-                             const double* __restrict spin, double dt, double* __restrict force,
-                             double* __restrict torque, bool prefetch) {
+namespace {
+
+// The step of update_all and update_all_padded: with f4 (and t4) null the scatter adds into the
+// balls' arrays force and torque, otherwise into the padded sums f4 and t4 (AVX-512 builds).
+int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const double* __restrict vel,
+                const double* __restrict spin, double dt, double* __restrict force,
+                double* __restrict torque, double* __restrict f4, double* __restrict t4,
+                bool prefetch) {
+    using Batch = ParallelBond::Batch;
     const int n = static_cast<int>(B.size());
     const std::int64_t* __restrict ia3 = B.a3.data();
     const std::int64_t* __restrict ib3 = B.b3.data();
@@ -156,18 +122,11 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         std::fill(B.failure.begin(), B.failure.end(), std::uint8_t{0});
         B.failure_flags_set = false;
     }
-    if (n == 0) return 0;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-    // The padded scatter (below) adds into sums of four doubles per ball, started from the
-    // balls' arrays and copied back at the end: the balls the batch reaches, 0 to balls - 1.
-    const bool padded = B.padded_scatter;
-    const std::int64_t balls = padded ? B.ball_count : 0;
-    B.force4.resize(static_cast<std::size_t>(4 * balls));
-    B.torque4.resize(static_cast<std::size_t>(4 * balls));
-    double* __restrict f4 = B.force4.data();
-    double* __restrict t4 = B.torque4.data();
-    pad_xyz(force, f4, balls);
-    pad_xyz(torque, t4, balls);
+    const bool padded = f4 != nullptr;
+#else
+    (void)f4;
+    (void)t4;
 #endif
     const double shear_per_normal = B.contact_shear_per_normal, friction = B.contact_friction;
     const double peak_factor = B.peak_stress_in_shear ? 1.0 : 0.0;
@@ -483,12 +442,37 @@ int ParallelBond::update_all(Batch& B, const double* __restrict pos, const doubl
         torque[run_a + 1] += sty;
         torque[run_a + 2] += stz;
     }
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-    // the padded sums back into the balls' arrays
-    unpad_xyz(f4, force, balls);
-    unpad_xyz(t4, torque, balls);
-#endif
     return failures;
+}
+
+}  // namespace
+
+int ParallelBond::update_all(Batch& B, const double* pos, const double* vel, const double* spin,
+                             double dt, double* force, double* torque, bool prefetch) {
+    if (B.size() == 0) return 0;
+    if (!kPaddedSums || !B.padded_scatter)
+        return step_kernel(B, pos, vel, spin, dt, force, torque, nullptr, nullptr, prefetch);
+    // into the batch's own padded sums for the balls it reaches (0 to ball_count - 1), started
+    // from the balls' arrays and copied back
+    const std::int64_t balls = B.ball_count;
+    B.force4.resize(static_cast<std::size_t>(4 * balls));
+    B.torque4.resize(static_cast<std::size_t>(4 * balls));
+    pad_xyz(force, B.force4.data(), balls);
+    pad_xyz(torque, B.torque4.data(), balls);
+    const int failures = step_kernel(B, pos, vel, spin, dt, force, torque, B.force4.data(),
+                                     B.torque4.data(), prefetch);
+    unpad_xyz(B.force4.data(), force, balls);
+    unpad_xyz(B.torque4.data(), torque, balls);
+    return failures;
+}
+
+int ParallelBond::update_all_padded(Batch& B, const double* pos, const double* vel,
+                                    const double* spin, double dt, double* force4, double* torque4,
+                                    bool prefetch) {
+    if (!kPaddedSums)
+        throw std::logic_error("ParallelBond::update_all_padded: this build has no padded sums");
+    if (B.size() == 0) return 0;
+    return step_kernel(B, pos, vel, spin, dt, nullptr, nullptr, force4, torque4, prefetch);
 }
 
 namespace {
@@ -520,20 +504,18 @@ class ParallelBondLaw final : public BondLaw {
     int id(std::size_t slot) const override { return batch_.id[slot]; }
     int update_all(const double* pos, const double* vel, const double* spin, double dt,
                    double* force, double* torque) override {
-        if (prefetch_ != BondPrefetch::automatic)
-            return ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque,
-                                            prefetch_ == BondPrefetch::on);
-        const bool prefetch = choice_.next();
-        if (!choice_.trial()) {
-            choice_.took(0);
+        return with_prefetch_choice([&](bool prefetch) {
             return ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque, prefetch);
-        }
-        const auto start = std::chrono::steady_clock::now();
-        const int failed =
-            ParallelBond::update_all(batch_, pos, vel, spin, dt, force, torque, prefetch);
-        choice_.took(
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-        return failed;
+        });
+    }
+    bool adds_padded() const override { return kPaddedSums && batch_.padded_scatter; }
+    void set_padded_sums(bool on) override { batch_.padded_scatter = on; }
+    int update_all_padded(const double* pos, const double* vel, const double* spin, double dt,
+                          double* force4, double* torque4) override {
+        return with_prefetch_choice([&](bool prefetch) {
+            return ParallelBond::update_all_padded(batch_, pos, vel, spin, dt, force4, torque4,
+                                                   prefetch);
+        });
     }
     void set_prefetch(BondPrefetch mode) override { prefetch_ = mode; }
     int failure(std::size_t slot) const override { return batch_.failure[slot]; }
@@ -595,6 +577,22 @@ class ParallelBondLaw final : public BondLaw {
     }
 
   private:
+    // One step by `step(prefetch)`, prefetching as set, or as the timed choice says.
+    template <class Step>
+    int with_prefetch_choice(const Step& step) {
+        if (prefetch_ != BondPrefetch::automatic) return step(prefetch_ == BondPrefetch::on);
+        const bool prefetch = choice_.next();
+        if (!choice_.trial()) {
+            choice_.took(0);
+            return step(prefetch);
+        }
+        const auto start = std::chrono::steady_clock::now();
+        const int failed = step(prefetch);
+        choice_.took(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        return failed;
+    }
+
     ParallelBond::Settings settings_;
     BondPrefetch prefetch_ = BondPrefetch::automatic;
     PrefetchChoice choice_;

@@ -26,29 +26,10 @@
 
 #include "dem/bond_law.hpp"
 #include "dem/linear_contact.hpp"
+#include "dem/padded_sums.hpp"
 #include "dem/vec3.hpp"
 
 namespace rftdem::dem {
-
-// Storage on cache-line boundaries: the bond batch's rows are whole cache lines long, so with
-// the base aligned every row is, and the kernel's vector loads and stores never straddle two
-// lines (malloc gives 16 bytes).
-template <class T, std::size_t Alignment = 64>
-struct CacheAligned {
-    using value_type = T;
-    CacheAligned() = default;
-    template <class U>
-    CacheAligned(const CacheAligned<U, Alignment>&) {}
-    template <class U>
-    struct rebind {
-        using other = CacheAligned<U, Alignment>;
-    };
-    T* allocate(std::size_t n) {
-        return static_cast<T*>(::operator new(n * sizeof(T), std::align_val_t(Alignment)));
-    }
-    void deallocate(T* p, std::size_t) { ::operator delete(p, std::align_val_t(Alignment)); }
-    friend bool operator==(const CacheAligned&, const CacheAligned&) { return true; }
-};
 
 // Chooses, by the kernel's own times, whether it prefetches (BondPrefetch::automatic). Every
 // kPeriod calls it runs kTrials calls each way, alternating, and then keeps prefetching for the
@@ -384,6 +365,10 @@ struct ParallelBond {
     // bit for bit; faster where the bonds do not stay in the cache between steps).
     static int update_all(Batch& B, const double* pos, const double* vel, const double* spin,
                           double dt, double* force, double* torque, bool prefetch = false);
+    // The same step adding into padded sums (dem/padded_sums.hpp) of every ball the batch
+    // reaches; where kPaddedSums (AVX-512 builds) only. The same numbers as update_all.
+    static int update_all_padded(Batch& B, const double* pos, const double* vel, const double* spin,
+                                 double dt, double* force4, double* torque4, bool prefetch = false);
 
     static double strain_energy(const Params& p, const State& s) {
         return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +

@@ -69,6 +69,12 @@ void Scene::set_bond_prefetch(BondPrefetch mode) {
         if (law) law->set_prefetch(mode);
 }
 
+void Scene::set_padded_sums(bool on) {
+    padded_sums_ = on;
+    for (const auto& law : laws_)
+        if (law) law->set_padded_sums(on);
+}
+
 int Scene::add_bond(int a, int b, const BondSpec& s) {
     const int n = static_cast<int>(position.size());
     if (a < 0 || b < 0 || a >= n || b >= n || a == b)
@@ -88,6 +94,7 @@ int Scene::add_bond(int a, int b, const BondSpec& s) {
     if (!law) {
         law = bond_laws()[static_cast<std::size_t>(s.law)].make(law_settings_);
         law->set_prefetch(bond_prefetch_);
+        law->set_padded_sums(padded_sums_);
     }
     bond_a_.push_back(a);
     bond_b_.push_back(b);
@@ -314,16 +321,36 @@ void Scene::refresh_time_step() {
 void Scene::compute_forces(double dt) {
     const std::size_t n = position.size();
     auto t0 = Clock::now();
-    for (std::size_t i = 0; i < n; ++i) {
-        force[i] = external_force[i];
-        torque[i] = {};
+    // Bonds (docs/model.md 2): each law's batched kernel, which also adds the forces, into
+    // padded sums where every law has them (converted once, below), or into the balls' arrays.
+    // The same additions in the same order either way: the external force, then the laws'.
+    bool any_law = false, all_padded = true;
+    for (const auto& law : laws_)
+        if (law) {
+            any_law = true;
+            all_padded = all_padded && law->adds_padded();
+        }
+    const bool padded = any_law && all_padded;
+    if (padded) {
+        force4_.resize(4 * n);
+        torque4_.resize(4 * n);
+        pad_xyz(&external_force[0].x, force4_.data(), static_cast<std::int64_t>(n));
+        std::fill(torque4_.begin(), torque4_.end(), 0.0);
+    } else {
+        for (std::size_t i = 0; i < n; ++i) {
+            force[i] = external_force[i];
+            torque[i] = {};
+        }
     }
     const double* pos = &position[0].x;
     const double* vel = &velocity[0].x;
     const double* spn = &spin[0].x;
-    // Bonds (docs/model.md 2): each law's batched kernel, which also adds the forces.
     for (const auto& law : laws_) {
-        if (!law || law->update_all(pos, vel, spn, dt, &force[0].x, &torque[0].x) == 0) continue;
+        if (!law) continue;
+        const int failed =
+            padded ? law->update_all_padded(pos, vel, spn, dt, force4_.data(), torque4_.data())
+                   : law->update_all(pos, vel, spn, dt, &force[0].x, &torque[0].x);
+        if (failed == 0) continue;
         // docs/model.md 2: removed at once, the pair continues as a linear contact
         for (std::size_t k = 0; k < law->size(); ++k) {
             if (!law->failure(k)) continue;
@@ -342,6 +369,10 @@ void Scene::compute_forces(double dt) {
         }
         law->remove_failed();
         for (std::size_t k = 0; k < law->size(); ++k) slot_of_[law->id(k)] = static_cast<int>(k);
+    }
+    if (padded) {
+        unpad_xyz(force4_.data(), &force[0].x, static_cast<std::int64_t>(n));
+        unpad_xyz(torque4_.data(), &torque[0].x, static_cast<std::int64_t>(n));
     }
     if (profiling_) {
         const auto t1 = Clock::now();

@@ -12,6 +12,7 @@
 #include "dem/bond_law.hpp"
 #include "dem/defaults.hpp"
 #include "dem/linear_contact.hpp"
+#include "dem/padded_sums.hpp"
 #include "dem/vec3.hpp"
 
 namespace rftdem::dem {
@@ -49,6 +50,9 @@ class Scene {
     void set_bond_law_settings(const LawSettings& settings);
     // Whether the bond kernels prefetch (dem/bond_law.hpp; the same results every way).
     void set_bond_prefetch(BondPrefetch mode);
+    // Whether the bond forces are summed in padded sums (dem/padded_sums.hpp) where the build
+    // and every law of the scene have them: on by default, the same results either way.
+    void set_padded_sums(bool on);
     // The rest distance is the current centre distance.
     int add_bond(int a, int b, const BondSpec& spec);
     int add_wall(const Vec3& point, const Vec3& normal, const Vec3& velocity = {});
@@ -165,6 +169,8 @@ class Scene {
     std::vector<std::unique_ptr<BondLaw>> laws_;
     LawSettings law_settings_;
     BondPrefetch bond_prefetch_ = BondPrefetch::automatic;
+    bool padded_sums_ = true;
+    PaddedSums force4_, torque4_;  // the laws' sums when they add padded (compute_forces)
     LinearContact::Batch pairs_, pairs_scratch_;
     std::vector<LinearContact::Params> wall_params_;  // per ball
     std::vector<std::vector<int>> wall_candidates_;

@@ -133,6 +133,31 @@ TEST_CASE("a faster plate until the first break: the travel follows the two spee
     CHECK(fast.steps < plain.steps);
 }
 
+TEST_CASE("the padded sums change no number of a crush", "[dem][crush]") {
+    // dem/padded_sums.hpp: where the build has AVX-512 the bond forces are summed as 256-bit
+    // records in sums padded to four doubles a ball, kept by the scene for all its laws; off,
+    // the kernel adds them into the balls' arrays component by component. The same additions in
+    // the same order: a crush to failure (bonds breaking, the broken pairs' contacts, neighbour
+    // rebuilds) must be the same bit for bit. (Without AVX-512 both runs are the plain one.)
+    const Specimen sp = carve(testing::cubic_lattice(8, 3.5e-5), 0.5e-3, 0.05);
+    auto run = [&](bool padded) {
+        CrushSettings cs;
+        cs.plate_velocity_m_per_s = 0.5;
+        cs.bond_prefetch = BondPrefetch::off;
+        cs.padded_sums = padded;
+        return crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
+    };
+    const CrushResult plain = run(false), padded = run(true);
+    REQUIRE(plain.failed_by_drop);
+    CHECK(padded.steps == plain.steps);
+    CHECK(padded.peak_force_n == plain.peak_force_n);
+    CHECK(padded.displacement_at_peak_m == plain.displacement_at_peak_m);
+    CHECK(padded.bonds_broken_tension == plain.bonds_broken_tension);
+    CHECK(padded.bonds_broken_shear == plain.bonds_broken_shear);
+    CHECK(padded.curve_force_n == plain.curve_force_n);
+    CHECK(padded.curve_displacement_m == plain.curve_displacement_m);
+}
+
 TEST_CASE("the bond kernel's prefetch changes no number of a crush", "[dem][crush]") {
     // dem/bond_law.hpp: prefetching only asks for memory sooner. A lattice particle of more than
     // two blocks of bonds (the prefetch fires in every block but the last), crushed to failure with

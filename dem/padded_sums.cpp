@@ -1,0 +1,63 @@
+// Padded sums (padded_sums.hpp): eight balls at a time by two-source permutes where the
+// processor has AVX-512, the rest one by one.
+#include "dem/padded_sums.hpp"
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
+
+namespace rftdem::dem {
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+constexpr __mmask8 kXyz = 0x7;  // a ball's three doubles (masked loads and stores of the rest)
+void pad_xyz(const double* __restrict xyz, double* __restrict padded, std::int64_t balls) {
+    const __m512i i0 = _mm512_setr_epi64(0, 1, 2, 0, 3, 4, 5, 0);
+    const __m512i i1 = _mm512_setr_epi64(6, 7, 8, 0, 9, 10, 11, 0);
+    const __m512i i2 = _mm512_setr_epi64(4, 5, 6, 0, 7, 8, 9, 0);
+    const __m512i i3 = _mm512_setr_epi64(2, 3, 4, 0, 5, 6, 7, 0);
+    constexpr __mmask8 kRecords = 0x77;
+    std::int64_t i = 0;
+    for (; i + 8 <= balls; i += 8) {
+        const double* const in = xyz + 3 * i;
+        double* const out = padded + 4 * i;
+        const __m512d v0 = _mm512_loadu_pd(in), v1 = _mm512_loadu_pd(in + 8),
+                      v2 = _mm512_loadu_pd(in + 16);
+        _mm512_store_pd(out, _mm512_maskz_permutexvar_pd(kRecords, i0, v0));
+        _mm512_store_pd(out + 8, _mm512_maskz_permutex2var_pd(kRecords, v0, i1, v1));
+        _mm512_store_pd(out + 16, _mm512_maskz_permutex2var_pd(kRecords, v1, i2, v2));
+        _mm512_store_pd(out + 24, _mm512_maskz_permutexvar_pd(kRecords, i3, v2));
+    }
+    for (; i < balls; ++i)
+        _mm256_store_pd(padded + 4 * i, _mm256_maskz_loadu_pd(kXyz, xyz + 3 * i));
+}
+void unpad_xyz(const double* __restrict padded, double* __restrict xyz, std::int64_t balls) {
+    const __m512i o0 = _mm512_setr_epi64(0, 1, 2, 4, 5, 6, 8, 9);
+    const __m512i o1 = _mm512_setr_epi64(2, 4, 5, 6, 8, 9, 10, 12);
+    const __m512i o2 = _mm512_setr_epi64(5, 6, 8, 9, 10, 12, 13, 14);
+    std::int64_t i = 0;
+    for (; i + 8 <= balls; i += 8) {
+        const double* const in = padded + 4 * i;
+        double* const out = xyz + 3 * i;
+        const __m512d a = _mm512_load_pd(in), b = _mm512_load_pd(in + 8),
+                      c = _mm512_load_pd(in + 16), d = _mm512_load_pd(in + 24);
+        _mm512_storeu_pd(out, _mm512_permutex2var_pd(a, o0, b));
+        _mm512_storeu_pd(out + 8, _mm512_permutex2var_pd(b, o1, c));
+        _mm512_storeu_pd(out + 16, _mm512_permutex2var_pd(c, o2, d));
+    }
+    for (; i < balls; ++i) _mm256_mask_storeu_pd(xyz + 3 * i, kXyz, _mm256_load_pd(padded + 4 * i));
+}
+
+#else
+void pad_xyz(const double* xyz, double* padded, std::int64_t balls) {
+    for (std::int64_t i = 0; i < balls; ++i) {
+        for (int c = 0; c < 3; ++c) padded[4 * i + c] = xyz[3 * i + c];
+        padded[4 * i + 3] = 0.0;
+    }
+}
+void unpad_xyz(const double* padded, double* xyz, std::int64_t balls) {
+    for (std::int64_t i = 0; i < balls; ++i)
+        for (int c = 0; c < 3; ++c) xyz[3 * i + c] = padded[4 * i + c];
+}
+#endif
+
+}  // namespace rftdem::dem
