@@ -133,6 +133,17 @@ TEST_CASE("a faster plate until the first break: the travel follows the two spee
     CHECK(fast.steps < plain.steps);
 }
 
+// Two crushes of the same particle that must fail the same way, bit for bit.
+static void check_same_crush(const CrushResult& r, const CrushResult& reference) {
+    CHECK(r.steps == reference.steps);
+    CHECK(r.peak_force_n == reference.peak_force_n);
+    CHECK(r.displacement_at_peak_m == reference.displacement_at_peak_m);
+    CHECK(r.bonds_broken_tension == reference.bonds_broken_tension);
+    CHECK(r.bonds_broken_shear == reference.bonds_broken_shear);
+    CHECK(r.curve_force_n == reference.curve_force_n);
+    CHECK(r.curve_displacement_m == reference.curve_displacement_m);
+}
+
 TEST_CASE("the padded sums change no number of a crush", "[dem][crush]") {
     // dem/padded_sums.hpp: where the build has AVX-512 the bond forces are summed as 256-bit
     // records in sums padded to four doubles a ball, kept by the scene for all its laws; off,
@@ -147,15 +158,9 @@ TEST_CASE("the padded sums change no number of a crush", "[dem][crush]") {
         cs.padded_sums = padded;
         return crush(sp, Material{}, BondProperties::uniform(sp.bond_count()), cs);
     };
-    const CrushResult plain = run(false), padded = run(true);
+    const CrushResult plain = run(false);
     REQUIRE(plain.failed_by_drop);
-    CHECK(padded.steps == plain.steps);
-    CHECK(padded.peak_force_n == plain.peak_force_n);
-    CHECK(padded.displacement_at_peak_m == plain.displacement_at_peak_m);
-    CHECK(padded.bonds_broken_tension == plain.bonds_broken_tension);
-    CHECK(padded.bonds_broken_shear == plain.bonds_broken_shear);
-    CHECK(padded.curve_force_n == plain.curve_force_n);
-    CHECK(padded.curve_displacement_m == plain.curve_displacement_m);
+    check_same_crush(run(true), plain);
 }
 
 TEST_CASE("the bond kernel's prefetch changes no number of a crush", "[dem][crush]") {
@@ -174,13 +179,6 @@ TEST_CASE("the bond kernel's prefetch changes no number of a crush", "[dem][crus
     };
     const CrushResult off = run(BondPrefetch::off);
     REQUIRE(off.failed_by_drop);
-    for (BondPrefetch mode : {BondPrefetch::on, BondPrefetch::automatic}) {
-        const CrushResult r = run(mode);
-        CHECK(r.steps == off.steps);
-        CHECK(r.peak_force_n == off.peak_force_n);
-        CHECK(r.displacement_at_peak_m == off.displacement_at_peak_m);
-        CHECK(r.bonds_broken_tension == off.bonds_broken_tension);
-        CHECK(r.bonds_broken_shear == off.bonds_broken_shear);
-        CHECK(r.curve_force_n == off.curve_force_n);
-    }
+    for (BondPrefetch mode : {BondPrefetch::on, BondPrefetch::automatic})
+        check_same_crush(run(mode), off);
 }
