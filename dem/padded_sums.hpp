@@ -1,8 +1,9 @@
 #pragma once
-// Sums of force and torque padded to four doubles a ball (x, y, z, then a lane that is never
-// read), on 32-byte boundaries: where the processor has AVX-512 the bond kernel adds each bond's
-// outputs into them as 256-bit records, two adds where the balls' xyz arrays take six. The scene
-// keeps one such sum for all its laws and converts it once a step (Scene::set_padded_sums).
+// Sums of force and torque padded to four doubles a ball (x, y, z, then a lane that is added to
+// but never used: it stays +0), on 64-byte boundaries: where the processor has AVX-512 the bond
+// kernel adds each bond's outputs into them as 256-bit records, two adds where the balls' xyz
+// arrays take six. The scene keeps one such sum for all its laws and converts it once a step
+// (Scene::set_padded_sums).
 #include <cstddef>
 #include <cstdint>
 #include <new>
@@ -39,8 +40,9 @@ inline constexpr bool kPaddedSums = true;
 inline constexpr bool kPaddedSums = false;
 #endif
 
-// balls x (x, y, z) at xyz into balls x (x, y, z, +0) at padded (32-byte aligned), and back (the
-// fourth lane dropped). The same doubles, bit for bit.
+// balls x (x, y, z) at xyz into balls x (x, y, z, +0) at padded (64-byte aligned: the groups of
+// eight balls are whole 512-bit loads and stores), and back (the fourth lane dropped). The same
+// doubles, bit for bit.
 void pad_xyz(const double* xyz, double* padded, std::int64_t balls);
 void unpad_xyz(const double* padded, double* xyz, std::int64_t balls);
 

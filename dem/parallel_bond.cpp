@@ -100,10 +100,6 @@ inline void records8(const double* __restrict x, const double* __restrict y,
 
 #endif
 
-}  // namespace
-
-namespace {
-
 // The step of update_all and update_all_padded: with f4 (and t4) null the scatter adds into the
 // balls' arrays force and torque, otherwise into the padded sums f4 and t4 (AVX-512 builds).
 int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const double* __restrict vel,
@@ -343,7 +339,7 @@ int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const doub
             for (int j = 0; j < m; ++j) fail[base + j] = static_cast<std::uint8_t>(t_fail[j]);
             B.failure_flags_set = true;
         }
-        // (4) the scatter (not vectorisable: balls repeat). Carving lists each bond under its
+        // (4) the scatter (not auto-vectorisable: balls repeat). Carving lists each bond under its
         // smaller ball, so runs of slots share ball a: its sums stay in registers for the
         // run instead of a load-add-store chain through memory per slot.
         // With prefetch, the first iterations ask for the next block's rows, four cache lines
@@ -388,8 +384,7 @@ int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const doub
                 add_to(t4 + b4, tb);
             };
             for (int j = 0; j < m8; j += 8) {
-                if (j < prefetch_iterations)
-                    for (int i = 0; i < 8; ++i) prefetch_lines(j + i);
+                for (int i = 0; i < 8 && j + i < prefetch_iterations; ++i) prefetch_lines(j + i);
                 __m256d fb[8], ta[8], tb[8];
                 records8(ofx + j, ofy + j, ofz + j, fb);
                 records8(otax + j, otay + j, otaz + j, ta);

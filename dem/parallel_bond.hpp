@@ -240,10 +240,11 @@ struct ParallelBond {
         // per-step output: failure (0 none, 1 tension, 2 shear)
         std::vector<std::uint8_t> failure;
         bool failure_flags_set = false;  // a nonzero flag may be left from the last step
-        // Where the build has AVX-512, the kernel scatters into sums of force and torque
+        // Where the build has AVX-512, update_all scatters into sums of force and torque
         // padded to four doubles per ball (its scratch, meaningless between steps) for the
         // balls 0 to ball_count - 1 (1 + the largest ball of any bond pushed); false: the
         // plain scatter into the balls' arrays. The same numbers either way.
+        // (update_all_padded adds into the caller's padded sums and ignores the flag.)
         bool padded_scatter = true;
         int ball_count = 0;
         std::vector<double, CacheAligned<double>> force4, torque4;

@@ -181,15 +181,15 @@ TEST_CASE("bond kernel equals the scalar law, bond by bond", "[dem][bond]") {
 }
 
 TEST_CASE("the padded scatter gives the plain scatter's sums bit for bit", "[dem][bond]") {
-    // Balls shared as in a packing: each of the first 200 balls bonded to a few of the next
+    // Balls shared as in a packing: each of the first 203 balls bonded to a few of the next
     // six, listed under the smaller ball (runs of slots on one ball a, and a ball b met again a
-    // few slots later), 5 blocks with a partial group of eight at the end. 203 balls, so the
-    // padding's copies have a tail, and the last three take no bond: their sums must stay as
-    // they came. The incoming sums are not zero (the scatter adds to what is there). Where
-    // the build has AVX-512 the kernel adds into padded 256-bit records; the plain scatter
-    // adds component by component. Same additions in the same order: same bytes. (Without
-    // AVX-512 both runs take the plain scatter.)
-    constexpr int kBalls = 203, kBonded = 200;
+    // few slots later), several blocks with a partial group of eight at the end. The bonds
+    // reach 203 balls, so the padding's copies have a tail of three, and the last three of the
+    // 206 take no bond: their sums must stay as they came. The incoming sums are not zero (the
+    // scatter adds to what is there). Where the build has AVX-512 the kernel adds into padded
+    // 256-bit records; the plain scatter adds component by component. Same additions in the same
+    // order: same bytes. (Without AVX-512 both runs take the plain scatter.)
+    constexpr int kBalls = 206, kBonded = 203;
     constexpr double dt = 2e-8;
     Rng rng{778};
     std::vector<double> pos(3 * kBalls), vel(3 * kBalls), spin(3 * kBalls), radius(kBalls);
@@ -223,6 +223,8 @@ TEST_CASE("the padded scatter gives the plain scatter's sums bit for bit", "[dem
         }
     REQUIRE(bonds > 4 * ParallelBond::Batch::kBlock);
     REQUIRE(bonds % 8 != 0);
+    REQUIRE(batch.ball_count == kBonded);
+    REQUIRE(batch.ball_count % 8 != 0);
     ParallelBond::Batch plain = batch;
     plain.padded_scatter = false;
     std::vector<double> force(3 * kBalls), torque(3 * kBalls);
