@@ -247,7 +247,7 @@ struct ParallelBond {
         // (update_all_padded adds into the caller's padded sums and ignores the flag.)
         bool padded_scatter = true;
         int ball_count = 0;
-        std::vector<double, CacheAligned<double>> force4, torque4;
+        PaddedSums force4, torque4;
 
         std::size_t size() const { return a.size(); }
         static std::size_t offset(int f, std::size_t k) {
