@@ -95,8 +95,9 @@ class BondLaw {
     // The forces of the bond in `slot` at centre distance distance_m.
     virtual BondState state(std::size_t slot, double distance_m) const = 0;
     virtual BondConstants constants(int id) const = 0;
-    // Elastic energy of the bond in `slot` and whatever the law carries with it.
-    virtual double strain_energy(std::size_t slot, double distance_m) const = 0;
+    // `sum` plus the elastic energy of each intact bond and whatever the law carries with it,
+    // added slot by slot in slot order (one call per law: no virtual call per bond).
+    virtual double add_strain_energy(const std::vector<Vec3>& position, double sum) const = 0;
     // Adds each intact bond's translational and rotational stiffness to its two balls (the time
     // step, docs/model.md 3).
     virtual void add_stiffness(const std::vector<Vec3>& position, const std::vector<double>& radius,

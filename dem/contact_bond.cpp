@@ -126,8 +126,11 @@ class ContactBondLaw final : public BondLaw {
         return s;
     }
     BondConstants constants(int id) const override { return constants_.at(id); }
-    double strain_energy(std::size_t slot, double distance_m) const override {
-        return ContactBond::strain_energy(params_[slot], state(slot, distance_m));
+    double add_strain_energy(const std::vector<Vec3>& position, double sum) const override {
+        for (std::size_t k = 0; k < a_.size(); ++k)
+            sum += ContactBond::strain_energy(params_[k],
+                                              state(k, norm(position[b_[k]] - position[a_[k]])));
+        return sum;
     }
     void add_stiffness(const std::vector<Vec3>&, const std::vector<double>& radius,
                        std::vector<double>& kt, std::vector<double>& kr) const override {

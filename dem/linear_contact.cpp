@@ -7,9 +7,13 @@
 
 namespace rftdem::dem {
 
-void LinearContact::update_all(Batch& B, const double* __restrict pos, const double* __restrict vel,
-                               const double* __restrict spin, double dt, double* __restrict force,
-                               double* __restrict torque) {
+namespace {
+
+// kRecord: the doubles a ball takes in force and torque, 3 (xyz) or 4 (padded sums).
+template <int kRecord>
+void step_contacts(LinearContact::Batch& B, const double* __restrict pos,
+                   const double* __restrict vel, const double* __restrict spin, double dt,
+                   double* __restrict force, double* __restrict torque) {
     const int n = static_cast<int>(B.size());
     const std::int64_t* __restrict ia3 = B.a3.data();
     const std::int64_t* __restrict ib3 = B.b3.data();
@@ -72,8 +76,9 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
             Vec3 fs = CarryRotation(Vec3{nx[k], ny[k], nz[k]}, nrm, t_tw[j])
                           .apply(Vec3{fsx[k], fsy[k], fsz[k]}, nrm);
             double slide;
-            const double f_normal = apply(kn[k], ks[k], mu[k], t_ov[j], touching[k],
-                                          Vec3{t_sx[j], t_sy[j], t_sz[j]}, fs, slide);
+            const double f_normal =
+                LinearContact::apply(kn[k], ks[k], mu[k], t_ov[j], touching[k],
+                                     Vec3{t_sx[j], t_sy[j], t_sz[j]}, fs, slide);
             fsx[k] = fs.x;
             fsy[k] = fs.y;
             fsz[k] = fs.z;
@@ -99,7 +104,8 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
             const int k = base + j;
             sliding[k] = static_cast<std::uint8_t>(t_slide[j]);
             if (t_on[j] == 0.0) continue;
-            const std::int64_t a3 = ia3[k], b3 = ib3[k];
+            const std::int64_t a3 = kRecord == 3 ? ia3[k] : kRecord * std::int64_t{B.a[k]},
+                               b3 = kRecord == 3 ? ib3[k] : kRecord * std::int64_t{B.b[k]};
             force[b3] += ofx[j];
             force[b3 + 1] += ofy[j];
             force[b3 + 2] += ofz[j];
@@ -114,6 +120,19 @@ void LinearContact::update_all(Batch& B, const double* __restrict pos, const dou
             torque[b3 + 2] += otbz[j];
         }
     }
+}
+
+}  // namespace
+
+void LinearContact::update_all(Batch& B, const double* pos, const double* vel, const double* spin,
+                               double dt, double* force, double* torque) {
+    step_contacts<3>(B, pos, vel, spin, dt, force, torque);
+}
+
+void LinearContact::update_all_padded(Batch& B, const double* pos, const double* vel,
+                                      const double* spin, double dt, double* force4,
+                                      double* torque4) {
+    step_contacts<4>(B, pos, vel, spin, dt, force4, torque4);
 }
 
 }  // namespace rftdem::dem

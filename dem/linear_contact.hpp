@@ -147,6 +147,9 @@ struct LinearContact {
     // Adds the forces and torques of the touching pairs to force/torque (interleaved xyz).
     static void update_all(Batch& B, const double* pos, const double* vel, const double* spin,
                            double dt, double* force, double* torque);
+    // The same, adding into padded sums (dem/padded_sums.hpp: four doubles a ball).
+    static void update_all_padded(Batch& B, const double* pos, const double* vel,
+                                  const double* spin, double dt, double* force4, double* torque4);
 
     // Elastic energy stored in the contact (J); the slip part is dissipated.
     static double strain_energy(const Params& p, double overlap_m, const Vec3& shear_force) {

@@ -45,5 +45,9 @@ inline constexpr bool kPaddedSums = false;
 // doubles, bit for bit.
 void pad_xyz(const double* xyz, double* padded, std::int64_t balls);
 void unpad_xyz(const double* padded, double* xyz, std::int64_t balls);
+// unpad_xyz, and each ball's padded record then set to start the next sum: pad_xyz of
+// `restart` (balls x (x, y, z)), or +0 where restart is null. One pass over the records while
+// they are in cache, in place of a conversion now and a fill at the next step's start.
+void unpad_xyz_restart(double* padded, double* xyz, const double* restart, std::int64_t balls);
 
 }  // namespace rftdem::dem

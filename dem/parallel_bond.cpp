@@ -531,14 +531,18 @@ class ParallelBondLaw final : public BondLaw {
                 p.cohesion_pa,
                 p.tan_friction};
     }
-    double strain_energy(std::size_t slot, double distance_m) const override {
-        double e = ParallelBond::strain_energy(params_.at(batch_.id[slot]),
-                                               batch_.state(slot, distance_m));
-        const double overlap = batch_.sum_of_radii(slot) - distance_m;  // its linear contact
-        if (overlap > 0)
-            e += LinearContact::strain_energy(batch_.contact_params(slot), overlap,
-                                              batch_.contact_shear_force(slot));
-        return e;
+    double add_strain_energy(const std::vector<Vec3>& position, double sum) const override {
+        for (std::size_t slot = 0; slot < batch_.size(); ++slot) {
+            const double distance_m = norm(position[batch_.b[slot]] - position[batch_.a[slot]]);
+            double e = ParallelBond::strain_energy(params_[batch_.id[slot]],
+                                                   batch_.state(slot, distance_m));
+            const double overlap = batch_.sum_of_radii(slot) - distance_m;  // its linear contact
+            if (overlap > 0)
+                e += LinearContact::strain_energy(batch_.contact_params(slot), overlap,
+                                                  batch_.contact_shear_force(slot));
+            sum += e;
+        }
+        return sum;
     }
     void add_stiffness(const std::vector<Vec3>& position, const std::vector<double>& radius,
                        std::vector<double>& kt, std::vector<double>& kr) const override {

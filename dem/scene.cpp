@@ -47,7 +47,7 @@ int Scene::add_ball(const Vec3& p, double radius_m, double density_kg_m3) {
     spin.push_back({});
     force.push_back({});
     torque.push_back({});
-    external_force.push_back({});
+    external_force_.push_back({});
     radius.push_back(radius_m);
     const double m = density_kg_m3 * 4.0 / 3.0 * std::numbers::pi * radius_m * radius_m * radius_m;
     mass.push_back(m);
@@ -55,6 +55,12 @@ int Scene::add_ball(const Vec3& p, double radius_m, double density_kg_m3) {
     flags.push_back(0);
     prepared_ = false;
     return static_cast<int>(position.size()) - 1;
+}
+
+void Scene::set_external_force(int ball, const Vec3& force_n) {
+    external_force_.at(ball) = force_n;
+    any_external_force_ = any_external_force_ || force_n.x != 0 || force_n.y != 0 || force_n.z != 0;
+    sums_restarted_ = false;  // the padded sums started from the old value
 }
 
 void Scene::set_bond_law_settings(const LawSettings& settings) {
@@ -71,6 +77,7 @@ void Scene::set_bond_prefetch(BondPrefetch mode) {
 
 void Scene::set_padded_sums(bool on) {
     padded_sums_ = on;
+    sums_restarted_ = false;
     for (const auto& law : laws_)
         if (law) law->set_padded_sums(on);
 }
@@ -148,6 +155,7 @@ void Scene::prepare() {
     rebuild_neighbours();
     // Forces at the initial state (no increment), so the first half kick is consistent.
     compute_forces(0.0);
+    if (sums_padded_) take_padded_sums(0, n);
     for (std::size_t q = 0; q < 3 * n; ++q) {
         (&acceleration_[0].x)[q] = (&force[0].x)[q] * inverse_mass_[q];
         (&angular_acceleration_[0].x)[q] = (&torque[0].x)[q] * inverse_inertia_[q];
@@ -174,8 +182,9 @@ void Scene::rebuild_neighbours() {
     };
     cell_head_.assign(static_cast<std::size_t>(nx) * ny * nz, -1);
     cell_next_.assign(n, -1);
-    // Insert in reverse so each cell lists its balls in increasing index order.
-    for (int i = static_cast<int>(n) - 1; i >= 0; --i) {
+    // Inserted in increasing index order, so each cell lists its balls in decreasing order: the
+    // walk below stops at the first j <= i and visits only the pairs it keeps.
+    for (int i = 0; i < static_cast<int>(n); ++i) {
         const Vec3& p = position[i];
         const std::size_t c =
             (static_cast<std::size_t>(cell_of(p.z, lo.z, nz)) * ny + cell_of(p.y, lo.y, ny)) * nx +
@@ -221,7 +230,7 @@ void Scene::rebuild_neighbours() {
                 for (int x = std::max(0, cx - 1); x <= std::min(nx - 1, cx + 1); ++x)
                     for (int j = cell_head_[(static_cast<std::size_t>(z) * ny + y) * nx + x];
                          j >= 0; j = cell_next_[j]) {
-                        if (j <= i) continue;
+                        if (j <= i) break;
                         const double reach = radius[i] + radius[j] + skin_m;
                         if (norm2(position[j] - p) < reach * reach && !bonded(i, j))
                             partners.push_back(j);
@@ -322,8 +331,9 @@ void Scene::compute_forces(double dt) {
     const std::size_t n = position.size();
     auto t0 = Clock::now();
     // Bonds (docs/model.md 2): each law's batched kernel, which also adds the forces, into
-    // padded sums where every law has them (converted once, below), or into the balls' arrays.
-    // The same additions in the same order either way: the external force, then the laws'.
+    // padded sums where every law has them (the contacts and walls then add into them too, and
+    // the step's last loop takes them), or into the balls' arrays. The same additions in the
+    // same order either way: the external force, then the laws', the contacts', the walls'.
     bool any_law = false, all_padded = true;
     for (const auto& law : laws_)
         if (law) {
@@ -332,16 +342,23 @@ void Scene::compute_forces(double dt) {
         }
     const bool padded = any_law && all_padded;
     if (padded) {
-        force4_.resize(4 * n);
-        torque4_.resize(4 * n);
-        pad_xyz(&external_force[0].x, force4_.data(), static_cast<std::int64_t>(n));
-        std::fill(torque4_.begin(), torque4_.end(), 0.0);
+        if (!sums_restarted_ || force4_.size() != 4 * n) {
+            force4_.resize(4 * n);
+            torque4_.resize(4 * n);
+            pad_xyz(&external_force_[0].x, force4_.data(), static_cast<std::int64_t>(n));
+            std::fill(torque4_.begin(), torque4_.end(), 0.0);
+        }
     } else {
         for (std::size_t i = 0; i < n; ++i) {
-            force[i] = external_force[i];
+            force[i] = external_force_[i];
             torque[i] = {};
         }
     }
+    sums_padded_ = padded;
+    sums_restarted_ = false;
+    double* const fsum = padded ? force4_.data() : &force[0].x;
+    double* const tsum = padded ? torque4_.data() : &torque[0].x;
+    const std::size_t record = padded ? 4 : 3;  // doubles a ball in fsum and tsum
     const double* pos = &position[0].x;
     const double* vel = &velocity[0].x;
     const double* spn = &spin[0].x;
@@ -370,17 +387,16 @@ void Scene::compute_forces(double dt) {
         law->remove_failed();
         for (std::size_t k = 0; k < law->size(); ++k) slot_of_[law->id(k)] = static_cast<int>(k);
     }
-    if (padded) {
-        unpad_xyz(force4_.data(), &force[0].x, static_cast<std::int64_t>(n));
-        unpad_xyz(torque4_.data(), &torque[0].x, static_cast<std::int64_t>(n));
-    }
     if (profiling_) {
         const auto t1 = Clock::now();
         profile_.bonds += std::chrono::duration<double>(t1 - t0).count();
         t0 = t1;
     }
     // Linear contacts between balls (compression only).
-    LinearContact::update_all(pairs_, pos, vel, spn, dt, &force[0].x, &torque[0].x);
+    if (padded)
+        LinearContact::update_all_padded(pairs_, pos, vel, spn, dt, fsum, tsum);
+    else
+        LinearContact::update_all(pairs_, pos, vel, spn, dt, fsum, tsum);
     // docs/model.md 2: the pair of a broken bond continues as a linear contact, from the next
     // step on (this step its contact force came from the bond kernel), with its state.
     for (const PendingPair& q : pending_pairs_) {
@@ -413,8 +429,15 @@ void Scene::compute_forces(double dt) {
             const double fn = LinearContact::update(wall_params_[i], overlap, vs * dt, fs, sliding);
             wall_sliding_[w][i] = sliding;
             const Vec3 f = nw * fn + fs;
-            force[i] += f;
-            torque[i] += cross(arm, fs);
+            const Vec3 t = cross(arm, fs);
+            double* const fi = fsum + record * static_cast<std::size_t>(i);
+            double* const ti = tsum + record * static_cast<std::size_t>(i);
+            fi[0] += f.x;
+            fi[1] += f.y;
+            fi[2] += f.z;
+            ti[0] += t.x;
+            ti[1] += t.y;
+            ti[2] += t.z;
             wall.force_on_wall -= f;
         }
     }
@@ -462,19 +485,24 @@ void Scene::refresh_ball_factors() {
     flags_seen_ = flags;
 }
 
+void Scene::take_padded_sums(std::size_t first, std::size_t count) {
+    const auto balls = static_cast<std::int64_t>(count);
+    unpad_xyz_restart(force4_.data() + 4 * first, &force[first].x,
+                      any_external_force_ ? &external_force_[first].x : nullptr, balls);
+    unpad_xyz_restart(torque4_.data() + 4 * first, &torque[first].x, nullptr, balls);
+    sums_restarted_ = true;
+}
+
 // Damped forces at t+dt with the sign of v(t+dt/2) (docs/model.md 3); second half kick;
 // kinetic energy; the damping's activity and, when tracked, its exact loss. The exact loss is a
 // third reduction in the step's last loop, which costs about a tenth of a crush's time at
 // 1.8 mm: only the energy tests ask for it.
 template <bool kExactLoss, bool kAnyFixed>
 void Scene::finish_step() {
-    const std::size_t n3 = 3 * position.size();
     const double dt = dt_, half = 0.5 * dt;
     const double beta = settings_.local_damping;
     double* __restrict v = &velocity[0].x;
     double* __restrict w = &spin[0].x;
-    const double* __restrict f = &force[0].x;
-    const double* __restrict m = &torque[0].x;
     const double* __restrict im = inverse_mass_.data();
     const double* __restrict ii = inverse_inertia_.data();
     double* __restrict acc_out = &acceleration_[0].x;
@@ -482,28 +510,36 @@ void Scene::finish_step() {
     const double* __restrict mq = mass3_.data();
     const double* __restrict iq = inertia3_.data();
     double twice_ke = 0, damping_power = 0, damping_bound = 0;
+    // Padded sums are taken a chunk of balls at a time, just before the loop reads them.
+    const std::size_t n = position.size(), chunk = sums_padded_ ? kFinishChunk : n;
+    for (std::size_t first = 0; first < n; first += chunk) {
+        const std::size_t count = std::min(chunk, n - first);
+        if (sums_padded_) take_padded_sums(first, count);
+        const double* __restrict f = &force[0].x;  // after the take: read only from here on
+        const double* __restrict m = &torque[0].x;
 #pragma omp simd reduction(+ : twice_ke, damping_power, damping_bound)
-    for (std::size_t q = 0; q < n3; ++q) {
-        const double a = damped(f[q], v[q], beta) * im[q];
-        const double b = damped(m[q], w[q], beta) * ii[q];
-        acc_out[q] = a;
-        aacc_out[q] = b;
-        const double vq = v[q] + a * half;
-        const double wq = w[q] + b * half;
-        // The damping force beta |F| sign(v(t+dt/2)) acts over the kicks on either side of t+dt,
-        // while the ball moves by about v(t+dt) dt: its loss is that product (negative in the
-        // rare step where the velocity changes sign between the two). A fixed component
-        // (inverse mass 0) is not damped: its motion is prescribed.
-        // (A crush fixes no ball: the plates are walls; the test is left out then.)
-        const bool free_t = !kAnyFixed || im[q] > 0, free_r = !kAnyFixed || ii[q] > 0;
-        if constexpr (kExactLoss)
-            damping_power += (free_t ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
-                             (free_r ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
-        damping_bound +=
-            (free_t ? std::abs(f[q] * v[q]) : 0.0) + (free_r ? std::abs(m[q] * w[q]) : 0.0);
-        v[q] = vq;
-        w[q] = wq;
-        twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
+        for (std::size_t q = 3 * first; q < 3 * (first + count); ++q) {
+            const double a = damped(f[q], v[q], beta) * im[q];
+            const double b = damped(m[q], w[q], beta) * ii[q];
+            acc_out[q] = a;
+            aacc_out[q] = b;
+            const double vq = v[q] + a * half;
+            const double wq = w[q] + b * half;
+            // The damping force beta |F| sign(v(t+dt/2)) acts over the kicks on either side of
+            // t+dt, while the ball moves by about v(t+dt) dt: its loss is that product (negative in
+            // the rare step where the velocity changes sign between the two). A fixed component
+            // (inverse mass 0) is not damped: its motion is prescribed.
+            // (A crush fixes no ball: the plates are walls; the test is left out then.)
+            const bool free_t = !kAnyFixed || im[q] > 0, free_r = !kAnyFixed || ii[q] > 0;
+            if constexpr (kExactLoss)
+                damping_power += (free_t ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
+                                 (free_r ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
+            damping_bound +=
+                (free_t ? std::abs(f[q] * v[q]) : 0.0) + (free_r ? std::abs(m[q] * w[q]) : 0.0);
+            v[q] = vq;
+            w[q] = wq;
+            twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
+        }
     }
     kinetic_energy_ = 0.5 * twice_ke;
     if constexpr (kExactLoss) damping_dissipation_ += beta * damping_power * dt;
@@ -590,10 +626,7 @@ double Scene::kinetic_energy() const {
 double Scene::strain_energy() const {
     double e = 0;
     for (const auto& law : laws_)
-        if (law)
-            for (std::size_t k = 0; k < law->size(); ++k)
-                e += law->strain_energy(k,
-                                        norm(position[law->ball_b(k)] - position[law->ball_a(k)]));
+        if (law) e = law->add_strain_energy(position, e);
     for (std::size_t k = 0; k < pairs_.size(); ++k) {
         const int a = pairs_.a[k], b = pairs_.b[k];
         const double sum = radius[a] + radius[b];

@@ -45,6 +45,9 @@ class Scene {
     explicit Scene(const ContactSettings& settings = {});
 
     int add_ball(const Vec3& position, double radius_m, double density_kg_m3);
+    // A constant force on a ball (N), in every step from the next on (0 unless set).
+    void set_external_force(int ball, const Vec3& force_n);
+    const Vec3& external_force(int ball) const { return external_force_.at(ball); }
     // The settings of the bond laws as a whole (each law reads its own keys; defaults where a
     // key is missing). Before the first add_bond.
     void set_bond_law_settings(const LawSettings& settings);
@@ -134,7 +137,8 @@ class Scene {
     const Profile& profile() const { return profile_; }
 
     // Per-ball arrays, public for the crush test, VTK output and the tests.
-    std::vector<Vec3> position, velocity, spin, force, torque, external_force;
+    // force and torque: the sums of the last step (written by its last loop).
+    std::vector<Vec3> position, velocity, spin, force, torque;
     std::vector<double> radius, mass, inertia;
     std::vector<std::uint8_t> flags;
     std::vector<Wall> walls;
@@ -147,11 +151,17 @@ class Scene {
     void refresh_time_step();
     void compute_forces(double increment_dt_s);
     void refresh_ball_factors();  // per-component inverse masses (0 where fixed)
+    // Balls first .. first + count - 1 of the padded sums into force and torque, each record
+    // restarted for the next step (the external force, torque +0).
+    void take_padded_sums(std::size_t first, std::size_t count);
     template <bool kExactLoss, bool kAnyFixed>
     void finish_step();  // the step's last loop: damped kick, energies
 
     ContactSettings settings_;
     static constexpr std::int64_t kTimeStepRefreshSteps = 256;
+    // Balls per chunk of the step's last loop when it takes padded sums: a multiple of the eight
+    // the conversion takes at a time, and a chunk's sums stay in the level-1 cache.
+    static constexpr std::size_t kFinishChunk = 256;
     double kinetic_energy_ = 0, damping_dissipation_ = 0, damping_activity_ = 0;
     double safety_ = defaults::time_step_safety, fixed_dt_ = 0, dt_ = 0, time_ = 0, min_radius_ = 0;
     std::int64_t step_ = 0, rebuilds_ = 0;
@@ -170,7 +180,13 @@ class Scene {
     LawSettings law_settings_;
     BondPrefetch bond_prefetch_ = BondPrefetch::automatic;
     bool padded_sums_ = true;
-    PaddedSums force4_, torque4_;  // the laws' sums when they add padded (compute_forces)
+    // The step's sums when every law adds padded (compute_forces): the laws', the contacts' and
+    // the walls' forces, taken into force/torque by the step's last loop, which restarts them.
+    PaddedSums force4_, torque4_;
+    bool sums_padded_ = false;     // this step's sums are in force4_/torque4_
+    bool sums_restarted_ = false;  // force4_/torque4_ hold the next step's starting values
+    bool any_external_force_ = false;
+    std::vector<Vec3> external_force_;
     LinearContact::Batch pairs_, pairs_scratch_;
     std::vector<LinearContact::Params> wall_params_;  // per ball
     std::vector<std::vector<int>> wall_candidates_;

@@ -27,7 +27,7 @@ Beam cantilever(int n, double r, double load, double inertia_scale, int blocks =
     bond.tensile_strength_pa = bond.cohesion_pa = 1e12;  // the beam must not break
     for (int i = 0; i + 1 < n; ++i) s.add_bond(i, i + 1, bond);
     s.flags[0] = kFixTranslation | kFixRotation;  // clamped root
-    s.external_force[n - 1] = {0, 0, -load};
+    s.set_external_force(n - 1, {0, 0, -load});
     s.initialize();
     Beam b{0, 0, s.time_step()};
     for (int block = 0; block < blocks; ++block) {
@@ -85,4 +85,42 @@ TEST_CASE("a scaled rotational inertia leaves the static deflection and lengthen
     // min(sqrt(m/K), sqrt(s I/K_r)) is checked in test_stability.cpp).
     CHECK(heavy.time_step_s > 1.1 * plain.time_step_s);
     CHECK(heavy.time_step_s <= 2.0 * plain.time_step_s * (1 + 1e-12));
+}
+
+TEST_CASE("the padded sums take an external force set between steps", "[dem][bond][beam]") {
+    // dem/padded_sums.hpp: where the build has AVX-512 the scene sums the forces in padded sums,
+    // which the step's last loop takes a chunk of balls at a time and restarts from the external
+    // force for the next step; off, every step starts the balls' sums from it. A tip load that
+    // changes (and a second one that appears) between steps must act from the next step on the
+    // same way, bit for bit. Chains of 7 balls (less than one group of eight) and 301 (more than
+    // one chunk, a partial group at the end); the roots clamped, so the fixed-ball loop runs.
+    for (const int n : {7, 301}) {
+        auto run = [n](bool padded) {
+            Scene s(ContactSettings{});
+            const double r = 3.5e-5;
+            for (int i = 0; i < n; ++i) s.add_ball({i * 2 * r, 0, 0}, r, 2650);
+            BondSpec bond;
+            bond.tensile_strength_pa = bond.cohesion_pa = 1e12;
+            for (int i = 0; i + 1 < n; ++i) s.add_bond(i, i + 1, bond);
+            s.flags[0] = kFixTranslation | kFixRotation;
+            s.set_padded_sums(padded);
+            s.set_external_force(n - 1, {0, 0, -1e-6});
+            s.run(300);
+            s.set_external_force(n - 1, {0, 2e-7, -3e-6});
+            s.set_external_force(n / 2, {1e-7, 0, 0});
+            s.run(300);
+            return s;
+        };
+        const Scene plain = run(false), padded = run(true);
+        const double tip = padded.position[n - 1].z - plain.position[0].z;
+        CHECK(tip < 0);  // the load bent the chain: the comparison is not of a scene at rest
+        bool same = true;
+        for (int i = 0; i < n; ++i)
+            for (int c = 0; c < 3; ++c)
+                same = same && (&plain.position[i].x)[c] == (&padded.position[i].x)[c] &&
+                       (&plain.velocity[i].x)[c] == (&padded.velocity[i].x)[c] &&
+                       (&plain.spin[i].x)[c] == (&padded.spin[i].x)[c] &&
+                       (&plain.force[i].x)[c] == (&padded.force[i].x)[c];
+        CHECK(same);
+    }
 }

@@ -55,7 +55,7 @@ struct SlidingBall {
         scene.flags[ball] = kFixRotation;
         normal_n = 1e-3;
         push_n = push_over_limit * mu * normal_n;
-        scene.external_force[ball] = {push_n, 0, -normal_n};
+        scene.set_external_force(ball, {push_n, 0, -normal_n});
         scene.set_time_step_safety(0.2);
     }
 };
