@@ -492,6 +492,7 @@ class ParallelBondLaw final : public BondLaw {
         batch_.push(a, b, id, ra, rb, p, st, contact);
         if (params_.size() <= static_cast<std::size_t>(id)) params_.resize(id + 1);
         params_[id] = p;
+        slot_stiffness_.push_back({ParallelBond::stiffness(p), p.shear_stiffness_n_per_m});
     }
     std::size_t size() const override { return batch_.size(); }
     int ball_a(std::size_t slot) const override { return batch_.a[slot]; }
@@ -514,7 +515,13 @@ class ParallelBondLaw final : public BondLaw {
     }
     void set_prefetch(BondPrefetch mode) override { prefetch_ = mode; }
     int failure(std::size_t slot) const override { return batch_.failure[slot]; }
-    void remove_failed() override { batch_.remove_failed(); }
+    void remove_failed() override {
+        std::size_t w = 0;
+        for (std::size_t r = 0; r < batch_.size(); ++r)
+            if (!batch_.failure[r]) slot_stiffness_[w++] = slot_stiffness_[r];
+        slot_stiffness_.resize(w);
+        batch_.remove_failed();
+    }
     BondState state(std::size_t slot, double distance_m) const override {
         return batch_.state(slot, distance_m);
     }
@@ -547,8 +554,7 @@ class ParallelBondLaw final : public BondLaw {
     void add_stiffness(const std::vector<Vec3>& position, const std::vector<double>& radius,
                        std::vector<double>& kt, std::vector<double>& kr) const override {
         for (std::size_t slot = 0; slot < batch_.size(); ++slot) {
-            const Params& p = params_.at(batch_.id[slot]);
-            const auto s = ParallelBond::stiffness(p);
+            const auto& [s, shear_n_per_m] = slot_stiffness_[slot];
             const int a = batch_.a[slot], b = batch_.b[slot];
             const double sum = batch_.sum_of_radii(slot);
             const bool touching = norm2(position[b] - position[a]) < sum * sum;
@@ -556,8 +562,7 @@ class ParallelBondLaw final : public BondLaw {
             for (int i : {a, b}) {
                 kt[i] += s.translational_n_per_m;
                 // the shear spring at the contact point (arm ~ R) also resists rotation
-                kr[i] +=
-                    s.rotational_nm_per_rad + p.shear_stiffness_n_per_m * radius[i] * radius[i];
+                kr[i] += s.rotational_nm_per_rad + shear_n_per_m * radius[i] * radius[i];
                 if (touching) {  // its linear contact, in parallel
                     kt[i] += c.normal_n_per_m + c.shear_n_per_m;
                     kr[i] += c.shear_n_per_m * radius[i] * radius[i];
@@ -597,6 +602,13 @@ class ParallelBondLaw final : public BondLaw {
     PrefetchChoice choice_;
     Batch batch_;
     std::vector<Params> params_;  // by bond id
+    // by slot, for the time step: the bond's stiffnesses and its k_s A (the shear spring's
+    // resistance to rotation at the contact point)
+    struct SlotStiffness {
+        ParallelBond::Stiffness bond;
+        double shear_n_per_m;
+    };
+    std::vector<SlotStiffness> slot_stiffness_;
 };
 
 }  // namespace
