@@ -68,9 +68,11 @@ class BondLaw {
 
     // The intact bonds, in slots 0 .. size() - 1.
     virtual std::size_t size() const = 0;
-    virtual int ball_a(std::size_t slot) const = 0;
-    virtual int ball_b(std::size_t slot) const = 0;
-    virtual int id(std::size_t slot) const = 0;
+    // Their balls and their indices in the scene, as arrays of size() (valid until the next add
+    // or remove_failed): one call per law rather than one per bond.
+    virtual const int* balls_a() const = 0;
+    virtual const int* balls_b() const = 0;
+    virtual const int* ids() const = 0;
 
     // One step: pos, vel, spin, force, torque are interleaved xyz per ball. Adds the forces and
     // torques of the intact bonds (and of whatever the law carries with them) to force/torque;
@@ -89,8 +91,9 @@ class BondLaw {
                                   double* /*torque4*/) {
         throw std::logic_error("BondLaw::update_all_padded: the law has no padded sums");
     }
-    virtual int failure(std::size_t slot) const = 0;  // this step: 0 none, 1 tension, 2 shear
-    virtual void remove_failed() = 0;                 // drops the failed slots, keeps the order
+    // this step, by slot (an array of size()): 0 none, 1 tension, 2 shear
+    virtual const std::uint8_t* failures() const = 0;
+    virtual void remove_failed() = 0;  // drops the failed slots, keeps the order
 
     // The forces of the bond in `slot` at centre distance distance_m.
     virtual BondState state(std::size_t slot, double distance_m) const = 0;

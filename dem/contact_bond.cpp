@@ -57,9 +57,9 @@ class ContactBondLaw final : public BondLaw {
                           p.tan_friction};
     }
     std::size_t size() const override { return a_.size(); }
-    int ball_a(std::size_t slot) const override { return a_[slot]; }
-    int ball_b(std::size_t slot) const override { return b_[slot]; }
-    int id(std::size_t slot) const override { return id_[slot]; }
+    const int* balls_a() const override { return a_.data(); }
+    const int* balls_b() const override { return b_.data(); }
+    const int* ids() const override { return id_.data(); }
 
     int update_all(const double* pos, const double* vel, const double* spin, double dt,
                    double* force, double* torque) override {
@@ -97,7 +97,7 @@ class ContactBondLaw final : public BondLaw {
         }
         return failures;
     }
-    int failure(std::size_t slot) const override { return failure_[slot]; }
+    const std::uint8_t* failures() const override { return failure_.data(); }
     void remove_failed() override {
         std::size_t w = 0;
         for (std::size_t r = 0; r < a_.size(); ++r) {

@@ -493,11 +493,13 @@ class ParallelBondLaw final : public BondLaw {
         if (params_.size() <= static_cast<std::size_t>(id)) params_.resize(id + 1);
         params_[id] = p;
         slot_stiffness_.push_back({ParallelBond::stiffness(p), p.shear_stiffness_n_per_m});
+        slot_bending_.push_back(p.bending_stiffness_nm_per_rad);
+        slot_twist_.push_back(p.twist_stiffness_nm_per_rad);
     }
     std::size_t size() const override { return batch_.size(); }
-    int ball_a(std::size_t slot) const override { return batch_.a[slot]; }
-    int ball_b(std::size_t slot) const override { return batch_.b[slot]; }
-    int id(std::size_t slot) const override { return batch_.id[slot]; }
+    const int* balls_a() const override { return batch_.a.data(); }
+    const int* balls_b() const override { return batch_.b.data(); }
+    const int* ids() const override { return batch_.id.data(); }
     int update_all(const double* pos, const double* vel, const double* spin, double dt,
                    double* force, double* torque) override {
         return with_prefetch_choice([&](bool prefetch) {
@@ -514,12 +516,19 @@ class ParallelBondLaw final : public BondLaw {
         });
     }
     void set_prefetch(BondPrefetch mode) override { prefetch_ = mode; }
-    int failure(std::size_t slot) const override { return batch_.failure[slot]; }
+    const std::uint8_t* failures() const override { return batch_.failure.data(); }
     void remove_failed() override {
         std::size_t w = 0;
         for (std::size_t r = 0; r < batch_.size(); ++r)
-            if (!batch_.failure[r]) slot_stiffness_[w++] = slot_stiffness_[r];
+            if (!batch_.failure[r]) {
+                slot_stiffness_[w] = slot_stiffness_[r];
+                slot_bending_[w] = slot_bending_[r];
+                slot_twist_[w] = slot_twist_[r];
+                ++w;
+            }
         slot_stiffness_.resize(w);
+        slot_bending_.resize(w);
+        slot_twist_.resize(w);
         batch_.remove_failed();
     }
     BondState state(std::size_t slot, double distance_m) const override {
@@ -539,15 +548,42 @@ class ParallelBondLaw final : public BondLaw {
                 p.tan_friction};
     }
     double add_strain_energy(const std::vector<Vec3>& position, double sum) const override {
-        for (std::size_t slot = 0; slot < batch_.size(); ++slot) {
-            const double distance_m = norm(position[batch_.b[slot]] - position[batch_.a[slot]]);
-            double e = ParallelBond::strain_energy(params_[batch_.id[slot]],
-                                                   batch_.state(slot, distance_m));
-            const double overlap = batch_.sum_of_radii(slot) - distance_m;  // its linear contact
-            if (overlap > 0)
-                e += LinearContact::strain_energy(batch_.contact_params(slot), overlap,
-                                                  batch_.contact_shear_force(slot));
-            sum += e;
+        // Each slot's energy in a vectorised loop over a block (the divisions eight at a time),
+        // then added in slot order.
+        const double* __restrict pos = &position[0].x;
+        const double shear_per_normal = batch_.contact_shear_per_normal;
+        alignas(64) double energy[Batch::kBlock];
+        const auto n = static_cast<int>(batch_.size());
+        for (int base = 0; base < n; base += Batch::kBlock) {
+            const int m = std::min(Batch::kBlock, n - base);
+            const double* const blk =
+                batch_.data.data() + (base / Batch::kBlock) * (Batch::kFields * Batch::kStride);
+            const auto row = [blk](int f) { return blk + f * Batch::kStride; };
+            const double* __restrict kn = row(Batch::kKn), * __restrict ks = row(Batch::kKs), * __restrict rest = row(Batch::kRest), * __restrict fsx = row(Batch::kFsx), * __restrict fsy = row(Batch::kFsy), * __restrict fsz = row(Batch::kFsz), * __restrict mt = row(Batch::kMt), * __restrict mbx = row(Batch::kMbx), * __restrict mby = row(Batch::kMby), * __restrict mbz = row(Batch::kMbz), * __restrict ckn = row(Batch::kCkn), * __restrict csum = row(Batch::kCsum), * __restrict cfsx = row(Batch::kCfsx), * __restrict cfsy = row(Batch::kCfsy), * __restrict cfsz = row(Batch::kCfsz);
+            const std::int64_t* __restrict a3 = batch_.a3.data() + base, * __restrict b3 =
+                                                                             batch_.b3.data() +
+                                                                             base;
+            const double* __restrict kb = slot_bending_.data() + base, * __restrict kt =
+                                                                           slot_twist_.data() +
+                                                                           base;
+#pragma GCC ivdep
+            for (int j = 0; j < m; ++j) {
+                const Vec3 d{pos[b3[j]] - pos[a3[j]], pos[b3[j] + 1] - pos[a3[j] + 1],
+                             pos[b3[j] + 2] - pos[a3[j] + 2]};
+                const double distance_m = norm(d);
+                const double normal_force_n = kn[j] * (distance_m - rest[j]);
+                const Vec3 fs{fsx[j], fsy[j], fsz[j]}, mb{mbx[j], mby[j], mbz[j]};
+                // ParallelBond::strain_energy, and LinearContact::strain_energy of its contact
+                const double bond = 0.5 * normal_force_n * normal_force_n / kn[j] +
+                                    0.5 * norm2(fs) / ks[j] + 0.5 * mt[j] * mt[j] / kt[j] +
+                                    0.5 * norm2(mb) / kb[j];
+                const double overlap = csum[j] - distance_m;
+                const Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};
+                const double contact = 0.5 * ckn[j] * overlap * overlap +
+                                       0.5 * norm2(cfs) / (ckn[j] * shear_per_normal);
+                energy[j] = overlap > 0 ? bond + contact : bond;
+            }
+            for (int j = 0; j < m; ++j) sum += energy[j];
         }
         return sum;
     }
@@ -609,6 +645,7 @@ class ParallelBondLaw final : public BondLaw {
         double shear_n_per_m;
     };
     std::vector<SlotStiffness> slot_stiffness_;
+    std::vector<double> slot_bending_, slot_twist_;  // by slot, for the strain energy: k_n I, k_s J
 };
 
 }  // namespace

@@ -195,19 +195,22 @@ void Scene::rebuild_neighbours() {
     // Intact bonded pairs carry their linear contact in the bond kernel: leave them out.
     bond_partner_start_.assign(n + 1, 0);
     for (const auto& law : laws_)
-        if (law)
+        if (law) {
+            const int *la = law->balls_a(), *lb = law->balls_b();
             for (std::size_t k = 0; k < law->size(); ++k)
-                ++bond_partner_start_[std::min(law->ball_a(k), law->ball_b(k)) + 1];
+                ++bond_partner_start_[std::min(la[k], lb[k]) + 1];
+        }
     for (std::size_t i = 0; i < n; ++i) bond_partner_start_[i + 1] += bond_partner_start_[i];
     bond_partner_.resize(static_cast<std::size_t>(bond_partner_start_[n]));
     {
         std::vector<int>& fill = partners_scratch_;
         fill.assign(bond_partner_start_.begin(), bond_partner_start_.end() - 1);
         for (const auto& law : laws_)
-            if (law)
+            if (law) {
+                const int *la = law->balls_a(), *lb = law->balls_b();
                 for (std::size_t k = 0; k < law->size(); ++k)
-                    bond_partner_[fill[std::min(law->ball_a(k), law->ball_b(k))]++] =
-                        std::max(law->ball_a(k), law->ball_b(k));
+                    bond_partner_[fill[std::min(la[k], lb[k])]++] = std::max(la[k], lb[k]);
+            }
     }
     auto bonded = [&](int i, int j) {  // i < j; listed under the smaller index
         for (int q = bond_partner_start_[i]; q < bond_partner_start_[i + 1]; ++q)
@@ -369,14 +372,15 @@ void Scene::compute_forces(double dt) {
                    : law->update_all(pos, vel, spn, dt, &force[0].x, &torque[0].x);
         if (failed == 0) continue;
         // docs/model.md 2: removed at once, the pair continues as a linear contact
+        const std::uint8_t* failure = law->failures();
         for (std::size_t k = 0; k < law->size(); ++k) {
-            if (!law->failure(k)) continue;
-            const int id = law->id(k), a = law->ball_a(k), b = law->ball_b(k);
+            if (!failure[k]) continue;
+            const int id = law->ids()[k], a = law->balls_a()[k], b = law->balls_b()[k];
             const double dist = norm(position[b] - position[a]);
             const BondState st = law->state(k, dist);
             const Vec3 contact_point =
                 position[a] + st.normal * (0.5 * dist + law->half_radius_difference(k));
-            breaks.push_back({step_, time_, contact_point, law->failure(k) == 1, id});
+            breaks.push_back({step_, time_, contact_point, failure[k] == 1, id});
             broken_state_[id] = st;
             slot_of_[id] = -1;
             const double touching =
@@ -385,7 +389,8 @@ void Scene::compute_forces(double dt) {
                 {a, b, law->contact_params(k), law->contact_shear_force(k), st.normal, touching});
         }
         law->remove_failed();
-        for (std::size_t k = 0; k < law->size(); ++k) slot_of_[law->id(k)] = static_cast<int>(k);
+        const int* ids = law->ids();
+        for (std::size_t k = 0; k < law->size(); ++k) slot_of_[ids[k]] = static_cast<int>(k);
     }
     if (profiling_) {
         const auto t1 = Clock::now();

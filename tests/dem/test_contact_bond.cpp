@@ -210,7 +210,7 @@ TEST_CASE("contact bond: the batched kernel equals the reference form, bond by b
                             0.5 * dot(at(spin, a) + at(spin, b), n) * dt);
         const int mode = ContactBond::failure(params[k], states[k]);
         expected_failures += mode != 0;
-        CHECK(law->failure(static_cast<std::size_t>(k)) == mode);
+        CHECK(law->failures()[k] == mode);
         const BondState got = law->state(static_cast<std::size_t>(k), dist);
         // the same operations in the same order: equal to the last bit
         CHECK(got.normal_force_n == states[k].normal_force_n);

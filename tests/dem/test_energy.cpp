@@ -7,6 +7,8 @@
 #include <memory>
 #include <random>
 
+#include "dem/linear_contact.hpp"
+#include "dem/parallel_bond.hpp"
 #include "dem/scene.hpp"
 
 using namespace rftdem::dem;
@@ -97,4 +99,77 @@ TEST_CASE("with local damping, kinetic + strain energy + damping loss is conserv
     // crush's energy budget, so it raises no false alarm.
     CHECK(s.damping_activity() >= s.damping_dissipation());
     CHECK(s.damping_activity() - s.damping_dissipation() < 0.06 * e0);
+}
+
+TEST_CASE("the strain energy is each bond's and its overlapping pair's contact's",
+          "[dem][energy]") {
+    // Scene::strain_energy sums, bond by bond, F_n^2/(2 k_n) + |F_s|^2/(2 k_s) + M_t^2/(2 k_t) +
+    // |M_b|^2/(2 k_b) (docs/model.md 2), and for a pair that overlaps by delta its linear
+    // contact's k_c delta^2 / 2 + |F_cs|^2 / (2 k_cs). A chain of pairs bonded with a small
+    // overlap, each sheared, bent and twisted for a few hundred steps (undamped, so nothing
+    // settles), gives every term. Each pair starts where its bond's tension balances its
+    // contact's compression (a 0.2 % overlap), so it swings about that and stays in contact. The
+    // contact and the bond see the same shear increments from the moment they form (the
+    // contact touches throughout and does not slide), so the contact's shear force is the
+    // bond's times k_cs / k_s: the reference needs only the bond states. 130 pairs: more than
+    // one block of the law's batch.
+    ContactSettings cs;
+    cs.local_damping = 0;
+    Scene s(cs);
+    const double r = 3.5e-5;
+    const int pairs = 130;
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(-1, 1);
+    const BondSpec spec;
+    for (int k = 0; k < pairs; ++k) {
+        const double ra = r * (1 + 0.05 * u(rng)), x = k * 10 * r;
+        const double overlap = 0.002 * (ra + r), distance = ra + r - overlap;
+        const double kn =
+            ParallelBond::make(ra, r, distance, spec.modulus_pa, spec.stiffness_ratio,
+                               spec.radius_multiplier, spec.moment_factor, spec.tensile_strength_pa,
+                               spec.cohesion_pa, spec.friction_angle_rad)
+                .normal_stiffness_n_per_m;
+        const double kc = LinearContact::ball_ball(cs.ball_modulus_pa, cs.ball_stiffness_ratio,
+                                                   cs.friction_coefficient, ra, r)
+                              .normal_stiffness_n_per_m;
+        const int a = s.add_ball({x, 0, 0}, ra, 2650);
+        const int b = s.add_ball({x + distance - kc * overlap / kn, 0, 0}, r, 2650);
+        s.add_bond(a, b, spec);  // its rest distance: kn (d - d0) = kc overlap at d
+        s.position[b].x = x + distance;
+        s.velocity[b] = {1e-4 * u(rng), 1e-2 * u(rng), 1e-2 * u(rng)};
+        s.spin[b] = {3e3 * u(rng), 3e3 * u(rng), 3e3 * u(rng)};
+    }
+    s.set_time_step_safety(0.3);
+    s.run(300);
+    // the terms summed over the pairs: the bond's normal, shear, twist and bending, the
+    // contact's normal and shear
+    double term[6] = {};
+    for (int k = 0; k < pairs; ++k) {
+        const BondState st = s.bond_state(k);
+        const BondConstants c = s.bond_params(k);
+        term[0] += 0.5 * st.normal_force_n * st.normal_force_n / c.normal_stiffness_n_per_m;
+        term[1] += 0.5 * norm2(st.shear_force) / c.shear_stiffness_n_per_m;
+        term[2] += 0.5 * st.twist_moment_nm * st.twist_moment_nm / c.twist_stiffness_nm_per_rad;
+        term[3] += 0.5 * norm2(st.bending_moment) / c.bending_stiffness_nm_per_rad;
+        const int a = s.bond_ball_a(k), b = s.bond_ball_b(k);
+        const double overlap = s.radius[a] + s.radius[b] - norm(s.position[b] - s.position[a]);
+        // touching now; a separation on the way would have reset the contact's shear force,
+        // which the comparison below would show
+        REQUIRE(overlap > 0);
+        const auto p = LinearContact::ball_ball(cs.ball_modulus_pa, cs.ball_stiffness_ratio,
+                                                cs.friction_coefficient, s.radius[a], s.radius[b]);
+        const double fcs2 = norm2(st.shear_force) *
+                            std::pow(p.shear_stiffness_n_per_m / c.shear_stiffness_n_per_m, 2);
+        REQUIRE(std::sqrt(fcs2) < p.friction_coefficient * p.normal_stiffness_n_per_m * overlap);
+        term[4] += 0.5 * p.normal_stiffness_n_per_m * overlap * overlap;
+        term[5] += 0.5 * fcs2 / p.shear_stiffness_n_per_m;
+    }
+    double total = 0;
+    for (double t : term) total += t;
+    // Each term is positive, so the sum's relative rounding is that of one term, a few ulp; the
+    // contact's shear force follows the bond's to the rounding of 300 increments: 1e-10. Every
+    // term is present far above that (the motions' terms are ~1e-5 of the pre-stress's), so a
+    // term left out or miscounted shows.
+    for (double t : term) REQUIRE(t > 1e-7 * total);
+    CHECK(s.strain_energy() == Approx(total).epsilon(1e-10));
 }
