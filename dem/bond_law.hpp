@@ -76,12 +76,13 @@ class BondLaw {
 
     // One step: pos, vel, spin, force, torque are interleaved xyz per ball. Adds the forces and
     // torques of the intact bonds (and of whatever the law carries with them) to force/torque;
-    // returns how many failed this step (failure(slot) != 0; their bond forces not applied).
+    // returns how many failed this step (failures()[slot] != 0; their bond forces not applied).
     virtual int update_all(const double* pos, const double* vel, const double* spin, double dt,
                            double* force, double* torque) = 0;
     // The same step adding into padded sums (dem/padded_sums.hpp: four doubles a ball) of every
     // ball of the scene, for a law that adds_padded(): the scene then keeps one padded sum for
-    // all its laws and converts it once a step. The same numbers either way. The scene turns it
+    // all its laws and its contacts and walls, which the step's last loop takes. The same
+    // numbers either way. The scene turns it
     // off with set_padded_sums(false) (a law that has it then adds into the balls' arrays
     // component by component).
     virtual bool adds_padded() const { return false; }

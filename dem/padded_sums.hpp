@@ -2,7 +2,8 @@
 // Sums of force and torque padded to four doubles a ball (x, y, z, then a lane that is added to
 // but never used: it stays +0), on 64-byte boundaries: where the processor has AVX-512 the bond
 // kernel adds each bond's outputs into them as 256-bit records, two adds where the balls' xyz
-// arrays take six. The scene keeps one such sum for all its laws and converts it once a step
+// arrays take six. The scene keeps one such sum for all its laws, contacts and walls; the step's
+// last loop takes it into the balls' arrays and restarts it for the next step
 // (Scene::set_padded_sums).
 #include <cstddef>
 #include <cstdint>

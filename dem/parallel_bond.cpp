@@ -559,13 +559,25 @@ class ParallelBondLaw final : public BondLaw {
             const double* const blk =
                 batch_.data.data() + (base / Batch::kBlock) * (Batch::kFields * Batch::kStride);
             const auto row = [blk](int f) { return blk + f * Batch::kStride; };
-            const double* __restrict kn = row(Batch::kKn), * __restrict ks = row(Batch::kKs), * __restrict rest = row(Batch::kRest), * __restrict fsx = row(Batch::kFsx), * __restrict fsy = row(Batch::kFsy), * __restrict fsz = row(Batch::kFsz), * __restrict mt = row(Batch::kMt), * __restrict mbx = row(Batch::kMbx), * __restrict mby = row(Batch::kMby), * __restrict mbz = row(Batch::kMbz), * __restrict ckn = row(Batch::kCkn), * __restrict csum = row(Batch::kCsum), * __restrict cfsx = row(Batch::kCfsx), * __restrict cfsy = row(Batch::kCfsy), * __restrict cfsz = row(Batch::kCfsz);
-            const std::int64_t* __restrict a3 = batch_.a3.data() + base, * __restrict b3 =
-                                                                             batch_.b3.data() +
-                                                                             base;
-            const double* __restrict kb = slot_bending_.data() + base, * __restrict kt =
-                                                                           slot_twist_.data() +
-                                                                           base;
+            const double* __restrict kn = row(Batch::kKn);
+            const double* __restrict ks = row(Batch::kKs);
+            const double* __restrict rest = row(Batch::kRest);
+            const double* __restrict fsx = row(Batch::kFsx);
+            const double* __restrict fsy = row(Batch::kFsy);
+            const double* __restrict fsz = row(Batch::kFsz);
+            const double* __restrict mt = row(Batch::kMt);
+            const double* __restrict mbx = row(Batch::kMbx);
+            const double* __restrict mby = row(Batch::kMby);
+            const double* __restrict mbz = row(Batch::kMbz);
+            const double* __restrict ckn = row(Batch::kCkn);
+            const double* __restrict csum = row(Batch::kCsum);
+            const double* __restrict cfsx = row(Batch::kCfsx);
+            const double* __restrict cfsy = row(Batch::kCfsy);
+            const double* __restrict cfsz = row(Batch::kCfsz);
+            const std::int64_t* __restrict a3 = batch_.a3.data() + base;
+            const std::int64_t* __restrict b3 = batch_.b3.data() + base;
+            const double* __restrict kb = slot_bending_.data() + base;
+            const double* __restrict kt = slot_twist_.data() + base;
 #pragma GCC ivdep
             for (int j = 0; j < m; ++j) {
                 const Vec3 d{pos[b3[j]] - pos[a3[j]], pos[b3[j] + 1] - pos[a3[j] + 1],

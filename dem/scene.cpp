@@ -59,7 +59,8 @@ int Scene::add_ball(const Vec3& p, double radius_m, double density_kg_m3) {
 
 void Scene::set_external_force(int ball, const Vec3& force_n) {
     external_force_.at(ball) = force_n;
-    any_external_force_ = any_external_force_ || force_n.x != 0 || force_n.y != 0 || force_n.z != 0;
+    // from now on the padded sums restart from the external forces, as they are (a -0 stays -0)
+    any_external_force_ = true;
     sums_restarted_ = false;  // the padded sums started from the old value
 }
 
@@ -155,7 +156,10 @@ void Scene::prepare() {
     rebuild_neighbours();
     // Forces at the initial state (no increment), so the first half kick is consistent.
     compute_forces(0.0);
-    if (sums_padded_) take_padded_sums(0, n);
+    if (sums_padded_) {
+        take_padded_sums(0, n);
+        sums_restarted_ = true;
+    }
     for (std::size_t q = 0; q < 3 * n; ++q) {
         (&acceleration_[0].x)[q] = (&force[0].x)[q] * inverse_mass_[q];
         (&angular_acceleration_[0].x)[q] = (&torque[0].x)[q] * inverse_inertia_[q];
@@ -495,7 +499,6 @@ void Scene::take_padded_sums(std::size_t first, std::size_t count) {
     unpad_xyz_restart(force4_.data() + 4 * first, &force[first].x,
                       any_external_force_ ? &external_force_[first].x : nullptr, balls);
     unpad_xyz_restart(torque4_.data() + 4 * first, &torque[first].x, nullptr, balls);
-    sums_restarted_ = true;
 }
 
 // Damped forces at t+dt with the sign of v(t+dt/2) (docs/model.md 3); second half kick;
@@ -520,32 +523,35 @@ void Scene::finish_step() {
     for (std::size_t first = 0; first < n; first += chunk) {
         const std::size_t count = std::min(chunk, n - first);
         if (sums_padded_) take_padded_sums(first, count);
-        const double* __restrict f = &force[0].x;  // after the take: read only from here on
-        const double* __restrict m = &torque[0].x;
+        {  // a block of its own: f and m are read only within it
+            const double* __restrict f = &force[0].x;
+            const double* __restrict m = &torque[0].x;
 #pragma omp simd reduction(+ : twice_ke, damping_power, damping_bound)
-        for (std::size_t q = 3 * first; q < 3 * (first + count); ++q) {
-            const double a = damped(f[q], v[q], beta) * im[q];
-            const double b = damped(m[q], w[q], beta) * ii[q];
-            acc_out[q] = a;
-            aacc_out[q] = b;
-            const double vq = v[q] + a * half;
-            const double wq = w[q] + b * half;
-            // The damping force beta |F| sign(v(t+dt/2)) acts over the kicks on either side of
-            // t+dt, while the ball moves by about v(t+dt) dt: its loss is that product (negative in
-            // the rare step where the velocity changes sign between the two). A fixed component
-            // (inverse mass 0) is not damped: its motion is prescribed.
-            // (A crush fixes no ball: the plates are walls; the test is left out then.)
-            const bool free_t = !kAnyFixed || im[q] > 0, free_r = !kAnyFixed || ii[q] > 0;
-            if constexpr (kExactLoss)
-                damping_power += (free_t ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
-                                 (free_r ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
-            damping_bound +=
-                (free_t ? std::abs(f[q] * v[q]) : 0.0) + (free_r ? std::abs(m[q] * w[q]) : 0.0);
-            v[q] = vq;
-            w[q] = wq;
-            twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
+            for (std::size_t q = 3 * first; q < 3 * (first + count); ++q) {
+                const double a = damped(f[q], v[q], beta) * im[q];
+                const double b = damped(m[q], w[q], beta) * ii[q];
+                acc_out[q] = a;
+                aacc_out[q] = b;
+                const double vq = v[q] + a * half;
+                const double wq = w[q] + b * half;
+                // The damping force beta |F| sign(v(t+dt/2)) acts over the kicks on either side of
+                // t+dt, while the ball moves by about v(t+dt) dt: its loss is that product
+                // (negative in the rare step where the velocity changes sign between the two). A
+                // fixed component (inverse mass 0) is not damped: its motion is prescribed. (A
+                // crush fixes no ball: the plates are walls; the test is left out then.)
+                const bool free_t = !kAnyFixed || im[q] > 0, free_r = !kAnyFixed || ii[q] > 0;
+                if constexpr (kExactLoss)
+                    damping_power += (free_t ? std::abs(f[q]) * sign(v[q]) * vq : 0.0) +
+                                     (free_r ? std::abs(m[q]) * sign(w[q]) * wq : 0.0);
+                damping_bound +=
+                    (free_t ? std::abs(f[q] * v[q]) : 0.0) + (free_r ? std::abs(m[q] * w[q]) : 0.0);
+                v[q] = vq;
+                w[q] = wq;
+                twice_ke += mq[q] * vq * vq + iq[q] * wq * wq;
+            }
         }
     }
+    if (sums_padded_) sums_restarted_ = true;
     kinetic_energy_ = 0.5 * twice_ke;
     if constexpr (kExactLoss) damping_dissipation_ += beta * damping_power * dt;
     damping_activity_ += beta * damping_bound * dt;

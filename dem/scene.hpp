@@ -53,8 +53,10 @@ class Scene {
     void set_bond_law_settings(const LawSettings& settings);
     // Whether the bond kernels prefetch (dem/bond_law.hpp; the same results every way).
     void set_bond_prefetch(BondPrefetch mode);
-    // Whether the bond forces are summed in padded sums (dem/padded_sums.hpp) where the build
-    // and every law of the scene have them: on by default, the same results either way.
+    // Whether the forces are summed in padded sums (dem/padded_sums.hpp) where the build and
+    // every bond law of the scene have them: on by default, the same results either way. (The
+    // step's kinetic energy and damping sums, which only the crush's energy checks read, are
+    // then added a chunk of balls at a time: the same to the last few bits.)
     void set_padded_sums(bool on);
     // The rest distance is the current centre distance.
     int add_bond(int a, int b, const BondSpec& spec);
@@ -152,7 +154,8 @@ class Scene {
     void compute_forces(double increment_dt_s);
     void refresh_ball_factors();  // per-component inverse masses (0 where fixed)
     // Balls first .. first + count - 1 of the padded sums into force and torque, each record
-    // restarted for the next step (the external force, torque +0).
+    // restarted for the next step (the external force, torque +0); the caller that has taken
+    // every ball sets sums_restarted_.
     void take_padded_sums(std::size_t first, std::size_t count);
     template <bool kExactLoss, bool kAnyFixed>
     void finish_step();  // the step's last loop: damped kick, energies

@@ -88,12 +88,15 @@ TEST_CASE("a scaled rotational inertia leaves the static deflection and lengthen
 }
 
 TEST_CASE("the padded sums take an external force set between steps", "[dem][bond][beam]") {
-    // dem/padded_sums.hpp: where the build has AVX-512 the scene sums the forces in padded sums,
-    // which the step's last loop takes a chunk of balls at a time and restarts from the external
-    // force for the next step; off, every step starts the balls' sums from it. A tip load that
-    // changes (and a second one that appears) between steps must act from the next step on the
-    // same way, bit for bit. Chains of 7 balls (less than one group of eight) and 301 (more than
-    // one chunk, a partial group at the end); the roots clamped, so the fixed-ball loop runs.
+    // dem/padded_sums.hpp: where the build has AVX-512 the scene sums the forces of the bonds,
+    // the unbonded contacts and the walls in padded sums, which the step's last loop takes a
+    // chunk of balls at a time and restarts from the external force for the next step; off,
+    // every step starts the balls' sums from it. A tip load that changes (and a second one that
+    // appears) between steps must act from the next step on the same way, bit for bit. Chains of
+    // 7 bonded balls (less than one group of eight) and 301 (more than one chunk, a partial group
+    // at the end), the root clamped (the fixed-ball loop), each third ball resting on an unbonded
+    // ball that sits on a wall below (contacts and a wall in the sums). Without AVX-512 both runs
+    // take the plain path.
     for (const int n : {7, 301}) {
         auto run = [n](bool padded) {
             Scene s(ContactSettings{});
@@ -102,6 +105,8 @@ TEST_CASE("the padded sums take an external force set between steps", "[dem][bon
             BondSpec bond;
             bond.tensile_strength_pa = bond.cohesion_pa = 1e12;
             for (int i = 0; i + 1 < n; ++i) s.add_bond(i, i + 1, bond);
+            for (int i = 0; i < n; i += 3) s.add_ball({i * 2 * r, 0, -1.998 * r}, r, 2650);
+            s.add_wall({0, 0, -2.997 * r}, {0, 0, 1});
             s.flags[0] = kFixTranslation | kFixRotation;
             s.set_padded_sums(padded);
             s.set_external_force(n - 1, {0, 0, -1e-6});
@@ -112,15 +117,25 @@ TEST_CASE("the padded sums take an external force set between steps", "[dem][bon
             return s;
         };
         const Scene plain = run(false), padded = run(true);
-        const double tip = padded.position[n - 1].z - plain.position[0].z;
-        CHECK(tip < 0);  // the load bent the chain: the comparison is not of a scene at rest
+        // the comparison is not of a scene at rest: the loads and the resting balls moved the
+        // chain (by far more than its rounding), which presses on them and they on the wall
+        CHECK(std::abs(plain.position[n - 1].z) > 1e-9);
+        REQUIRE(!plain.contact_forces().a.empty());
+        CHECK(plain.walls[0].force_on_wall.z < 0);
         bool same = true;
-        for (int i = 0; i < n; ++i)
+        for (std::size_t i = 0; i < plain.ball_count(); ++i)
             for (int c = 0; c < 3; ++c)
                 same = same && (&plain.position[i].x)[c] == (&padded.position[i].x)[c] &&
                        (&plain.velocity[i].x)[c] == (&padded.velocity[i].x)[c] &&
                        (&plain.spin[i].x)[c] == (&padded.spin[i].x)[c] &&
-                       (&plain.force[i].x)[c] == (&padded.force[i].x)[c];
+                       (&plain.force[i].x)[c] == (&padded.force[i].x)[c] &&
+                       (&plain.torque[i].x)[c] == (&padded.torque[i].x)[c];
         CHECK(same);
+        CHECK(plain.walls[0].force_on_wall.z == padded.walls[0].force_on_wall.z);
+        // The step's energy sums (read only by the crush's energy checks) are added a chunk at a
+        // time with padded sums, once over all balls without: the same terms in other groups,
+        // so the same to a few ulp of the sum of positive terms (1e-12).
+        CHECK(padded.last_kinetic_energy() == Approx(plain.last_kinetic_energy()).epsilon(1e-12));
+        CHECK(padded.damping_activity() == Approx(plain.damping_activity()).epsilon(1e-12));
     }
 }
