@@ -583,16 +583,13 @@ class ParallelBondLaw final : public BondLaw {
                 const Vec3 d{pos[b3[j]] - pos[a3[j]], pos[b3[j] + 1] - pos[a3[j] + 1],
                              pos[b3[j] + 2] - pos[a3[j] + 2]};
                 const double distance_m = norm(d);
-                const double normal_force_n = kn[j] * (distance_m - rest[j]);
-                const Vec3 fs{fsx[j], fsy[j], fsz[j]}, mb{mbx[j], mby[j], mbz[j]};
-                // ParallelBond::strain_energy, and LinearContact::strain_energy of its contact
-                const double bond = 0.5 * normal_force_n * normal_force_n / kn[j] +
-                                    0.5 * norm2(fs) / ks[j] + 0.5 * mt[j] * mt[j] / kt[j] +
-                                    0.5 * norm2(mb) / kb[j];
-                const double overlap = csum[j] - distance_m;
-                const Vec3 cfs{cfsx[j], cfsy[j], cfsz[j]};
-                const double contact = 0.5 * ckn[j] * overlap * overlap +
-                                       0.5 * norm2(cfs) / (ckn[j] * shear_per_normal);
+                const double bond = ParallelBond::strain_energy(
+                    kn[j], ks[j], kt[j], kb[j], kn[j] * (distance_m - rest[j]),
+                    Vec3{fsx[j], fsy[j], fsz[j]}, mt[j], Vec3{mbx[j], mby[j], mbz[j]});
+                const double overlap = csum[j] - distance_m;  // its linear contact
+                const double contact =
+                    LinearContact::strain_energy({ckn[j], ckn[j] * shear_per_normal, 0.0}, overlap,
+                                                 Vec3{cfsx[j], cfsy[j], cfsz[j]});
                 energy[j] = overlap > 0 ? bond + contact : bond;
             }
             for (int j = 0; j < m; ++j) sum += energy[j];

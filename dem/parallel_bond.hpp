@@ -372,10 +372,17 @@ struct ParallelBond {
                                  double dt, double* force4, double* torque4, bool prefetch = false);
 
     static double strain_energy(const Params& p, const State& s) {
-        return 0.5 * s.normal_force_n * s.normal_force_n / p.normal_stiffness_n_per_m +
-               0.5 * norm2(s.shear_force) / p.shear_stiffness_n_per_m +
-               0.5 * s.twist_moment_nm * s.twist_moment_nm / p.twist_stiffness_nm_per_rad +
-               0.5 * norm2(s.bending_moment) / p.bending_stiffness_nm_per_rad;
+        return strain_energy(p.normal_stiffness_n_per_m, p.shear_stiffness_n_per_m,
+                             p.twist_stiffness_nm_per_rad, p.bending_stiffness_nm_per_rad,
+                             s.normal_force_n, s.shear_force, s.twist_moment_nm, s.bending_moment);
+    }
+    // The same from the stiffnesses k_n A, k_s A, k_s J, k_n I and the forces (for loops over
+    // the batch's rows).
+    static double strain_energy(double kn, double ks, double kt, double kb, double normal_force_n,
+                                const Vec3& shear_force, double twist_moment_nm,
+                                const Vec3& bending_moment) {
+        return 0.5 * normal_force_n * normal_force_n / kn + 0.5 * norm2(shear_force) / ks +
+               0.5 * twist_moment_nm * twist_moment_nm / kt + 0.5 * norm2(bending_moment) / kb;
     }
 };
 

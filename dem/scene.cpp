@@ -371,15 +371,15 @@ void Scene::compute_forces(double dt) {
     const double* spn = &spin[0].x;
     for (const auto& law : laws_) {
         if (!law) continue;
-        const int failed =
-            padded ? law->update_all_padded(pos, vel, spn, dt, force4_.data(), torque4_.data())
-                   : law->update_all(pos, vel, spn, dt, &force[0].x, &torque[0].x);
+        const int failed = padded ? law->update_all_padded(pos, vel, spn, dt, fsum, tsum)
+                                  : law->update_all(pos, vel, spn, dt, fsum, tsum);
         if (failed == 0) continue;
         // docs/model.md 2: removed at once, the pair continues as a linear contact
         const std::uint8_t* failure = law->failures();
+        const int *ids = law->ids(), *balls_a = law->balls_a(), *balls_b = law->balls_b();
         for (std::size_t k = 0; k < law->size(); ++k) {
             if (!failure[k]) continue;
-            const int id = law->ids()[k], a = law->balls_a()[k], b = law->balls_b()[k];
+            const int id = ids[k], a = balls_a[k], b = balls_b[k];
             const double dist = norm(position[b] - position[a]);
             const BondState st = law->state(k, dist);
             const Vec3 contact_point =
@@ -392,9 +392,9 @@ void Scene::compute_forces(double dt) {
             pending_pairs_.push_back(
                 {a, b, law->contact_params(k), law->contact_shear_force(k), st.normal, touching});
         }
-        law->remove_failed();
-        const int* ids = law->ids();
-        for (std::size_t k = 0; k < law->size(); ++k) slot_of_[ids[k]] = static_cast<int>(k);
+        law->remove_failed();  // the arrays change: ask again
+        const int* slot_ids = law->ids();
+        for (std::size_t k = 0; k < law->size(); ++k) slot_of_[slot_ids[k]] = static_cast<int>(k);
     }
     if (profiling_) {
         const auto t1 = Clock::now();
