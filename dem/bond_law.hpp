@@ -94,7 +94,9 @@ class BondLaw {
     }
     // this step, by slot (an array of size()): 0 none, 1 tension, 2 shear
     virtual const std::uint8_t* failures() const = 0;
-    virtual void remove_failed() = 0;  // drops the failed slots, keeps the order
+    // Drops the failed slots and keeps the order of the rest: the slots before the first failed
+    // one keep their index.
+    virtual void remove_failed() = 0;
 
     // The forces of the bond in `slot` at centre distance distance_m.
     virtual BondState state(std::size_t slot, double distance_m) const = 0;

@@ -243,6 +243,7 @@ CrushResult crush(const Specimen& sp, const Material& mat, const BondProperties&
     r.profile_walls_s = p.walls;
     r.profile_search_s = p.search;
     r.profile_integration_s = p.integration;
+    r.neighbour_rebuilds = scene.neighbour_rebuilds();
     r.wall_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     return r;

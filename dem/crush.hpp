@@ -92,6 +92,7 @@ struct CrushResult {
     // Phase times (s) when CrushSettings::profile is set.
     double profile_bonds_s = 0, profile_contacts_s = 0, profile_walls_s = 0, profile_search_s = 0,
            profile_integration_s = 0;
+    std::int64_t neighbour_rebuilds = 0;  // how often the contact candidates were searched
 };
 
 // Throws InstabilityError if the run goes unstable, std::invalid_argument on bad input

@@ -518,8 +518,8 @@ class ParallelBondLaw final : public BondLaw {
     void set_prefetch(BondPrefetch mode) override { prefetch_ = mode; }
     const std::uint8_t* failures() const override { return batch_.failure.data(); }
     void remove_failed() override {
-        std::size_t w = 0;
-        for (std::size_t r = 0; r < batch_.size(); ++r)
+        std::size_t w = batch_.first_failed();  // the slots before it stay
+        for (std::size_t r = w; r < batch_.size(); ++r)
             if (!batch_.failure[r]) {
                 slot_stiffness_[w] = slot_stiffness_[r];
                 slot_bending_[w] = slot_bending_[r];

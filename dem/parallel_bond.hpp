@@ -330,11 +330,18 @@ struct ParallelBond {
             s.normal = {at(kNx, i), at(kNy, i), at(kNz, i)};
             return s;
         }
+        // The first slot whose failure flag is set (size() if none).
+        std::size_t first_failed() const {
+            return static_cast<std::size_t>(std::find_if(failure.begin(), failure.end(),
+                                                         [](std::uint8_t f) { return f != 0; }) -
+                                            failure.begin());
+        }
         // Removes the slots whose failure flag is set, keeping the order of the rest.
         void remove_failed() {
-            std::size_t w = 0;
             const std::size_t n = size();
-            for (std::size_t r = 0; r < n; ++r) {
+            // The slots before the first failed one stay where they are.
+            std::size_t w = first_failed();
+            for (std::size_t r = w; r < n; ++r) {
                 if (failure[r]) continue;
                 if (w != r) {
                     a[w] = a[r];

@@ -377,8 +377,11 @@ void Scene::compute_forces(double dt) {
         // docs/model.md 2: removed at once, the pair continues as a linear contact
         const std::uint8_t* failure = law->failures();
         const int *ids = law->ids(), *balls_a = law->balls_a(), *balls_b = law->balls_b();
-        for (std::size_t k = 0; k < law->size(); ++k) {
+        const std::size_t slots = law->size();
+        std::size_t first_failed = slots;
+        for (std::size_t k = 0; k < slots; ++k) {
             if (!failure[k]) continue;
+            first_failed = std::min(first_failed, k);
             const int id = ids[k], a = balls_a[k], b = balls_b[k];
             const double dist = norm(position[b] - position[a]);
             const BondState st = law->state(k, dist);
@@ -392,9 +395,10 @@ void Scene::compute_forces(double dt) {
             pending_pairs_.push_back(
                 {a, b, law->contact_params(k), law->contact_shear_force(k), st.normal, touching});
         }
-        law->remove_failed();  // the arrays change: ask again
-        const int* slot_ids = law->ids();
-        for (std::size_t k = 0; k < law->size(); ++k) slot_of_[slot_ids[k]] = static_cast<int>(k);
+        law->remove_failed();  // the arrays change: ask again; the slots before the first
+        const int* slot_ids = law->ids();  // failed one keep their place
+        for (std::size_t k = first_failed, kept = law->size(); k < kept; ++k)
+            slot_of_[slot_ids[k]] = static_cast<int>(k);
     }
     if (profiling_) {
         const auto t1 = Clock::now();
@@ -569,31 +573,44 @@ void Scene::step() {
     double* __restrict w = &spin[0].x;
     const double* __restrict acc = &acceleration_[0].x;
     const double* __restrict aacc = &angular_acceleration_[0].x;
+    // docs/model.md 3: an unstable run stops loudly. Even a violent but stable event (a
+    // ball squeezed out of a collapsing particle at ~100 m/s) moves a ball < 5 % of its
+    // radius per step; an unstable mode grows by a large factor per step and passes
+    // 25 % within a step or two. NaN fails the comparisons too (counted, not maxed: a
+    // max would skip it). The energy budget in crush() catches what stays slower.
+    const double step_limit = 0.25 * min_radius_, step_limit2 = step_limit * step_limit / (dt * dt);
+    const double half_skin2 = 0.25 * skin_m * skin_m;
+    // Each ball's |v|^2 is at most the sum over all balls, and its move's square at most 3 times
+    // its largest component's: while that sum stays below the speed limit and 3 times the
+    // largest component's square below the half skin's, with a margin for the rounding of the
+    // sums, no ball can pass either limit. The ball-by-ball sums below are computed only when
+    // one may: the same decisions (a NaN velocity makes the sum NaN, which fails the test).
+    const double margin = 1.0 / 1.0001;
+    const double* __restrict ref = &reference_position_[0].x;
+    double speed2_sum = 0, max_component_move2 = 0;
     // Velocity Verlet: half kick with a(t), drift.
-#pragma omp simd
+#pragma omp simd reduction(+ : speed2_sum) reduction(max : max_component_move2)
     for (std::size_t q = 0; q < n3; ++q) {
         v[q] += acc[q] * half;  // fixed components have zero acceleration
         w[q] += aacc[q] * half;
         x[q] += v[q] * dt;
+        const double d = x[q] - ref[q], d2 = d * d;
+        speed2_sum += v[q] * v[q];
+        max_component_move2 = d2 > max_component_move2 ? d2 : max_component_move2;
     }
-    // docs/model.md 3: an unstable run stops loudly. Even a violent but stable event (a
-    // ball squeezed out of a collapsing particle at ~100 m/s) moves a ball < 5 % of its
-    // radius per step; an unstable mode grows by a large factor per step and passes
-    // 25 % within a step or two. NaN fails the comparison too (counted, not maxed: a
-    // max would skip it). The energy budget in crush() catches what stays slower.
-    const double step_limit = 0.25 * min_radius_, step_limit2 = step_limit * step_limit / (dt * dt);
     int too_fast = 0;
     double max_move2 = 0;
-    const double* __restrict ref = &reference_position_[0].x;
+    if (!(speed2_sum <= margin * step_limit2 && 3 * max_component_move2 <= margin * half_skin2)) {
 #pragma omp simd reduction(+ : too_fast) reduction(max : max_move2)
-    for (std::size_t i = 0; i < n; ++i) {
-        const double v2 =
-            v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
-        too_fast += v2 <= step_limit2 ? 0 : 1;
-        const double dx = x[3 * i] - ref[3 * i], dy = x[3 * i + 1] - ref[3 * i + 1],
-                     dz = x[3 * i + 2] - ref[3 * i + 2];
-        const double move2 = dx * dx + dy * dy + dz * dz;
-        max_move2 = move2 > max_move2 ? move2 : max_move2;
+        for (std::size_t i = 0; i < n; ++i) {
+            const double v2 =
+                v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2];
+            too_fast += v2 <= step_limit2 ? 0 : 1;
+            const double dx = x[3 * i] - ref[3 * i], dy = x[3 * i + 1] - ref[3 * i + 1],
+                         dz = x[3 * i + 2] - ref[3 * i + 2];
+            const double move2 = dx * dx + dy * dy + dz * dz;
+            max_move2 = move2 > max_move2 ? move2 : max_move2;
+        }
     }
     double wall_move2 = 0;
     for (std::size_t k = 0; k < walls.size(); ++k) {
@@ -613,7 +630,6 @@ void Scene::step() {
     time_ += dt;
     ++step_;
     if (profiling_) profile_.integration += seconds_since(t0);
-    const double half_skin2 = 0.25 * skin_m * skin_m;
     if (max_move2 > half_skin2 || wall_move2 > half_skin2)
         rebuild_neighbours();
     else if (step_ % kTimeStepRefreshSteps == 0)

@@ -155,9 +155,9 @@ int main(int argc, char** argv) {
         "plate velocity %.4g m/s, time step safety %.2f, rotational inertia scale %.3g, bond "
         "prefetch %s\n\n",
         settings.plate_velocity_m_per_s, settings.time_step_safety, inertia_scale, prefetch);
-    std::printf("%6s %6s %6s %10s %9s %9s %8s %8s %10s %8s %8s | %5s %5s %5s %5s %5s\n", "d_mm",
+    std::printf("%6s %6s %6s %10s %9s %9s %8s %8s %10s %8s %8s | %5s %5s %5s %5s %5s %8s\n", "d_mm",
                 "balls", "bonds", "dt_s", "steps", "sigma", "F_p_N", "CPU_s", "Mball-st/s",
-                "broken", "RSS_MiB", "bond%", "cont%", "wall%", "srch%", "intg%");
+                "broken", "RSS_MiB", "bond%", "cont%", "wall%", "srch%", "intg%", "searches");
     for (double d_mm : sizes_mm) {
         const Specimen sp = carve(packing, d_mm * 1e-3, 0.05);
         Material mat;
@@ -174,13 +174,14 @@ int main(int argc, char** argv) {
             rates.push_back(1e-6 * r.ball_count * static_cast<double>(r.steps) / cpu);
             std::printf(
                 "%6.2f %6d %6d %10.3e %9lld %9.3f %8.3f %8.2f %10.2f %8d %8.1f | %5.1f %5.1f %5.1f "
-                "%5.1f %5.1f  (%s)\n",
+                "%5.1f %5.1f %8lld  (%s)\n",
                 d_mm, r.ball_count, r.bonds_total, r.time_step_s, static_cast<long long>(r.steps),
                 r.crushing_strength_mpa, r.peak_force_n, cpu, rates.back(),
                 r.bonds_broken_tension + r.bonds_broken_shear, peak_rss_mib(),
                 100 * r.profile_bonds_s / total, 100 * r.profile_contacts_s / total,
                 100 * r.profile_walls_s / total, 100 * r.profile_search_s / total,
-                100 * r.profile_integration_s / total, r.stop_reason.c_str());
+                100 * r.profile_integration_s / total, static_cast<long long>(r.neighbour_rebuilds),
+                r.stop_reason.c_str());
             std::fflush(stdout);
         }
         if (repeat > 1) {

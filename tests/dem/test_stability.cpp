@@ -142,3 +142,71 @@ TEST_CASE("the rotational inertia scale lengthens the step exactly where rotatio
     bad.rotational_inertia_scale = 0.5;
     CHECK_THROWS_AS(crush(sp, bad, bp, cs), std::invalid_argument);
 }
+
+namespace {
+// Forty free balls of radius r, 10 r apart on a line (nothing touches: no force acts, so every
+// velocity stays as set and each position moves by v dt a step), the time step fixed.
+constexpr double kRadius = 3.5e-5, kDt = 1e-7;
+Scene free_balls(double skin_m = -1) {
+    Scene s;
+    for (int i = 0; i < 40; ++i) s.add_ball({10 * kRadius * i, 0, 0}, kRadius, 2650);
+    s.set_fixed_time_step(kDt);
+    s.skin_m = skin_m;  // <= 0: the default
+    s.initialize();
+    return s;
+}
+}  // namespace
+
+TEST_CASE("the contact search reruns at the first step a ball has moved more than half the skin",
+          "[dem][stability]") {
+    // The default skin is 0.1 r, so the search reruns once a ball is more than 0.05 r from where
+    // the last search saw it. A ball moving 0.05 r / 10.5 a step passes that during step 11, and
+    // again 11 steps after the new search. Along a diagonal each component moves |d| / sqrt(3)
+    // (where a per-component bound is loosest); along an axis, all of |d| is in one component.
+    const double per_step = 0.05 * kRadius / 10.5;
+    for (const Vec3 direction : {Vec3{1, 1, 1} * (1 / std::sqrt(3.0)), Vec3{0, 0, -1}}) {
+        for (int mover : {0, 17, 39}) {  // the first, a middle and the last lane
+            Scene s = free_balls();
+            s.velocity[mover] = direction * (per_step / kDt);
+            const std::int64_t start = s.neighbour_rebuilds();
+            for (int step = 1; step <= 23; ++step) {
+                s.step();
+                const std::int64_t expected = step < 11 ? 0 : step < 22 ? 1 : 2;
+                CHECK(s.neighbour_rebuilds() - start == expected);
+            }
+        }
+    }
+}
+
+TEST_CASE("a ball moving more than a quarter of the smallest radius in one step stops the run",
+          "[dem][stability]") {
+    // Every ball at 0.2 r a step: far above what the whole assembly may move in sum, so the
+    // ball-by-ball check runs, and finds none beyond the limit.
+    for (const double skin : {-1.0, 2 * kRadius}) {
+        Scene s = free_balls(skin);
+        for (Vec3& v : s.velocity) v = Vec3{1, 1, 1} * (0.2 * kRadius / kDt / std::sqrt(3.0));
+        CHECK_NOTHROW(s.run(3));
+    }
+    // One ball at 0.26 r a step, diagonally (each component 0.15 r): the step that moves it
+    // stops. With the default skin (0.1 r) its move alone calls for the ball-by-ball check; with
+    // a skin of 2 r (half of it never reached), only its speed does.
+    for (const double skin : {-1.0, 2 * kRadius})
+        for (int mover : {0, 17, 39}) {
+            Scene s = free_balls(skin);
+            s.run(2);
+            s.velocity[mover] = Vec3{-1, 1, 1} * (0.26 * kRadius / kDt / std::sqrt(3.0));
+            try {
+                s.step();
+                FAIL("no instability reported");
+            } catch (const InstabilityError& e) {
+                CHECK(e.step() == 2);
+                CHECK(std::string(e.what()).find("more than 25%") != std::string::npos);
+            }
+        }
+    // A NaN velocity stops the run and says so.
+    for (const double skin : {-1.0, 2 * kRadius}) {
+        Scene s = free_balls(skin);
+        s.velocity[17].y = std::nan("");
+        CHECK_THROWS_WITH(s.step(), Catch::Contains("NaN or infinite"));
+    }
+}
