@@ -56,7 +56,7 @@ struct CrushSettings {
     // Whether the bond kernel prefetches its next block (dem/bond_law.hpp): automatic by
     // default, the kernel timing itself both ways; the results are the same every way.
     BondPrefetch bond_prefetch = BondPrefetch::automatic;
-    // Whether the bond forces are summed in padded sums where the build has them (AVX-512;
+    // Whether the bond forces are summed in padded sums where the build has them (AVX2, AVX-512;
     // Scene::set_padded_sums): the results are the same either way.
     bool padded_sums = true;
     // Optional: called every progress_stride steps with the plate travel / d, the plate force

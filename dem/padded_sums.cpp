@@ -1,8 +1,9 @@
 // Padded sums (padded_sums.hpp): eight balls at a time by two-source permutes where the
-// processor has AVX-512, the rest one by one.
+// processor has AVX-512, the rest one by one; a ball at a time by 256-bit loads and stores on
+// AVX2.
 #include "dem/padded_sums.hpp"
 
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -64,6 +65,65 @@ void unpad_xyz_restart(double* __restrict padded, double* __restrict xyz,
         _mm256_mask_storeu_pd(xyz + 3 * i, kXyz, _mm256_load_pd(padded + 4 * i));
         _mm256_store_pd(padded + 4 * i, restart ? _mm256_maskz_loadu_pd(kXyz, restart + 3 * i)
                                                 : _mm256_setzero_pd());
+    }
+}
+
+#elif defined(__AVX2__)
+// A ball's record from its three doubles at in: the fourth lane set to +0. Every ball but the
+// last is read by one 256-bit load (its fourth double is the next ball's x); the last ball's
+// three are read one by one, nothing past them.
+[[gnu::always_inline]] inline __m256d record(const double* in, bool last) {
+    return last ? _mm256_setr_pd(in[0], in[1], in[2], 0.0)
+                : _mm256_blend_pd(_mm256_loadu_pd(in), _mm256_setzero_pd(), 0x8);
+}
+// A record's three doubles to out: every ball but the last by one 256-bit store whose fourth
+// lane lands on the next ball's x (written by that ball's store next), the last one by one.
+[[gnu::always_inline]] inline void store_xyz(double* out, __m256d r, bool last) {
+    if (!last) {
+        _mm256_storeu_pd(out, r);
+        return;
+    }
+    const __m128d xy = _mm256_castpd256_pd128(r);
+    _mm_storeu_pd(out, xy);
+    _mm_store_sd(out + 2, _mm256_extractf128_pd(r, 1));
+}
+
+// Four records at in into twelve doubles at out by permutes: three 256-bit stores.
+[[gnu::always_inline]] inline void unpad4(const double* __restrict in, double* __restrict out) {
+    const __m256d r0 = _mm256_load_pd(in), r1 = _mm256_load_pd(in + 4), r2 = _mm256_load_pd(in + 8),
+                  r3 = _mm256_load_pd(in + 12);
+    // x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3
+    _mm256_storeu_pd(out, _mm256_blend_pd(r0, _mm256_permute4x64_pd(r1, 0x00), 0x8));
+    _mm256_storeu_pd(out + 4, _mm256_blend_pd(_mm256_permute4x64_pd(r1, _MM_SHUFFLE(0, 0, 2, 1)),
+                                              _mm256_permute2f128_pd(r2, r2, 0x00), 0xc));
+    _mm256_storeu_pd(out + 8, _mm256_blend_pd(_mm256_permute4x64_pd(r3, _MM_SHUFFLE(2, 1, 0, 0)),
+                                              _mm256_permute2f128_pd(r2, r2, 0x11), 0x1));
+}
+
+void pad_xyz(const double* __restrict xyz, double* __restrict padded, std::int64_t balls) {
+    for (std::int64_t i = 0; i < balls; ++i)
+        _mm256_store_pd(padded + 4 * i, record(xyz + 3 * i, i + 1 == balls));
+}
+void unpad_xyz(const double* __restrict padded, double* __restrict xyz, std::int64_t balls) {
+    std::int64_t i = 0;
+    for (; i + 4 <= balls; i += 4) unpad4(padded + 4 * i, xyz + 3 * i);
+    for (; i < balls; ++i) store_xyz(xyz + 3 * i, _mm256_load_pd(padded + 4 * i), i + 1 == balls);
+}
+void unpad_xyz_restart(double* __restrict padded, double* __restrict xyz,
+                       const double* __restrict restart, std::int64_t balls) {
+    std::int64_t i = 0;
+    for (; i + 4 <= balls; i += 4) {
+        double* const rec = padded + 4 * i;
+        unpad4(rec, xyz + 3 * i);
+        for (int k = 0; k < 4; ++k)
+            _mm256_store_pd(rec + 4 * k, restart ? record(restart + 3 * (i + k), i + k + 1 == balls)
+                                                 : _mm256_setzero_pd());
+    }
+    for (; i < balls; ++i) {
+        double* const rec = padded + 4 * i;
+        const bool last = i + 1 == balls;
+        store_xyz(xyz + 3 * i, _mm256_load_pd(rec), last);
+        _mm256_store_pd(rec, restart ? record(restart + 3 * i, last) : _mm256_setzero_pd());
     }
 }
 

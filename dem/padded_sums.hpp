@@ -1,9 +1,9 @@
 #pragma once
 // Sums of force and torque padded to four doubles a ball (x, y, z, then a lane that is added to
-// but never used: it stays +0), on 64-byte boundaries: where the processor has AVX-512 the bond
-// kernel adds each bond's outputs into them as 256-bit records, two adds where the balls' xyz
-// arrays take six. The scene keeps one such sum for all its laws, contacts and walls; the step's
-// last loop takes it into the balls' arrays and restarts it for the next step
+// but never used: it stays +0), on 64-byte boundaries: where the processor has AVX2 or AVX-512
+// the bond kernel adds each bond's outputs into them as 256-bit records, two adds where the balls'
+// xyz arrays take six. The scene keeps one such sum for all its laws, contacts and walls; the
+// step's last loop takes it into the balls' arrays and restarts it for the next step
 // (Scene::set_padded_sums).
 #include <cstddef>
 #include <cstdint>
@@ -34,8 +34,8 @@ struct CacheAligned {
 
 using PaddedSums = std::vector<double, CacheAligned<double>>;
 
-// Whether this build has the padded scatter (AVX-512F and VL).
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+// Whether this build has the padded scatter (AVX2, or AVX-512F and VL).
+#if defined(__AVX2__)
 inline constexpr bool kPaddedSums = true;
 #else
 inline constexpr bool kPaddedSums = false;

@@ -1,13 +1,14 @@
 // The vectorised step-loop kernel of the ParallelBond law (see parallel_bond.hpp for the
 // equations). GCC auto-vectorises the loops with -march=native; `omp simd` would privatise the
-// Vec3 temporaries into per-lane arrays and block it. The balls' data reach pass (1) by AVX2
-// gathers, or on AVX-512 by loads and a transpose (below); on AVX-512 the scatter of pass (4)
-// is written by hand too, in 256-bit records. These are the hand-written parts.
+// Vec3 temporaries into per-lane arrays and block it. Where the processor has AVX2 or AVX-512,
+// the balls' data reach pass (1) by loads and a transpose of a group of slots (four or eight, the
+// vector's lanes), and the scatter of pass (4) adds 256-bit records into padded sums (below).
+// These are the hand-written parts; without AVX2 the compiler's own code reads and adds them.
 #include "dem/parallel_bond.hpp"
 
 #include <algorithm>
 #include <chrono>
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if defined(__AVX2__)
 #include <immintrin.h>
 #endif
 
@@ -16,8 +17,8 @@ namespace rftdem::dem {
 namespace {
 
 // Pass (1)'s kinematics of one slot from its balls' data, shared by both ways of reading them
-// (gathers, or the rows of the AVX-512 transpose below): the same expressions, so the same
-// numbers either way.
+// (gathers, or the rows of the AVX2 and AVX-512 transposes below): the same expressions, so the
+// same numbers either way.
 struct Kinematics {
     double *nx, *ny, *nz, *dist, *sx, *sy, *sz, *rx, *ry, *rz, *tw;
 };
@@ -98,10 +99,79 @@ inline void records8(const double* __restrict x, const double* __restrict y,
     r[7] = _mm512_extractf64x4_pd(r57, 1);
 }
 
+#elif defined(__AVX2__)
+// Four balls' x, y, z (three consecutive doubles at src + at[i]) into rows x, y, z of four
+// lanes: each ball's x and y by one 128-bit load, its z by one 64-bit load (nothing past the
+// ball is read, so the last ball's data needs no padding), put together by three unpacks. On the
+// AVX2 processors measured this costs less than the three gathers it replaces.
+inline void transpose4(const double* __restrict src, const std::int64_t* __restrict at,
+                       double* __restrict x, double* __restrict y, double* __restrict z) {
+    const double *p0 = src + at[0], *p1 = src + at[1], *p2 = src + at[2], *p3 = src + at[3];
+    const auto halves = [](__m128d lo, __m128d hi) {
+        return _mm256_insertf128_pd(_mm256_castpd128_pd256(lo), hi, 1);
+    };
+    const __m256d xy02 = halves(_mm_loadu_pd(p0), _mm_loadu_pd(p2));  // x0 y0 | x2 y2
+    const __m256d xy13 = halves(_mm_loadu_pd(p1), _mm_loadu_pd(p3));  // x1 y1 | x3 y3
+    const __m128d z01 = _mm_loadh_pd(_mm_load_sd(p0 + 2), p1 + 2);    // z0 z1
+    const __m128d z23 = _mm_loadh_pd(_mm_load_sd(p2 + 2), p3 + 2);    // z2 z3
+    _mm256_store_pd(x, _mm256_unpacklo_pd(xy02, xy13));
+    _mm256_store_pd(y, _mm256_unpackhi_pd(xy02, xy13));
+    _mm256_store_pd(z, halves(z01, z23));
+}
+
+// The reverse: rows x, y, z of four slots into four records (x, y, z, 0), one per slot, for the
+// scatter's 256-bit adds into the padded sums (four unpacks and four half swaps). Lane 3 is +0.
+inline void records4(const double* __restrict x, const double* __restrict y,
+                     const double* __restrict z, __m256d* __restrict r) {
+    const __m256d vx = _mm256_load_pd(x), vy = _mm256_load_pd(y), vz = _mm256_load_pd(z);
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d xy_even = _mm256_unpacklo_pd(vx, vy);   // x0 y0 | x2 y2
+    const __m256d xy_odd = _mm256_unpackhi_pd(vx, vy);    // x1 y1 | x3 y3
+    const __m256d z_even = _mm256_unpacklo_pd(vz, zero);  // z0 0 | z2 0
+    const __m256d z_odd = _mm256_unpackhi_pd(vz, zero);   // z1 0 | z3 0
+    r[0] = _mm256_permute2f128_pd(xy_even, z_even, 0x20);
+    r[1] = _mm256_permute2f128_pd(xy_odd, z_odd, 0x20);
+    r[2] = _mm256_permute2f128_pd(xy_even, z_even, 0x31);
+    r[3] = _mm256_permute2f128_pd(xy_odd, z_odd, 0x31);
+}
+#endif
+
+#if defined(__AVX2__)
+// The slots of a group, read and scattered together: the lanes of a vector of doubles.
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+constexpr int kGroup = 8;
+[[gnu::always_inline]] inline void transpose_group(const double* __restrict src,
+                                                   const std::int64_t* __restrict at,
+                                                   double* __restrict x, double* __restrict y,
+                                                   double* __restrict z) {
+    transpose8(src, at, x, y, z);
+}
+[[gnu::always_inline]] inline void records_group(const double* __restrict x,
+                                                 const double* __restrict y,
+                                                 const double* __restrict z,
+                                                 __m256d* __restrict r) {
+    records8(x, y, z, r);
+}
+#else
+constexpr int kGroup = 4;
+[[gnu::always_inline]] inline void transpose_group(const double* __restrict src,
+                                                   const std::int64_t* __restrict at,
+                                                   double* __restrict x, double* __restrict y,
+                                                   double* __restrict z) {
+    transpose4(src, at, x, y, z);
+}
+[[gnu::always_inline]] inline void records_group(const double* __restrict x,
+                                                 const double* __restrict y,
+                                                 const double* __restrict z,
+                                                 __m256d* __restrict r) {
+    records4(x, y, z, r);
+}
+#endif
 #endif
 
 // The step of update_all and update_all_padded: with f4 (and t4) null the scatter adds into the
-// balls' arrays force and torque, otherwise into the padded sums f4 and t4 (AVX-512 builds).
+// balls' arrays force and torque, otherwise into the padded sums f4 and t4 (AVX2 and AVX-512
+// builds).
 int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const double* __restrict vel,
                 const double* __restrict spin, double dt, double* __restrict force,
                 double* __restrict torque, double* __restrict f4, double* __restrict t4,
@@ -118,7 +188,7 @@ int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const doub
         std::fill(B.failure.begin(), B.failure.end(), std::uint8_t{0});
         B.failure_flags_set = false;
     }
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if defined(__AVX2__)
     const bool padded = f4 != nullptr;
 #else
     (void)f4;
@@ -210,28 +280,28 @@ int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const doub
                 Vec3{spin[a3], spin[a3 + 1], spin[a3 + 2]},
                 Vec3{spin[b3], spin[b3 + 1], spin[b3 + 2]}, hrd[j], dt, kin, j);
         };
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-        const int m8 = m & ~7;  // slots in whole groups of eight; the rest read one by one
-        for (int j = 0; j < m8; j += 8) {
-            // six transposes on the same sixteen indices, loaded once, into rows that stay in
-            // registers or the store buffer for the kinematics of the same eight slots
+#if defined(__AVX2__)
+        const int mg = m / kGroup * kGroup;  // slots in whole groups; the rest read one by one
+        for (int j = 0; j < mg; j += kGroup) {
+            // six transposes on the same indices, loaded once, into rows that stay in
+            // registers or the store buffer for the kinematics of the same group of slots
             const std::int64_t* const at_a = ia3 + base + j;
             const std::int64_t* const at_b = ib3 + base + j;
-            alignas(64) double r[18][8];
-            transpose8(pos, at_a, r[0], r[1], r[2]);
-            transpose8(pos, at_b, r[3], r[4], r[5]);
-            transpose8(vel, at_a, r[6], r[7], r[8]);
-            transpose8(vel, at_b, r[9], r[10], r[11]);
-            transpose8(spin, at_a, r[12], r[13], r[14]);
-            transpose8(spin, at_b, r[15], r[16], r[17]);
+            alignas(64) double r[18][kGroup];
+            transpose_group(pos, at_a, r[0], r[1], r[2]);
+            transpose_group(pos, at_b, r[3], r[4], r[5]);
+            transpose_group(vel, at_a, r[6], r[7], r[8]);
+            transpose_group(vel, at_b, r[9], r[10], r[11]);
+            transpose_group(spin, at_a, r[12], r[13], r[14]);
+            transpose_group(spin, at_b, r[15], r[16], r[17]);
 #pragma GCC ivdep
-            for (int i = 0; i < 8; ++i)
+            for (int i = 0; i < kGroup; ++i)
                 kinematics(Vec3{r[0][i], r[1][i], r[2][i]}, Vec3{r[3][i], r[4][i], r[5][i]},
                            Vec3{r[6][i], r[7][i], r[8][i]}, Vec3{r[9][i], r[10][i], r[11][i]},
                            Vec3{r[12][i], r[13][i], r[14][i]}, Vec3{r[15][i], r[16][i], r[17][i]},
                            hrd[j + i], dt, kin, j + i);
         }
-        for (int j = m8; j < m; ++j) {
+        for (int j = mg; j < m; ++j) {
             kinematics_of_slot(j);
         }
 #else
@@ -357,7 +427,7 @@ int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const doub
                     next_block + (line / kLinesPerRow) * kRowBytes + (line % kLinesPerRow) * 64, 1);
             }
         };
-#if defined(__AVX512F__) && defined(__AVX512VL__)
+#if defined(__AVX2__)
         if (padded) {
             // Each slot's three outputs as one 256-bit record (x, y, z, 0) into the padded sums:
             // two adds per slot on ball b and two per run on ball a, instead of six and six.
@@ -383,15 +453,16 @@ int step_kernel(ParallelBond::Batch& B, const double* __restrict pos, const doub
                 add_to(f4 + b4, fb);
                 add_to(t4 + b4, tb);
             };
-            for (int j = 0; j < m8; j += 8) {
-                for (int i = 0; i < 8 && j + i < prefetch_iterations; ++i) prefetch_lines(j + i);
-                __m256d fb[8], ta[8], tb[8];
-                records8(ofx + j, ofy + j, ofz + j, fb);
-                records8(otax + j, otay + j, otaz + j, ta);
-                records8(otbx + j, otby + j, otbz + j, tb);
-                for (int i = 0; i < 8; ++i) scatter_record(j + i, fb[i], ta[i], tb[i]);
+            for (int j = 0; j < mg; j += kGroup) {
+                for (int i = 0; i < kGroup && j + i < prefetch_iterations; ++i)
+                    prefetch_lines(j + i);
+                __m256d fb[kGroup], ta[kGroup], tb[kGroup];
+                records_group(ofx + j, ofy + j, ofz + j, fb);
+                records_group(otax + j, otay + j, otaz + j, ta);
+                records_group(otbx + j, otby + j, otbz + j, tb);
+                for (int i = 0; i < kGroup; ++i) scatter_record(j + i, fb[i], ta[i], tb[i]);
             }
-            for (int j = m8; j < m; ++j) {
+            for (int j = mg; j < m; ++j) {
                 if (j < prefetch_iterations) prefetch_lines(j);
                 scatter_record(j, _mm256_setr_pd(ofx[j], ofy[j], ofz[j], 0.0),
                                _mm256_setr_pd(otax[j], otay[j], otaz[j], 0.0),

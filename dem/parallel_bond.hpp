@@ -240,7 +240,7 @@ struct ParallelBond {
         // per-step output: failure (0 none, 1 tension, 2 shear)
         std::vector<std::uint8_t> failure;
         bool failure_flags_set = false;  // a nonzero flag may be left from the last step
-        // Where the build has AVX-512, update_all scatters into sums of force and torque
+        // Where the build has AVX2 or AVX-512, update_all scatters into sums of force and torque
         // padded to four doubles per ball (its scratch, meaningless between steps) for the
         // balls 0 to ball_count - 1 (1 + the largest ball of any bond pushed); false: the
         // plain scatter into the balls' arrays. The same numbers either way.
@@ -374,7 +374,7 @@ struct ParallelBond {
     static int update_all(Batch& B, const double* pos, const double* vel, const double* spin,
                           double dt, double* force, double* torque, bool prefetch = false);
     // The same step adding into padded sums (dem/padded_sums.hpp) of every ball the batch
-    // reaches; where kPaddedSums (AVX-512 builds) only. The same numbers as update_all.
+    // reaches; where kPaddedSums (AVX2 and AVX-512 builds) only. The same numbers as update_all.
     static int update_all_padded(Batch& B, const double* pos, const double* vel, const double* spin,
                                  double dt, double* force4, double* torque4, bool prefetch = false);
 

@@ -186,9 +186,9 @@ TEST_CASE("the padded scatter gives the plain scatter's sums bit for bit", "[dem
     // few slots later), several blocks with a partial group of eight at the end. The bonds
     // reach 203 balls, so the padding's copies have a tail of three, and the last three of the
     // 206 take no bond: their sums must stay as they came. The incoming sums are not zero (the
-    // scatter adds to what is there). Where the build has AVX-512 the kernel adds into padded
-    // 256-bit records; the plain scatter adds component by component. Same additions in the same
-    // order: same bytes. (Without AVX-512 both runs take the plain scatter.)
+    // scatter adds to what is there). Where the build has AVX2 or AVX-512 the kernel adds into
+    // padded 256-bit records; the plain scatter adds component by component. Same additions in the
+    // same order: same bytes. (Without AVX2 both runs take the plain scatter.)
     constexpr int kBalls = 206, kBonded = 203;
     constexpr double dt = 2e-8;
     Rng rng{778};

@@ -88,15 +88,15 @@ TEST_CASE("a scaled rotational inertia leaves the static deflection and lengthen
 }
 
 TEST_CASE("the padded sums take an external force set between steps", "[dem][bond][beam]") {
-    // dem/padded_sums.hpp: where the build has AVX-512 the scene sums the forces of the bonds,
-    // the unbonded contacts and the walls in padded sums, which the step's last loop takes a
+    // dem/padded_sums.hpp: where the build has AVX2 or AVX-512 the scene sums the forces of the
+    // bonds, the unbonded contacts and the walls in padded sums, which the step's last loop takes a
     // chunk of balls at a time and restarts from the external force for the next step; off,
     // every step starts the balls' sums from it. A tip load that changes (and a second one that
     // appears) between steps must act from the next step on the same way, bit for bit. Chains of
-    // 7 bonded balls (less than one group of eight) and 301 (more than one chunk, a partial group
-    // at the end), the root clamped (the fixed-ball loop), each third ball resting on an unbonded
-    // ball that sits on a wall below (contacts and a wall in the sums). Without AVX-512 both runs
-    // take the plain path.
+    // 7 bonded balls (less than one group of eight, a group of four and a tail) and 301 (more than
+    // one chunk, a partial group at the end), the root clamped (the fixed-ball loop), each third
+    // ball resting on an unbonded ball that sits on a wall below (contacts and a wall in the sums).
+    // Without AVX2 both runs take the plain path.
     for (const int n : {7, 301}) {
         auto run = [n](bool padded) {
             Scene s(ContactSettings{});

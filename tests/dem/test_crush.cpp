@@ -145,12 +145,12 @@ static void check_same_crush(const CrushResult& r, const CrushResult& reference)
 }
 
 TEST_CASE("the padded sums change no number of a crush", "[dem][crush]") {
-    // dem/padded_sums.hpp: where the build has AVX-512 the forces are summed (the bonds' as
+    // dem/padded_sums.hpp: where the build has AVX2 or AVX-512 the forces are summed (the bonds' as
     // 256-bit records) in sums padded to four doubles a ball, kept by the scene for all its laws,
     // contacts and walls and taken by the step's last loop; off, they are added into the balls'
     // arrays component by component. The same additions in the same order: a crush to failure
     // (bonds breaking, the broken pairs' contacts, neighbour rebuilds) must be the same bit for
-    // bit. (Without AVX-512 both runs are the plain one.)
+    // bit. (Without AVX2 both runs are the plain one.)
     const Specimen sp = carve(testing::cubic_lattice(8, 3.5e-5), 0.5e-3, 0.05);
     auto run = [&](bool padded) {
         CrushSettings cs;
