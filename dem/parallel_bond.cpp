@@ -140,32 +140,12 @@ inline void records4(const double* __restrict x, const double* __restrict y,
 // The slots of a group, read and scattered together: the lanes of a vector of doubles.
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 constexpr int kGroup = 8;
-[[gnu::always_inline]] inline void transpose_group(const double* __restrict src,
-                                                   const std::int64_t* __restrict at,
-                                                   double* __restrict x, double* __restrict y,
-                                                   double* __restrict z) {
-    transpose8(src, at, x, y, z);
-}
-[[gnu::always_inline]] inline void records_group(const double* __restrict x,
-                                                 const double* __restrict y,
-                                                 const double* __restrict z,
-                                                 __m256d* __restrict r) {
-    records8(x, y, z, r);
-}
+constexpr auto transpose_group = transpose8;
+constexpr auto records_group = records8;
 #else
 constexpr int kGroup = 4;
-[[gnu::always_inline]] inline void transpose_group(const double* __restrict src,
-                                                   const std::int64_t* __restrict at,
-                                                   double* __restrict x, double* __restrict y,
-                                                   double* __restrict z) {
-    transpose4(src, at, x, y, z);
-}
-[[gnu::always_inline]] inline void records_group(const double* __restrict x,
-                                                 const double* __restrict y,
-                                                 const double* __restrict z,
-                                                 __m256d* __restrict r) {
-    records4(x, y, z, r);
-}
+constexpr auto transpose_group = transpose4;
+constexpr auto records_group = records4;
 #endif
 #endif
 
