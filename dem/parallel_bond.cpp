@@ -102,8 +102,10 @@ inline void records8(const double* __restrict x, const double* __restrict y,
 #elif defined(__AVX2__)
 // Four balls' x, y, z (three consecutive doubles at src + at[i]) into rows x, y, z of four
 // lanes: each ball's x and y by one 128-bit load, its z by one 64-bit load (nothing past the
-// ball is read, so the last ball's data needs no padding), put together by three unpacks. On the
-// AVX2 processors measured this costs less than the three gathers it replaces.
+// ball is read, so the last ball's data needs no padding), put together by three 128-bit
+// inserts, two loads into the upper half and two unpacks. In place of three gathers: on a Zen 5
+// running an AVX2 build the whole process took 0.86 of its time with them (the AVX2 processors
+// themselves are not measured).
 inline void transpose4(const double* __restrict src, const std::int64_t* __restrict at,
                        double* __restrict x, double* __restrict y, double* __restrict z) {
     const double *p0 = src + at[0], *p1 = src + at[1], *p2 = src + at[2], *p3 = src + at[3];
