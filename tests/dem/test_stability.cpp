@@ -188,8 +188,8 @@ TEST_CASE("a ball moving more than a quarter of the smallest radius in one step 
         CHECK_NOTHROW(s.run(3));
     }
     // One ball at 0.26 r a step, diagonally (each component 0.15 r): the step that moves it
-    // stops. With the default skin (0.1 r) its move alone calls for the ball-by-ball check; with
-    // a skin of 2 r (half of it never reached), only its speed does.
+    // stops. With the default skin (0.1 r) its move calls for the ball-by-ball check as well as
+    // its speed; with a skin of 2 r (half of it never reached), only its speed does.
     for (const double skin : {-1.0, 2 * kRadius})
         for (int mover : {0, 17, 39}) {
             Scene s = free_balls(skin);
